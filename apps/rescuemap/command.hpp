@@ -1,0 +1,21 @@
+#pragma once
+// Each subcommand lives in its own file. main.cpp creates the CLI11 subcommand;
+// add_<name>_command(sub) declares its flags (with units and defaults in the
+// help text) and returns the action to run when that subcommand was chosen.
+
+#include <functional>
+
+#include <CLI/CLI.hpp>
+
+namespace rescuemap::app {
+
+using Action = std::function<int()>;  // returns the process exit code
+
+// Exit codes shared by all subcommands (a stable contract for scripts).
+inline constexpr int kExitOk = 0;
+inline constexpr int kExitBadInput = 2;     // bad input data, bad usage, out-of-range parameter
+inline constexpr int kExitNotConverged = 3; // register: ICP did not converge
+
+// One declaration per subcommand (apps/rescuemap/<name>_command.cpp).
+
+}  // namespace rescuemap::app

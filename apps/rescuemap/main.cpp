@@ -1,0 +1,50 @@
+// rescuemap: 6D SLAM for rescue robots. Dispatches to one subcommand.
+
+#include <cstdio>
+#include <exception>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+#include <fmt/core.h>
+
+#include "command.hpp"
+#include "rescuemap/core/error.hpp"
+
+int main(int argc, char** argv) {
+  using namespace rescuemap::app;
+  CLI::App root{"rescuemap: 3D maps for rescue robots from 3D laser scans (6D SLAM).\n"
+                "Units are metres, frames right-handed with z up, unless a flag says otherwise."};
+  root.require_subcommand(1);
+  root.set_version_flag("--version", "rescuemap 0.1.0");
+
+  // One line per subcommand: name, one-line description, the file's add_*_command.
+  std::vector<std::pair<CLI::App*, Action>> commands;
+  auto add = [&](const char* name, const char* description, Action (*add_command)(CLI::App&)) {
+    CLI::App* sub = root.add_subcommand(name, description);
+    commands.emplace_back(sub, add_command(*sub));
+  };
+  (void)add;  // subcommands are registered below
+
+  try {
+    root.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int rc = root.exit(e);
+    return rc == 0 ? 0 : kExitBadInput;
+  }
+  try {
+    for (auto& [sub, action] : commands)
+      if (sub->parsed()) return action();
+  } catch (const rescuemap::ParseError& e) {
+    fmt::print(stderr, "error: {}\n", e.what());
+    return kExitBadInput;
+  } catch (const rescuemap::InvalidArgument& e) {
+    fmt::print(stderr, "error: {}\n", e.what());
+    return kExitBadInput;
+  } catch (const std::exception& e) {
+    fmt::print(stderr, "error: {}\n", e.what());
+    return 1;
+  }
+  return kExitBadInput;
+}

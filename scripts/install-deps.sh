@@ -1,0 +1,44 @@
+#!/usr/bin/env bash
+# Installs every Debian package rescuemap needs (as root, on Debian 12).
+#   scripts/install-deps.sh          build + run dependencies
+#   scripts/install-deps.sh --test   also what the test suite needs (clang for the
+#                                    fuzzers, pcl-tools for interoperability, chromium
+#                                    for the browser test, wrk for the load test)
+# Does nothing when everything is installed already, so it is cheap to call twice.
+set -euo pipefail
+
+BUILD_PKGS=(
+  build-essential cmake ninja-build pkg-config git
+  libeigen3-dev libnanoflann-dev libann-dev libflann-dev libtbb-dev
+  libcli11-dev libyaml-cpp-dev nlohmann-json3-dev libspdlog-dev libfmt-dev
+  libcpp-httplib-dev liblzf-dev libpng-dev
+  libgtest-dev libgmock-dev libbenchmark-dev
+  nodejs npm
+)
+TEST_PKGS=(
+  clang libclang-rt-14-dev
+  pcl-tools
+  chromium
+  wrk
+)
+
+want=("${BUILD_PKGS[@]}")
+[[ "${1:-}" == "--test" ]] && want+=("${TEST_PKGS[@]}")
+
+missing=()
+for p in "${want[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+# node/npm may come from elsewhere (e.g. a newer Node.js already on the machine).
+if command -v node >/dev/null && command -v npm >/dev/null; then
+  missing=("${missing[@]/nodejs/}"); missing=("${missing[@]/npm/}")
+fi
+missing=($(printf '%s\n' "${missing[@]}" | grep -v '^$' || true))
+if ((${#missing[@]})); then
+  echo "install-deps: installing ${missing[*]}"
+  export DEBIAN_FRONTEND=noninteractive
+  apt-get update -q
+  apt-get install -y -q --no-install-recommends "${missing[@]}"
+else
+  echo "install-deps: all ${#want[@]} packages present"
+fi

@@ -1,0 +1,16 @@
+#!/usr/bin/env bash
+# Runs the whole test suite: unit and data tests (Release), the same tests under
+# ASan+UBSan, and the bounded fuzzing runs. Installs what it needs first.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+scripts/install-deps.sh --test
+jobs="${JOBS:-$(nproc)}"
+
+echo "== Release build and tests"
+scripts/build.sh release
+ctest --test-dir build/release -j "$jobs" --output-on-failure --timeout 900
+
+echo "== ASan + UBSan build and tests"
+scripts/build.sh asan
+ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+  ctest --test-dir build/asan -j "$jobs" --output-on-failure --timeout 1800 -LE slow

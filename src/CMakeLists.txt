@@ -1,0 +1,19 @@
+# The core: pure computation on Eigen types, no file or network I/O.
+# One static library per layer, bottom up; rescuemap::rescuemap bundles them
+# (the "core library": everything but I/O). core = geometry types.
+rescuemap_layer(core     DEPS Eigen3::Eigen)
+rescuemap_layer(search   DEPS rescuemap::core TBB::tbb PRIVATE_DEPS nanoflann::nanoflann ann_lib PkgConfig::FLANN)
+rescuemap_layer(icp      DEPS rescuemap::search)
+rescuemap_layer(mapping  DEPS rescuemap::icp)
+rescuemap_layer(sensor   DEPS rescuemap::core)
+rescuemap_layer(sim      DEPS rescuemap::sensor TBB::tbb)
+rescuemap_layer(eval     DEPS rescuemap::search)
+
+add_library(rescuemap_all_core_layers INTERFACE)
+add_library(rescuemap::rescuemap ALIAS rescuemap_all_core_layers)
+target_link_libraries(rescuemap_all_core_layers INTERFACE rescuemap::core rescuemap::search rescuemap::icp
+  rescuemap::mapping rescuemap::sensor rescuemap::sim rescuemap::eval)
+
+# The I/O edge: file formats, trajectories, dumps, images. Depends on the core,
+# never the other way round.
+rescuemap_layer(io DEPS rescuemap::rescuemap PRIVATE_DEPS PkgConfig::LZF PNG::PNG nlohmann_json::nlohmann_json)

@@ -1,0 +1,35 @@
+#include "rescuemap/search/nn_index.hpp"
+
+#include <algorithm>
+#include <stdexcept>
+#include <string>
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include "rescuemap/core/error.hpp"
+
+namespace rescuemap {
+
+void NearestNeighborIndex::nearest_batch(std::span<const Point3f> queries, float max_dist,
+                                         std::span<Neighbor> out, int threads) const {
+  if (out.size() != queries.size())
+    throw InvalidArgument("nearest_batch: output size " + std::to_string(out.size()) + " != " +
+                          std::to_string(queries.size()) + " queries");
+  require_in_range("threads", threads, 1, 1024);
+  auto run = [&](std::size_t begin, std::size_t end) {
+    for (std::size_t i = begin; i < end; ++i) out[i] = nearest(queries[i], max_dist);
+  };
+  if (threads == 1) {
+    run(0, queries.size());
+    return;
+  }
+  tbb::task_arena arena(threads);
+  arena.execute([&] {
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, queries.size(), 1024),
+                      [&](const tbb::blocked_range<std::size_t>& r) { run(r.begin(), r.end()); });
+  });
+}
+
+}  // namespace rescuemap

@@ -1,0 +1,38 @@
+# One GoogleTest executable per layer, built from tests/<layer>/*.cpp.
+include(GoogleTest)
+
+function(rescuemap_test layer)
+  cmake_parse_arguments(T "" "" "DEPS" ${ARGN})
+  file(GLOB srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${layer}/*.cpp)
+  if(NOT srcs)
+    return()
+  endif()
+  add_executable(test_${layer} ${srcs})
+  target_include_directories(test_${layer} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(test_${layer} PRIVATE ${T_DEPS} GTest::gtest GTest::gtest_main)
+  # Tests read the real scans as ../shared/data from the repository root.
+  target_compile_definitions(test_${layer} PRIVATE
+    RESCUEMAP_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data"
+    RESCUEMAP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    RESCUEMAP_BINARY_DIR="${PROJECT_BINARY_DIR}")
+  rescuemap_setup_target(test_${layer})
+  gtest_discover_tests(test_${layer} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${layer})
+endfunction()
+
+rescuemap_test(core    DEPS rescuemap::core)
+rescuemap_test(search  DEPS rescuemap::search rescuemap::io)
+rescuemap_test(icp     DEPS rescuemap::icp rescuemap::io)
+rescuemap_test(mapping DEPS rescuemap::mapping rescuemap::io)
+rescuemap_test(sensor  DEPS rescuemap::sensor rescuemap::io)
+rescuemap_test(sim     DEPS rescuemap::sim rescuemap::io)
+rescuemap_test(eval    DEPS rescuemap::eval rescuemap::io)
+rescuemap_test(io      DEPS rescuemap::io)
+if(TARGET rescuemap::server)
+  rescuemap_test(server DEPS rescuemap::server)
+endif()
+# Tests of the command-line program run the built binary.
+rescuemap_test(apps    DEPS rescuemap::io)
+if(TARGET test_apps)
+  add_dependencies(test_apps rescuemap)
+  target_compile_definitions(test_apps PRIVATE RESCUEMAP_EXE="$<TARGET_FILE:rescuemap>")
+endif()
