@@ -7,7 +7,7 @@ rescuemap_layer(icp      DEPS rescuemap::search)
 rescuemap_layer(mapping  DEPS rescuemap::icp)
 rescuemap_layer(sensor   DEPS rescuemap::core)
 rescuemap_layer(sim      DEPS rescuemap::sensor TBB::tbb)
-rescuemap_layer(eval     DEPS rescuemap::search)
+rescuemap_layer(eval     DEPS rescuemap::search PRIVATE_DEPS nanoflann::nanoflann)
 
 add_library(rescuemap_all_core_layers INTERFACE)
 add_library(rescuemap::rescuemap ALIAS rescuemap_all_core_layers)
