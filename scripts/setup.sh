@@ -4,6 +4,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/install-deps.sh
+scripts/build_web.sh   # the browser viewer (web/dist), served by `rescuemap serve`
 scripts/build.sh release
 mkdir -p out
 # Built-in default: a small generated cloud described by `rescuemap info`.

@@ -7,8 +7,12 @@ scripts/install-deps.sh --test
 jobs="${JOBS:-$(nproc)}"
 
 echo "== Release build and tests"
+scripts/build_web.sh
 scripts/build.sh release
 ctest --test-dir build/release -j "$jobs" --output-on-failure --timeout 900
+
+echo "== Browser viewer tests"
+scripts/test_e2e.sh
 
 echo "== ASan + UBSan build and tests"
 scripts/build.sh asan

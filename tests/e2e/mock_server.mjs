@@ -3,7 +3,7 @@
 // (docs/viewer.md) from a synthetic run, so the viewer and its browser test can be
 // worked on without the C++ server. NOT used in CI: there the test runs the real server.
 //
-//   node tests/e2e/mock_server.mjs [--port 0] [--scans 40] [--interval-ms 150] [--token T]
+//   node tests/e2e/mock_server.mjs [--port 0] [--scans 40] [--interval-ms 300] [--token T]
 //                                  [--rays-az 360] [--rays-el 40] [--dist web/dist]
 // Prints "listening on http://127.0.0.1:PORT/" once ready.
 //
@@ -21,7 +21,7 @@ const here = dirname(fileURLToPath(import.meta.url));
 
 function parseArgs(argv) {
   const o = {
-    port: 0, scans: 40, intervalMs: 150, token: '', raysAz: 360, raysEl: 40, correctEvery: 10,
+    port: 0, scans: 40, intervalMs: 300, token: '', raysAz: 360, raysEl: 40, correctEvery: 10,
     dist: resolve(here, '../../web/dist'), host: '127.0.0.1',
   };
   for (let i = 0; i < argv.length; i++) {
@@ -151,6 +151,13 @@ export function startMock(opts) {
   const pointsInMap = () => state.scans.filter((s) => s.accepted).reduce((n, s) => n + s.xyz.length / 3, 0);
   const shortStatus = () => ({ state: state.done ? 'done' : 'mapping', scans: state.scans.length, points: pointsInMap(), rejected: state.rejected });
 
+  // Scans are cast up front so that serving never waits on the ray caster.
+  const cast = Array.from({ length: opts.scans }, (_, i) => {
+    const t0 = performance.now();
+    const sc = makeScan(i, opts);
+    sc.ms = performance.now() - t0;
+    return sc;
+  });
   let next = 0;
   const timer = setInterval(() => {
     if (next >= opts.scans) {
@@ -160,10 +167,9 @@ export function startMock(opts) {
       push('done', {});
       return;
     }
-    const t0 = performance.now();
-    const sc = makeScan(next, opts);
+    const sc = cast[next];
     const accepted = next !== 7; // one rejected scan, as the mapper's rules would
-    const ms = performance.now() - t0;
+    const ms = sc.ms;
     const published = next === 0 ? sc.pose : drifted(sc.pose, next);
     const rec = { index: next, accepted, xyz: sc.xyz, pose: poseMatrix(published), truth: poseMatrix(sc.pose) };
     state.scans.push(rec);
