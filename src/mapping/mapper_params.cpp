@@ -1,0 +1,45 @@
+#include "rescuemap/mapping/mapper_params.hpp"
+
+#include "rescuemap/core/error.hpp"
+
+namespace rescuemap {
+
+Strategy strategy_from_name(const std::string& name) {
+  if (name == "odometry") return Strategy::kOdometry;
+  if (name == "pairwise") return Strategy::kPairwise;
+  if (name == "pairwise-iterated") return Strategy::kPairwiseIterated;
+  if (name == "metascan") return Strategy::kMetascan;
+  throw InvalidArgument("strategy = '" + name + "' is not one of: odometry, pairwise, pairwise-iterated, metascan");
+}
+
+std::string strategy_name(Strategy strategy) {
+  switch (strategy) {
+    case Strategy::kOdometry: return "odometry";
+    case Strategy::kPairwise: return "pairwise";
+    case Strategy::kPairwiseIterated: return "pairwise-iterated";
+    case Strategy::kMetascan: return "metascan";
+  }
+  return "metascan";
+}
+
+void IterateParams::validate() const {
+  require_in_range("iterate.max_passes", max_passes, 1, 1000);
+  require_in_range("iterate.tolerance_m", tolerance_m, 0.0, 10.0);
+  require_in_range("iterate.tolerance_deg", tolerance_deg, 0.0, 180.0);
+}
+
+void MapperParams::validate() const {
+  icp.validate();
+  voxel.validate();
+  sparse_map.validate();
+  rejection.validate();
+  iterate.validate();
+  require_in_range("min_points", min_points, 3, 1e9);
+  require_in_range("threads", threads, 1, 256);
+  if (search_backend.empty()) throw InvalidArgument("search_backend must name a search backend (e.g. kdtree)");
+  if (icp.minimizer == MinimizerKind::kPointToPlane)
+    throw InvalidArgument("icp.minimizer = plane is not supported by the mapper yet (the metascan has no normals); "
+                          "use svd, ortho, quat or dualquat");
+}
+
+}  // namespace rescuemap

@@ -1,0 +1,45 @@
+#include "rescuemap/mapping/rejection.hpp"
+
+#include <cmath>
+
+#include <sstream>
+
+#include "rescuemap/core/error.hpp"
+
+namespace rescuemap {
+
+namespace {
+std::string describe(const char* what, double value, const char* op, double bound, const char* unit) {
+  std::ostringstream s;
+  s.precision(4);
+  s << what << value << op << bound << unit;
+  return s.str();
+}
+}  // namespace
+
+void RejectionParams::validate() const {
+  require_in_range("rejection.max_jump_translation", max_jump_translation, 0.001, 1e6);
+  require_in_range("rejection.max_jump_rotation_deg", max_jump_rotation_deg, 0.001, 180.0);
+  require_in_range("rejection.min_inlier_ratio", min_inlier_ratio, 0.0, 1.0);
+}
+
+std::optional<std::string> check_odometry_jump(const Transform& T_odom_prev, const Transform& T_odom_cur,
+                                               const RejectionParams& params) {
+  const Transform step = T_odom_prev.inverse() * T_odom_cur;
+  const double t = translation_norm(step);
+  const double r = rotation_angle(step) * 180.0 / M_PI;
+  if (!std::isfinite(t) || !std::isfinite(r)) return std::string("odometry pose is not finite");
+  if (t > params.max_jump_translation)
+    return describe("odometry jump ", t, " m > ", params.max_jump_translation, " m");
+  if (r > params.max_jump_rotation_deg)
+    return describe("odometry jump ", r, " deg > ", params.max_jump_rotation_deg, " deg");
+  return std::nullopt;
+}
+
+std::optional<std::string> check_inlier_ratio(double inlier_ratio, const RejectionParams& params) {
+  if (inlier_ratio < params.min_inlier_ratio)
+    return describe("correspondence share ", inlier_ratio, " < ", params.min_inlier_ratio, "");
+  return std::nullopt;
+}
+
+}  // namespace rescuemap

@@ -1,0 +1,120 @@
+// The sparse point map against a brute-force implementation of its definition
+// (Holz & Behnke 2010): M_i = M_{i-1} ∪ {d ∈ D_i | no m ∈ M_{i-1} with ‖d − m‖ < d_min}.
+
+#include <random>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "rescuemap/core/error.hpp"
+#include "rescuemap/mapping/sparse_point_map.hpp"
+
+namespace rescuemap {
+namespace {
+
+// The definition, literally: every new point against the OLD map only.
+void brute_insert(std::vector<Point3f>& map, const std::vector<Point3f>& scan, float d_min) {
+  const float d2 = d_min * d_min;
+  const std::size_t old_size = map.size();
+  for (const Point3f& d : scan) {
+    bool near = false;
+    for (std::size_t j = 0; j < old_size && !near; ++j) near = (map[j] - d).squaredNorm() < d2;
+    if (!near) map.push_back(d);
+  }
+}
+
+std::vector<Point3f> random_scan(std::mt19937& rng, std::size_t n, float extent, Point3f offset) {
+  std::uniform_real_distribution<float> u(0.0f, extent);
+  std::vector<Point3f> pts(n);
+  for (auto& p : pts) p = Point3f(u(rng), u(rng), u(rng)) + offset;
+  return pts;
+}
+
+TEST(SparsePointMap, MatchesBruteForceOverManyScans) {
+  std::mt19937 rng(42);
+  const double d_min = 0.05;
+  SparsePointMap map(d_min);
+  std::vector<Point3f> ref;
+  for (int scan = 0; scan < 12; ++scan) {
+    // Overlapping boxes, dense enough that many points fall within d_min of the map,
+    // and negative coordinates to exercise the cell arithmetic on both sides of 0.
+    auto pts = random_scan(rng, 800, 0.6f, Point3f(-0.3f + 0.05f * scan, -0.2f, -0.4f));
+    const auto r = map.insert(pts, scan % 2 == 0 ? 1 : 2);
+    const std::size_t before = ref.size();
+    brute_insert(ref, pts, static_cast<float>(d_min));
+    EXPECT_EQ(r.offered, pts.size());
+    EXPECT_EQ(r.added, ref.size() - before);
+    EXPECT_EQ(r.first_index, before);
+    ASSERT_EQ(map.size(), ref.size());
+    for (std::size_t i = 0; i < ref.size(); ++i) ASSERT_EQ(map.points()[i], ref[i]) << "point " << i;
+  }
+  EXPECT_GT(ref.size(), 800u);
+  EXPECT_LT(ref.size(), 12u * 800u);  // the density bound did remove points
+}
+
+TEST(SparsePointMap, PointsOfOneScanAreNotTestedAgainstEachOther) {
+  SparsePointMap map(0.1);
+  // Two identical points in one scan: both join (tested against M_{i-1} = {} only).
+  std::vector<Point3f> scan{Point3f(1, 1, 1), Point3f(1, 1, 1)};
+  EXPECT_EQ(map.insert(scan).added, 2u);
+  // The same points again: now the map holds them, so neither joins.
+  EXPECT_EQ(map.insert(scan).added, 0u);
+}
+
+TEST(SparsePointMap, StrictDistanceAtTheBoundary) {
+  // ‖d − m‖ < d_min rejects; exactly d_min (representable: 0.5 in float) is kept.
+  SparsePointMap map(0.5);
+  std::vector<Point3f> a{Point3f(0, 0, 0)};
+  map.insert(a);
+  std::vector<Point3f> at{Point3f(0.5f, 0, 0)}, inside{Point3f(0.4999f, 0, 0)};
+  EXPECT_FALSE(map.has_point_within_min_dist(at[0]));
+  EXPECT_TRUE(map.has_point_within_min_dist(inside[0]));
+  EXPECT_EQ(map.insert(inside).added, 0u);
+  EXPECT_EQ(map.insert(at).added, 1u);
+}
+
+TEST(SparsePointMap, CellBoundariesAndFarCoordinates) {
+  // Pairs straddling cell borders (cell edge 2·d_min = 0.2) in every axis, near the origin
+  // and 5 km away, all within d_min of each other.
+  SparsePointMap map(0.1);
+  for (float base : {0.0f, 0.2f, -0.2f, 5000.0f}) {
+    for (int axis = 0; axis < 3; ++axis) {
+      Point3f m = Point3f::Constant(base + 1.0f);
+      m[axis] = base + 0.19f;
+      Point3f d = m;
+      d[axis] = base + 0.21f;
+      map.clear();
+      std::vector<Point3f> one{m}, two{d};
+      map.insert(one);
+      EXPECT_TRUE(map.has_point_within_min_dist(d)) << "base " << base << " axis " << axis;
+      EXPECT_EQ(map.insert(two).added, 0u);
+    }
+  }
+}
+
+TEST(SparsePointMap, ThreadCountDoesNotChangeTheResult) {
+  std::mt19937 rng(7);
+  SparsePointMap a(0.02), b(0.02);
+  for (int s = 0; s < 4; ++s) {
+    auto pts = random_scan(rng, 20000, 1.0f, Point3f::Zero());
+    a.insert(pts, 1);
+    b.insert(pts, 2);
+  }
+  ASSERT_EQ(a.size(), b.size());
+  for (std::size_t i = 0; i < a.size(); ++i) ASSERT_EQ(a.points()[i], b.points()[i]);
+}
+
+TEST(SparsePointMap, NonFinitePointsNeverJoinAndBadParamsAreRefused) {
+  SparsePointMap map(0.1);
+  std::vector<Point3f> scan{Point3f(NAN, 0, 0), Point3f(0, INFINITY, 0), Point3f(0, 0, 0)};
+  EXPECT_EQ(map.insert(scan).added, 1u);
+  EXPECT_THROW(SparsePointMap(0.0), InvalidArgument);
+  EXPECT_THROW(SparsePointMap(-1.0), InvalidArgument);
+  EXPECT_THROW(map.insert(scan, 0), InvalidArgument);
+  SparseMapParams p;
+  p.min_dist = 20.0;
+  EXPECT_THROW(p.validate(), InvalidArgument);
+}
+
+}  // namespace
+}  // namespace rescuemap
