@@ -11,6 +11,7 @@ import { OrbitControls } from 'three/addons/controls/OrbitControls.js';
 import { drawCount, drawFraction, shuffleTriplets, tripletBounds } from './point_order.js';
 
 export const BACKGROUND = 0x101418;
+const SAMPLE = 512; // points per scan used for bounds and the height range
 
 const VERTEX_SHADER = /* glsl */ `
 uniform float uPointSize;
@@ -220,7 +221,7 @@ export class MapView {
   /** Registers a scan (its pose) before its points arrive; the pose moves the trajectory at once. */
   addScan({ index, pose, accepted = true, points = 0 }) {
     if (this.scans.has(index)) return this.scans.get(index);
-    const s = { index, pose: pose.slice(), accepted, expected: points, points: null, localBounds: null, count: 0 };
+    const s = { index, pose: pose.slice(), accepted, expected: points, points: null, localBounds: null, sample: null, count: 0 };
     this.scans.set(index, s);
     this.rebuildPoseGeometry();
     this.requestRender();
@@ -253,6 +254,7 @@ export class MapView {
     obj.userData.index = index;
     s.points = obj;
     s.count = xyz.length / 3;
+    s.sample = xyz.subarray(0, 3 * Math.min(s.count, SAMPLE)); // a view, no copy
     this.totalLoaded += s.count;
     this.scanGroup.add(obj);
     this.applyDecimation();
@@ -359,28 +361,52 @@ export class MapView {
 
   // ---- bounds and views ---------------------------------------------------------------
 
-  /** World bounds of the loaded scans (their local boxes moved by their poses). */
+  /**
+   * World bounds of the map, from each scan's sample (the first SAMPLE points of its
+   * shuffled buffer: a uniform random subset) moved by its current pose. Tighter than
+   * moving each scan's local box (a rotated box grows), and cheap: O(scans * SAMPLE).
+   * Also returns the 2nd and 98th height percentiles, which colour by height uses so
+   * that a few stray points do not wash out the colour map.
+   */
   worldBounds() {
     const box = new THREE.Box3();
-    const local = new THREE.Box3();
+    const v = new THREE.Vector3();
+    let total = 0;
+    for (const s of this.scans.values()) if (s.sample) total += s.sample.length / 3;
+    const zStep = Math.max(1, Math.ceil(total / 20000));
+    const zs = [];
+    let k = 0;
     for (const s of this.scans.values()) {
-      if (s.points && s.localBounds && !s.localBounds.empty) {
-        local.min.fromArray(s.localBounds.min);
-        local.max.fromArray(s.localBounds.max);
-        local.applyMatrix4(s.points.matrix);
-        box.union(local);
-      } else {
-        box.expandByPoint(new THREE.Vector3(s.pose[3], s.pose[7], s.pose[11]));
+      if (!s.points || !s.sample || s.sample.length === 0) {
+        box.expandByPoint(v.set(s.pose[3], s.pose[7], s.pose[11]));
+        continue;
+      }
+      const m = s.points.matrix;
+      const a = s.sample;
+      for (let i = 0; i + 2 < a.length; i += 3) {
+        v.set(a[i], a[i + 1], a[i + 2]);
+        if (!Number.isFinite(v.x) || !Number.isFinite(v.y) || !Number.isFinite(v.z)) continue;
+        v.applyMatrix4(m);
+        box.expandByPoint(v);
+        if (k++ % zStep === 0) zs.push(v.z);
       }
     }
+    let zLow = box.min.z, zHigh = box.max.z;
+    if (zs.length > 20) {
+      zs.sort((p, q) => p - q);
+      zLow = zs[Math.floor(0.02 * (zs.length - 1))];
+      zHigh = zs[Math.ceil(0.98 * (zs.length - 1))];
+    }
+    box.zLow = zLow;
+    box.zHigh = zHigh;
     return box;
   }
 
   updateHeightRange() {
     const b = this.worldBounds();
     if (b.isEmpty()) return;
-    this.uniforms.uZMin.value = b.min.z;
-    this.uniforms.uZMax.value = b.max.z;
+    this.uniforms.uZMin.value = b.zLow;
+    this.uniforms.uZMax.value = b.zHigh > b.zLow ? b.zHigh : b.zLow + 1;
   }
 
   drawnPoints() {
