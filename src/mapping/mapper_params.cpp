@@ -29,7 +29,11 @@ void IterateParams::validate() const {
 }
 
 void MapperParams::validate() const {
-  icp.validate();
+  try {
+    icp.validate();
+  } catch (const InvalidArgument& e) {
+    throw InvalidArgument(std::string("icp.") + e.what());  // name the field as the profile spells it
+  }
   voxel.validate();
   sparse_map.validate();
   rejection.validate();

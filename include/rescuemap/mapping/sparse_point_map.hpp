@@ -62,8 +62,7 @@ class SparsePointMap {
   using Key = std::uint64_t;
   static constexpr std::uint32_t kEmpty = 0xffffffffu;
 
-  Key key_of(const Eigen::Vector3i& cell) const;
-  Eigen::Vector3i cell_of(const Point3f& p) const;
+  Key key_of(const Point3f& p) const;
   std::uint32_t head(Key key) const;     // kEmpty if the cell has no points
   void push(Key key, std::uint32_t point_index);
   void grow();
