@@ -250,11 +250,11 @@ test('viewer maps a simulated run live, survives a cut push channel, and matches
     const dbg = await debugState(page);
     return dbg.pendingFetches === 0 && dbg.loadedScans === snap.scans.filter((s) => s.accepted !== false).length;
   }, TIMEOUT_MS, 250);
-  // let the last status refresh land
+  // let the last GET /api/status refresh land (its seq is final once the run is done)
   await waitFor('panel to show the final status', async () => {
     const st = await server.api('api/status');
-    return Number(await statValue(page, 'stat-scans')) === st.scans && Number(await statValue(page, 'stat-points')) === st.points;
-  }, 10000);
+    return Number(await statValue(page, 'stat-seq')) === st.seq;
+  }, 15000);
 
   const { status, dbg } = await checkAgainstServer(page, server);
   if (cutMidRun) {
@@ -282,7 +282,7 @@ test('viewer maps a simulated run live, survives a cut push channel, and matches
   // top view: orthographic from above, also not blank; colour by scan changes the picture
   await page.click('#btn-top');
   const top = await mapShot(page, 'viewer-top.png');
-  assert.equal(dbgView(await debugState(page)), 'top');
+  assert.equal((await debugState(page)).view, 'top');
   assert.ok(foregroundPixels(top) > 0.02 * area, 'top view is not blank');
   await page.selectOption('#color-mode', 'scan');
   const topByScan = await mapShot(page, 'viewer-top-by-scan.png');
@@ -306,7 +306,8 @@ test('viewer maps a simulated run live, survives a cut push channel, and matches
   const late = await openViewer(ctx, server.base);
   await waitFor('the late viewer to load the map', async () => {
     const d = await debugState(late.page);
-    return d.pendingFetches === 0 && d.loadedScans === dbg.loadedScans && (await statValue(late.page, 'stat-state')) === 'done';
+    const st = await server.api('api/status');
+    return d.pendingFetches === 0 && d.loadedScans === dbg.loadedScans && Number(await statValue(late.page, 'stat-seq')) === st.seq;
   }, 60000);
   await checkAgainstServer(late.page, server);
 
@@ -315,10 +316,6 @@ test('viewer maps a simulated run live, survives a cut push channel, and matches
   const exit = await server.stop();
   if (!USE_MOCK) assert.equal(exit.code, 0, `server exits cleanly on SIGTERM (${JSON.stringify(exit)}):\n${server.log().slice(-2000)}`);
 });
-
-function dbgView(d) {
-  return d.view;
-}
 
 test('the access token from the page URL is forwarded; without it the viewer says so', { timeout: 180000 }, async () => {
   const token = 'e2e0123456789abcdef';
