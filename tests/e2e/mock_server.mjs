@@ -217,7 +217,7 @@ export function startMock(opts) {
   const server = http.createServer((req, res) => {
     const url = new URL(req.url, 'http://x');
     const path = url.pathname;
-    if (path.startsWith('/api/') && opts.token) {
+    if (opts.token) { // like the real server: every path, the viewer's files too
       const auth = req.headers.authorization ?? '';
       if (auth !== `Bearer ${opts.token}` && url.searchParams.get('token') !== opts.token) {
         res.writeHead(401, { 'Content-Type': 'text/plain' });

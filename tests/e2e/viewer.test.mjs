@@ -317,20 +317,20 @@ test('viewer maps a simulated run live, survives a cut push channel, and matches
   if (!USE_MOCK) assert.equal(exit.code, 0, `server exits cleanly on SIGTERM (${JSON.stringify(exit)}):\n${server.log().slice(-2000)}`);
 });
 
-test('the access token from the page URL is forwarded; without it the viewer says so', { timeout: 180000 }, async () => {
+test('the access token from the page URL is forwarded on every request, the viewer\'s files included', { timeout: 180000 }, async () => {
   const token = 'e2e0123456789abcdef';
   const ctx = await launchBrowser();
   const server = await startServer({ token });
   const r = await fetch(`${server.base}api/status`);
   assert.equal(r.status, 401, 'the API refuses requests without the token');
-  const denied = await openViewer(ctx, server.base);
-  await waitFor('the viewer to report the missing token', async () =>
-    (await denied.page.$eval('#conn', (el) => el.dataset.state)) === 'unauthorized', 30000);
+  const denied = await ctx.newPage();
+  const resp = await denied.goto(server.base);
+  assert.equal(resp.status(), 401, 'the page itself needs the token');
   const ok = await openViewer(ctx, `${server.base}?token=${token}`);
   await waitFor('scans shown with the token', async () => Number(await statValue(ok.page, 'view-scans')) >= 1, 120000);
   const conn = await ok.page.$eval('#conn', (el) => el.dataset.state);
-  assert.ok(['live', 'done', 'reconnecting', 'connecting'].includes(conn), conn);
   assert.notEqual(conn, 'unauthorized');
+  assert.ok(Number(await statValue(ok.page, 'stat-scans')) >= 1, 'status figures arrive with the token');
   assert.deepEqual(ok.errors, []);
   await server.stop();
 });

@@ -308,9 +308,9 @@ export class MapView {
     const tp = this.trajectory.geometry.attributes.position;
     const ap = this.poseAxes.geometry.attributes.position;
     const ac = this.poseAxes.geometry.attributes.color;
-    const L = this.axisLength;
     list.forEach((s, i) => {
       const p = s.pose;
+      const L = i === list.length - 1 ? 3 * this.axisLength : this.axisLength; // the robot's newest pose stands out
       const tx = p[3], ty = p[7], tz = p[11];
       tp.setXYZ(i, tx, ty, tz);
       for (let axis = 0; axis < 3; axis++) {
