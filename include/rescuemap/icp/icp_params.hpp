@@ -35,5 +35,8 @@ struct IcpParams {
 // "svd", "ortho", "quat", "dualquat", "plane" <-> MinimizerKind.
 MinimizerKind minimizer_from_name(const std::string& name);
 std::string minimizer_name(MinimizerKind kind);
+// "none", "huber", "geman-mcclure" <-> RobustKernel.
+RobustKernel robust_kernel_from_name(const std::string& name);
+std::string robust_kernel_name(RobustKernel kernel);
 
 }  // namespace rescuemap
