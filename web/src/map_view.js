@@ -431,7 +431,7 @@ export class MapView {
     const radius = Math.max(0.5 * size.length(), 1);
     // orbit: look from the south-west, above
     const dir = new THREE.Vector3(-0.55, -0.8, 0.75).normalize();
-    const dist = radius / Math.sin(THREE.MathUtils.degToRad(this.perspective.fov / 2)) * 0.6;
+    const dist = radius / Math.sin(THREE.MathUtils.degToRad(this.perspective.fov / 2)) * 0.9;
     this.perspective.position.copy(center).addScaledVector(dir, dist);
     this.perspective.near = Math.max(0.01, dist / 1000);
     this.perspective.far = dist * 10 + radius * 4;
