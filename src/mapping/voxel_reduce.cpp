@@ -60,8 +60,8 @@ PointCloud voxel_reduce(const PointCloud& cloud, const VoxelParams& params) {
     if (with_intensity) a.intensity += cloud.intensity[i];
   }
   PointCloud out;
-  out.points.resize(order.size());
-  if (with_intensity) out.intensity.resize(order.size());
+  out.points.assign(order.size(), Point3f::Zero());
+  if (with_intensity) out.intensity.assign(order.size(), 0.0f);
   for (const auto& [key, a] : cells) {
     out.points[a.slot] = (a.sum / static_cast<double>(a.count)).cast<float>();
     if (with_intensity) out.intensity[a.slot] = static_cast<float>(a.intensity / a.count);

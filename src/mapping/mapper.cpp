@@ -1,0 +1,291 @@
+#include "rescuemap/mapping/mapper.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <optional>
+#include <utility>
+
+#include "rescuemap/core/error.hpp"
+#include "rescuemap/icp/icp.hpp"
+#include "rescuemap/mapping/rejection.hpp"
+#include "rescuemap/mapping/sparse_point_map.hpp"
+#include "rescuemap/mapping/voxel_reduce.hpp"
+#include "rescuemap/search/factory.hpp"
+#include "rescuemap/search/incremental_index.hpp"
+
+namespace rescuemap {
+
+namespace {
+// Dijkstra costs: an ICP edge is one hop, an odometry edge counts as several
+// (it is the measurement registration exists to correct).
+constexpr double kIcpEdgeCost = 1.0;
+constexpr double kOdometryEdgeCost = 10.0;
+// Relaxation weights: ICP edges by their RMSE (floored at 1 mm), odometry as a 0.2 m sigma.
+double icp_information(double rmse) {
+  const double s = std::max(rmse, 1e-3);
+  return 1.0 / (s * s);
+}
+constexpr double kOdometryInformation = 1.0 / (0.2 * 0.2);
+
+double ms_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+}  // namespace
+
+struct Mapper::Impl {
+  MapperParams params;
+  ScanGraph graph;
+  std::vector<std::vector<Point3f>> reduced;  // per scan, own frame (what ICP sees)
+  std::vector<Transform> odom;
+  std::vector<double> stamps;
+  std::vector<ScanReport> reports;
+  std::uint64_t pose_version = 0;
+  bool finished = false;
+  int passes = 0;
+  int last_accepted = -1;
+
+  // The map: sparse (density-bounded) or every merged point; the metascan's
+  // incremental index holds the same points for the ICP correspondence search.
+  std::optional<SparsePointMap> sparse;
+  std::vector<Point3f> dense;
+  std::optional<IncrementalIndex> metascan;
+  // Pairwise: index over the last accepted scan (own frame).
+  std::unique_ptr<NearestNeighborIndex> prev_index;
+  int prev_index_scan = -1;
+
+  explicit Impl(MapperParams p) : params(std::move(p)) {
+    params.validate();
+    params.icp.threads = params.threads;
+    reset_map();
+  }
+
+  void reset_map() {
+    dense.clear();
+    sparse.reset();
+    metascan.reset();
+    if (params.sparse_map.enabled) sparse.emplace(params.sparse_map.min_dist);
+    if (params.strategy == Strategy::kMetascan) metascan.emplace();
+  }
+
+  std::span<const Point3f> map_points() const {
+    if (sparse) return sparse->points();
+    return dense;
+  }
+
+  // Adds scan i (reduced points, moved to the map) to the map and the metascan index.
+  void merge(int i, const Transform& T_map_scan) {
+    std::vector<Point3f> moved = reduced[static_cast<std::size_t>(i)];
+    transform_in_place(T_map_scan, moved);
+    std::span<const Point3f> added;
+    if (sparse) {
+      const SparseInsertResult r = sparse->insert(moved, params.threads);
+      added = sparse->points().subspan(r.first_index, r.added);
+    } else {
+      const std::size_t first = dense.size();
+      dense.insert(dense.end(), moved.begin(), moved.end());
+      added = std::span<const Point3f>(dense).subspan(first);
+    }
+    if (metascan && !added.empty()) metascan->add(added);
+  }
+
+  const NearestNeighborIndex& index_over_scan(int j) {
+    if (prev_index_scan != j || !prev_index) {
+      prev_index = make_nn_index(params.search_backend, SearchParams{});
+      prev_index->build(reduced[static_cast<std::size_t>(j)]);
+      prev_index_scan = j;
+    }
+    return *prev_index;
+  }
+
+  // Registers reduced scan i against scan j (own frames) from T_j_i guess.
+  IcpResult register_pair(int i, int j, const Transform& T_j_i_guess) {
+    const NearestNeighborIndex& index = index_over_scan(j);
+    RegistrationTarget target;
+    target.index = &index;
+    target.points = reduced[static_cast<std::size_t>(j)];
+    return icp(target, reduced[static_cast<std::size_t>(i)], T_j_i_guess, params.icp);
+  }
+
+  IcpResult register_metascan(int i, const Transform& T_map_guess) {
+    RegistrationTarget target;
+    target.index = &*metascan;
+    target.points = metascan->points();
+    return icp(target, reduced[static_cast<std::size_t>(i)], T_map_guess, params.icp);
+  }
+
+  const ScanReport& add_scan(ScanInput scan) {
+    const auto t0 = std::chrono::steady_clock::now();
+    scan.cloud.check_consistent();
+    if (!scan.T_odom_scan.matrix().allFinite()) throw InvalidArgument("add_scan: T_odom_scan is not finite");
+    if (finished) throw std::logic_error("Mapper::add_scan after finish()");
+    const int i = static_cast<int>(reports.size());
+    ScanReport rep;
+    rep.index = i;
+    rep.points = scan.cloud.size();
+    rep.stamp = scan.stamp;
+    {
+      PointCloud r = voxel_reduce(scan.cloud, params.voxel);
+      std::vector<Point3f> finite;
+      finite.reserve(r.size());
+      for (const Point3f& p : r.points)
+        if (p.allFinite()) finite.push_back(p);
+      reduced.push_back(std::move(finite));
+    }
+    rep.reduced_points = reduced.back().size();
+    odom.push_back(scan.T_odom_scan);
+    stamps.push_back(scan.stamp);
+
+    Transform T = scan.T_odom_scan;
+    std::optional<std::string> reject;
+    std::optional<IcpResult> res;
+    int icp_partner = -1;
+    if (i > 0) {
+      const auto prev = static_cast<std::size_t>(i - 1);
+      // 3DTK's initial guess: the odometry step on top of the last registered pose.
+      const Transform guess = graph.node(i - 1).T_map_scan * odom[prev].inverse() * scan.T_odom_scan;
+      T = guess;
+      reject = check_odometry_jump(odom[prev], scan.T_odom_scan, params.rejection);
+      if (!reject && params.strategy != Strategy::kOdometry) {
+        if (rep.reduced_points < static_cast<std::size_t>(params.min_points)) {
+          reject = "too few points (" + std::to_string(rep.reduced_points) + " < " +
+                   std::to_string(params.min_points) + ")";
+        } else if (params.strategy == Strategy::kMetascan) {
+          if (metascan->size() == 0) {
+            reject = std::string("empty metascan (no earlier scan was merged)");
+          } else {
+            res = register_metascan(i, guess);
+            icp_partner = last_accepted;
+          }
+        } else {
+          icp_partner = last_accepted >= 0 ? last_accepted : i - 1;
+          const Transform T_map_j = graph.node(icp_partner).T_map_scan;
+          res = register_pair(i, icp_partner, T_map_j.inverse() * guess);
+          res->T_target_source = T_map_j * res->T_target_source;  // now T_map_i
+        }
+        if (res) {
+          rep.iterations = res->iterations;
+          rep.rmse = res->rmse;
+          rep.inlier_ratio = res->inlier_ratio;
+          rep.converged = res->converged;
+          if (!res->failure.empty()) reject = "registration failed: " + res->failure;
+          else if (!res->T_target_source.matrix().allFinite()) reject = std::string("registration gave a non-finite pose");
+          else if (auto r = check_inlier_ratio(res->inlier_ratio, params.rejection)) reject = r;
+          if (!reject) T = res->T_target_source;
+        }
+      }
+    }
+    graph.add_node(std::move(scan.cloud), T);
+    if (i > 0)
+      graph.add_edge(i - 1, i, EdgeType::kOdometry, odom[static_cast<std::size_t>(i - 1)].inverse() * odom.back(),
+                     kOdometryEdgeCost, kOdometryInformation);
+    if (res && !reject && icp_partner >= 0) {
+      const EdgeType type = params.strategy == Strategy::kMetascan ? EdgeType::kMetascanIcp : EdgeType::kPairwiseIcp;
+      graph.add_edge(icp_partner, i, type, graph.node(icp_partner).T_map_scan.inverse() * T, kIcpEdgeCost,
+                     icp_information(res->rmse));
+    }
+    rep.accepted = !reject.has_value();
+    if (reject) rep.reason = *reject;
+    rep.T_map_scan = T;
+    if (rep.accepted) {
+      merge(i, T);
+      last_accepted = i;
+    }
+    rep.time_ms = ms_since(t0);
+    reports.push_back(std::move(rep));
+    return reports.back();
+  }
+
+  // "Paarweise Registrierung II": register every accepted scan against its
+  // chain predecessor again, from the current poses, until a whole pass moves no
+  // pose by more than the tolerance.
+  void iterate_chain() {
+    const int n = static_cast<int>(reports.size());
+    const IterateParams& it = params.iterate;
+    for (passes = 0; passes < it.max_passes;) {
+      ++passes;
+      bool moved = false;
+      int prev = -1;
+      std::vector<Transform> before(static_cast<std::size_t>(n));
+      for (int i = 0; i < n; ++i) before[static_cast<std::size_t>(i)] = graph.node(i).T_map_scan;
+      for (int i = 0; i < n; ++i) {
+        ScanReport& rep = reports[static_cast<std::size_t>(i)];
+        if (i > 0 && !rep.accepted) {
+          // A rejected scan keeps riding on odometry from its predecessor's current pose.
+          const Transform T = graph.node(i - 1).T_map_scan * odom[static_cast<std::size_t>(i - 1)].inverse() *
+                              odom[static_cast<std::size_t>(i)];
+          graph.set_pose(i, T);
+          continue;
+        }
+        if (i == 0) {  // the first scan anchors the map frame
+          prev = 0;
+          continue;
+        }
+        const Transform T_map_j = graph.node(prev).T_map_scan;
+        const Transform T_map_i_old = before[static_cast<std::size_t>(i)];
+        // Start from the relative pose the last pass found (it carries the registration).
+        const Transform T_j_i_guess = before[static_cast<std::size_t>(prev)].inverse() * T_map_i_old;
+        IcpResult r = register_pair(i, prev, T_j_i_guess);
+        Transform T = T_map_j * T_j_i_guess;
+        if (r.failure.empty() && r.T_target_source.matrix().allFinite()) {
+          T = T_map_j * r.T_target_source;
+          rep.iterations = r.iterations;
+          rep.rmse = r.rmse;
+          rep.inlier_ratio = r.inlier_ratio;
+          rep.converged = r.converged;
+        }
+        graph.set_pose(i, T);
+        prev = i;
+      }
+      for (int i = 0; i < n; ++i) {
+        const Transform d = before[static_cast<std::size_t>(i)].inverse() * graph.node(i).T_map_scan;
+        if (translation_norm(d) > it.tolerance_m || rotation_angle(d) * 180.0 / M_PI > it.tolerance_deg) moved = true;
+      }
+      if (!moved) break;
+    }
+  }
+
+  void finish() {
+    if (finished) return;
+    finished = true;
+    if (params.strategy != Strategy::kPairwiseIterated || reports.size() < 2) return;
+    std::vector<Transform> old;
+    for (std::size_t i = 0; i < reports.size(); ++i) old.push_back(graph.node(static_cast<int>(i)).T_map_scan);
+    iterate_chain();
+    bool changed = false;
+    for (std::size_t i = 0; i < reports.size(); ++i)
+      changed = changed || !(graph.node(static_cast<int>(i)).T_map_scan.matrix() == old[i].matrix());
+    if (!changed) return;
+    ++pose_version;
+    // Rebuild the map from the refined poses.
+    reset_map();
+    for (std::size_t i = 0; i < reports.size(); ++i)
+      if (reports[i].accepted) merge(static_cast<int>(i), graph.node(static_cast<int>(i)).T_map_scan);
+  }
+};
+
+Mapper::Mapper(MapperParams params) : impl_(std::make_unique<Impl>(std::move(params))) {}
+Mapper::~Mapper() = default;
+Mapper::Mapper(Mapper&&) noexcept = default;
+Mapper& Mapper::operator=(Mapper&&) noexcept = default;
+
+const ScanReport& Mapper::add_scan(ScanInput scan) { return impl_->add_scan(std::move(scan)); }
+void Mapper::finish() { impl_->finish(); }
+std::size_t Mapper::num_scans() const { return impl_->reports.size(); }
+const std::vector<ScanReport>& Mapper::reports() const { return impl_->reports; }
+Transform Mapper::pose(int index) const { return impl_->graph.node(index).T_map_scan; }
+const PointCloud& Mapper::scan_cloud(int index) const { return impl_->graph.node(index).cloud; }
+std::span<const Point3f> Mapper::map_points() const { return impl_->map_points(); }
+std::uint64_t Mapper::pose_version() const { return impl_->pose_version; }
+const ScanGraph& Mapper::graph() const { return impl_->graph; }
+const MapperParams& Mapper::params() const { return impl_->params; }
+double Mapper::stamp(int index) const {
+  impl_->graph.node(index);  // range check
+  return impl_->stamps[static_cast<std::size_t>(index)];
+}
+const Transform& Mapper::odometry(int index) const {
+  impl_->graph.node(index);
+  return impl_->odom[static_cast<std::size_t>(index)];
+}
+int Mapper::passes() const { return impl_->passes; }
+
+}  // namespace rescuemap
