@@ -140,11 +140,20 @@ struct Mapper::Impl {
     std::optional<IcpResult> res;
     int icp_partner = -1;
     if (i > 0) {
-      const auto prev = static_cast<std::size_t>(i - 1);
+      // The odometry step is checked from the previous scan. When that scan was
+      // itself rejected (an odometry glitch), a plausible step from the last
+      // accepted scan clears this one, and the guess is taken from there.
+      int ref = i - 1;
+      reject = check_odometry_jump(odom[static_cast<std::size_t>(ref)], scan.T_odom_scan, params.rejection);
+      if (reject && last_accepted >= 0 && last_accepted != ref &&
+          !check_odometry_jump(odom[static_cast<std::size_t>(last_accepted)], scan.T_odom_scan, params.rejection)) {
+        reject.reset();
+        ref = last_accepted;
+      }
       // 3DTK's initial guess: the odometry step on top of the last registered pose.
-      const Transform guess = graph.node(i - 1).T_map_scan * odom[prev].inverse() * scan.T_odom_scan;
+      const Transform guess =
+          graph.node(ref).T_map_scan * odom[static_cast<std::size_t>(ref)].inverse() * scan.T_odom_scan;
       T = guess;
-      reject = check_odometry_jump(odom[prev], scan.T_odom_scan, params.rejection);
       if (!reject && params.strategy != Strategy::kOdometry) {
         if (rep.reduced_points < static_cast<std::size_t>(params.min_points)) {
           reject = "too few points (" + std::to_string(rep.reduced_points) + " < " +
@@ -167,9 +176,11 @@ struct Mapper::Impl {
           rep.rmse = res->rmse;
           rep.inlier_ratio = res->inlier_ratio;
           rep.converged = res->converged;
-          if (!res->failure.empty()) reject = "registration failed: " + res->failure;
+          // The share first: a scan that found (almost) no pairs also makes the minimiser give up,
+          // and "too few correspondences" is the more useful reason.
+          if (auto r = check_inlier_ratio(res->inlier_ratio, params.rejection)) reject = r;
+          else if (!res->failure.empty()) reject = "registration failed: " + res->failure;
           else if (!res->T_target_source.matrix().allFinite()) reject = std::string("registration gave a non-finite pose");
-          else if (auto r = check_inlier_ratio(res->inlier_ratio, params.rejection)) reject = r;
           if (!reject) T = res->T_target_source;
         }
       }

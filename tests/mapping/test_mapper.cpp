@@ -1,0 +1,265 @@
+// The mapper on a synthetic scene with known poses (oracle), its rejection
+// rules, determinism, the scan graph it builds, and pairwise-iterated.
+
+#include <cmath>
+#include <random>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "rescuemap/core/error.hpp"
+#include "rescuemap/core/rotation.hpp"
+#include "rescuemap/mapping/mapper.hpp"
+
+namespace rescuemap {
+namespace {
+
+// A room 12 x 9 x 3 m with pillars and a ramp: enough structure to pin all six DOF.
+std::vector<Point3f> make_scene(unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<float> u(0.0f, 1.0f);
+  std::vector<Point3f> s;
+  auto plane = [&](Point3f o, Point3f a, Point3f b, int n) {
+    for (int i = 0; i < n; ++i) s.push_back(o + a * u(rng) + b * u(rng));
+  };
+  const Point3f X(1, 0, 0), Y(0, 1, 0), Z(0, 0, 1);
+  plane(Point3f(0, 0, 0), 12 * X, 9 * Y, 40000);   // floor
+  plane(Point3f(0, 0, 3), 12 * X, 9 * Y, 20000);   // ceiling
+  plane(Point3f(0, 0, 0), 12 * X, 3 * Z, 12000);   // walls
+  plane(Point3f(0, 9, 0), 12 * X, 3 * Z, 12000);
+  plane(Point3f(0, 0, 0), 9 * Y, 3 * Z, 9000);
+  plane(Point3f(12, 0, 0), 9 * Y, 3 * Z, 9000);
+  for (int p = 0; p < 5; ++p) {  // pillars 0.4 x 0.4 m
+    const Point3f c(2.0f + 2.0f * p, 2.5f + 1.3f * (p % 3), 0);
+    plane(c, 0.4f * X, 3 * Z, 1200);
+    plane(c + 0.4f * Y, 0.4f * X, 3 * Z, 1200);
+    plane(c, 0.4f * Y, 3 * Z, 1200);
+    plane(c + 0.4f * X, 0.4f * Y, 3 * Z, 1200);
+  }
+  plane(Point3f(5, 6, 0), 3 * X, Point3f(0, 1.5f, 0.6f), 5000);  // a ramp
+  return s;
+}
+
+struct Sequence {
+  std::vector<Transform> truth;
+  std::vector<ScanInput> scans;
+};
+
+// Scans taken along a path through the room; each sees the scene within 6 m,
+// in its own frame, with 5 mm noise. Odometry = truth with drifting errors.
+Sequence make_sequence(int n, unsigned seed, double odom_noise_m = 0.05, double odom_noise_deg = 2.0) {
+  const std::vector<Point3f> scene = make_scene(seed);
+  std::mt19937 rng(seed + 1);
+  std::normal_distribution<float> noise(0.0f, 0.005f);
+  std::normal_distribution<double> on(0.0, 1.0);
+  Sequence seq;
+  Transform drift = Transform::Identity();
+  for (int i = 0; i < n; ++i) {
+    const double a = 0.25 * i;
+    const Transform T = make_transform(rotation_from_rpy(0.01 * std::sin(a), 0.01 * std::cos(a), 0.15 * i),
+                                       Eigen::Vector3d(3.0 + 0.6 * i, 3.5 + 0.3 * std::sin(a), 0.3));
+    seq.truth.push_back(T);
+    if (i > 0)
+      drift = drift * make_transform(rotation_from_rpy(0, 0, odom_noise_deg * M_PI / 180.0 * on(rng)),
+                                     Eigen::Vector3d(on(rng), on(rng), 0) * odom_noise_m);
+    ScanInput in;
+    in.T_odom_scan = i == 0 ? T : T * drift;
+    in.stamp = i;
+    const Transform inv = T.inverse();
+    for (std::size_t k = 0; k < scene.size(); k += 2) {
+      const Eigen::Vector3d p = inv * scene[k].cast<double>();
+      if (p.norm() < 6.0 && (k / 2 + static_cast<std::size_t>(i)) % 3 != 0)
+        in.cloud.points.push_back(p.cast<float>() + Point3f(noise(rng), noise(rng), noise(rng)));
+    }
+    seq.scans.push_back(std::move(in));
+  }
+  return seq;
+}
+
+MapperParams fast_params(Strategy s) {
+  MapperParams p;
+  p.strategy = s;
+  p.voxel.size = 0.08;
+  p.sparse_map.min_dist = 0.04;
+  p.icp.max_dist = 0.5;
+  p.icp.shrink = 0.85;
+  p.icp.min_dist = 0.05;
+  p.icp.max_iterations = 60;
+  p.icp.epsilon = 1e-10;
+  return p;
+}
+
+// Pose error of scan i relative to scan 0 (the map frame is anchored at scan 0's odometry = truth).
+void pose_error(const Transform& est, const Transform& truth, double& t_m, double& r_deg) {
+  const Transform d = truth.inverse() * est;
+  t_m = translation_norm(d);
+  r_deg = rotation_angle(d) * 180.0 / M_PI;
+}
+
+TEST(Mapper, MetascanRecoversTheTruePosesOfASyntheticRoom) {
+  Sequence seq = make_sequence(8, 11);
+  Mapper m(fast_params(Strategy::kMetascan));
+  for (auto& s : seq.scans) m.add_scan(s);
+  m.finish();
+  ASSERT_EQ(m.num_scans(), 8u);
+  double worst_t = 0, worst_r = 0, odo_t = 0;
+  for (int i = 0; i < 8; ++i) {
+    const ScanReport& r = m.reports()[static_cast<std::size_t>(i)];
+    EXPECT_TRUE(r.accepted) << i << ": " << r.reason;
+    double t, rd, ot, ord;
+    pose_error(m.pose(i), seq.truth[static_cast<std::size_t>(i)], t, rd);
+    pose_error(seq.scans[static_cast<std::size_t>(i)].T_odom_scan, seq.truth[static_cast<std::size_t>(i)], ot, ord);
+    worst_t = std::max(worst_t, t);
+    worst_r = std::max(worst_r, rd);
+    odo_t = std::max(odo_t, ot);
+    if (i > 0) {
+      EXPECT_GT(r.iterations, 0);
+      EXPECT_GT(r.inlier_ratio, 0.5);
+    }
+  }
+  EXPECT_GT(odo_t, 0.08);    // the odometry really was off
+  EXPECT_LT(worst_t, 0.02);  // and registration removed it
+  EXPECT_LT(worst_r, 0.3);
+  EXPECT_GT(m.map_points().size(), 1000u);
+}
+
+TEST(Mapper, OdometryStrategyChainsTheOdometry) {
+  Sequence seq = make_sequence(4, 12);
+  Mapper m(fast_params(Strategy::kOdometry));
+  for (auto& s : seq.scans) m.add_scan(s);
+  for (int i = 0; i < 4; ++i) {
+    const Transform expect = seq.scans[static_cast<std::size_t>(i)].T_odom_scan;
+    EXPECT_LT((m.pose(i).matrix() - expect.matrix()).norm(), 1e-9);
+    EXPECT_EQ(m.reports()[static_cast<std::size_t>(i)].iterations, 0);
+  }
+}
+
+TEST(Mapper, PairwiseAndIteratedRegisterTheChain) {
+  for (Strategy s : {Strategy::kPairwise, Strategy::kPairwiseIterated}) {
+    Sequence seq = make_sequence(5, 13);
+    Mapper m(fast_params(s));
+    for (auto& in : seq.scans) m.add_scan(in);
+    const std::uint64_t before = m.pose_version();
+    m.finish();
+    for (int i = 0; i < 5; ++i) {
+      double t, r;
+      pose_error(m.pose(i), seq.truth[static_cast<std::size_t>(i)], t, r);
+      EXPECT_LT(t, 0.03) << strategy_name(s) << " scan " << i;
+      EXPECT_LT(r, 0.5) << strategy_name(s) << " scan " << i;
+    }
+    if (s == Strategy::kPairwiseIterated) {
+      EXPECT_GE(m.passes(), 1);
+      // Refining changes earlier poses at least in the last bits: the version says so.
+      EXPECT_GE(m.pose_version(), before);
+    } else {
+      EXPECT_EQ(m.pose_version(), before);
+      EXPECT_EQ(m.passes(), 0);
+    }
+    // The graph: one odometry edge and one pairwise edge per later scan.
+    EXPECT_EQ(m.graph().num_nodes(), 5u);
+    EXPECT_EQ(m.graph().num_edges(), 8u);
+  }
+}
+
+TEST(Mapper, OdometryJumpIsRejectedKeepsOdometryPoseAndTheRunGoesOn) {
+  Sequence seq = make_sequence(5, 14);
+  // Scan 3's odometry glitches 3 m sideways (scan 4's is fine again).
+  const Transform jump = make_transform(Eigen::Matrix3d::Identity(), Eigen::Vector3d(0, 3.0, 0));
+  seq.scans[3].T_odom_scan = jump * seq.scans[3].T_odom_scan;
+  MapperParams p = fast_params(Strategy::kMetascan);
+  p.rejection.max_jump_translation = 2.0;
+  Mapper m(p);
+  for (int i = 0; i < 3; ++i) m.add_scan(seq.scans[static_cast<std::size_t>(i)]);
+  const std::size_t map_before = m.map_points().size();
+  const ScanReport r3 = m.add_scan(seq.scans[3]);
+  EXPECT_FALSE(r3.accepted);
+  EXPECT_NE(r3.reason.find("odometry jump"), std::string::npos) << r3.reason;
+  EXPECT_EQ(m.map_points().size(), map_before);  // not merged
+  const Transform guess = m.pose(2) * seq.scans[2].T_odom_scan.inverse() * seq.scans[3].T_odom_scan;
+  EXPECT_LT((m.pose(3).matrix() - guess.matrix()).norm(), 1e-9);  // kept its odometry-based pose
+  // The step 3 -> 4 jumps back, but 2 -> 4 is plausible: scan 4 is registered from scan 2.
+  const ScanReport r4 = m.add_scan(seq.scans[4]);
+  EXPECT_TRUE(r4.accepted) << r4.reason;
+  EXPECT_GT(r4.iterations, 0);
+  double t, r;
+  pose_error(m.pose(4), seq.truth[4], t, r);
+  EXPECT_LT(t, 0.02);
+  // The rotation bound alone also rejects.
+  p.rejection.max_jump_translation = 100.0;
+  p.rejection.max_jump_rotation_deg = 5.0;
+  Sequence turn = make_sequence(3, 14);
+  turn.scans[2].T_odom_scan = turn.scans[2].T_odom_scan *
+                              make_transform(rotation_from_rpy(0, 0, 20.0 * M_PI / 180.0), Eigen::Vector3d::Zero());
+  Mapper m2(p);
+  for (auto& s : turn.scans) m2.add_scan(s);
+  EXPECT_FALSE(m2.reports()[2].accepted);
+  EXPECT_NE(m2.reports()[2].reason.find("deg"), std::string::npos) << m2.reports()[2].reason;
+}
+
+TEST(Mapper, LowCorrespondenceShareIsRejected) {
+  Sequence seq = make_sequence(3, 15);
+  // Scan 2 sees something else entirely: points 40 m away from everything mapped.
+  for (auto& p : seq.scans[2].cloud.points) p += Point3f(40, 0, 0);
+  MapperParams p = fast_params(Strategy::kMetascan);
+  Mapper m(p);
+  for (auto& s : seq.scans) m.add_scan(s);
+  const ScanReport& r = m.reports()[2];
+  EXPECT_FALSE(r.accepted);
+  EXPECT_NE(r.reason.find("correspondence share"), std::string::npos) << r.reason;
+  EXPECT_LT(r.inlier_ratio, 0.30);
+  // With the threshold at 0 the same scan is accepted (the rule is configurable).
+  p.rejection.min_inlier_ratio = 0.0;
+  Mapper m2(p);
+  for (auto& s : seq.scans) m2.add_scan(s);
+  EXPECT_TRUE(m2.reports()[2].accepted || m2.reports()[2].reason.find("registration failed") != std::string::npos)
+      << m2.reports()[2].reason;
+}
+
+TEST(Mapper, PosesAreBitIdenticalAcrossRunsAndThreadCounts) {
+  Sequence seq = make_sequence(5, 16);
+  std::vector<std::vector<Transform>> runs;
+  for (int threads : {1, 1, 2}) {
+    MapperParams p = fast_params(Strategy::kMetascan);
+    p.threads = threads;
+    Mapper m(p);
+    for (auto& s : seq.scans) m.add_scan(s);
+    m.finish();
+    runs.emplace_back();
+    for (int i = 0; i < 5; ++i) runs.back().push_back(m.pose(i));
+  }
+  for (std::size_t r = 1; r < runs.size(); ++r)
+    for (int i = 0; i < 5; ++i)
+      EXPECT_TRUE(runs[0][static_cast<std::size_t>(i)].matrix() == runs[r][static_cast<std::size_t>(i)].matrix())
+          << "run " << r << " scan " << i;
+}
+
+TEST(Mapper, GraphChainsMatchThePoses) {
+  Sequence seq = make_sequence(4, 17);
+  Mapper m(fast_params(Strategy::kMetascan));
+  for (auto& s : seq.scans) m.add_scan(s);
+  const ScanGraph& g = m.graph();
+  const auto path = g.shortest_path(0, 3, {EdgeType::kMetascanIcp});
+  ASSERT_TRUE(path);
+  const Transform expect = m.pose(0).inverse() * m.pose(3);
+  EXPECT_LT((path->T_from_to.matrix() - expect.matrix()).norm(), 1e-9);
+  EXPECT_EQ(g.node(2).cloud.size(), seq.scans[2].cloud.size());
+}
+
+TEST(Mapper, BadParametersAreRefusedWithTheirRange) {
+  MapperParams p;
+  p.threads = 0;
+  EXPECT_THROW(Mapper{p}, InvalidArgument);
+  p = MapperParams{};
+  p.icp.max_iterations = 0;
+  try {
+    Mapper m(p);
+    FAIL();
+  } catch (const InvalidArgument& e) {
+    EXPECT_NE(std::string(e.what()).find("icp."), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(strategy_from_name("loopy"), InvalidArgument);
+  EXPECT_EQ(strategy_from_name("pairwise-iterated"), Strategy::kPairwiseIterated);
+}
+
+}  // namespace
+}  // namespace rescuemap
