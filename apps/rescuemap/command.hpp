@@ -17,5 +17,6 @@ inline constexpr int kExitBadInput = 2;     // bad input data, bad usage, out-of
 inline constexpr int kExitNotConverged = 3; // register: ICP did not converge
 
 // One declaration per subcommand (apps/rescuemap/<name>_command.cpp).
+Action add_eval_command(CLI::App& app);
 
 }  // namespace rescuemap::app

@@ -26,6 +26,7 @@ int main(int argc, char** argv) {
     commands.emplace_back(sub, add_command(*sub));
   };
   (void)add;  // subcommands are registered below
+  add("eval", "Trajectory errors (ATE/RPE) against a reference, or map quality without one", add_eval_command);
 
   try {
     root.parse(argc, argv);

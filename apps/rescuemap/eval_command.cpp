@@ -1,0 +1,349 @@
+// rescuemap eval: trajectory errors against a reference (ATE/RPE), or a map
+// quality figure without ground truth (--map-quality).
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+#include <fmt/core.h>
+#include <nlohmann/json.hpp>
+#include <unistd.h>
+
+#include "command.hpp"
+#include "rescuemap/core/error.hpp"
+#include "rescuemap/eval/map_quality.hpp"
+#include "rescuemap/eval/trajectory_error.hpp"
+#include "rescuemap/io/cloud_io.hpp"
+#include "rescuemap/io/io_error.hpp"
+#include "rescuemap/io/pose_io.hpp"
+#include "rescuemap/io/scan_directory.hpp"
+#include "rescuemap/io/top_view.hpp"
+#include "rescuemap/io/trajectory_io.hpp"
+
+namespace rescuemap::app {
+
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+struct EvalOptions {
+  std::string reference, estimate;
+  std::string align = "none";
+  std::string association = "timestamp";
+  double max_dt = 0.02;
+  int delta = 1;
+  std::string report;
+  bool per_pose = false;
+
+  bool map_quality = false;
+  std::string scans, trajectory, top_view;
+  int start = -1, end = -1;
+  double min_range = 0.0, max_range = 0.0;
+  double radius = 0.3;
+  int min_neighbors = 5;
+  double noise_floor = 0.0;
+  int sample_step = 1;
+  std::string metric = "both";
+  int threads = 1;
+};
+
+// A 3DTK directory's poses: scanNNN.frames (last line) where there is one, else
+// scanNNN.pose; the scans themselves need not be there (reference_frames_2009
+// holds frames only). Stamps are the scan numbers, start/end inclusive (-1 = open).
+Trajectory trajectory_from_directory(const fs::path& dir, int start, int end) {
+  std::map<int, fs::path> frames, pose;
+  for (const auto& entry : fs::directory_iterator(dir)) {
+    const std::string stem = entry.path().stem().string(), ext = entry.path().extension().string();
+    if (stem.size() <= 4 || stem.rfind("scan", 0) != 0 || (ext != ".frames" && ext != ".pose")) continue;
+    const std::string digits = stem.substr(4);
+    if (digits.find_first_not_of("0123456789") != std::string::npos || digits.size() > 9) continue;
+    const int number = std::stoi(digits);
+    if ((start >= 0 && number < start) || (end >= 0 && number > end)) continue;
+    (ext == ".frames" ? frames : pose)[number] = entry.path();
+  }
+  std::map<int, fs::path> all = pose;
+  for (const auto& [n, p] : frames) all[n] = p;  // .frames wins over .pose
+  Trajectory t;
+  for (const auto& [number, path] : all) {
+    if (path.extension() == ".frames") {
+      const auto entries = read_frames(path);
+      if (entries.empty()) throw ParseError(path.string(), ParseError::Where::kLine, 1, "no frames in the file");
+      t.poses.push_back(entries.back().T_ours);
+    } else {
+      t.poses.push_back(read_pose(path));
+    }
+    t.stamps.push_back(static_cast<double>(number));
+    t.names.push_back(path.stem().string());
+  }
+  if (t.poses.empty())
+    throw ParseError(dir.string(), ParseError::Where::kNone, 0, "no scanNNN.frames or scanNNN.pose files");
+  return t;
+}
+
+Trajectory load_trajectory(const fs::path& p) {
+  if (fs::is_directory(p)) return trajectory_from_directory(p, -1, -1);
+  if (!fs::exists(p)) throw ParseError(p.string(), ParseError::Where::kNone, 0, "no such file or directory");
+  return read_trajectory(p);
+}
+
+// Atomic text write: temp file beside the target, then rename.
+void write_text_atomic(const fs::path& path, const std::string& text) {
+  fs::path tmp = path;
+  tmp += ".tmp" + std::to_string(::getpid());
+  {
+    std::ofstream out(tmp, std::ios::binary);
+    out << text;
+    if (!out.flush()) {
+      std::error_code ec;
+      fs::remove(tmp, ec);
+      throw IoError(path.string() + ": cannot write the report");
+    }
+  }
+  std::error_code ec;
+  fs::rename(tmp, path, ec);
+  if (ec) {
+    fs::remove(tmp, ec);
+    throw IoError(path.string() + ": cannot rename the report into place: " + ec.message());
+  }
+}
+
+json matrix_json(const Transform& T) {
+  json m = json::array();
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c) m.push_back(T.matrix()(r, c));
+  return m;
+}
+
+json number_or_null(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
+
+int run_trajectory(const EvalOptions& o) {
+  if (o.reference.empty() || o.estimate.empty())
+    throw InvalidArgument("eval: --reference and --estimate are required (or use --map-quality)");
+  TrajectoryErrorParams params;
+  params.alignment = alignment_from_name(o.align);
+  params.association = association_from_name(o.association);
+  params.max_time_diff = o.max_dt;
+  params.rpe_delta = o.delta;
+  params.validate();
+
+  const Trajectory ref = load_trajectory(o.reference);
+  const Trajectory est = load_trajectory(o.estimate);
+  const TrajectoryErrorResult r = trajectory_error(est.poses, est.stamps, ref.poses, ref.stamps, params);
+
+  fmt::print("reference  {} ({} poses)\nestimate   {} ({} poses)\n", o.reference, ref.size(), o.estimate,
+             est.size());
+  fmt::print("associated {} pairs by {}, alignment {}\n\n", r.pairs.size(), association_name(params.association),
+             alignment_name(params.alignment));
+  fmt::print("{:<22}{:>12}{:>12}{:>12}{:>12}\n", "error", "rmse", "mean", "median", "max");
+  auto row = [](const char* name, const ErrorStats& s) {
+    fmt::print("{:<22}{:>12.4f}{:>12.4f}{:>12.4f}{:>12.4f}\n", name, s.rmse, s.mean, s.median, s.max);
+  };
+  row("ATE translation [m]", r.ate_trans);
+  row("ATE rotation [deg]", r.ate_rot);
+  row(fmt::format("RPE d={} trans [m]", o.delta).c_str(), r.rpe_trans);
+  row(fmt::format("RPE d={} rot [deg]", o.delta).c_str(), r.rpe_rot);
+
+  if (!o.report.empty()) {
+    json j;
+    j["mode"] = "trajectory";
+    j["reference"] = o.reference;
+    j["estimate"] = o.estimate;
+    j["reference_poses"] = ref.size();
+    j["estimate_poses"] = est.size();
+    j["association"] = association_name(params.association);
+    j["max_time_diff_s"] = params.max_time_diff;
+    j["alignment"] = alignment_name(params.alignment);
+    j["pairs"] = r.pairs.size();
+    j["ate_rmse_m"] = r.ate_trans.rmse;
+    j["ate_mean_m"] = r.ate_trans.mean;
+    j["ate_median_m"] = r.ate_trans.median;
+    j["ate_max_m"] = r.ate_trans.max;
+    j["rot_rmse_deg"] = r.ate_rot.rmse;
+    j["rot_max_deg"] = r.ate_rot.max;
+    j["rpe_delta"] = params.rpe_delta;
+    j["rpe_pairs"] = r.rpe_pairs;
+    j["rpe_trans_rmse_m"] = r.rpe_trans.rmse;
+    j["rpe_trans_max_m"] = r.rpe_trans.max;
+    j["rpe_rot_rmse_deg"] = r.rpe_rot.rmse;
+    j["rpe_rot_max_deg"] = r.rpe_rot.max;
+    j["T_reference_estimate"] = matrix_json(r.T_reference_estimate);
+    if (o.per_pose) {
+      json per = json::array();
+      for (std::size_t k = 0; k < r.pairs.size(); ++k) {
+        const PosePair& p = r.pairs[k];
+        per.push_back({{"estimate_index", p.estimate_index},
+                       {"reference_index", p.reference_index},
+                       {"stamp", est.stamps.size() > p.estimate_index ? est.stamps[p.estimate_index] : 0.0},
+                       {"ate_m", r.ate_trans_per_pair[k]}});
+      }
+      j["per_pose"] = per;
+    }
+    write_text_atomic(o.report, j.dump(2) + "\n");
+  }
+  return kExitOk;
+}
+
+int run_map_quality(const EvalOptions& o) {
+  if (o.scans.empty()) throw InvalidArgument("eval --map-quality: --scans DIR is required");
+  MapQualityParams params;
+  params.radius = o.radius;
+  params.min_neighbors = o.min_neighbors;
+  params.noise_floor = o.noise_floor;
+  params.sample_step = o.sample_step;
+  params.threads = o.threads;
+  if (o.metric == "entropy") {
+    params.plane_residual = false;
+  } else if (o.metric == "plane") {
+    params.entropy = false;
+  } else if (o.metric != "both") {
+    throw InvalidArgument("--metric '" + o.metric + "' is unknown (allowed: entropy, plane, both)");
+  }
+  params.validate();
+  ReadOptions read;
+  read.min_range = o.min_range;
+  read.max_range = o.max_range;
+  read.drop_non_finite = true;
+  read.validate();
+
+  const auto entries = list_scan_directory(o.scans, o.start, o.end);
+  // Poses: the trajectory file, else the directory's own .frames/.pose (the odometry).
+  const Trajectory traj = o.trajectory.empty() ? trajectory_from_directory(o.scans, o.start, o.end)
+                                               : load_trajectory(o.trajectory);
+  // Scan i gets the pose stamped with its number; where the stamps are not scan
+  // numbers but the counts agree, pose i goes with the i-th scan.
+  std::vector<PointCloud> clouds;
+  std::vector<Transform> poses;
+  std::vector<int> numbers;
+  bool by_number = true;
+  for (const ScanEntry& e : entries) {
+    bool found = false;
+    for (std::size_t k = 0; k < traj.size() && !found; ++k) found = std::abs(traj.stamps[k] - e.number) < 1e-6;
+    if (!found) by_number = false;
+  }
+  if (!by_number && traj.size() != entries.size())
+    throw InvalidArgument("eval --map-quality: the trajectory has " + std::to_string(traj.size()) +
+                          " poses for " + std::to_string(entries.size()) +
+                          " scans and its stamps are not the scan numbers (use --start/--end to select the scans)");
+  for (std::size_t i = 0; i < entries.size(); ++i) {
+    std::size_t k = i;
+    if (by_number)
+      for (k = 0; k < traj.size(); ++k)
+        if (std::abs(traj.stamps[k] - entries[i].number) < 1e-6) break;
+    clouds.push_back(read_cloud(entries[i].cloud, read));
+    poses.push_back(traj.poses[k]);
+    numbers.push_back(entries[i].number);
+  }
+
+  const MapQualityResult r = map_quality(std::span<const PointCloud>(clouds), poses, params);
+  fmt::print("scans {} ({} points, {} evaluated), poses matched by {}\n", clouds.size(), r.map_points, r.queries,
+             by_number ? "scan number" : "order");
+  fmt::print("neighbourhood radius {:.3f} m, at least {} points\n", params.radius, params.min_neighbors);
+  if (params.entropy)
+    fmt::print("mean map entropy        {:>10.4f}   ({} points, {} skipped; lower is better)\n",
+               r.mean_map_entropy, r.entropy_points, r.entropy_skipped);
+  if (params.plane_residual) {
+    fmt::print("point-to-plane median   {:>10.4f} m ({} points, {} without other scans near)\n",
+               r.plane_residual_median, r.plane_points, r.plane_skipped);
+    fmt::print("mean of scan medians    {:>10.4f} m\n", r.plane_residual_mean_of_medians);
+  }
+
+  if (!o.top_view.empty()) {
+    std::vector<Point3f> map;
+    for (std::size_t i = 0; i < clouds.size(); ++i) {
+      std::vector<Point3f> pts = clouds[i].points;
+      transform_in_place(poses[i], pts);
+      map.insert(map.end(), pts.begin(), pts.end());
+    }
+    write_top_view_png(o.top_view, map, poses, TopViewOptions{});
+  }
+
+  if (!o.report.empty()) {
+    json j;
+    j["mode"] = "map_quality";
+    j["scans_dir"] = o.scans;
+    j["trajectory"] = o.trajectory.empty() ? json("(directory poses)") : json(o.trajectory);
+    j["scans"] = clouds.size();
+    j["map_points"] = r.map_points;
+    j["queries"] = r.queries;
+    j["radius_m"] = params.radius;
+    j["min_neighbors"] = params.min_neighbors;
+    j["noise_floor_m"] = params.noise_floor;
+    j["sample_step"] = params.sample_step;
+    j["mean_map_entropy"] = number_or_null(r.mean_map_entropy);
+    j["entropy_points"] = r.entropy_points;
+    j["plane_residual_median_m"] = number_or_null(r.plane_residual_median);
+    j["plane_residual_mean_of_medians_m"] = number_or_null(r.plane_residual_mean_of_medians);
+    j["plane_points"] = r.plane_points;
+    json per = json::array();
+    for (std::size_t i = 0; i < clouds.size(); ++i) {
+      json s = {{"number", numbers[i]}, {"points", clouds[i].size()}};
+      if (params.plane_residual) {
+        s["plane_median_m"] = number_or_null(r.scan_plane_median[i]);
+        s["plane_points"] = r.scan_plane_points[i];
+      }
+      per.push_back(s);
+    }
+    j["per_scan"] = per;
+    write_text_atomic(o.report, j.dump(2) + "\n");
+  }
+  return kExitOk;
+}
+
+}  // namespace
+
+Action add_eval_command(CLI::App& app) {
+  auto o = std::make_shared<EvalOptions>();
+  app.footer(
+      "Trajectory mode: ATE after optional alignment and RPE (Sturm et al. 2012), as a table and JSON.\n"
+      "  Trajectories: TUM, KITTI poses, Stanford bun.conf, or a 3DTK scan directory (last .frames line,\n"
+      "  else .pose; stamps = scan numbers). Report keys: ate_rmse_m ate_max_m rot_rmse_deg\n"
+      "  rpe_trans_rmse_m rpe_rot_rmse_deg (and more).\n"
+      "Map-quality mode (--map-quality --scans DIR [--trajectory FILE]): mean map entropy and the\n"
+      "  point-to-plane residual of each scan against the others; lower is better. Without --trajectory\n"
+      "  the directory's own .frames/.pose are used. Exit codes: 0 ok, 2 bad input or usage.");
+  app.add_option("--reference", o->reference, "Reference trajectory: TUM, KITTI, bun.conf file or 3DTK directory");
+  app.add_option("--estimate", o->estimate, "Estimated trajectory, same formats as --reference");
+  app.add_option("--align", o->align, "Alignment of the estimate before ATE: none | se3 (Umeyama, positions)")
+      ->capture_default_str();
+  app.add_option("--association", o->association,
+                 "Pairing of poses: timestamp (closest stamp within --max-dt, one-to-one) | index")
+      ->capture_default_str();
+  app.add_option("--max-dt", o->max_dt, "Largest stamp difference for timestamp association, seconds [0, 1e6]")
+      ->capture_default_str();
+  app.add_option("--delta", o->delta, "RPE step: pairs (i, i + delta) of associated poses, [1, 1e6]")
+      ->capture_default_str();
+  app.add_option("--report", o->report, "Write the figures as JSON to this file (temp file + rename)");
+  app.add_flag("--per-pose", o->per_pose, "Trajectory mode: add each pair's ATE (m) to the JSON report");
+
+  app.add_flag("--map-quality", o->map_quality, "Map-quality mode instead of trajectory errors");
+  app.add_option("--scans", o->scans, "Map-quality mode: scan directory (3DTK scanNNN.3d/.asc or numbered files)");
+  app.add_option("--trajectory", o->trajectory,
+                 "Map-quality mode: poses T_map_scan (TUM/KITTI; stamps = scan numbers, or one pose per scan in "
+                 "order); default: the directory's .frames/.pose");
+  app.add_option("--start", o->start, "Map-quality mode: first scan number (-1 = first)")->capture_default_str();
+  app.add_option("--end", o->end, "Map-quality mode: last scan number, inclusive (-1 = last)")->capture_default_str();
+  app.add_option("--min-range", o->min_range, "Map-quality mode: drop points closer than this, m (0 = keep)")
+      ->capture_default_str();
+  app.add_option("--max-range", o->max_range, "Map-quality mode: drop points farther than this, m (0 = keep)")
+      ->capture_default_str();
+  app.add_option("--radius", o->radius, "Map-quality mode: neighbourhood radius, m (0, 100]")->capture_default_str();
+  app.add_option("--min-neighbors", o->min_neighbors, "Map-quality mode: smallest neighbourhood used, [3, 1e6]")
+      ->capture_default_str();
+  app.add_option("--noise-floor", o->noise_floor,
+                 "Map-quality mode: sigma added to each covariance axis for the entropy, m [0, 1] (0 = plain MME)")
+      ->capture_default_str();
+  app.add_option("--sample-step", o->sample_step, "Map-quality mode: evaluate every k-th map point, [1, 1e6]")
+      ->capture_default_str();
+  app.add_option("--metric", o->metric, "Map-quality mode: entropy | plane | both")->capture_default_str();
+  app.add_option("--threads", o->threads, "Map-quality mode: worker threads, [1, 1024]")->capture_default_str();
+  app.add_option("--top-view", o->top_view, "Map-quality mode: also write a top-view PNG of the map and poses");
+
+  return [o]() { return o->map_quality ? run_map_quality(*o) : run_trajectory(*o); };
+}
+
+}  // namespace rescuemap::app

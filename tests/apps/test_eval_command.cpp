@@ -1,0 +1,252 @@
+// Runs the built `rescuemap eval` and checks its report, table and exit codes.
+
+#include <sys/wait.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "common/test_data.hpp"
+#include "rescuemap/core/rotation.hpp"
+#include "rescuemap/core/transform.hpp"
+#include "rescuemap/io/cloud_io.hpp"
+#include "rescuemap/io/trajectory_io.hpp"
+
+namespace rescuemap {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+class TempDir {
+ public:
+  TempDir() {
+    std::random_device rd;
+    path_ = fs::temp_directory_path() / ("rescuemap_eval_cli_" + std::to_string(rd()) + std::to_string(rd()));
+    fs::create_directories(path_);
+  }
+  ~TempDir() {
+    std::error_code ec;
+    fs::remove_all(path_, ec);
+  }
+  TempDir(const TempDir&) = delete;
+  TempDir& operator=(const TempDir&) = delete;
+  fs::path operator/(const std::string& name) const { return path_ / name; }
+  const fs::path& path() const { return path_; }
+
+ private:
+  fs::path path_;
+};
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+struct CliRun {
+  int code = -1;
+  std::string out, err;
+};
+
+CliRun run_eval(const TempDir& dir, const std::string& args) {
+  const fs::path out = dir / "stdout.txt", err = dir / "stderr.txt";
+  const std::string cmd = std::string("'") + RESCUEMAP_EXE + "' eval " + args + " >'" + out.string() + "' 2>'" +
+                          err.string() + "'";
+  const int status = std::system(cmd.c_str());
+  CliRun r;
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  r.out = slurp(out);
+  r.err = slurp(err);
+  return r;
+}
+
+json read_json(const fs::path& p) { return json::parse(slurp(p)); }
+
+Trajectory wiggly(std::size_t n) {
+  Trajectory t;
+  Transform T = Transform::Identity();
+  for (std::size_t i = 0; i < n; ++i) {
+    t.stamps.push_back(static_cast<double>(i));
+    t.poses.push_back(T);
+    T = T * make_transform(rotation_from_rpy(0.02 * std::sin(i), 0.03, 0.3 * std::cos(0.7 * i)), {1.0, 0.2, 0.05});
+  }
+  return t;
+}
+
+TEST(EvalCommand, TumOffsetGivesKnownAteAndSe3AlignmentRemovesIt) {
+  TempDir dir;
+  const Trajectory ref = wiggly(12);
+  Trajectory shifted = ref, moved = ref;
+  const Transform S = make_transform(rotation_from_rpy(0.1, 0.2, 0.8), {4.0, -1.0, 0.5});
+  for (auto& T : shifted.poses) T = make_transform(Eigen::Matrix3d::Identity(), {0.0, 0.3, 0.0}) * T;
+  for (auto& T : moved.poses) T = S * T;
+  write_tum(dir / "ref.tum", ref);
+  write_tum(dir / "shifted.tum", shifted);
+  write_tum(dir / "moved.tum", moved);
+
+  CliRun r = run_eval(dir, "--reference '" + (dir / "ref.tum").string() + "' --estimate '" +
+                            (dir / "shifted.tum").string() + "' --report '" + (dir / "a.json").string() + "'");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("ATE translation"), std::string::npos);
+  json j = read_json(dir / "a.json");
+  EXPECT_EQ(j["pairs"], 12);
+  EXPECT_NEAR(j["ate_rmse_m"].get<double>(), 0.3, 1e-5);
+  EXPECT_NEAR(j["ate_max_m"].get<double>(), 0.3, 1e-5);
+  EXPECT_NEAR(j["rot_rmse_deg"].get<double>(), 0.0, 1e-3);
+  EXPECT_NEAR(j["rpe_trans_rmse_m"].get<double>(), 0.0, 1e-5);
+  EXPECT_NEAR(j["rpe_rot_rmse_deg"].get<double>(), 0.0, 1e-3);
+
+  r = run_eval(dir, "--reference '" + (dir / "ref.tum").string() + "' --estimate '" + (dir / "moved.tum").string() +
+                        "' --align se3 --delta 2 --per-pose --report '" + (dir / "b.json").string() + "'");
+  ASSERT_EQ(r.code, 0) << r.err;
+  j = read_json(dir / "b.json");
+  EXPECT_EQ(j["alignment"], "se3");
+  EXPECT_EQ(j["rpe_pairs"], 10);
+  EXPECT_LT(j["ate_rmse_m"].get<double>(), 1e-4);
+  EXPECT_LT(j["rot_rmse_deg"].get<double>(), 1e-2);
+  EXPECT_EQ(j["per_pose"].size(), 12u);
+}
+
+TEST(EvalCommand, ReferenceFrames2009AgainstPoseFilesMatchTheDataReadme) {
+  REQUIRE_DATA("3dtk_dat/reference_frames_2009/scan001.frames");
+  TempDir dir;
+  const fs::path data = rescuemap::testing::data_dir() / "3dtk_dat";
+  const CliRun r = run_eval(dir, "--reference '" + (data / "reference_frames_2009").string() + "' --estimate '" +
+                                  data.string() + "' --report '" + (dir / "r.json").string() + "'");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const json j = read_json(dir / "r.json");
+  // ../shared/data/README.md: the last .frames line differs from .pose by
+  // 0 / 0.7 / 0.8 deg and 0 / 1.7 / 0.4 cm for scans 000 / 001 / 002.
+  EXPECT_EQ(j["pairs"], 3);
+  EXPECT_NEAR(j["ate_max_m"].get<double>(), 0.017, 0.003);
+  EXPECT_NEAR(j["rot_max_deg"].get<double>(), 0.8, 0.15);
+}
+
+TEST(EvalCommand, BunConfAgainstItselfIsZero) {
+  REQUIRE_DATA("stanford_bunny/bun.conf");
+  TempDir dir;
+  const std::string conf = (rescuemap::testing::data_dir() / "stanford_bunny" / "bun.conf").string();
+  const CliRun r = run_eval(dir, "--reference '" + conf + "' --estimate '" + conf + "' --association index --report '" +
+                                  (dir / "r.json").string() + "'");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const json j = read_json(dir / "r.json");
+  EXPECT_EQ(j["pairs"], 10);
+  EXPECT_EQ(j["ate_max_m"].get<double>(), 0.0);
+}
+
+TEST(EvalCommand, BadInputExitsWith2AndSaysWhy) {
+  TempDir dir;
+  write_tum(dir / "ok.tum", wiggly(5));
+  std::ofstream(dir / "bad.tum") << "0 0 0 0 0 0 0 1\n1 0 0 zero 0 0 0 1\n";
+  const std::string ok = "'" + (dir / "ok.tum").string() + "'";
+
+  CliRun r = run_eval(dir, "--reference " + ok + " --estimate '" + (dir / "absent.tum").string() + "'");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("absent.tum"), std::string::npos) << r.err;
+
+  r = run_eval(dir, "--reference " + ok + " --estimate '" + (dir / "bad.tum").string() + "'");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("bad.tum:2"), std::string::npos) << r.err;
+
+  r = run_eval(dir, "--reference " + ok + " --estimate " + ok + " --align sim3");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("none, se3"), std::string::npos) << r.err;
+
+  r = run_eval(dir, "--reference " + ok + " --estimate " + ok + " --delta 0");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("rpe_delta"), std::string::npos) << r.err;
+
+  r = run_eval(dir, "--estimate " + ok);
+  EXPECT_EQ(r.code, 2);
+
+  r = run_eval(dir, "--map-quality --scans '" + (dir / "nothing").string() + "'");
+  EXPECT_EQ(r.code, 2);
+}
+
+// Two numbered PLY scans of a room corner, in their own frames, and their poses.
+void write_corner_scans(const TempDir& dir, Trajectory& truth) {
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<float> u(-2.0f, 2.0f), h(0.0f, 2.0f);
+  std::normal_distribution<float> noise(0.0f, 0.003f);
+  fs::create_directories(dir / "scans");
+  for (int s = 0; s < 2; ++s) {
+    const Transform T = make_transform(rotation_from_rpy(0.0, 0.0, 0.4 * s), {0.5 * s, 0.3 * s, 0.2});
+    PointCloud c;
+    for (int i = 0; i < 1500; ++i) {
+      c.points.emplace_back(u(rng), u(rng), noise(rng));
+      c.points.emplace_back(2.0f + noise(rng), u(rng), h(rng));
+      c.points.emplace_back(u(rng), 2.0f + noise(rng), h(rng));
+    }
+    transform_in_place(T.inverse(), c.points);
+    write_cloud(dir / ("scans/scan00" + std::to_string(s) + ".ply"), c);
+    truth.stamps.push_back(s);
+    truth.poses.push_back(T);
+  }
+}
+
+TEST(EvalCommand, MapQualityPrefersTheRightPoses) {
+  TempDir dir;
+  Trajectory truth;
+  write_corner_scans(dir, truth);
+  Trajectory off = truth;
+  off.poses[1].pretranslate(Eigen::Vector3d(0.05, 0.05, 0.05));
+  write_tum(dir / "truth.tum", truth);
+  write_tum(dir / "off.tum", off);
+  const std::string scans = "'" + (dir / "scans").string() + "'";
+  CliRun r = run_eval(dir, "--map-quality --scans " + scans + " --trajectory '" + (dir / "truth.tum").string() +
+                            "' --threads 2 --top-view '" + (dir / "top.png").string() + "' --report '" +
+                            (dir / "good.json").string() + "'");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("mean map entropy"), std::string::npos);
+  EXPECT_TRUE(fs::file_size(dir / "top.png") > 1000);
+  r = run_eval(dir, "--map-quality --scans " + scans + " --trajectory '" + (dir / "off.tum").string() +
+                        "' --report '" + (dir / "bad.json").string() + "'");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const json good = read_json(dir / "good.json"), bad = read_json(dir / "bad.json");
+  EXPECT_EQ(good["scans"], 2);
+  EXPECT_EQ(good["map_points"], 9000);
+  EXPECT_LT(good["mean_map_entropy"].get<double>(), bad["mean_map_entropy"].get<double>());
+  EXPECT_LT(good["plane_residual_median_m"].get<double>(), 0.01);
+  EXPECT_GT(bad["plane_residual_median_m"].get<double>(), 0.02);
+  EXPECT_EQ(good["per_scan"].size(), 2u);
+
+  // A trajectory that fits neither by number nor by count is refused.
+  Trajectory three = truth;
+  three.stamps = {10, 11, 12};
+  three.poses.push_back(Transform::Identity());
+  write_tum(dir / "three.tum", three);
+  r = run_eval(dir, "--map-quality --scans " + scans + " --trajectory '" + (dir / "three.tum").string() + "'");
+  EXPECT_EQ(r.code, 2);
+}
+
+TEST(EvalCommand, MapQualityOnRealScansIsBetterWithThePoseFiles) {
+  REQUIRE_DATA("3dtk_dat/scan001.3d");
+  TempDir dir;
+  const fs::path data = rescuemap::testing::data_dir() / "3dtk_dat";
+  Trajectory identity;
+  identity.stamps = {0, 1};
+  identity.poses = {Transform::Identity(), Transform::Identity()};
+  write_tum(dir / "identity.tum", identity);
+  const std::string common = "--map-quality --scans '" + data.string() +
+                             "' --start 0 --end 1 --min-range 0.5 --max-range 30 --sample-step 50 --threads 2";
+  CliRun r = run_eval(dir, common + " --report '" + (dir / "pose.json").string() + "'");
+  ASSERT_EQ(r.code, 0) << r.err;
+  r = run_eval(dir, common + " --trajectory '" + (dir / "identity.tum").string() + "' --report '" +
+                        (dir / "identity.json").string() + "'");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const json with_pose = read_json(dir / "pose.json"), without = read_json(dir / "identity.json");
+  EXPECT_LT(with_pose["plane_residual_median_m"].get<double>(), without["plane_residual_median_m"].get<double>());
+  EXPECT_LT(with_pose["mean_map_entropy"].get<double>(), without["mean_map_entropy"].get<double>());
+}
+
+}  // namespace
+}  // namespace rescuemap
