@@ -1,0 +1,72 @@
+#pragma once
+// Shared helpers for the I/O tests: a per-test temporary directory and
+// helpers to write small files and to expect a ParseError at a position.
+
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <random>
+#include <string>
+
+#include "rescuemap/core/error.hpp"
+
+namespace rescuemap::testing {
+
+class TempDir {
+ public:
+  TempDir() {
+    std::random_device rd;
+    path_ = std::filesystem::temp_directory_path() / ("rescuemap_io_test_" + std::to_string(rd()) + std::to_string(rd()));
+    std::filesystem::create_directories(path_);
+  }
+  ~TempDir() {
+    std::error_code ec;
+    std::filesystem::remove_all(path_, ec);
+  }
+  TempDir(const TempDir&) = delete;
+  TempDir& operator=(const TempDir&) = delete;
+  const std::filesystem::path& path() const { return path_; }
+  std::filesystem::path operator/(const std::string& name) const { return path_ / name; }
+
+ private:
+  std::filesystem::path path_;
+};
+
+inline std::filesystem::path write_text(const std::filesystem::path& p, const std::string& content) {
+  std::FILE* f = std::fopen(p.c_str(), "wb");
+  if (f != nullptr) {
+    std::fwrite(content.data(), 1, content.size(), f);
+    std::fclose(f);
+  }
+  return p;
+}
+
+inline std::string read_all(const std::filesystem::path& p) {
+  std::string s(std::filesystem::file_size(p), '\0');
+  std::FILE* f = std::fopen(p.c_str(), "rb");
+  if (f == nullptr) return {};
+  s.resize(std::fread(s.data(), 1, s.size(), f));
+  std::fclose(f);
+  return s;
+}
+
+// Runs f and checks that it throws a ParseError at (where, position) whose message names `file`.
+inline void expect_parse_error(const std::function<void()>& f, ParseError::Where where, std::size_t position,
+                               const std::string& file, const std::string& what_contains = "") {
+  try {
+    f();
+    ADD_FAILURE() << "expected ParseError";
+  } catch (const ParseError& e) {
+    EXPECT_EQ(e.where(), where) << e.what();
+    EXPECT_EQ(e.position(), position) << e.what();
+    EXPECT_NE(std::string(e.what()).find(file), std::string::npos) << e.what();
+    if (!what_contains.empty()) {
+      EXPECT_NE(std::string(e.what()).find(what_contains), std::string::npos) << e.what();
+    }
+  }
+}
+
+}  // namespace rescuemap::testing
