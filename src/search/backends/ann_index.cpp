@@ -55,7 +55,10 @@ void AnnIndex::build(std::span<const Point3f> points) {
   if (kind_ == Kind::kKdTree)
     impl->tree = std::make_unique<ANNkd_tree>(impl->pts, n, 3, params_.bucket_size);
   else
-    impl->tree = std::make_unique<ANNbd_tree>(impl->pts, n, 3, params_.bucket_size);
+    // ANN_BD_SUGGEST and ANN_BD_SIMPLE recurse without end (stack overflow) on
+    // 3dtk_dat scan000 (77,595 points, 156 duplicates); the centroid shrinking
+    // rule builds it, so the bd-tree uses that.
+    impl->tree = std::make_unique<ANNbd_tree>(impl->pts, n, 3, params_.bucket_size, ANN_KD_SUGGEST, ANN_BD_CENTROID);
   impl_ = std::move(impl);
 }
 

@@ -38,9 +38,13 @@ using Tree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<fl
 class BoundedNearest {
  public:
   explicit BoundedNearest(float limit) : worst_(std::nextafter(limit, std::numeric_limits<float>::infinity())) {}
+  // nanoflann reads worstDist() once per leaf, so a later point of the same
+  // leaf can arrive that is worse than one just added: compare again.
   bool addPoint(float dist, std::uint32_t index) {
-    worst_ = dist;
-    index_ = index;
+    if (dist < worst_) {
+      worst_ = dist;
+      index_ = index;
+    }
     return true;
   }
   float worstDist() const { return worst_; }
@@ -60,6 +64,7 @@ class BoundedKnn {
     out_.clear();
   }
   bool addPoint(float dist, std::uint32_t index) {
+    if (!(dist < worstDist())) return true;  // see BoundedNearest
     if (out_.size() == k_) out_.pop_back();
     auto it = std::upper_bound(out_.begin(), out_.end(), dist,
                                [](float v, const std::pair<float, std::uint32_t>& e) { return v < e.first; });

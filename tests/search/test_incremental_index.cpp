@@ -1,0 +1,162 @@
+// The incremental index: exact after many add() calls, insertion-order indices.
+
+#include <gtest/gtest.h>
+
+#include <limits>
+#include <random>
+
+#include "rescuemap/core/error.hpp"
+#include "rescuemap/search/incremental_index.hpp"
+#include "rescuemap/search/kdtree.hpp"
+#include "search_test_util.hpp"
+
+namespace rescuemap {
+namespace {
+
+using testing::expect_knn_matches;
+using testing::expect_nearest_matches;
+using testing::expect_radius_matches;
+using testing::uniform_points;
+
+TEST(IncrementalIndex, ManyAddsEqualBruteOnTheUnion) {
+  IncrementalIndex index;
+  std::vector<Point3f> all;
+  std::mt19937 rng(5);
+  for (int scan = 0; scan < 30; ++scan) {
+    // A robot driving along x: each batch is a blob shifted a bit further, with
+    // overlap (dense re-visits) and some duplicates of old points.
+    auto batch = uniform_points(500 + 97 * static_cast<std::size_t>(scan), 100 + static_cast<unsigned>(scan), 0.5F);
+    for (auto& p : batch) p.x() += 0.2F * static_cast<float>(scan);
+    for (int d = 0; d < 20 && !all.empty(); ++d) batch.push_back(all[rng() % all.size()]);
+    index.add(batch);
+    all.insert(all.end(), batch.begin(), batch.end());
+    ASSERT_EQ(index.size(), all.size());
+    if (scan % 7 == 3 || scan == 29) {
+      BruteForceIndex brute;
+      brute.build(all);
+      auto queries = uniform_points(300, 900 + static_cast<unsigned>(scan), 1.0F);
+      for (auto& q : queries) q.x() += 0.1F * static_cast<float>(scan);
+      for (std::size_t i = 0; i < all.size(); i += 211) queries.push_back(all[i]);
+      for (const float md : {0.01F, 0.1F, std::numeric_limits<float>::infinity()})
+        expect_nearest_matches(index, brute, queries, md, "scan " + std::to_string(scan));
+      queries.resize(60);
+      expect_knn_matches(index, brute, queries, 8, 0.2F, "incremental");
+      expect_radius_matches(index, brute, queries, 0.05F, 0, "incremental");
+      expect_radius_matches(index, brute, queries, 0.05F, 5, "incremental");
+    }
+  }
+  // Indices are insertion order, points() returns them in that order.
+  ASSERT_EQ(index.points().size(), all.size());
+  for (std::size_t i = 0; i < all.size(); i += 101) EXPECT_EQ(index.points()[i], all[i]);
+  const Neighbor nb = index.nearest(all[1234], 0.0F);
+  ASSERT_TRUE(nb.found());
+  EXPECT_EQ(nb.sq_dist, 0.0F);
+  EXPECT_EQ(index.points()[nb.index], all[1234]);
+  // Balanced enough: growth at the border leaves does not degenerate into a list.
+  EXPECT_LT(index.depth(), 64U);
+}
+
+TEST(IncrementalIndex, BuildClearsAndBatchMatchesSingle) {
+  IncrementalIndex index;
+  index.add(uniform_points(1000, 1));
+  const auto pts = uniform_points(20000, 2);
+  index.build(pts);
+  EXPECT_EQ(index.size(), pts.size());
+  const auto queries = uniform_points(3000, 3);
+  std::vector<Neighbor> one(queries.size()), two(queries.size());
+  index.nearest_batch(queries, 0.05F, one, 1);
+  index.nearest_batch(queries, 0.05F, two, 2);
+  KdTree tree;
+  tree.build(pts);
+  for (std::size_t i = 0; i < queries.size(); ++i) {
+    ASSERT_EQ(one[i].index, two[i].index);
+    const Neighbor t = tree.nearest(queries[i], 0.05F);
+    ASSERT_EQ(one[i].found(), t.found()) << i;
+    if (t.found()) {
+      ASSERT_EQ(one[i].sq_dist, t.sq_dist) << i;
+    }
+  }
+}
+
+TEST(IncrementalIndex, AddingNothingOrDuplicatesOnly) {
+  IncrementalIndex index;
+  index.add(std::vector<Point3f>{});
+  EXPECT_EQ(index.size(), 0U);
+  EXPECT_THROW(index.nearest(Point3f(0, 0, 0), 1.0F), std::logic_error);
+  std::vector<Point3f> same(5000, Point3f(1, 2, 3));
+  index.add(same);
+  index.add(same);
+  EXPECT_EQ(index.size(), 10000U);
+  const Neighbor nb = index.nearest(Point3f(1, 2, 3.5F), 1.0F);
+  ASSERT_TRUE(nb.found());
+  EXPECT_FLOAT_EQ(nb.sq_dist, 0.25F);
+  std::vector<Neighbor> out;
+  index.radius(Point3f(1, 2, 3), 0.0F, 0, out);
+  EXPECT_EQ(out.size(), 10000U);
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  EXPECT_THROW(index.add(std::vector<Point3f>{Point3f(nan, 0, 0)}), InvalidArgument);
+  EXPECT_EQ(index.size(), 10000U);  // a rejected batch adds nothing
+}
+
+TEST(IncrementalIndex, ParamsAreValidated) {
+  IncrementalIndexParams p;
+  p.leaf_size = 0;
+  EXPECT_THROW(IncrementalIndex{p}, InvalidArgument);
+  p.leaf_size = 16;
+  p.max_leaf = 8;
+  EXPECT_THROW(IncrementalIndex{p}, InvalidArgument);
+}
+
+TEST(KdTree, HintedBatchIsExactWithGoodAndBadHints) {
+  const auto pts = uniform_points(20000, 31);
+  KdTree tree;
+  tree.build(pts);
+  BruteForceIndex brute;
+  brute.build(pts);
+  const auto queries = uniform_points(2000, 32);
+  std::vector<Neighbor> truth(queries.size());
+  for (std::size_t i = 0; i < queries.size(); ++i) truth[i] = brute.nearest(queries[i], 0.08F);
+  std::mt19937 rng(33);
+  std::vector<std::uint32_t> good(queries.size()), bad(queries.size()), none(queries.size(), Neighbor::kNone);
+  for (std::size_t i = 0; i < queries.size(); ++i) {
+    good[i] = truth[i].found() ? truth[i].index : static_cast<std::uint32_t>(rng() % pts.size());
+    bad[i] = i % 3 == 0 ? Neighbor::kNone : static_cast<std::uint32_t>(rng() % pts.size());
+  }
+  bad[5] = 4000000000U;  // out of range hints are ignored
+  for (const auto* hints : {&good, &bad, &none}) {
+    std::vector<Neighbor> out(queries.size());
+    tree.nearest_batch_hinted(queries, *hints, 0.08F, out, 2);
+    for (std::size_t i = 0; i < queries.size(); ++i) {
+      ASSERT_EQ(out[i].found(), truth[i].found()) << i;
+      if (truth[i].found()) {
+        ASSERT_EQ(out[i].sq_dist, truth[i].sq_dist) << i;
+      }
+    }
+  }
+  std::vector<Neighbor> out(queries.size());
+  EXPECT_THROW(tree.nearest_batch_hinted(queries, std::vector<std::uint32_t>(3), 0.08F, out, 1), InvalidArgument);
+}
+
+TEST(KdTree, MortonOrderAndNoChainGiveTheSameDistances) {
+  const auto pts = uniform_points(10000, 41);
+  const auto queries = uniform_points(3000, 42);
+  KdTreeParams a, b;
+  b.sort_queries = true;
+  b.chain_hints = false;
+  KdTree ta(a), tb(b);
+  ta.build(pts);
+  tb.build(pts);
+  std::vector<Neighbor> ra(queries.size()), rb(queries.size());
+  ta.nearest_batch(queries, 0.1F, ra, 1);
+  tb.nearest_batch(queries, 0.1F, rb, 2);
+  for (std::size_t i = 0; i < queries.size(); ++i) {
+    ASSERT_EQ(ra[i].found(), rb[i].found());
+    ASSERT_EQ(ra[i].sq_dist, rb[i].sq_dist);
+  }
+  KdTreeParams bad;
+  bad.leaf_size = 0;
+  EXPECT_THROW(KdTree{bad}, InvalidArgument);
+}
+
+}  // namespace
+}  // namespace rescuemap
