@@ -9,7 +9,8 @@
 //   node --test tests/e2e/            (scripts/test_e2e.sh builds the viewer first)
 // Environment:
 //   RESCUEMAP_BIN     server binary (default build/release/apps/rescuemap/rescuemap)
-//   E2E_SERVE_ARGS    extra arguments for `rescuemap serve` (default: a fast simulated run)
+//   E2E_SERVE_ARGS    arguments for `rescuemap serve` besides --port/--token (default: --pace max --max-scans 12;
+//                     --web-root web/dist is added unless given)
 //   E2E_MIN_SCANS     scans that must be shown before the mid-run cut (default 3)
 //   E2E_TIMEOUT_S     how long the run may take to finish (default 300)
 //   E2E_OUT           folder for screenshots (default build/e2e)
@@ -36,7 +37,7 @@ const { PNG } = requireWeb('pngjs');
 
 const BIN = process.env.RESCUEMAP_BIN ?? join(root, 'build/release/apps/rescuemap/rescuemap');
 const USE_MOCK = process.env.E2E_SERVER === 'mock';
-const SERVE_ARGS = (process.env.E2E_SERVE_ARGS ?? '--pace max').split(/\s+/).filter(Boolean);
+const SERVE_ARGS = (process.env.E2E_SERVE_ARGS ?? '--pace max --max-scans 12').split(/\s+/).filter(Boolean);
 const MIN_SCANS = Number(process.env.E2E_MIN_SCANS ?? 3);
 const TIMEOUT_MS = Number(process.env.E2E_TIMEOUT_S ?? 300) * 1000;
 const OUT = resolve(process.env.E2E_OUT ?? join(root, 'build/e2e'));
@@ -91,6 +92,7 @@ async function startServer({ token = '' } = {}) {
     assert.ok(existsSync(BIN), `server binary ${BIN} is missing: build it first (scripts/build.sh release)`);
     cmd = BIN;
     args = ['serve', '--port', String(port), ...SERVE_ARGS, ...(token ? ['--token', token] : [])];
+    if (!SERVE_ARGS.includes('--web-root')) args.push('--web-root', join(root, 'web/dist'));
   }
   const child = spawn(cmd, args, { cwd: root, stdio: ['ignore', 'pipe', 'pipe'] });
   let log = '';
