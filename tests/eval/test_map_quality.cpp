@@ -46,19 +46,20 @@ struct Scene {
   }
 };
 
-Scene corner_scene(double sigma) {
+Scene corner_scene(double sigma, int per_plane = 1500) {
   Scene s;
   for (unsigned i = 0; i < 3; ++i) {
     const Transform T = make_transform(rotation_from_rpy(0.0, 0.0, 0.3 * i), {0.5 * i - 1.0, 0.2 * i, 0.4});
     s.poses.push_back(T);
-    s.scans.push_back(to_scan_frame(corner_points(100 + i, 1500, sigma), T));
+    s.scans.push_back(to_scan_frame(corner_points(100 + i, per_plane, sigma), T));
   }
   return s;
 }
 
 TEST(MapQuality, AlignedPlanesScoreBetterThanAScanDisplacedBy5cm) {
-  const Scene scene = corner_scene(0.005);
+  const Scene scene = corner_scene(0.005, 800);  // small: this test also runs under ASan
   MapQualityParams p;
+  p.sample_step = 2;
   const auto views = scene.views();
   const MapQualityResult aligned = map_quality(views, scene.poses, p);
 
@@ -67,9 +68,9 @@ TEST(MapQuality, AlignedPlanesScoreBetterThanAScanDisplacedBy5cm) {
   displaced[1].pretranslate(Eigen::Vector3d(0.05, 0.05, 0.05));
   const MapQualityResult bad = map_quality(views, displaced, p);
 
-  EXPECT_EQ(aligned.map_points, 3u * 4500u);
-  EXPECT_EQ(aligned.queries, aligned.map_points);
-  EXPECT_GT(aligned.entropy_points, aligned.map_points * 9 / 10);
+  EXPECT_EQ(aligned.map_points, 3u * 2400u);
+  EXPECT_EQ(aligned.queries, aligned.map_points / 2);
+  EXPECT_GT(aligned.entropy_points, aligned.queries * 9 / 10);
   EXPECT_LT(aligned.mean_map_entropy, bad.mean_map_entropy - 0.1);
   EXPECT_LT(aligned.plane_residual_median, 0.006);
   EXPECT_GT(bad.plane_residual_mean_of_medians, aligned.plane_residual_mean_of_medians + 0.005);
@@ -145,7 +146,7 @@ TEST(MapQuality, SingularNeighbourhoodsAreSkippedUnlessANoiseFloorIsSet) {
 }
 
 TEST(MapQuality, ResultDoesNotDependOnThreads) {
-  const Scene scene = corner_scene(0.01);
+  const Scene scene = corner_scene(0.01, 800);
   const auto views = scene.views();
   MapQualityParams p;
   p.sample_step = 3;
@@ -155,11 +156,11 @@ TEST(MapQuality, ResultDoesNotDependOnThreads) {
   EXPECT_EQ(one.mean_map_entropy, two.mean_map_entropy);
   EXPECT_EQ(one.plane_residual_median, two.plane_residual_median);
   EXPECT_EQ(one.scan_plane_median, two.scan_plane_median);
-  EXPECT_EQ(one.queries, 4500u);
+  EXPECT_EQ(one.queries, 2400u);
 }
 
 TEST(MapQuality, RefusesBadInput) {
-  const Scene scene = corner_scene(0.01);
+  const Scene scene = corner_scene(0.01, 100);
   const auto views = scene.views();
   MapQualityParams p;
   p.radius = 0.0;
@@ -181,7 +182,7 @@ TEST(MapQuality, RefusesBadInput) {
 }
 
 TEST(MapQuality, PointCloudOverloadAgrees) {
-  const Scene scene = corner_scene(0.01);
+  const Scene scene = corner_scene(0.01, 500);
   std::vector<PointCloud> clouds(scene.scans.size());
   for (std::size_t i = 0; i < clouds.size(); ++i) clouds[i].points = scene.scans[i];
   MapQualityParams p;

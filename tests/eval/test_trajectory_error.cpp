@@ -214,5 +214,34 @@ TEST(TrajectoryError, RefusesBadInput) {
   EXPECT_EQ(association_name(association_from_name("timestamp")), "timestamp");
 }
 
+TEST(TrajectoryError, Se3AlignmentWithTimestampsAndNoiseLeavesOnlyTheNoise) {
+  // Estimate = S * reference + 1 cm isotropic position noise, stamped 0.005 s late:
+  // timestamp association pairs every pose, and after alignment the ATE is the
+  // noise (RMSE about sqrt(3) cm), far below the unaligned error.
+  const auto ref = random_trajectory(40, 11);
+  const Transform S = make_transform(rotation_from_rpy(0.0, 0.1, -0.6), {2.0, 1.0, 0.0});
+  std::mt19937 rng(12);
+  std::normal_distribution<double> n(0.0, 0.01);
+  std::vector<Transform> est;
+  std::vector<double> ref_t, est_t;
+  for (std::size_t i = 0; i < ref.size(); ++i) {
+    Transform T = S * ref[i];
+    T.translation() += Eigen::Vector3d(n(rng), n(rng), n(rng));
+    est.push_back(T);
+    ref_t.push_back(0.1 * static_cast<double>(i));
+    est_t.push_back(0.1 * static_cast<double>(i) + 0.005);
+  }
+  TrajectoryErrorParams p;
+  p.association = Association::kTimestamp;
+  p.alignment = Alignment::kSe3;
+  const auto r = trajectory_error(est, est_t, ref, ref_t, p);
+  EXPECT_EQ(r.pairs.size(), 40u);
+  EXPECT_NEAR(r.ate_trans.rmse, std::sqrt(3.0) * 0.01, 0.006);
+  p.alignment = Alignment::kNone;
+  EXPECT_GT(trajectory_error(est, est_t, ref, ref_t, p).ate_trans.rmse, 1.0);
+  p.max_time_diff = 0.001;  // stamps 5 ms apart no longer pair up
+  EXPECT_THROW(trajectory_error(est, est_t, ref, ref_t, p), InvalidArgument);
+}
+
 }  // namespace
 }  // namespace rescuemap

@@ -184,5 +184,32 @@ TEST(TopView, RefusesBadOptionsAndEmptyInput) {
   EXPECT_GT(v.image.width, 0);
 }
 
+TEST(TopView, FixedResolutionPutsAPointWhereTheFrameSays) {
+  // Three points; with 0.1 m/px and point_size 3 each becomes a 3x3 block
+  // centred on the pixel frame.pixel() names.
+  const std::vector<Point3f> pts = {Point3f(0.0f, 0.0f, 0.0f), Point3f(5.0f, 2.0f, 1.0f), Point3f(2.0f, 4.0f, 0.5f)};
+  TopViewOptions opt;
+  opt.resolution = 0.1;
+  opt.margin = 5;
+  opt.point_size = 3;
+  opt.draw_scale_bar = false;
+  opt.colour_low = 0.0;
+  opt.colour_high = 1.0;
+  const TopView v = render_top_view(pts, {}, opt);
+  EXPECT_EQ(v.image.width, 50 + 1 + 10);
+  EXPECT_EQ(v.image.height, 40 + 1 + 10);
+  const Eigen::Vector2d p = v.frame.pixel(5.0, 2.0);
+  const int u = static_cast<int>(std::floor(p.x())), w = static_cast<int>(std::floor(p.y()));
+  for (int dv = -1; dv <= 1; ++dv)
+    for (int du = -1; du <= 1; ++du) EXPECT_EQ(v.image.at(u + du, w + dv), colormap_rgb(Colormap::kTurbo, 1.0));
+  EXPECT_EQ(v.image.at(u + 2, w), opt.background);
+  // World y up is image v down: the point at y = 4 is in a higher row than y = 0.
+  EXPECT_LT(v.frame.pixel(2.0, 4.0).y(), v.frame.pixel(0.0, 0.0).y());
+  int non_blank = 0;
+  for (int y = 0; y < v.image.height; ++y)
+    for (int x = 0; x < v.image.width; ++x) non_blank += v.image.at(x, y) != opt.background;
+  EXPECT_EQ(non_blank, 27);
+}
+
 }  // namespace
 }  // namespace rescuemap
