@@ -31,6 +31,8 @@ void IncrementalIndex::clear() {
   points_.clear();
   nodes_.clear();
   buckets_.clear();
+  free_nodes_.clear();
+  free_buckets_.clear();
 }
 
 void IncrementalIndex::build(std::span<const Point3f> points) {
@@ -47,7 +49,7 @@ void IncrementalIndex::add(std::span<const Point3f> points) {
     if (!points[i].allFinite())
       throw InvalidArgument("incremental: added point " + std::to_string(i) + " has a non-finite coordinate");
   if (nodes_.empty()) {
-    nodes_.push_back(Node{0, kLeaf, 0, 0});
+    nodes_.push_back(Node{0, kLeaf, 0, 0, 0});
     buckets_.emplace_back();
     for (int d = 0; d < 3; ++d) {
       box_lo_[d] = std::numeric_limits<float>::infinity();
@@ -66,7 +68,8 @@ void IncrementalIndex::add(std::span<const Point3f> points) {
     }
     std::uint32_t node = 0;
     while (nodes_[node].dim != kLeaf) {
-      const Node& n = nodes_[node];
+      Node& n = nodes_[node];
+      ++n.count;
       node = p[static_cast<Eigen::Index>(n.dim)] < n.cut ? n.left : n.right;
     }
     Bucket& b = buckets_[nodes_[node].left];
@@ -74,6 +77,77 @@ void IncrementalIndex::add(std::span<const Point3f> points) {
     if (b.size() == max_leaf + 1) grown.push_back(node);
   }
   for (const std::uint32_t node : grown) split_leaf(node);
+  rebalance(0);
+}
+
+std::uint32_t IncrementalIndex::count_of(std::uint32_t node) const {
+  const Node& n = nodes_[node];
+  return n.dim == kLeaf ? static_cast<std::uint32_t>(buckets_[n.left].size()) : n.count;
+}
+
+std::uint32_t IncrementalIndex::new_node(const Node& n) {
+  if (!free_nodes_.empty()) {
+    const std::uint32_t id = free_nodes_.back();
+    free_nodes_.pop_back();
+    nodes_[id] = n;
+    return id;
+  }
+  nodes_.push_back(n);
+  return static_cast<std::uint32_t>(nodes_.size() - 1);
+}
+
+std::uint32_t IncrementalIndex::new_bucket(Bucket&& b) {
+  if (!free_buckets_.empty()) {
+    const std::uint32_t id = free_buckets_.back();
+    free_buckets_.pop_back();
+    buckets_[id] = std::move(b);
+    return id;
+  }
+  buckets_.push_back(std::move(b));
+  return static_cast<std::uint32_t>(buckets_.size() - 1);
+}
+
+// Moves every point below `node` into `into` and frees the nodes and buckets
+// below (not `node` itself).
+void IncrementalIndex::gather(std::uint32_t node, Bucket& into) {
+  const Node n = nodes_[node];
+  if (n.dim == kLeaf) {
+    Bucket& b = buckets_[n.left];
+    into.x.insert(into.x.end(), b.x.begin(), b.x.end());
+    into.y.insert(into.y.end(), b.y.begin(), b.y.end());
+    into.z.insert(into.z.end(), b.z.begin(), b.z.end());
+    into.idx.insert(into.idx.end(), b.idx.begin(), b.idx.end());
+    b = Bucket{};
+    free_buckets_.push_back(n.left);
+    return;
+  }
+  gather(n.left, into);
+  gather(n.right, into);
+  free_nodes_.push_back(n.left);
+  free_nodes_.push_back(n.right);
+}
+
+// Scapegoat rule: rebuild the highest subtree that is out of balance.
+void IncrementalIndex::rebalance(std::uint32_t node) {
+  const Node& n = nodes_[node];
+  if (n.dim == kLeaf) return;
+  const std::uint32_t total = n.count;
+  const std::uint32_t heavy = std::max(count_of(n.left), count_of(n.right));
+  if (total > 4U * static_cast<std::uint32_t>(params_.max_leaf) && 4ULL * heavy > 3ULL * total) {
+    Bucket all;
+    all.x.reserve(total);
+    all.y.reserve(total);
+    all.z.reserve(total);
+    all.idx.reserve(total);
+    gather(node, all);
+    const std::uint32_t b = new_bucket(std::move(all));
+    nodes_[node] = Node{0, kLeaf, b, 0, 0};
+    split_leaf(node);
+    return;
+  }
+  const std::uint32_t l = n.left, r = n.right;
+  rebalance(l);
+  rebalance(r);
 }
 
 // Replaces leaf `node` by a balanced subtree (median splits along the widest
@@ -107,15 +181,13 @@ void IncrementalIndex::split_leaf(std::uint32_t node) {
     const Point3f p(b.x[i], b.y[i], b.z[i]);
     (p[dim] < cut ? left : right).push(p, b.idx[i]);
   }
-  const auto right_bucket = static_cast<std::uint32_t>(buckets_.size());
   buckets_[bucket_id] = std::move(left);
-  buckets_.push_back(std::move(right));
-  const auto left_node = static_cast<std::uint32_t>(nodes_.size());
-  nodes_.push_back(Node{0, kLeaf, bucket_id, 0});
-  nodes_.push_back(Node{0, kLeaf, right_bucket, 0});
-  nodes_[node] = Node{cut, static_cast<std::uint32_t>(dim), left_node, left_node + 1};
+  const std::uint32_t right_bucket = new_bucket(std::move(right));
+  const std::uint32_t left_node = new_node(Node{0, kLeaf, bucket_id, 0, 0});
+  const std::uint32_t right_node = new_node(Node{0, kLeaf, right_bucket, 0, 0});
+  nodes_[node] = Node{cut, static_cast<std::uint32_t>(dim), left_node, right_node, static_cast<std::uint32_t>(n)};
   split_leaf(left_node);
-  split_leaf(left_node + 1);
+  split_leaf(right_node);
 }
 
 void IncrementalIndex::check(const Point3f& q) const { detail::check_query("incremental", !nodes_.empty(), q); }
@@ -279,8 +351,19 @@ void IncrementalIndex::nearest_batch(std::span<const Point3f> queries, float max
 }
 
 std::size_t IncrementalIndex::leaf_count() const {
+  if (nodes_.empty()) return 0;
   std::size_t c = 0;
-  for (const Node& n : nodes_) c += n.dim == kLeaf ? 1 : 0;
+  std::vector<std::uint32_t> stack{0};
+  while (!stack.empty()) {
+    const Node& n = nodes_[stack.back()];
+    stack.pop_back();
+    if (n.dim == kLeaf) {
+      ++c;
+    } else {
+      stack.push_back(n.left);
+      stack.push_back(n.right);
+    }
+  }
   return c;
 }
 

@@ -53,7 +53,7 @@ TEST(IncrementalIndex, ManyAddsEqualBruteOnTheUnion) {
   EXPECT_EQ(nb.sq_dist, 0.0F);
   EXPECT_EQ(index.points()[nb.index], all[1234]);
   // Balanced enough: growth at the border leaves does not degenerate into a list.
-  EXPECT_LT(index.depth(), 64U);
+  EXPECT_LT(index.depth(), 40U);
 }
 
 TEST(IncrementalIndex, BuildClearsAndBatchMatchesSingle) {

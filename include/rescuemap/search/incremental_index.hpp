@@ -11,7 +11,9 @@
 // exact. Cost of add(): one descent per new point plus rebuilding only the
 // leaves it touched; nothing else moves. A robot driving into new space grows
 // the tree at the border leaves, each batch as a balanced subtree, so depth
-// grows by O(log batch) per scan at worst.
+// grows by O(log batch) per scan at worst; a subtree whose children hold more
+// than 3/4 of its points each way is rebuilt (the scapegoat-tree rule of
+// Galperin & Rivest 1993, alpha = 3/4), which keeps the depth O(log n).
 //
 // Thread safety: add()/build() are not thread-safe; const queries are (as in
 // the interface), but not concurrently with add().
@@ -63,6 +65,7 @@ class IncrementalIndex final : public NearestNeighborIndex {  // name() == "incr
     std::uint32_t dim = kLeaf;  // 0..2 split axis, kLeaf for a leaf
     std::uint32_t left = 0;     // inner: children; leaf: `left` is the bucket number
     std::uint32_t right = 0;
+    std::uint32_t count = 0;    // inner: points below (leaves: the bucket's size)
   };
   struct Bucket {
     std::vector<float> x, y, z;
@@ -76,6 +79,11 @@ class IncrementalIndex final : public NearestNeighborIndex {  // name() == "incr
     }
   };
   void split_leaf(std::uint32_t node);
+  std::uint32_t count_of(std::uint32_t node) const;
+  void rebalance(std::uint32_t node);
+  void gather(std::uint32_t node, Bucket& into);
+  std::uint32_t new_node(const Node& n);
+  std::uint32_t new_bucket(Bucket&& b);
   Neighbor nearest_bounded(const float* q, float bound_sq, std::uint32_t seed) const;
   void search_nn(std::uint32_t node, float rd, float* off, const float* q, float& best,
                  std::uint32_t& best_idx) const;
@@ -88,6 +96,7 @@ class IncrementalIndex final : public NearestNeighborIndex {  // name() == "incr
   std::vector<Point3f> points_;
   std::vector<Node> nodes_;
   std::vector<Bucket> buckets_;
+  std::vector<std::uint32_t> free_nodes_, free_buckets_;  // reused after a subtree rebuild
   float box_lo_[3] = {0, 0, 0}, box_hi_[3] = {0, 0, 0};
 };
 
