@@ -1,0 +1,70 @@
+#include "rescuemap/icp/normals.hpp"
+
+#include <cmath>
+#include <limits>
+#include <string>
+
+#include <Eigen/Eigenvalues>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include "rescuemap/core/error.hpp"
+
+namespace rescuemap {
+
+void NormalParams::validate() const {
+  require_in_range("normals.k", k, 3, 1000);
+  require_in_range("normals.max_dist", max_dist, 0.0, 1e6);
+  require_in_range("normals.threads", threads, 1, 1024);
+}
+
+std::vector<Point3f> estimate_normals(std::span<const Point3f> points, const NearestNeighborIndex& index,
+                                      const NormalParams& params) {
+  params.validate();
+  if (index.size() != points.size())
+    throw InvalidArgument("estimate_normals: index has " + std::to_string(index.size()) + " points, cloud has " +
+                          std::to_string(points.size()));
+  std::vector<Point3f> normals(points.size(), Point3f::Zero());
+  const float max_dist =
+      params.max_dist > 0.0 ? static_cast<float>(params.max_dist) : std::numeric_limits<float>::infinity();
+  const auto k = static_cast<std::size_t>(params.k);
+  auto run = [&](std::size_t begin, std::size_t end) {
+    std::vector<Neighbor> nb;
+    for (std::size_t i = begin; i < end; ++i) {
+      index.knn(points[i], k, max_dist, nb);
+      if (nb.size() < 3) continue;
+      // Covariance relative to the query point (small numbers, no cancellation).
+      const Eigen::Vector3d p = points[i].cast<double>();
+      Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+      Eigen::Matrix3d sum = Eigen::Matrix3d::Zero();
+      for (const Neighbor& n : nb) {
+        const Eigen::Vector3d q = points[n.index].cast<double>() - p;
+        mean += q;
+        sum.noalias() += q * q.transpose();
+      }
+      const double cnt = static_cast<double>(nb.size());
+      mean /= cnt;
+      const Eigen::Matrix3d cov = sum / cnt - mean * mean.transpose();
+      const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);  // ascending
+      // Collinear neighbourhood: the two smallest eigenvalues are both ~0, no plane.
+      if (!(eig.eigenvalues()(1) > 1e-6 * eig.eigenvalues()(2))) continue;
+      Eigen::Vector3d n = eig.eigenvectors().col(0);
+      if (n.dot(params.viewpoint - p) < 0.0) n = -n;
+      normals[i] = n.normalized().cast<float>();
+    }
+  };
+  constexpr std::size_t kBlock = 1024;  // fixed blocks: each normal depends only on its own neighbourhood
+  if (params.threads == 1) {
+    run(0, points.size());
+  } else {
+    tbb::task_arena arena(params.threads);
+    arena.execute([&] {
+      tbb::parallel_for(tbb::blocked_range<std::size_t>(0, points.size(), kBlock),
+                        [&](const tbb::blocked_range<std::size_t>& r) { run(r.begin(), r.end()); });
+    });
+  }
+  return normals;
+}
+
+}  // namespace rescuemap

@@ -1,0 +1,86 @@
+// ICP on the 3DTK example scans: scan001 -> scan000 from the .pose guess must
+// fit at least as well as the 2009 slam6D .frames reference.
+
+#include <gtest/gtest.h>
+
+#include "common/test_data.hpp"
+#include "icp_data_util.hpp"
+#include "rescuemap/io/pose_io.hpp"
+
+namespace rescuemap {
+namespace {
+
+using namespace rescuemap::testing;
+
+std::vector<Point3f> scan(const std::string& name, std::size_t step) {
+  ReadOptions ro;
+  ro.min_range = 0.48;
+  ro.max_range = 30.0;
+  return every_nth(read_cloud(data_dir() / "3dtk_dat" / (name + ".3d"), ro).points, step);
+}
+
+TEST(Icp3dtk, Scan001ToScan000NoWorseThanReferenceFrames) {
+  REQUIRE_DATA("3dtk_dat/scan001.3d");
+  const OwnedTarget target = make_target(scan("scan000", 1));
+  const std::vector<Point3f> source = scan("scan001", 2);
+  const Transform T_init = read_pose(data_dir() / "3dtk_dat/scan000.pose").inverse() *
+                           read_pose(data_dir() / "3dtk_dat/scan001.pose");
+  const Transform T_ref = read_pose(data_dir() / "3dtk_dat/reference_frames_2009/scan000.frames").inverse() *
+                          read_pose(data_dir() / "3dtk_dat/reference_frames_2009/scan001.frames");
+  // 10 cm (the scans are 1.6 m apart, the .pose guess is within 1 deg / 2 cm of
+  // the reference): point-to-point ICP minimises the MSE of the pairs, and a
+  // tighter distance keeps it from trading the median for far pairs.
+  IcpParams p;
+  p.max_dist = 0.10;
+  p.max_iterations = 100;
+  p.epsilon = 1e-10;
+  p.threads = 2;
+  for (MinimizerKind k : {MinimizerKind::kSvd, MinimizerKind::kDualQuaternion}) {
+    p.minimizer = k;
+    const IcpResult r = icp(target.view(), source, T_init, p);
+    const double med_icp = median_nn(target, source, r.T_target_source);
+    const double med_ref = median_nn(target, source, T_ref);
+    const double med_init = median_nn(target, source, T_init);
+    EXPECT_LE(med_icp, med_ref) << minimizer_name(k);
+    EXPECT_LT(med_ref, 0.035);  // the data README: 2.9 cm
+    EXPECT_LT(med_icp, med_init);
+    EXPECT_GT(r.inlier_ratio, 0.7);
+    // The reference is not ground truth, but both should be close.
+    EXPECT_LT(angle_deg(r.T_target_source, T_ref), 1.0);
+    EXPECT_LT(trans_m(r.T_target_source, T_ref), 0.05);
+  }
+}
+
+// Partial overlap (scan000 sees what scan001 does not) makes the two directions
+// different problems; each must still reach one answer from perturbed starts,
+// and the two answers must be mutually consistent to within a degree.
+TEST(Icp3dtk, PerturbedStartsAgreeInBothDirections) {
+  REQUIRE_DATA("3dtk_dat/scan001.3d");
+  const OwnedTarget t0 = make_target(scan("scan000", 2));
+  const OwnedTarget t1 = make_target(scan("scan001", 2));
+  const Transform T_init = read_pose(data_dir() / "3dtk_dat/scan000.pose").inverse() *
+                           read_pose(data_dir() / "3dtk_dat/scan001.pose");
+  IcpParams p;
+  p.max_dist = 0.10;
+  p.max_iterations = 100;
+  p.epsilon = 1e-10;
+  p.threads = 2;
+  std::mt19937_64 rng(5);
+  std::vector<Transform> fwd, bwd;
+  for (int start = 0; start < 2; ++start) {
+    fwd.push_back(icp(t0.view(), t1.points, perturbed(T_init, centroid(t1.points), 1.0, 0.02, rng), p).T_target_source);
+    bwd.push_back(
+        icp(t1.view(), t0.points, perturbed(T_init.inverse(), centroid(t0.points), 1.0, 0.02, rng), p).T_target_source);
+  }
+  EXPECT_LT(angle_deg(fwd[0], fwd[1]), 0.05);
+  EXPECT_LT(trans_m(fwd[0], fwd[1]), 0.005);
+  // scan000 -> scan001 is the weaker problem (scan000 sees more that scan001
+  // lacks): measured 0.34 deg / 1.2 cm between two starts.
+  EXPECT_LT(angle_deg(bwd[0], bwd[1]), 0.5);
+  EXPECT_LT(trans_m(bwd[0], bwd[1]), 0.02);
+  EXPECT_LT(angle_deg(fwd[0], bwd[0].inverse()), 1.0);
+  EXPECT_LT(trans_m(fwd[0], bwd[0].inverse()), 0.1);
+}
+
+}  // namespace
+}  // namespace rescuemap
