@@ -41,9 +41,8 @@ void ReadOptions::validate() const {
                           std::to_string(max_range) + " (or max_range = 0 for no upper bound)");
 }
 
-namespace {
-
-void apply_filters(PointCloud& cloud, const ReadOptions& o, ReadStats& st) {
+void apply_read_filters(PointCloud& cloud, const ReadOptions& o, ReadStats& st) {
+  o.validate();
   const bool by_range = o.min_range > 0.0 || o.max_range > 0.0;
   if (!o.drop_zero && !o.drop_non_finite && !by_range) return;
   const double lo2 = o.min_range * o.min_range;
@@ -73,8 +72,6 @@ void apply_filters(PointCloud& cloud, const ReadOptions& o, ReadStats& st) {
   if (any) cloud.filter(keep);
 }
 
-}  // namespace
-
 PointCloud parse_cloud(std::span<const char> bytes, CloudFormat format, const std::string& name,
                        const ReadOptions& options, ReadStats* stats) {
   options.validate();
@@ -90,7 +87,7 @@ PointCloud parse_cloud(std::span<const char> bytes, CloudFormat format, const st
   ReadStats local;
   local.format = format;
   local.read = cloud.size();
-  apply_filters(cloud, options, local);
+  apply_read_filters(cloud, options, local);
   if (stats != nullptr) *stats = local;
   return cloud;
 }

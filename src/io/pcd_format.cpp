@@ -76,12 +76,12 @@ Layout map_fields(const std::vector<Field>& fields) {
 }
 
 void store_point(PointCloud& cloud, const Layout& m, const double* v) {
-  cloud.points.emplace_back(static_cast<float>(v[m.xyz[0]]), static_cast<float>(v[m.xyz[1]]),
-                            static_cast<float>(v[m.xyz[2]]));
+  cloud.points.emplace_back(narrow_to_float(v[m.xyz[0]]), narrow_to_float(v[m.xyz[1]]),
+                            narrow_to_float(v[m.xyz[2]]));
   if (m.normal[0] >= 0)
-    cloud.normals.emplace_back(static_cast<float>(v[m.normal[0]]), static_cast<float>(v[m.normal[1]]),
-                               static_cast<float>(v[m.normal[2]]));
-  if (m.intensity >= 0) cloud.intensity.push_back(static_cast<float>(v[m.intensity]));
+    cloud.normals.emplace_back(narrow_to_float(v[m.normal[0]]), narrow_to_float(v[m.normal[1]]),
+                               narrow_to_float(v[m.normal[2]]));
+  if (m.intensity >= 0) cloud.intensity.push_back(narrow_to_float(v[m.intensity]));
 }
 
 }  // namespace

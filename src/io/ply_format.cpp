@@ -113,12 +113,12 @@ VertexMap map_vertex(const Element& v, const std::string& name, std::size_t head
 }
 
 void store_vertex(PointCloud& cloud, const VertexMap& m, const double* vals) {
-  cloud.points.emplace_back(static_cast<float>(vals[m.xyz[0]]), static_cast<float>(vals[m.xyz[1]]),
-                            static_cast<float>(vals[m.xyz[2]]));
+  cloud.points.emplace_back(narrow_to_float(vals[m.xyz[0]]), narrow_to_float(vals[m.xyz[1]]),
+                            narrow_to_float(vals[m.xyz[2]]));
   if (m.normal[0] >= 0)
-    cloud.normals.emplace_back(static_cast<float>(vals[m.normal[0]]), static_cast<float>(vals[m.normal[1]]),
-                               static_cast<float>(vals[m.normal[2]]));
-  if (m.intensity >= 0) cloud.intensity.push_back(static_cast<float>(vals[m.intensity]));
+    cloud.normals.emplace_back(narrow_to_float(vals[m.normal[0]]), narrow_to_float(vals[m.normal[1]]),
+                               narrow_to_float(vals[m.normal[2]]));
+  if (m.intensity >= 0) cloud.intensity.push_back(narrow_to_float(vals[m.intensity]));
 }
 
 // ASCII: one element instance per line, as every PLY writer does.

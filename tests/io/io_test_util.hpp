@@ -4,12 +4,16 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <functional>
 #include <random>
 #include <string>
+
+#include <Eigen/Geometry>
 
 #include "rescuemap/core/error.hpp"
 
@@ -51,6 +55,15 @@ inline std::string read_all(const std::filesystem::path& p) {
   s.resize(std::fread(s.data(), 1, s.size(), f));
   std::fclose(f);
   return s;
+}
+
+// Largest absolute difference between two poses' 4x4 matrices (a plain loop: GCC 12 warns
+// falsely inside its AVX-512 headers on Eigen's 4x4 isApprox).
+inline double pose_diff(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b) {
+  double m = 0;
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c) m = std::max(m, std::abs(a.matrix()(r, c) - b.matrix()(r, c)));
+  return m;
 }
 
 // Runs f and checks that it throws a ParseError at (where, position) whose message names `file`.

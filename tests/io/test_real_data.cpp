@@ -17,6 +17,7 @@
 #include "rescuemap/io/trajectory_io.hpp"
 
 using namespace rescuemap;
+using rescuemap::testing::pose_diff;
 using rescuemap::testing::data_dir;
 
 TEST(RealData, Bun000PlyHasExactVertexCountAndSkipsRangeGrid) {
@@ -160,7 +161,7 @@ TEST(RealData, FramesLastLineIsCloseToPose) {
     std::snprintf(frames, sizeof(frames), "3dtk_dat/reference_frames_2009/scan%03d.frames", i);
     const Transform P = read_pose(data_dir() / pose);
     const Transform L = read_pose(data_dir() / frames);  // .frames: the last line
-    EXPECT_TRUE(L.isApprox(read_frames(data_dir() / frames).back().T_ours));
+    EXPECT_LT(pose_diff(L, read_frames(data_dir() / frames).back().T_ours), 1e-12);
     const Transform D = P.inverse() * L;
     EXPECT_NEAR(rotation_angle(D) * 180.0 / std::numbers::pi, deg[i], 0.1) << i;
     EXPECT_NEAR((P.translation() - L.translation()).norm() * 100.0, cm[i], 0.1) << i;
@@ -184,7 +185,7 @@ TEST(RealData, BunConfGivesReadmeMatrices) {
   EXPECT_EQ(kind, TrajectoryFormat::kBunConf);
   ASSERT_EQ(t.size(), 10u);
   EXPECT_EQ(t.names[0], "bun000.ply");
-  EXPECT_TRUE(t.poses[0].isApprox(Transform::Identity()));
+  EXPECT_LT(pose_diff(t.poses[0], Transform::Identity()), 1e-12);
   // From ../shared/data/README.md (3x4 row-major, 6 decimals).
   const std::pair<std::size_t, std::array<double, 12>> expected[] = {
       {1, {0.826351, -0.010600, 0.563056, -0.052021, 0.004137, 0.999910, 0.012754, -0.000384, -0.563141, -0.008210,

@@ -13,6 +13,7 @@
 #include "rescuemap/io/trajectory_io.hpp"
 
 using namespace rescuemap;
+using rescuemap::testing::pose_diff;
 using rescuemap::testing::expect_parse_error;
 using rescuemap::testing::TempDir;
 using rescuemap::testing::write_text;
@@ -131,7 +132,7 @@ TEST(Pose3dtk, WriteReadRoundTripAndErrors) {
   T.translation() = Eigen::Vector3d(1.5, -2.25, 0.125);
   write_pose_3dtk(d / "a.pose", T);
   const Transform R = read_pose(d / "a.pose");
-  EXPECT_TRUE(R.isApprox(T, 1e-12));
+  EXPECT_LT(pose_diff(R, T), 1e-12);
   const auto bad = write_text(d / "bad.pose", "1 2 3\n4 x 6\n");
   expect_parse_error([&] { read_pose(bad); }, W::kLine, 2, "bad.pose", "'x'");
   const auto few = write_text(d / "few.pose", "1 2 3\n4 5\n");
@@ -148,7 +149,7 @@ TEST(Frames, ColumnMajorLastLineAndRoundTrip) {
   ASSERT_EQ(F.size(), 2u);
   EXPECT_EQ(F[0].type, 2);
   EXPECT_EQ(F[1].type, 1);
-  EXPECT_TRUE(F[0].T_ours.isApprox(Transform::Identity()));
+  EXPECT_LT(pose_diff(F[0].T_ours, Transform::Identity()), 1e-12);
   EXPECT_NEAR(F[1].T_ours.translation().x(), 1.0, 1e-12);
   EXPECT_NEAR(read_pose(p).translation().x(), 1.0, 1e-12);  // last line
 
@@ -157,7 +158,7 @@ TEST(Frames, ColumnMajorLastLineAndRoundTrip) {
   write_frames(d / "out.frames", w);
   const auto R = read_frames(d / "out.frames");
   ASSERT_EQ(R.size(), 2u);
-  EXPECT_TRUE(R[0].T_ours.isApprox(w[0].T_ours, 1e-12));
+  EXPECT_LT(pose_diff(R[0].T_ours, w[0].T_ours), 1e-12);
   EXPECT_EQ(R[1].type, 1);
 
   const auto bad = write_text(d / "bad.frames", "1 0 0 0 0 1 0 0 0 0 1 0 0 0 0 1 2\n1 0 0 0\n");
@@ -196,7 +197,7 @@ TEST(Tum, ReadWriteRoundTripAndDetection) {
   EXPECT_EQ(kind, TrajectoryFormat::kTum);
   ASSERT_EQ(r.size(), 2u);
   EXPECT_EQ(r.stamps, t.stamps);
-  for (std::size_t i = 0; i < 2; ++i) EXPECT_TRUE(r.poses[i].isApprox(t.poses[i], 1e-14));
+  for (std::size_t i = 0; i < 2; ++i) EXPECT_LT(pose_diff(r.poses[i], t.poses[i]), 1e-14);
 }
 
 TEST(Kitti, ReadWriteRoundTrip) {
@@ -214,7 +215,7 @@ TEST(Kitti, ReadWriteRoundTrip) {
   EXPECT_EQ(kind, TrajectoryFormat::kKitti);
   ASSERT_EQ(r.size(), 3u);
   for (int i = 0; i < 3; ++i) {
-    EXPECT_TRUE(r.poses[static_cast<std::size_t>(i)].isApprox(t.poses[static_cast<std::size_t>(i)], 1e-14));
+    EXPECT_LT(pose_diff(r.poses[static_cast<std::size_t>(i)], t.poses[static_cast<std::size_t>(i)]), 1e-14);
     EXPECT_DOUBLE_EQ(r.stamps[static_cast<std::size_t>(i)], i);
   }
 }
@@ -247,5 +248,5 @@ TEST(BunConf, WriteReadRoundTrip) {
   const Trajectory r = read_trajectory(d / "x.conf");
   ASSERT_EQ(r.size(), 2u);
   EXPECT_EQ(r.names, t.names);
-  for (std::size_t i = 0; i < 2; ++i) EXPECT_TRUE(r.poses[i].isApprox(t.poses[i], 1e-12));
+  for (std::size_t i = 0; i < 2; ++i) EXPECT_LT(pose_diff(r.poses[i], t.poses[i]), 1e-12);
 }

@@ -53,6 +53,11 @@ PointCloud read_cloud(const std::filesystem::path&, const ReadOptions& = {}, Rea
 PointCloud parse_cloud(std::span<const char> bytes, CloudFormat format, const std::string& name,
                        const ReadOptions& = {}, ReadStats* stats = nullptr);
 
+// The ReadOptions filters (drop_zero, drop_non_finite, min/max_range) on a cloud already in
+// memory, adding to `stats`; read_cloud() calls this after the 3DTK frame conversion. Use it
+// when a frame conversion of your own must come first (e.g. `rescuemap convert --from-3dtk-frame`).
+void apply_read_filters(PointCloud& cloud, const ReadOptions& options, ReadStats& stats);
+
 struct WriteOptions {
   // kAscii / kBinary (little endian) apply to PLY and PCD; kBinaryBigEndian to PLY only;
   // kBinaryCompressed (LZF) to PCD only. Text formats (.3d .asc .xyz .txt) are always

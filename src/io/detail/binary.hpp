@@ -40,4 +40,13 @@ void store(std::string& out, T v, bool big_endian) {
   out.append(b, sizeof(T));
 }
 
+// double -> float without undefined behaviour: values beyond float's range become +-inf
+// (a plain static_cast of 1e300 to float is UB, and UBSan's float-cast-overflow flags it).
+inline float narrow_to_float(double v) {
+  constexpr double kMax = 3.4028234663852886e38;  // FLT_MAX
+  if (v > kMax) return __builtin_inff();
+  if (v < -kMax) return -__builtin_inff();
+  return static_cast<float>(v);
+}
+
 }  // namespace rescuemap::io_detail
