@@ -71,8 +71,15 @@ RobotRun::RobotRun(SimulationParams params, std::uint64_t seed) : params_(std::m
   Rng path_rng = Rng::derived(seed_, kStreamPath);
   std::vector<Eigen::Vector3d> planar(n);  // x, y, yaw
   for (std::size_t i = 0; i < n; ++i) {
-    Eigen::Vector2d p, dir;
-    along_loop(arena.loop, static_cast<double>(i) * pp.stop_spacing_m, p, dir);
+    // Position on the centre line; heading along the chord between the points
+    // half a spacing behind and ahead, so at a corner the robot turns in two
+    // steps of about 45° (a robot cuts the corner rather than turning 90° in place).
+    const double s = static_cast<double>(i) * pp.stop_spacing_m;
+    Eigen::Vector2d p, dir, behind, ahead, unused;
+    along_loop(arena.loop, s, p, unused);
+    along_loop(arena.loop, s + 0.5 * pp.stop_spacing_m, ahead, unused);
+    along_loop(arena.loop, s + perimeter - 0.5 * pp.stop_spacing_m, behind, unused);
+    dir = (ahead - behind).normalized();
     const double lateral = std::clamp(path_rng.normal(0.0, pp.lateral_jitter_m), -2 * pp.lateral_jitter_m,
                                       2 * pp.lateral_jitter_m);
     const double dyaw = std::clamp(path_rng.normal(0.0, pp.yaw_jitter_deg), -2 * pp.yaw_jitter_deg,
