@@ -1,0 +1,198 @@
+// rescuemap info: what a point cloud file or a scan directory holds. The --json
+// output is a stable contract for scripts: one object with at least format,
+// points, dropped, bbox_min, bbox_max (metres, our frame).
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <numbers>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+#include <fmt/core.h>
+#include <nlohmann/json.hpp>
+
+#include "command.hpp"
+#include "rescuemap/core/error.hpp"
+#include "rescuemap/core/transform.hpp"
+#include "rescuemap/io/cloud_io.hpp"
+#include "rescuemap/io/pose_io.hpp"
+#include "rescuemap/io/scan_directory.hpp"
+
+namespace rescuemap::app {
+
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+struct InfoOptions {
+  std::string input;
+  bool json_out = false;
+  double min_range = 0.0, max_range = 0.0;
+  bool drop_zero = false, drop_non_finite = false, raw = false;
+  int start = -1, end = -1;
+};
+
+json vec(const Eigen::Vector3d& v) { return json::array({v.x(), v.y(), v.z()}); }
+
+// min / median / max of the point ranges (distance from the scan origin), metres.
+json range_stats(std::vector<float>& r) {
+  if (r.empty()) return nullptr;
+  const auto mid = r.begin() + static_cast<std::ptrdiff_t>(r.size() / 2);
+  std::nth_element(r.begin(), mid, r.end());
+  double median = *mid;
+  if (r.size() % 2 == 0) median = 0.5 * (median + *std::max_element(r.begin(), mid));
+  const auto [lo, hi] = std::minmax_element(r.begin(), r.end());
+  return json{{"min", *lo}, {"median", median}, {"max", *hi}};
+}
+
+void add_ranges(const PointCloud& c, std::vector<float>& r) {
+  for (const auto& p : c.points)
+    if (p.allFinite()) r.push_back(p.norm());
+}
+
+json dropped_json(const ReadStats& s) {
+  return json{{"zero", s.dropped_zero}, {"non_finite", s.dropped_non_finite}, {"range", s.dropped_range}};
+}
+
+void extend(BoundingBox& bb, bool& any, const PointCloud& c) {
+  if (c.empty()) return;
+  const BoundingBox b = bounding_box(c);
+  bb.min = any ? bb.min.cwiseMin(b.min) : b.min;
+  bb.max = any ? bb.max.cwiseMax(b.max) : b.max;
+  any = true;
+}
+
+json info_file(const InfoOptions& o, const ReadOptions& ro) {
+  ReadStats st;
+  const PointCloud c = read_cloud(o.input, ro, &st);
+  std::vector<float> r;
+  add_ranges(c, r);
+  const BoundingBox bb = bounding_box(c);
+  return json{{"path", o.input},
+              {"format", to_string(st.format)},
+              {"points", c.size()},
+              {"read", st.read},
+              {"dropped", st.dropped()},
+              {"dropped_by", dropped_json(st)},
+              {"bbox_min", vec(bb.min)},
+              {"bbox_max", vec(bb.max)},
+              {"range", range_stats(r)},
+              {"has_intensity", c.has_intensity()},
+              {"has_normals", c.has_normals()}};
+}
+
+json info_directory(const InfoOptions& o, const ReadOptions& ro) {
+  const auto scans = list_scan_directory(o.input, o.start, o.end);
+  json list = json::array();
+  std::size_t points = 0, read = 0;
+  ReadStats total;
+  BoundingBox bb;
+  bool any = false;
+  std::vector<float> r;
+  for (const ScanEntry& e : scans) {
+    ReadStats st;
+    PointCloud c = read_cloud(e.cloud, ro, &st);
+    add_ranges(c, r);
+    points += c.size();
+    read += st.read;
+    total.dropped_zero += st.dropped_zero;
+    total.dropped_non_finite += st.dropped_non_finite;
+    total.dropped_range += st.dropped_range;
+    json j{{"number", e.number}, {"cloud", e.cloud.filename().string()}, {"format", to_string(st.format)},
+           {"points", c.size()}, {"dropped", st.dropped()}};
+    // The map extent: each scan placed by its final pose (.frames last line, else .pose).
+    const fs::path& pose_file = !e.frames.empty() ? e.frames : e.pose;
+    if (!pose_file.empty()) {
+      const Transform T = read_pose(pose_file);
+      j["pose_file"] = pose_file.filename().string();
+      j["position"] = vec(T.translation());
+      j["rotation_deg"] = rotation_angle(T) * 180.0 / std::numbers::pi;
+      transform_in_place(T, c.points);
+    } else {
+      j["pose_file"] = nullptr;
+    }
+    extend(bb, any, c);
+    list.push_back(std::move(j));
+  }
+  return json{{"path", o.input},       {"format", "directory"},   {"scans", list},
+              {"scan_count", scans.size()}, {"points", points},   {"read", read},
+              {"dropped", total.dropped()}, {"dropped_by", dropped_json(total)},
+              {"bbox_min", vec(bb.min)},    {"bbox_max", vec(bb.max)}, {"range", range_stats(r)}};
+}
+
+void print_text(const json& j) {
+  const auto v3 = [](const json& a) {
+    return fmt::format("({:.3f}, {:.3f}, {:.3f})", a[0].get<double>(), a[1].get<double>(), a[2].get<double>());
+  };
+  fmt::print("{}: {}\n", j["path"].get<std::string>(), j["format"].get<std::string>());
+  if (j.contains("scans")) {
+    fmt::print("  scans: {}\n", j["scan_count"].get<std::size_t>());
+    for (const auto& s : j["scans"]) {
+      fmt::print("    {:>4}  {:<16} {:>8} points", s["number"].get<int>(), s["cloud"].get<std::string>(),
+                 s["points"].get<std::size_t>());
+      if (s["pose_file"].is_null())
+        fmt::print("  (no pose)\n");
+      else
+        fmt::print("  {} at {} m, rotated {:.2f} deg\n", s["pose_file"].get<std::string>(), v3(s["position"]),
+                   s["rotation_deg"].get<double>());
+    }
+  }
+  fmt::print("  points: {} (read {}, dropped {}: {} zero, {} non-finite, {} range)\n", j["points"].get<std::size_t>(),
+             j["read"].get<std::size_t>(), j["dropped"].get<std::size_t>(), j["dropped_by"]["zero"].get<std::size_t>(),
+             j["dropped_by"]["non_finite"].get<std::size_t>(), j["dropped_by"]["range"].get<std::size_t>());
+  fmt::print("  bounding box: min {} max {} m{}\n", v3(j["bbox_min"]), v3(j["bbox_max"]),
+             j.contains("scans") ? " (scans placed by their poses)" : "");
+  if (!j["range"].is_null())
+    fmt::print("  range: min {:.3f}  median {:.3f}  max {:.3f} m\n", j["range"]["min"].get<double>(),
+               j["range"]["median"].get<double>(), j["range"]["max"].get<double>());
+  if (j.contains("has_intensity"))
+    fmt::print("  attributes: intensity {}, normals {}\n", j["has_intensity"].get<bool>() ? "yes" : "no",
+               j["has_normals"].get<bool>() ? "yes" : "no");
+}
+
+}  // namespace
+
+Action add_info_command(CLI::App& app) {
+  auto o = std::make_shared<InfoOptions>();
+  app.add_option("input", o->input,
+                 "Point cloud file (.3d .asc .ply .pcd .xyz .txt .bin) or a scan directory (scanNNN.3d/.asc + .pose, "
+                 "or numbered .ply/.pcd/.bin)")
+      ->required();
+  app.add_flag("--json", o->json_out,
+               "Print one JSON object: format, points, read, dropped, dropped_by, bbox_min, bbox_max (m), range "
+               "{min, median, max} (m); for a directory also scans[]");
+  app.add_option("--min-range", o->min_range, "Drop points closer than this to the scan origin, metres (0 = off)")
+      ->default_val(0.0)
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--max-range", o->max_range, "Drop points farther than this from the scan origin, metres (0 = off)")
+      ->default_val(0.0)
+      ->check(CLI::NonNegativeNumber);
+  app.add_flag("--drop-zero", o->drop_zero, "Drop exact (0,0,0) points (scanner no-return codes); default off");
+  app.add_flag("--drop-non-finite", o->drop_non_finite, "Drop NaN/Inf points; default off");
+  app.add_flag("--raw", o->raw,
+               "Do not convert 3DTK files (.3d .asc) from their left-handed centimetre frame to ours (metres, "
+               "right-handed, z up); default: convert");
+  app.add_option("-s,--start", o->start, "Directory: first scan number, inclusive (-1 = from the first)")->default_val(-1);
+  app.add_option("-e,--end", o->end, "Directory: last scan number, inclusive (-1 = to the last)")->default_val(-1);
+  return [o]() {
+    ReadOptions ro;
+    ro.convert_3dtk_frame = !o->raw;
+    ro.drop_zero = o->drop_zero;
+    ro.drop_non_finite = o->drop_non_finite;
+    ro.min_range = o->min_range;
+    ro.max_range = o->max_range;
+    ro.validate();
+    std::error_code ec;
+    const json j = fs::is_directory(o->input, ec) ? info_directory(*o, ro) : info_file(*o, ro);
+    if (o->json_out)
+      fmt::print("{}\n", j.dump());
+    else
+      print_text(j);
+    return kExitOk;
+  };
+}
+
+}  // namespace rescuemap::app

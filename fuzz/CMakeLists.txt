@@ -1,0 +1,42 @@
+# libFuzzer targets, one per parser. Configure with clang:
+#   cmake -S . -B build/fuzz -G Ninja -DCMAKE_CXX_COMPILER=clang++ -DRESCUEMAP_BUILD_FUZZ=ON \
+#         -DRESCUEMAP_BUILD_TESTS=OFF -DRESCUEMAP_BUILD_BENCH=OFF
+# scripts/fuzz.sh does this, builds the targets and runs each for a bounded time.
+if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+  message(FATAL_ERROR "RESCUEMAP_BUILD_FUZZ needs clang++ (libFuzzer): set CMAKE_CXX_COMPILER=clang++")
+endif()
+
+# The parsers and the core geometry they use, instrumented for coverage and sanitised
+# (the regular rescuemap::io library is not: it is built without -fsanitize=fuzzer-no-link).
+set(fuzz_parser_srcs
+  ${PROJECT_SOURCE_DIR}/src/io/text_util.cpp
+  ${PROJECT_SOURCE_DIR}/src/io/cloud_io.cpp
+  ${PROJECT_SOURCE_DIR}/src/io/xyz_text_format.cpp
+  ${PROJECT_SOURCE_DIR}/src/io/ply_format.cpp
+  ${PROJECT_SOURCE_DIR}/src/io/pcd_format.cpp
+  ${PROJECT_SOURCE_DIR}/src/io/kitti_bin_format.cpp
+  ${PROJECT_SOURCE_DIR}/src/io/pose_io.cpp
+  ${PROJECT_SOURCE_DIR}/src/io/trajectory_io.cpp)
+file(GLOB fuzz_core_srcs CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/core/*.cpp)
+set(fuzz_flags -fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer -g -O1)
+
+add_library(rescuemap_fuzz_parsers STATIC ${fuzz_parser_srcs} ${fuzz_core_srcs})
+target_include_directories(rescuemap_fuzz_parsers PUBLIC ${PROJECT_SOURCE_DIR}/include PRIVATE ${PROJECT_SOURCE_DIR}/src/io)
+target_link_libraries(rescuemap_fuzz_parsers PUBLIC Eigen3::Eigen PkgConfig::LZF)
+target_compile_options(rescuemap_fuzz_parsers PRIVATE ${fuzz_flags} -fsanitize=fuzzer-no-link)
+
+function(rescuemap_fuzzer name src)
+  add_executable(${name} ${src})
+  target_link_libraries(${name} PRIVATE rescuemap_fuzz_parsers)
+  target_compile_options(${name} PRIVATE ${fuzz_flags} -fsanitize=fuzzer ${ARGN})
+  target_link_options(${name} PRIVATE -fsanitize=fuzzer,address,undefined)
+endfunction()
+
+rescuemap_fuzzer(fuzz_uos       fuzz_cloud.cpp -DRESCUEMAP_FUZZ_FORMAT=kUos)
+rescuemap_fuzzer(fuzz_xyz       fuzz_cloud.cpp -DRESCUEMAP_FUZZ_FORMAT=kXyz)
+rescuemap_fuzzer(fuzz_ply       fuzz_cloud.cpp -DRESCUEMAP_FUZZ_FORMAT=kPly)
+rescuemap_fuzzer(fuzz_pcd       fuzz_cloud.cpp -DRESCUEMAP_FUZZ_FORMAT=kPcd)
+rescuemap_fuzzer(fuzz_kitti_bin fuzz_cloud.cpp -DRESCUEMAP_FUZZ_FORMAT=kKittiBin)
+rescuemap_fuzzer(fuzz_pose      fuzz_pose.cpp)
+rescuemap_fuzzer(fuzz_frames    fuzz_frames.cpp)
+rescuemap_fuzzer(fuzz_trajectory fuzz_trajectory.cpp)
