@@ -12,3 +12,56 @@ foreach(src ${bench_srcs})
   endif()
   rescuemap_setup_target(${name})
 endforeach()
+
+# --- ICP (bench_icp.cpp above; peers below) ---
+foreach(tgt bench_icp bench_icp_basin)
+  if(TARGET ${tgt})
+    target_compile_definitions(${tgt} PRIVATE RESCUEMAP_BENCH_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")
+  endif()
+endforeach()
+# bench_icp_peers: PCL IterativeClosestPoint and Open3D RegistrationICP on the
+# same pair, built only where libpcl-dev / libopen3d-dev are installed. Its TU
+# links no rescuemap library and is compiled without -march=native, with
+# 16-byte Eigen alignment (Debian's peers are generic x86-64 builds).
+# PCL 1.13's config (through VTK) references MPI::MPI_C, which FindMPI only
+# defines with the C language enabled; without it, PCL is skipped.
+include(CheckLanguage)
+check_language(C)
+if(CMAKE_C_COMPILER)
+  enable_language(C)
+  find_package(MPI QUIET COMPONENTS C)
+endif()
+if(TARGET MPI::MPI_C)
+  find_package(PCL 1.10 QUIET COMPONENTS common kdtree search registration)
+endif()
+find_package(Open3D QUIET)
+find_package(OpenMP QUIET COMPONENTS CXX)
+if(PCL_FOUND OR Open3D_FOUND)
+  add_executable(bench_icp_peers ${CMAKE_CURRENT_SOURCE_DIR}/peers/bench_icp_peers.cpp)
+  target_compile_definitions(bench_icp_peers PRIVATE EIGEN_MAX_ALIGN_BYTES=16 EIGEN_MAX_STATIC_ALIGN_BYTES=16
+    RESCUEMAP_BENCH_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")
+  target_compile_options(bench_icp_peers PRIVATE -O2 -w)  # third-party headers: no -Werror, no -march=native
+  if(PCL_FOUND)
+    target_include_directories(bench_icp_peers SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+    target_link_libraries(bench_icp_peers PRIVATE ${PCL_LIBRARIES})
+    target_compile_definitions(bench_icp_peers PRIVATE RESCUEMAP_HAVE_PCL)
+  endif()
+  # Debian's VTK asks for a bare -lhdf5, which lives in an MPI-flavoured folder.
+  foreach(dir /usr/lib/x86_64-linux-gnu/hdf5/openmpi /usr/lib/x86_64-linux-gnu/hdf5/serial)
+    if(EXISTS ${dir}/libhdf5.so)
+      target_link_directories(bench_icp_peers PRIVATE ${dir})
+      break()
+    endif()
+  endforeach()
+  if(Open3D_FOUND)
+    target_link_libraries(bench_icp_peers PRIVATE Open3D::Open3D)
+    target_compile_definitions(bench_icp_peers PRIVATE RESCUEMAP_HAVE_OPEN3D)
+  endif()
+  if(OpenMP_CXX_FOUND)
+    target_link_libraries(bench_icp_peers PRIVATE OpenMP::OpenMP_CXX)
+  endif()
+  if(NOT TARGET Eigen3::Eigen)
+    find_package(Eigen3 REQUIRED NO_MODULE)
+  endif()
+  target_link_libraries(bench_icp_peers PRIVATE Eigen3::Eigen)
+endif()
