@@ -1,0 +1,36 @@
+#pragma once
+// The `map` subcommand's configuration: one YAML profile mapped onto the
+// parameter structs (defaults live only in the structs), then CLI flags on top.
+// Keys mirror the struct fields; profiles/map-default.yaml documents each one.
+// Unknown keys and wrong types are errors naming the file and line.
+
+#include <filesystem>
+#include <string>
+
+#include <yaml-cpp/yaml.h>
+
+#include "rescuemap/mapping/mapper_params.hpp"
+
+namespace rescuemap::app {
+
+// What the map command reads besides the mapper's own parameters.
+struct MapInputParams {
+  double min_range = 0.0;  // m, drop points closer to the scanner; 0 = off; [0, 1e4]
+  double max_range = 0.0;  // m, drop points farther away; 0 = off; [0, 1e4]
+  void validate() const;
+};
+
+struct MapConfig {
+  MapperParams mapper;
+  MapInputParams input;
+  void validate() const;
+};
+
+// Applies every key present in `node` to `config`; `source` names the file in errors.
+void apply_map_yaml(const YAML::Node& node, MapConfig& config, const std::string& source);
+void load_map_profile(const std::filesystem::path& file, MapConfig& config);
+void apply_map_yaml_text(const std::string& text, MapConfig& config, const std::string& source);
+// The effective configuration as YAML (every key, with a comment line on top).
+std::string map_config_yaml(const MapConfig& config);
+
+}  // namespace rescuemap::app
