@@ -18,6 +18,7 @@ inline constexpr int kExitNotConverged = 3; // register: ICP did not converge
 
 // One declaration per subcommand (apps/rescuemap/<name>_command.cpp).
 Action add_eval_command(CLI::App& app);
+Action add_bench_nns_command(CLI::App& app);
 Action add_map_command(CLI::App& app);
 Action add_info_command(CLI::App& app);
 Action add_convert_command(CLI::App& app);

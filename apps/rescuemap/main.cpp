@@ -29,6 +29,7 @@ int main(int argc, char** argv) {
   add("info", "Describe a point cloud or scan directory: format, points, bounding box, ranges (--json)", add_info_command);
   add("convert", "Convert point clouds (3DTK, PLY, PCD, XYZ, KITTI .bin) and trajectories (TUM, KITTI, bun.conf)", add_convert_command);
   add("eval", "Trajectory errors (ATE/RPE) against a reference, or map quality without one", add_eval_command);
+  add("bench-nns", "Nearest-neighbour search benchmark (the thesis's evaluateNNS): build and query times", add_bench_nns_command);
   add("map", "Map a scan sequence (odometry, pairwise, pairwise-iterated, metascan): trajectory, map, report", add_map_command);
 
   try {
