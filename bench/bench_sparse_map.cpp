@@ -1,0 +1,119 @@
+// Sparse point map insertion (SYSTEM.md §6; issue 5 target: a 100k-point scan
+// into a 5M-point map in under 100 ms on the 2-core development machine).
+//
+// Map: 5M points on a floor (z = 0) and two walls, jittered grid at 12 mm
+// (d_min = 10 mm, so the map is already sparse). Scan: 100k points, half on
+// the mapped floor (these are rejected), half on a new wall (these join).
+// Peers in the same run: the same semantics built on the search layer's
+// IncrementalIndex (nearest within d_min, then add) and the thesis's way, a
+// static kd-tree that must be rebuilt over the whole map for every scan.
+//
+//   build/release/bench/bench_sparse_map [runs=7] [map_points=5000000] [scan_points=100000]
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <random>
+#include <vector>
+
+#include "rescuemap/mapping/sparse_point_map.hpp"
+#include "rescuemap/search/incremental_index.hpp"
+#include "rescuemap/search/kdtree.hpp"
+
+using namespace rescuemap;
+
+namespace {
+double now_ms() {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v[v.size() / 2];
+}
+}  // namespace
+
+int main(int argc, char** argv) {
+  const int runs = argc > 1 ? std::atoi(argv[1]) : 7;
+  const std::size_t map_n = argc > 2 ? std::strtoull(argv[2], nullptr, 10) : 5'000'000;
+  const std::size_t scan_n = argc > 3 ? std::strtoull(argv[3], nullptr, 10) : 100'000;
+  const float d_min = 0.01f, spacing = 0.012f;
+  std::mt19937 rng(1);
+  std::uniform_real_distribution<float> jitter(-0.001f, 0.001f);
+
+  std::vector<Point3f> map_pts;
+  map_pts.reserve(map_n);
+  const auto side = static_cast<std::size_t>(std::sqrt(static_cast<double>(map_n) * 0.6));  // floor: 60 %
+  for (std::size_t i = 0; map_pts.size() < map_n * 6 / 10 && i < side; ++i)
+    for (std::size_t j = 0; j < side && map_pts.size() < map_n * 6 / 10; ++j)
+      map_pts.emplace_back(i * spacing + jitter(rng), j * spacing + jitter(rng), jitter(rng));
+  const float extent = side * spacing;
+  for (std::size_t k = 0; map_pts.size() < map_n; ++k) {  // walls at x = 0 and y = 0, 3 m high
+    const float a = (k / 250) * spacing, h = (k % 250) * spacing;
+    if (k % 2 == 0) map_pts.emplace_back(jitter(rng), std::fmod(a, extent), h);
+    else map_pts.emplace_back(std::fmod(a, extent), jitter(rng), h);
+  }
+  std::vector<Point3f> scan(scan_n);
+  std::uniform_real_distribution<float> u(0.0f, 1.0f);
+  for (std::size_t i = 0; i < scan_n; ++i) {
+    if (i % 2 == 0) scan[i] = Point3f(u(rng) * extent * 0.5f, u(rng) * extent * 0.5f, jitter(rng));  // mapped floor
+    else scan[i] = Point3f(extent * 0.5f + jitter(rng), u(rng) * 4.0f, u(rng) * 3.0f);              // new wall
+  }
+
+  double t0 = now_ms();
+  SparsePointMap base(d_min);
+  base.append_unchecked(map_pts);
+  std::printf("map: %zu points (built in %.0f ms), scan: %zu points, d_min %.0f mm\n", base.size(),
+              now_ms() - t0, scan.size(), d_min * 1000.0);
+
+  for (int threads : {1, 2}) {
+    std::vector<double> t;
+    std::size_t added = 0;
+    for (int r = 0; r < runs; ++r) {
+      SparsePointMap m = base;  // copy: every run inserts into the same 5M-point map
+      t0 = now_ms();
+      added = m.insert(scan, threads).added;
+      t.push_back(now_ms() - t0);
+    }
+    std::printf("sparse_point_map  threads=%d  insert median %.1f ms (min %.1f)  added %zu\n", threads, median(t),
+                *std::min_element(t.begin(), t.end()), added);
+  }
+  {
+    IncrementalIndex base_index;
+    t0 = now_ms();
+    base_index.add(map_pts);
+    std::printf("incremental_index build over the map: %.0f ms\n", now_ms() - t0);
+    std::vector<double> t;
+    std::size_t added = 0;
+    for (int r = 0; r < std::min(runs, 3); ++r) {
+      IncrementalIndex idx = base_index;
+      t0 = now_ms();
+      std::vector<Point3f> keep;
+      for (const Point3f& p : scan) {
+        const Neighbor nb = idx.nearest(p, d_min);
+        if (!(nb.found() && nb.sq_dist < d_min * d_min)) keep.push_back(p);
+      }
+      idx.add(keep);
+      added = keep.size();
+      t.push_back(now_ms() - t0);
+    }
+    std::printf("incremental_index threads=1  insert median %.1f ms  added %zu\n", median(t), added);
+  }
+  {
+    std::vector<double> t;
+    for (int r = 0; r < std::min(runs, 3); ++r) {
+      std::vector<Point3f> all = map_pts;
+      t0 = now_ms();
+      KdTree tree;
+      tree.build(all);
+      std::vector<Point3f> keep;
+      for (const Point3f& p : scan) {
+        const Neighbor nb = tree.nearest(p, d_min);
+        if (!(nb.found() && nb.sq_dist < d_min * d_min)) keep.push_back(p);
+      }
+      t.push_back(now_ms() - t0);
+    }
+    std::printf("static kdtree rebuild + query (thesis-style) median %.1f ms\n", median(t));
+  }
+  return 0;
+}
