@@ -7,6 +7,6 @@ scripts/install-deps.sh
 scripts/build_web.sh   # the browser viewer (web/dist), served by `rescuemap serve`
 scripts/build.sh release
 mkdir -p out
-# Built-in default: a small generated cloud described by `rescuemap info`.
-awk 'BEGIN { for (i = 0; i < 2000; ++i) { a = i * 0.00314159; printf "%.4f %.4f %.4f\n", 2*cos(a), 2*sin(a), 0.001*i } }' > out/helix.xyz
-build/release/apps/rescuemap/rescuemap info out/helix.xyz
+# Built-in default: simulate the thesis's rescue arena with ground truth, map it with
+# odometry, pairwise and metascan, and print their trajectory errors (docs/simulator.md).
+build/release/apps/rescuemap/rescuemap demo --out out/demo --report out/demo/report.json

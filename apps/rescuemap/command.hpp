@@ -17,6 +17,8 @@ inline constexpr int kExitBadInput = 2;     // bad input data, bad usage, out-of
 inline constexpr int kExitNotConverged = 3; // register: ICP did not converge
 
 // One declaration per subcommand (apps/rescuemap/<name>_command.cpp).
+Action add_simulate_command(CLI::App& app);
+Action add_demo_command(CLI::App& app);
 Action add_eval_command(CLI::App& app);
 Action add_bench_nns_command(CLI::App& app);
 Action add_map_command(CLI::App& app);
