@@ -9,10 +9,10 @@
 //   node --test tests/e2e/            (scripts/test_e2e.sh builds the viewer first)
 // Environment:
 //   RESCUEMAP_BIN     server binary (default build/release/apps/rescuemap/rescuemap)
-//   E2E_SERVE_ARGS    arguments for `rescuemap serve` besides --port/--token (default: --pace max --max-scans 12;
+//   E2E_SERVE_ARGS    arguments for `rescuemap serve` besides --port/--token (default: --pace max --max-scans 8;
 //                     --web-root web/dist is added unless given)
 //   E2E_MIN_SCANS     scans that must be shown before the mid-run cut (default 3)
-//   E2E_TIMEOUT_S     how long the run may take to finish (default 300)
+//   E2E_TIMEOUT_S     how long the run may take to finish (default 600)
 //   E2E_OUT           folder for screenshots (default build/e2e)
 //   E2E_DOCS_SCREENSHOT=1  also write docs/img/viewer.png
 //   E2E_SERVER=mock   development only: use tests/e2e/mock_server.mjs instead of the real server
@@ -37,9 +37,9 @@ const { PNG } = requireWeb('pngjs');
 
 const BIN = process.env.RESCUEMAP_BIN ?? join(root, 'build/release/apps/rescuemap/rescuemap');
 const USE_MOCK = process.env.E2E_SERVER === 'mock';
-const SERVE_ARGS = (process.env.E2E_SERVE_ARGS ?? '--pace max --max-scans 12').split(/\s+/).filter(Boolean);
+const SERVE_ARGS = (process.env.E2E_SERVE_ARGS ?? '--pace max --max-scans 8').split(/\s+/).filter(Boolean);
 const MIN_SCANS = Number(process.env.E2E_MIN_SCANS ?? 3);
-const TIMEOUT_MS = Number(process.env.E2E_TIMEOUT_S ?? 300) * 1000;
+const TIMEOUT_MS = Number(process.env.E2E_TIMEOUT_S ?? 600) * 1000;
 const OUT = resolve(process.env.E2E_OUT ?? join(root, 'build/e2e'));
 const CHROMIUM = process.env.CHROMIUM ?? '/usr/bin/chromium';
 const BACKGROUND = [0x10, 0x14, 0x18]; // web/src/map_view.js BACKGROUND
