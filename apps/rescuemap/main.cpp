@@ -26,10 +26,13 @@ int main(int argc, char** argv) {
     commands.emplace_back(sub, add_command(*sub));
   };
   (void)add;  // subcommands are registered below
+  add("simulate", "Simulate a RoboCup Rescue arena run of the nodding scanner: dataset with ground truth", add_simulate_command);
+  add("demo", "The built-in default: simulate the rescue arena, map it with several strategies, print ATE/RPE", add_demo_command);
   add("info", "Describe a point cloud or scan directory: format, points, bounding box, ranges (--json)", add_info_command);
   add("convert", "Convert point clouds (3DTK, PLY, PCD, XYZ, KITTI .bin) and trajectories (TUM, KITTI, bun.conf)", add_convert_command);
   add("eval", "Trajectory errors (ATE/RPE) against a reference, or map quality without one", add_eval_command);
-  add("register", "Register one cloud onto another with ICP (svd/ortho/quat/dualquat/plane) and print T_target_source", add_register_command);
+  add("bench-nns", "Nearest-neighbour search benchmark (the thesis's evaluateNNS): build and query times", add_bench_nns_command);
+  add("map", "Map a scan sequence (odometry, pairwise, pairwise-iterated, metascan): trajectory, map, report", add_map_command);
 
   try {
     root.parse(argc, argv);
