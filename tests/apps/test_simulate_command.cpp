@@ -47,17 +47,17 @@ std::string read_all(const fs::path& p) {
   return s.str();
 }
 
-struct Run {
+struct CliResult {
   int code = -1;
   std::string out, err;
 };
 
-Run rescuemap_cli(const SimTempDir& dir, const std::string& args) {
+CliResult rescuemap_cli(const SimTempDir& dir, const std::string& args) {
   const fs::path out = dir / "stdout.txt", err = dir / "stderr.txt";
   const std::string cmd =
       std::string("'") + RESCUEMAP_EXE + "' " + args + " >'" + out.string() + "' 2>'" + err.string() + "'";
   const int status = std::system(cmd.c_str());
-  Run r;
+  CliResult r;
   r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   r.out = read_all(out);
   r.err = read_all(err);
@@ -101,13 +101,13 @@ TEST(SimulateCommand, SameSeedGivesByteIdenticalFiles) {
 TEST(SimulateCommand, ProfileErrorsNameTheLine) {
   SimTempDir dir;
   std::ofstream(dir / "bad.yaml") << "scanner:\n  range_max: 5.6\n  rnage_min: 0.1\n";
-  const Run r = rescuemap_cli(dir, "simulate --out '" + (dir / "o").string() + "' --profile '" +
+  const CliResult r = rescuemap_cli(dir, "simulate --out '" + (dir / "o").string() + "' --profile '" +
                                        (dir / "bad.yaml").string() + "'");
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.err.find("bad.yaml:3"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("scanner.rnage_min"), std::string::npos) << r.err;
   std::ofstream(dir / "range.yaml") << "tilt:\n  sweep_time_s: -1\n";
-  const Run q = rescuemap_cli(dir, "simulate --out '" + (dir / "o").string() + "' --profile '" +
+  const CliResult q = rescuemap_cli(dir, "simulate --out '" + (dir / "o").string() + "' --profile '" +
                                        (dir / "range.yaml").string() + "'");
   EXPECT_EQ(q.code, 2);
   EXPECT_NE(q.err.find("tilt.sweep_time_s"), std::string::npos) << q.err;
@@ -115,10 +115,10 @@ TEST(SimulateCommand, ProfileErrorsNameTheLine) {
 
 TEST(SimulateCommand, ShippedDefaultProfileIsTheDefaults) {
   SimTempDir dir;
-  const Run r = rescuemap_cli(dir, "simulate --print-profile");
+  const CliResult r = rescuemap_cli(dir, "simulate --print-profile");
   ASSERT_EQ(r.code, 0);
   EXPECT_EQ(r.out, read_all(fs::path(RESCUEMAP_SOURCE_DIR) / "profiles" / "sim-default.yaml"));
-  const Run again = rescuemap_cli(dir, "simulate --print-profile --profile '" +
+  const CliResult again = rescuemap_cli(dir, "simulate --print-profile --profile '" +
                                            (fs::path(RESCUEMAP_SOURCE_DIR) / "profiles" / "sim-default.yaml").string() +
                                            "'");
   EXPECT_EQ(again.out, r.out);
@@ -127,7 +127,7 @@ TEST(SimulateCommand, ShippedDefaultProfileIsTheDefaults) {
 TEST(DemoCommand, ReportHasStrategiesWithErrors) {
   SimTempDir dir;
   write_small_profile(dir / "small.yaml");
-  const Run r = rescuemap_cli(dir, "demo --stops 4 --no-maps --strategies odometry,metascan --out '" +
+  const CliResult r = rescuemap_cli(dir, "demo --stops 4 --no-maps --strategies odometry,metascan --out '" +
                                        (dir / "demo").string() + "' --report '" + (dir / "r.json").string() +
                                        "' --profile '" + (dir / "small.yaml").string() + "'");
   ASSERT_EQ(r.code, 0) << r.err;
