@@ -11,6 +11,9 @@ scripts/build_web.sh
 scripts/build.sh release
 ctest --test-dir build/release -j "$jobs" --output-on-failure --timeout 900
 
+echo "== Live server: load and fault tests (bounded, loopback only)"
+scripts/test_server_load.sh build/release
+
 echo "== Browser viewer tests"
 scripts/test_e2e.sh
 
@@ -18,3 +21,6 @@ echo "== ASan + UBSan build and tests"
 scripts/build.sh asan
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
   ctest --test-dir build/asan -j "$jobs" --output-on-failure --timeout 1800 -LE slow
+
+echo "== Bounded fuzzing of every parser (FUZZ_SECONDS per target, default 20)"
+scripts/fuzz.sh
