@@ -11,6 +11,9 @@ scripts/build_web.sh
 scripts/build.sh release
 ctest --test-dir build/release -j "$jobs" --output-on-failure --timeout 900
 
+echo "== Live server: load and fault tests (bounded, loopback only)"
+scripts/test_server_load.sh build/release
+
 echo "== Browser viewer tests"
 scripts/test_e2e.sh
 

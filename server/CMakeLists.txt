@@ -1,9 +1,26 @@
 # Live mapping server (HTTP + SSE) around the mapper. Built when its sources exist.
+# cpp-httplib: Debian's libcpp-httplib-dev 0.11 (a compiled library + header; see docs/server.md).
+pkg_check_modules(HTTPLIB IMPORTED_TARGET cpp-httplib)
+find_package(Threads REQUIRED)
 file(GLOB_RECURSE server_srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
-if(server_srcs)
+if(server_srcs AND HTTPLIB_FOUND)
   add_library(rescuemap_server STATIC ${server_srcs})
   add_library(rescuemap::server ALIAS rescuemap_server)
   target_include_directories(rescuemap_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-  target_link_libraries(rescuemap_server PUBLIC rescuemap::io rescuemap::rescuemap)
+  # httplib is public so that tests can use its client; the server keeps it out of its headers.
+  target_link_libraries(rescuemap_server PUBLIC rescuemap::io rescuemap::rescuemap PkgConfig::HTTPLIB
+    PRIVATE nlohmann_json::nlohmann_json fmt::fmt yaml-cpp Threads::Threads)
+  # `--profile NAME` also looks in the source tree's profiles/.
+  target_compile_definitions(rescuemap_server PRIVATE RESCUEMAP_PROFILE_DIR="${PROJECT_SOURCE_DIR}/profiles")
   rescuemap_setup_target(rescuemap_server)
+  # apps/rescuemap is configured before this folder, so the link to the program
+  # (and the switch that turns `rescuemap serve` on) is made from here. The
+  # viewer's bundle, when built (web/dist), is the default web root.
+  if(TARGET rescuemap)
+    target_link_libraries(rescuemap PRIVATE rescuemap::server)
+    target_compile_definitions(rescuemap PRIVATE RESCUEMAP_HAVE_SERVER=1
+      RESCUEMAP_DEFAULT_WEB_ROOT_DIR="${PROJECT_SOURCE_DIR}/web/dist")
+  endif()
+elseif(server_srcs)
+  message(WARNING "cpp-httplib not found (apt-get install libcpp-httplib-dev): rescuemap serve is not built")
 endif()

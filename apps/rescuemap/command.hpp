@@ -25,5 +25,6 @@ Action add_map_command(CLI::App& app);
 Action add_info_command(CLI::App& app);
 Action add_convert_command(CLI::App& app);
 Action add_register_command(CLI::App& app);
+Action add_serve_command(CLI::App& app);
 
 }  // namespace rescuemap::app

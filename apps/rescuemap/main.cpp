@@ -34,6 +34,7 @@ int main(int argc, char** argv) {
   add("bench-nns", "Nearest-neighbour search benchmark (the thesis's evaluateNNS): build and query times", add_bench_nns_command);
   add("map", "Map a scan sequence (odometry, pairwise, pairwise-iterated, metascan): trajectory, map, report", add_map_command);
   add("register", "Register one cloud onto another with ICP (svd/ortho/quat/dualquat/plane) and print T_target_source", add_register_command);
+  add("serve", "Live mapping server: map a run (simulated robot, raw log, dump, scans) and serve it to browsers", add_serve_command);
 
   try {
     root.parse(argc, argv);

@@ -1,0 +1,278 @@
+// rescuemap serve: the live mapping server (docs/server.md). A profile picks the
+// pipeline's stages (source, mapper, sinks); the HTTP server publishes the map
+// to browsers while it is being built.
+#include "command.hpp"
+
+#ifdef RESCUEMAP_HAVE_SERVER
+
+#include <pthread.h>
+#include <signal.h>
+#include <fcntl.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include <fmt/core.h>
+
+#include "rescuemap/core/error.hpp"
+#include "rescuemap/io/dump.hpp"
+#include "rescuemap/io/raw_log.hpp"
+#include "rescuemap/mapping/mapper_params.hpp"
+#include "rescuemap/server/http_server.hpp"
+#include "rescuemap/server/live_map.hpp"
+#include "rescuemap/server/map_builder.hpp"
+#include "rescuemap/server/pipeline.hpp"
+#include "rescuemap/server/profile.hpp"
+#include "rescuemap/server/scan_source.hpp"
+#include "rescuemap/sim/simulation_params.hpp"
+
+extern char** environ;
+
+namespace rescuemap::app {
+
+namespace {
+
+namespace fs = std::filesystem;
+using namespace rescuemap::server;
+
+struct ServeOptions {
+  std::string profile = "mapping3DServer";
+  std::string input, pace, strategy, listen, token, web_root, dump, map_out;
+  int port = -1, threads = 0, http_threads = 96;
+  long long seed = -1, max_scans = -1;
+  bool exit_when_done = false, open_viewer = false, no_resume = false;
+};
+
+// Runs `prog url` detached; true if it could be started and did not fail at once.
+bool try_open(const char* prog, const std::string& url) {
+  pid_t pid = 0;
+  std::string p = prog, u = url;
+  char* argv[] = {p.data(), u.data(), nullptr};
+  posix_spawn_file_actions_t fa;
+  posix_spawn_file_actions_init(&fa);
+  posix_spawn_file_actions_addopen(&fa, 1, "/dev/null", O_WRONLY, 0);
+  posix_spawn_file_actions_addopen(&fa, 2, "/dev/null", O_WRONLY, 0);
+  const int rc = posix_spawnp(&pid, prog, &fa, nullptr, argv, environ);
+  posix_spawn_file_actions_destroy(&fa);
+  if (rc != 0) return false;
+  // xdg-open returns quickly; a browser keeps running (then it started fine).
+  for (int i = 0; i < 20; ++i) {
+    int status = 0;
+    const pid_t r = ::waitpid(pid, &status, WNOHANG);
+    if (r == pid) return WIFEXITED(status) && WEXITSTATUS(status) == 0;
+    ::usleep(50000);
+  }
+  return true;
+}
+
+void open_viewer(const std::string& url) {
+  for (const char* prog : {"xdg-open", "chromium", "chromium-browser", "google-chrome"})
+    if (try_open(prog, url)) {
+      fmt::print("serve: opened the viewer with {}\n", prog);
+      return;
+    }
+  fmt::print("serve: could not open a browser (no xdg-open/chromium); open {} yourself\n", url);
+}
+
+SourceKind infer_source(const ServeProfile& p) {
+  if (p.input.empty() || (p.source != SourceKind::kSimulation && p.source != SourceKind::kSimulationRaw))
+    return p.source;
+  const fs::path in = p.input;
+  if (is_dump(in)) return SourceKind::kDump;
+  if (fs::is_regular_file(in) && is_raw_log(in)) return SourceKind::kRawLog;
+  if (fs::is_directory(in)) return SourceKind::kDirectory;
+  throw InvalidArgument(fmt::format("--input {} is neither a dump, a raw log nor a directory of scans", p.input));
+}
+
+std::unique_ptr<ScanSource> make_source(const ServeProfile& p) {
+  switch (p.source) {
+    case SourceKind::kSimulation: return make_simulated_source(SimulationParams{}, p.seed, p.max_scans);
+    case SourceKind::kSimulationRaw: return make_simulated_raw_source(SimulationParams{}, p.seed, p.max_scans);
+    case SourceKind::kRawLog: return make_raw_log_source(p.input, p.max_scans);
+    case SourceKind::kDump: return make_dump_source(p.input, p.max_scans);
+    case SourceKind::kDirectory: return make_directory_source(p.input, p.max_scans);
+  }
+  throw InvalidArgument("unknown source");
+}
+
+std::string read_text(const fs::path& f) {
+  std::ifstream in(f, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+int run_serve(const ServeOptions& o) {
+  const fs::path profile_file = find_profile(o.profile);
+  ServeProfile p = load_profile(profile_file);
+  if (!o.input.empty()) p.input = o.input;
+  if (!o.pace.empty()) p.pace = o.pace;
+  if (!o.strategy.empty()) p.mapper.strategy = strategy_from_name(o.strategy);
+  if (o.threads > 0) p.mapper.threads = p.mapper.icp.threads = o.threads;
+  if (!o.listen.empty()) p.listen = o.listen;
+  if (o.port >= 0) p.port = o.port;
+  if (o.seed >= 0) p.seed = static_cast<std::uint64_t>(o.seed);
+  if (o.max_scans >= 0) p.max_scans = static_cast<std::size_t>(o.max_scans);
+  if (!o.dump.empty()) p.dump = o.dump;
+  if (!o.map_out.empty()) p.map_out = o.map_out;
+  if (o.no_resume) p.resume = false;
+  if (o.exit_when_done) p.exit_when_done = true;
+  if (o.open_viewer) p.open_viewer = true;
+  p.source = infer_source(p);
+  p.validate();
+
+  HttpServerParams hp;
+  hp.listen = p.listen;
+  hp.port = p.port;
+  hp.threads = o.http_threads;
+  hp.token = o.token;
+  if (!is_loopback_address(hp.listen) && hp.token.empty()) {
+    hp.token = generate_token();
+    fmt::print("serve: listening on {} (not loopback): generated access token {}\n", hp.listen, hp.token);
+  }
+  if (!o.web_root.empty())
+    hp.web_root = o.web_root;
+  else if (fs::is_directory(RESCUEMAP_DEFAULT_WEB_ROOT_DIR))
+    hp.web_root = RESCUEMAP_DEFAULT_WEB_ROOT_DIR;
+
+  // Signals go to this thread only (sigtimedwait below): every thread started
+  // from here on inherits the blocked mask.
+  sigset_t sigs;
+  sigemptyset(&sigs);
+  sigaddset(&sigs, SIGINT);
+  sigaddset(&sigs, SIGTERM);
+  pthread_sigmask(SIG_BLOCK, &sigs, nullptr);
+
+  LiveMap live;
+  PipelineParams pp;
+  pp.scan_period_s = pace_period_s(p.pace);
+  pp.dump_dir = p.dump;
+  pp.resume = p.resume;
+  pp.map_dir = p.map_out;
+  pp.config_yaml = read_text(profile_file);
+  std::unique_ptr<ScanSource> source = make_source(p);
+  if (!source->live()) pp.scan_period_s = p.pace == "real" ? 0.0 : pp.scan_period_s;  // recordings: as fast as possible unless paced explicitly
+  Pipeline pipeline(std::move(source), make_mapper(p.mapper), p.publish ? &live : nullptr, pp);
+
+  std::unique_ptr<HttpServer> http;
+  if (p.publish) {
+    http = std::make_unique<HttpServer>(live, hp);
+    http->start();
+    fmt::print("serve: profile {} ({}); watch the map at {}\n", p.name, profile_file.string(), http->url());
+  }
+  fmt::print("serve: source {}{}, pace {}, strategy {}\n", pipeline.source_description(),
+             pipeline.resumed() ? fmt::format(" ({} scans resumed from {})", pipeline.resumed(), p.dump) : "",
+             pp.scan_period_s > 0 ? fmt::format("{:.2f} s per scan", pp.scan_period_s) : "max",
+             strategy_name(p.mapper.strategy));
+  std::fflush(stdout);
+  if (http && p.open_viewer) open_viewer(http->url());
+
+  pipeline.start();
+  bool stopping = false, reported_done = false;
+  std::size_t shown = 0;
+  const timespec tick{0, 100'000'000};
+  for (;;) {
+    const int sig = sigtimedwait(&sigs, nullptr, &tick);
+    if (sig == SIGINT || sig == SIGTERM) {
+      if (stopping) {
+        fmt::print(stderr, "serve: second signal, exiting at once\n");
+        std::_Exit(130);
+      }
+      stopping = true;
+      fmt::print("serve: {} received: finishing the scan in progress, flushing dump and map\n",
+                 sig == SIGINT ? "SIGINT" : "SIGTERM");
+      std::fflush(stdout);
+      pipeline.request_stop();
+    }
+    live.tick();
+    if (const std::size_t n = live.num_scans(); n != shown) {
+      fmt::print("serve: {} scans, {} points in the map\n", n, live.num_points());
+      std::fflush(stdout);
+      shown = n;
+    }
+    if (pipeline.finished() && !reported_done) {
+      reported_done = true;
+      const PipelineResult& r = pipeline.wait();
+      if (!r.error.empty()) fmt::print(stderr, "serve: error: {}\n", r.error);
+      fmt::print("serve: mapping {}: {} scans ({} resumed, {} rejected), {:.2f} s in the mapper, {:.2f} s wall\n",
+                 r.stopped ? "stopped" : "done", r.scans, r.resumed, r.rejected, r.mapping_s, r.wall_s);
+      for (const auto& f : r.files) fmt::print("serve: wrote {}\n", f.string());
+      if (http && !stopping && !p.exit_when_done)
+        fmt::print("serve: still serving the finished map at {} (Ctrl-C to quit)\n", http->url());
+      std::fflush(stdout);
+      if (!r.error.empty()) {
+        if (http) http->stop();
+        return 1;
+      }
+    }
+    if (reported_done && (stopping || p.exit_when_done || !http)) break;
+  }
+  live.close();
+  if (http) http->stop();
+  return kExitOk;
+}
+
+}  // namespace
+
+Action add_serve_command(CLI::App& app) {
+  auto o = std::make_shared<ServeOptions>();
+  app.add_option("--profile", o->profile,
+                 "Profile NAME (profiles/NAME.yaml: mapping3DServer, mapping3DServerAlone, mapping3DPlayback, "
+                 "mapping3DDump, mapping3DDumpPlayback) or a YAML FILE; default mapping3DServer");
+  app.add_option("--input", o->input,
+                 "Source: a dump (directory or .rmd), a raw 2D log (.rmlog) or a directory of scans; "
+                 "default: the profile's source (the simulated robot in the default arena)");
+  app.add_option("--port", o->port, "TCP port of the HTTP server (0 = any free port); default from the profile (8080)")
+      ->check(CLI::Range(0, 65535));
+  app.add_option("--listen", o->listen,
+                 "Address to listen on; default 127.0.0.1. Anything but loopback requires a token");
+  app.add_option("--token", o->token,
+                 "Access token for every request (Authorization: Bearer TOKEN or ?token=TOKEN); generated and "
+                 "printed when --listen is not loopback and none is given");
+  app.add_option("--web-root", o->web_root,
+                 "Directory with the viewer's files; default the build's web/dist (" RESCUEMAP_DEFAULT_WEB_ROOT_DIR
+                 ") if it exists, else a built-in page");
+  app.add_option("--pace", o->pace,
+                 "Pace of a live (simulated) source: real (9 s per scan), max, or a speed-up factor N (9/N s per "
+                 "scan); recordings run at max unless a factor is given; default from the profile");
+  app.add_option("--strategy", o->strategy, "Mapping strategy: odometry, pairwise, pairwise-iterated, metascan");
+  app.add_option("--threads", o->threads, "Mapper threads (default from the profile, 1)")->check(CLI::Range(1, 256));
+  app.add_option("--http-threads", o->http_threads,
+                 "HTTP connection threads: each keep-alive or event-stream client holds one; default 96")
+      ->check(CLI::Range(4, 1024));
+  app.add_option("--seed", o->seed, "Simulation seed (default from the profile, 1)")->check(CLI::NonNegativeNumber);
+  app.add_option("--max-scans", o->max_scans, "Map at most this many scans (0 = all)")->check(CLI::NonNegativeNumber);
+  app.add_option("--dump", o->dump,
+                 "Dump sink directory (all 3D scans and pose changes, io/dump.hpp); a dump already there is resumed");
+  app.add_flag("--no-resume", o->no_resume, "Start a fresh dump even if --dump holds one");
+  app.add_option("--map-out", o->map_out, "Write the final map (map.ply) and trajectory (trajectory.tum) here");
+  app.add_flag("--exit-when-done", o->exit_when_done,
+               "Stop serving and exit when mapping is done (default: keep serving the finished map until Ctrl-C)");
+  app.add_flag("--open", o->open_viewer, "Open the viewer in a local browser (xdg-open, chromium)");
+  return [o] { return run_serve(*o); };
+}
+
+}  // namespace rescuemap::app
+
+#else  // built without cpp-httplib
+
+#include <fmt/core.h>
+
+namespace rescuemap::app {
+Action add_serve_command(CLI::App& app) {
+  app.allow_extras();
+  return [] {
+    fmt::print(stderr, "error: rescuemap was built without cpp-httplib (apt-get install libcpp-httplib-dev)\n");
+    return kExitBadInput;
+  };
+}
+}  // namespace rescuemap::app
+
+#endif

@@ -1,0 +1,171 @@
+#!/usr/bin/env bash
+# Load and fault tests of `rescuemap serve` (issue 7), loopback only, each step
+# bounded in time (docs/server.md, "Tests"):
+#   1. API smoke test on a finished map
+#   2. throughput of the mapper with 10 connected viewers vs none (<= MAX_SLOWDOWN)
+#   3. wrk: 50 connections polling status and fetching buffers for WRK_SECONDS while
+#      mapping at a fixed pace: no errors, mapping keeps pace
+#   4. stalled clients that read nothing: server RSS stays bounded, server answers
+#   5. kill -9 mid-run, restart with the same dump: no completed scan lost
+#   6. SIGTERM: clean exit, dump and map complete
+#   7. --listen 0.0.0.0 needs the token (401 without)
+# Usage: scripts/test_server_load.sh [BUILD_DIR]   (default build/release)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+BUILD="${1:-${BUILD:-build/release}}"
+EXE="$BUILD/apps/rescuemap/rescuemap"
+WRK_SECONDS="${WRK_SECONDS:-30}"
+MAX_SLOWDOWN="${MAX_SLOWDOWN:-1.10}"
+SCANS="${SCANS:-6}"
+[[ -x "$EXE" ]] || { echo "test_server_load: $EXE not built" >&2; exit 1; }
+tmp="$(mktemp -d)"
+pids=()
+cleanup() { for p in "${pids[@]}"; do kill "$p" 2>/dev/null || true; done; rm -rf "$tmp"; }
+trap cleanup EXIT
+fail() { echo "test_server_load: FAIL: $*" >&2; exit 1; }
+free_port() { python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1",0)); print(s.getsockname()[1])'; }
+json() { python3 -c "import json,sys; d=json.load(sys.stdin); print($1)"; }
+status() { curl -sf --max-time 5 "http://127.0.0.1:$1/api/status${2:-}"; }
+wait_up() {  # port, seconds
+  for _ in $(seq 1 $(( $2 * 10 ))); do status "$1" >/dev/null 2>&1 && return 0; sleep 0.1; done
+  fail "server on port $1 did not come up"
+}
+wait_scans() {  # port, n, seconds
+  for _ in $(seq 1 $(( $3 * 5 ))); do
+    local s; s=$(status "$1" | json 'd["scans"]' 2>/dev/null || echo 0)
+    (( s >= $2 )) && return 0; sleep 0.2
+  done
+  fail "fewer than $2 scans after $3 s"
+}
+mapper_seconds() { sed -n 's/.* \([0-9.]*\) s in the mapper.*/\1/p' "$1"; }
+
+echo "== 0. a dump of $SCANS simulated scans (input of the timed steps)"
+timeout 600 "$EXE" serve --pace max --max-scans "$SCANS" --dump "$tmp/run" --port 0 --exit-when-done \
+  > "$tmp/0.log" 2>&1 || { cat "$tmp/0.log"; fail "serve with dump"; }
+[[ -f "$tmp/run/dump.rmd" ]] || fail "no complete dump after a finished run"
+
+echo "== 1. API smoke test"
+port=$(free_port)
+"$EXE" serve --profile mapping3DDumpPlayback --input "$tmp/run" --port "$port" > "$tmp/1.log" 2>&1 & pids+=($!)
+wait_up "$port" 30
+for _ in $(seq 1 300); do [[ $(status "$port" | json 'd["state"]') == done ]] && break; sleep 0.2; done
+st=$(status "$port")
+[[ $(echo "$st" | json 'd["state"]') == done ]] || fail "state not done: $st"
+[[ $(echo "$st" | json 'd["scans"]') == "$SCANS" ]] || fail "scans != $SCANS: $st"
+n=$(curl -sf "http://127.0.0.1:$port/api/scans" | json 'd["scans"][0]["points"]')
+curl -sf -D "$tmp/h" -o "$tmp/b" "http://127.0.0.1:$port/api/scans/0/points"
+grep -qi "^X-Point-Count: $n" "$tmp/h" || fail "X-Point-Count != $n"
+[[ $(stat -c %s "$tmp/b") == $(( n * 12 )) ]] || fail "point buffer size != 12 * $n"
+[[ $(curl -s -o /dev/null -w '%{http_code}' "http://127.0.0.1:$port/api/scans/9999/points") == 404 ]] || fail "unknown scan not 404"
+code=$(curl -s -o /dev/null -w '%{http_code}' --path-as-is "http://127.0.0.1:$port/../../etc/passwd")
+[[ $code == 400 || $code == 404 ]] || fail "traversal got $code"
+kill "${pids[-1]}"; wait "${pids[-1]}" || true
+
+echo "== 2. mapper throughput: 10 viewers vs none (dump playback at max pace, 2 runs each)"
+declare -a t_none t_view
+for run in 1 2; do
+  for mode in none viewers; do
+    port=$(free_port)
+    "$EXE" serve --profile mapping3DDumpPlayback --input "$tmp/run" --port "$port" --exit-when-done \
+      > "$tmp/2.log" 2>&1 & sp=$!; pids+=($sp)
+    if [[ $mode == viewers ]]; then
+      python3 tests/server/viewers.py "$port" 10 120 > "$tmp/viewers.out" 2>&1 & vp=$!
+    fi
+    wait "$sp" || fail "serve (throughput run) failed: $(cat "$tmp/2.log")"
+    [[ $mode == viewers ]] && { kill "$vp" 2>/dev/null; wait "$vp" 2>/dev/null || true; }
+    s=$(mapper_seconds "$tmp/2.log")
+    [[ -n $s ]] || fail "no mapper time in $(cat "$tmp/2.log")"
+    if [[ $mode == none ]]; then t_none+=("$s"); else t_view+=("$s"); fi
+  done
+done
+python3 - "$MAX_SLOWDOWN" "${t_none[@]}" "${t_view[@]}" <<'PY' || fail "10 viewers slowed the mapper beyond $MAX_SLOWDOWN"
+import sys
+lim = float(sys.argv[1]); v = list(map(float, sys.argv[2:])); a, b = v[:len(v)//2], v[len(v)//2:]
+r = min(b) / min(a)
+print(f"mapper time, no viewers: {a} s; 10 viewers: {b} s; ratio of the best runs {r:.3f} (limit {lim})")
+sys.exit(0 if r <= lim else 1)
+PY
+
+echo "== 3. wrk: 50 connections for $WRK_SECONDS s while mapping at 3 s per scan"
+port=$(free_port)
+"$EXE" serve --profile mapping3DDumpPlayback --input "$tmp/run" --port "$port" --pace 3 > "$tmp/3.log" 2>&1 &
+sp=$!; pids+=($sp)
+wait_up "$port" 30
+wait_scans "$port" 1 60
+s0=$(status "$port" | json 'd["scans"]')
+timeout $(( WRK_SECONDS + 30 )) wrk -t 2 -c 50 -d "${WRK_SECONDS}s" --timeout 5s -s tests/server/wrk_api.lua \
+  "http://127.0.0.1:$port" > "$tmp/wrk.out" 2>&1 || { cat "$tmp/wrk.out"; fail "wrk failed"; }
+s1=$(status "$port" | json 'd["scans"]')
+cat "$tmp/wrk.out" | sed -n '/Requests\/sec/p;/Socket errors/p;/Non-2xx/p;/requests in/p'
+grep -q "Socket errors\|Non-2xx" "$tmp/wrk.out" && fail "wrk saw errors"
+# One scan per 3 s: WRK_SECONDS/3 expected (the dump has only $SCANS).
+expect=$(( WRK_SECONDS / 3 )); left=$(( SCANS - s0 )); (( expect > left )) && expect=$left
+echo "scans during the load: $(( s1 - s0 )) (paced: $expect)"
+(( s1 - s0 >= expect - 1 )) || fail "mapping fell behind under load: $(( s1 - s0 )) < $expect - 1"
+kill "$sp"; wait "$sp" || true
+
+echo "== 4. stalled clients (read nothing): bounded RSS, server still answers"
+port=$(free_port)
+"$EXE" serve --profile mapping3DDumpPlayback --input "$tmp/run" --port "$port" > "$tmp/4.log" 2>&1 & sp=$!; pids+=($sp)
+wait_up "$port" 30
+for _ in $(seq 1 300); do [[ $(status "$port" | json 'd["state"]') == done ]] && break; sleep 0.2; done
+rss0=$(awk '/VmRSS/ {print $2}' /proc/$sp/status)
+python3 tests/server/viewers.py "$port" 30 20 --stall > /dev/null 2>&1 & vp=$!
+peak=$rss0
+for _ in $(seq 1 40); do
+  sleep 0.5
+  r=$(awk '/VmRSS/ {print $2}' /proc/$sp/status); (( r > peak )) && peak=$r
+done
+t0=$(date +%s%N); status "$port" > /dev/null || fail "server does not answer while clients stall"
+dt=$(( ($(date +%s%N) - t0) / 1000000 ))
+wait "$vp" || true
+echo "RSS before ${rss0} kB, peak with 90 stalled connections ${peak} kB, status answered in ${dt} ms"
+(( peak - rss0 < 200000 )) || fail "RSS grew by $(( peak - rss0 )) kB with stalled clients"
+(( dt < 3000 )) || fail "status took $dt ms while clients stall"
+kill "$sp"; wait "$sp" || true
+
+echo "== 5. kill -9 mid-run, restart with the same dump: completed scans kept"
+port=$(free_port)
+"$EXE" serve --profile mapping3DDump --pace max --max-scans 8 --dump "$tmp/k" --port "$port" > "$tmp/5a.log" 2>&1 &
+sp=$!; pids+=($sp)
+wait_up "$port" 60
+wait_scans "$port" 3 300
+before=$(status "$port" | json 'd["scans"]')
+kill -9 "$sp"; wait "$sp" 2>/dev/null || true
+[[ -f "$tmp/k/dump.rmd.part" ]] || fail "no partial dump after kill -9"
+timeout 600 "$EXE" serve --profile mapping3DDump --pace max --max-scans 8 --dump "$tmp/k" --port 0 --exit-when-done \
+  > "$tmp/5b.log" 2>&1 || { cat "$tmp/5b.log"; fail "resume run failed"; }
+resumed=$(sed -n 's/.*(\([0-9]*\) resumed.*/\1/p' "$tmp/5b.log")
+total=$(sed -n 's/.*mapping done: \([0-9]*\) scans.*/\1/p' "$tmp/5b.log")
+echo "scans published before the kill: $before; resumed from the dump: $resumed; total after restart: $total"
+# The dump writer runs one record behind the publisher at most.
+(( resumed >= before - 1 )) || fail "lost completed scans: resumed $resumed < $before - 1"
+[[ $total == 8 ]] || fail "resumed run did not complete 8 scans"
+[[ -f "$tmp/k/dump.rmd" && ! -e "$tmp/k/dump.rmd.resume" ]] || fail "dump not complete after resume"
+
+echo "== 6. SIGTERM mid-run: clean exit, dump and map complete"
+port=$(free_port)
+"$EXE" serve --pace max --max-scans 50 --dump "$tmp/t" --map-out "$tmp/t/map" --port "$port" > "$tmp/6.log" 2>&1 &
+sp=$!; pids+=($sp)
+wait_up "$port" 60
+wait_scans "$port" 2 300
+kill -TERM "$sp"
+rc=0; timeout 120 tail --pid="$sp" -f /dev/null || rc=$?
+wait "$sp" || fail "serve exited $? after SIGTERM: $(tail -5 "$tmp/6.log")"
+[[ -f "$tmp/t/dump.rmd" && -f "$tmp/t/map/map.ply" && -f "$tmp/t/map/trajectory.tum" ]] || fail "dump/map incomplete after SIGTERM"
+grep -q "mapping stopped" "$tmp/6.log" || fail "no clean stop message"
+
+echo "== 7. --listen 0.0.0.0 requires the token"
+port=$(free_port)
+"$EXE" serve --profile mapping3DDumpPlayback --input "$tmp/run" --listen 0.0.0.0 --port "$port" > "$tmp/7.log" 2>&1 &
+sp=$!; pids+=($sp)
+for _ in $(seq 1 100); do grep -q "token" "$tmp/7.log" && break; sleep 0.1; done
+token=$(sed -n 's/.*generated access token \([0-9a-f]*\).*/\1/p' "$tmp/7.log")
+[[ -n $token ]] || fail "no generated token printed"
+for _ in $(seq 1 100); do curl -s -o /dev/null "http://127.0.0.1:$port/" && break; sleep 0.1; done
+[[ $(curl -s -o /dev/null -w '%{http_code}' "http://127.0.0.1:$port/api/status") == 401 ]] || fail "no 401 without token"
+[[ $(curl -s -o /dev/null -w '%{http_code}' -H "Authorization: Bearer $token" "http://127.0.0.1:$port/api/status") == 200 ]] || fail "token refused"
+[[ $(curl -s -o /dev/null -w '%{http_code}' "http://127.0.0.1:$port/api/status?token=$token") == 200 ]] || fail "?token= refused"
+kill "$sp"; wait "$sp" || true
+
+echo "test_server_load: all steps passed"

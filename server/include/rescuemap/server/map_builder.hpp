@@ -1,0 +1,31 @@
+#pragma once
+// What the server pipeline needs from a mapper. rescuemap::Mapper
+// (mapping/mapper.hpp) is the real one (make_mapper); tests use small fakes so
+// the pipeline, the sinks and the publisher are checked on their own.
+
+#include <cstdint>
+#include <memory>
+#include <span>
+#include <string>
+
+#include "rescuemap/mapping/mapper.hpp"
+
+namespace rescuemap::server {
+
+class MapBuilder {
+ public:
+  virtual ~MapBuilder() = default;
+  virtual const ScanReport& add_scan(ScanInput scan) = 0;
+  virtual void finish() = 0;
+  virtual std::size_t num_scans() const = 0;
+  virtual Transform pose(int index) const = 0;
+  virtual const PointCloud& scan_cloud(int index) const = 0;
+  virtual std::span<const Point3f> map_points() const = 0;
+  virtual std::uint64_t pose_version() const = 0;
+  virtual std::string strategy() const = 0;
+};
+
+// Wraps rescuemap::Mapper (validates params).
+std::unique_ptr<MapBuilder> make_mapper(const MapperParams& params);
+
+}  // namespace rescuemap::server

@@ -1,0 +1,86 @@
+#pragma once
+// The pipeline inside `rescuemap serve` (docs/server.md): stages on their own
+// threads, joined by small bounded queues, in the spirit of Robbie's modules
+// and messages (../shared/docs/SYSTEM.md §7):
+//
+//   source --[scans, cap N]--> mapper --(publish: LiveMap, never blocks)--> viewers
+//                                   \--[dump items, cap N]--> dump writer
+//                                    \-- at the end: final map writer (map.ply, trajectory.tum)
+//
+// The mapper hands the live map publisher its results through LiveMap, whose
+// critical sections are short and copy nothing large, so a slow or stalled
+// viewer can never slow mapping down. The dump writer may apply back pressure
+// (a dump must be complete), clients may not.
+//
+// Resume: with a dump sink, a dump left in the directory by an earlier run
+// (killed or finished) is read first; its scans are mapped again at once (not
+// paced) and rewritten to the new dump, then the source continues after the last
+// recovered scan. The old file is kept as dump.rmd.resume until every recovered
+// scan is in the new dump, so a kill during the resume loses nothing either.
+
+#include <atomic>
+#include <condition_variable>
+#include <cstddef>
+#include <filesystem>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "rescuemap/server/live_map.hpp"
+#include "rescuemap/server/map_builder.hpp"
+#include "rescuemap/server/scan_source.hpp"
+
+namespace rescuemap::server {
+
+struct PipelineParams {
+  std::size_t queue_capacity = 2;   // scans waiting between stages [1, 64]
+  double scan_period_s = 0.0;       // pace of a live source: seconds between scans; 0 = as fast as possible [0, 3600]
+  std::filesystem::path dump_dir;   // dump sink (io/dump.hpp); empty = off
+  bool resume = true;               // continue from a dump found in dump_dir
+  std::filesystem::path map_dir;    // final map writer: map.ply + trajectory.tum at the end; empty = off
+  std::string config_yaml;          // recorded in the dump's config record
+  void validate() const;
+};
+
+struct PipelineResult {
+  std::size_t scans = 0;          // mapped in this run (resumed ones included)
+  std::size_t resumed = 0;        // recovered from an earlier run's dump
+  std::size_t rejected = 0;
+  bool stopped = false;           // ended by request_stop() before the source ran out
+  double wall_s = 0.0;            // start() to the end of the sinks
+  double mapping_s = 0.0;         // time inside add_scan + finish (mapper throughput)
+  std::vector<std::filesystem::path> files;  // written by the sinks
+  std::string error;              // a stage failed (the message); empty when all went well
+};
+
+class Pipeline {
+ public:
+  // live may be null (no publisher). Throws InvalidArgument for bad params, and
+  // IoError/ParseError if a dump to resume from cannot be read.
+  Pipeline(std::unique_ptr<ScanSource> source, std::unique_ptr<MapBuilder> builder, LiveMap* live,
+           PipelineParams params);
+  ~Pipeline();  // request_stop() + wait()
+  Pipeline(const Pipeline&) = delete;
+  Pipeline& operator=(const Pipeline&) = delete;
+
+  void start();
+  // Ctrl-C / SIGTERM: no new scans; the scan being mapped is finished, the dump
+  // and the final map are written completely. Safe to call from any thread, twice.
+  void request_stop();
+  bool finished() const;
+  // Joins every stage (once); returns the same result on later calls.
+  const PipelineResult& wait();
+
+  std::size_t resumed() const { return resumed_; }
+  const std::string& source_description() const { return source_description_; }
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+  std::size_t resumed_ = 0;
+  std::string source_description_;
+};
+
+}  // namespace rescuemap::server

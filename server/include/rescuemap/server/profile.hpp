@@ -1,0 +1,63 @@
+#pragma once
+// Serve profiles: which pipeline stages run, as the thesis's framework listed
+// its modules in configuration files (../shared/docs/SYSTEM.md §7). The shipped
+// profiles are profiles/mapping3D*.yaml; docs/server.md documents every key.
+
+#include <cstddef>
+#include <cstdint>
+#include <filesystem>
+#include <string>
+
+#include "rescuemap/mapping/mapper_params.hpp"
+
+namespace rescuemap::server {
+
+enum class SourceKind {
+  kSimulation,     // the simulated robot (sim/robot_run.hpp), clouds as simulated
+  kSimulationRaw,  // the simulated robot's raw 2D scans, through 3D assembly
+  kRawLog,         // a recorded raw 2D log file (io/raw_log.hpp), through 3D assembly
+  kDump,           // a dump written by the dump sink
+  kDirectory,      // a 3DTK-style directory of scans
+};
+// "simulation", "simulation_raw", "raw_log", "dump", "directory".
+SourceKind source_kind_from_name(const std::string& name);
+const char* source_kind_name(SourceKind kind);
+
+struct ServeProfile {
+  std::string name = "custom";
+  // source:
+  SourceKind source = SourceKind::kSimulation;
+  std::string input;           // path for raw_log / dump / directory ("" = none)
+  std::string pace = "real";   // "real" (9 s per scan, the thesis robot), "max", or a speed-up factor N > 0
+  std::uint64_t seed = 1;      // simulation seed
+  std::size_t max_scans = 0;   // 0 = the whole source
+  // mapper:
+  MapperParams mapper;
+  // sinks:
+  bool publish = true;         // live map publisher (HTTP server)
+  std::string dump;            // dump sink directory ("" = off)
+  bool resume = true;          // resume from a dump found in `dump`
+  std::string map_out;         // final map writer directory ("" = off)
+  // server:
+  std::string listen = "127.0.0.1";
+  int port = 8080;
+  bool open_viewer = false;    // open the viewer in a local browser (xdg-open / chromium)
+  bool exit_when_done = false; // stop serving when mapping is done (default: serve until Ctrl-C)
+
+  void validate() const;  // InvalidArgument naming the field and range
+};
+
+// Seconds between scans for a pace string: real -> 9, max -> 0, N -> 9 / N.
+double pace_period_s(const std::string& pace);
+inline constexpr double kRealScanPeriodS = 9.0;  // one 3D scan per stop on the thesis robot
+
+// Parses a profile (YAML). Unknown keys and bad values throw ParseError with the
+// file name and the 1-based line.
+ServeProfile parse_profile(const std::string& yaml, const std::string& file_name);
+ServeProfile load_profile(const std::filesystem::path& file);
+// A profile file path, or a NAME looked up as NAME.yaml in ./profiles and in the
+// source tree's profiles/ (compile-time path). Throws InvalidArgument listing the
+// places looked at.
+std::filesystem::path find_profile(const std::string& name_or_file);
+
+}  // namespace rescuemap::server

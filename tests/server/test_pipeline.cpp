@@ -1,0 +1,174 @@
+// The server pipeline: stages, the dump and final map sinks, the publisher,
+// resuming from a killed run's dump, and a clean stop in the middle.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <thread>
+
+#include <nlohmann/json.hpp>
+
+#include "fake_mapper.hpp"
+#include "rescuemap/core/error.hpp"
+#include "rescuemap/io/cloud_io.hpp"
+#include "rescuemap/io/dump.hpp"
+#include "rescuemap/server/pipeline.hpp"
+
+using namespace rescuemap;
+using namespace rescuemap::server;
+using namespace std::chrono_literals;
+namespace fs = std::filesystem;
+using rescuemap::testing::FakeMapper;
+
+namespace {
+
+std::vector<DumpScan> make_scans(int n) {
+  std::vector<DumpScan> v;
+  for (int i = 0; i < n; ++i) {
+    DumpScan d;
+    d.index = i;
+    d.stamp = 9.0 * i;
+    d.T_odom_scan = Transform::Identity();
+    d.T_odom_scan.translation() = Eigen::Vector3d(0.5 * i, 0.0, 0.0);
+    const int points = i == 2 ? 1 : 5 + i;  // scan 2 is rejected by the fake mapper
+    for (int k = 0; k < points; ++k) d.cloud.points.emplace_back(static_cast<float>(k), static_cast<float>(i), 0.0f);
+    v.push_back(d);
+  }
+  return v;
+}
+
+struct TempDir {
+  fs::path path;
+  explicit TempDir(const std::string& name)
+      : path(fs::temp_directory_path() / (name + "_" + std::to_string(::getpid()))) {
+    fs::remove_all(path);
+    fs::create_directories(path);
+  }
+  ~TempDir() { fs::remove_all(path); }
+};
+
+}  // namespace
+
+TEST(Pipeline, MapsPublishesDumpsAndWritesTheMap) {
+  TempDir tmp("rescuemap_pipeline");
+  LiveMap live;
+  auto fake = std::make_unique<FakeMapper>();
+  FakeMapper* mapper = fake.get();
+  PipelineParams p;
+  p.dump_dir = tmp.path / "dump";
+  p.map_dir = tmp.path / "map";
+  p.config_yaml = "profile: test\n";
+  Pipeline pipe(make_memory_source(make_scans(8), "test scans"), std::move(fake), &live, p);
+  pipe.start();
+  const PipelineResult& r = pipe.wait();
+  EXPECT_TRUE(r.error.empty()) << r.error;
+  EXPECT_EQ(r.scans, 8u);
+  EXPECT_EQ(r.rejected, 1u);
+  EXPECT_FALSE(r.stopped);
+  EXPECT_TRUE(mapper->finished());
+  EXPECT_TRUE(pipe.finished());
+  // Publisher: every scan, with the mapper's current poses (after loop closures).
+  EXPECT_TRUE(live.done());
+  const auto scans = nlohmann::json::parse(live.scans_json());
+  ASSERT_EQ(scans["scans"].size(), 8u);
+  for (const auto& s : scans["scans"]) {
+    const int i = s["index"].get<int>();
+    EXPECT_NEAR(s["pose"][3].get<double>(), mapper->pose(i).translation().x(), 1e-12) << i;
+  }
+  EXPECT_EQ(nlohmann::json::parse(live.status_json())["strategy"], "fake");
+  // Dump: complete, every scan, and the last pose record of each scan matches.
+  const DumpContents d = read_dump(p.dump_dir);
+  EXPECT_TRUE(d.complete);
+  EXPECT_EQ(d.config_yaml, "profile: test\n");
+  ASSERT_EQ(d.scans.size(), 8u);
+  EXPECT_EQ(d.scans[5].cloud.size(), 10u);
+  std::vector<double> x(8, -1.0);
+  for (const auto& u : d.pose_updates)
+    for (const auto& [i, T] : u.poses) x[static_cast<std::size_t>(i)] = T.translation().x();
+  for (int i = 0; i < 8; ++i) EXPECT_NEAR(x[static_cast<std::size_t>(i)], mapper->pose(i).translation().x(), 1e-12);
+  // Final map: all points in the map frame.
+  const PointCloud map = read_cloud(p.map_dir / "map.ply");
+  EXPECT_EQ(map.size(), mapper->map_points().size());
+  EXPECT_TRUE(fs::exists(p.map_dir / "trajectory.tum"));
+  EXPECT_FALSE(fs::exists(p.map_dir / "map.tmp.ply"));
+}
+
+TEST(Pipeline, ResumesFromAKilledRunsDumpWithoutLosingCompletedScans) {
+  TempDir tmp("rescuemap_resume");
+  const fs::path dir = tmp.path / "dump";
+  {
+    PipelineParams p;
+    p.dump_dir = dir;
+    Pipeline first(make_memory_source(make_scans(6), "first run"), std::make_unique<FakeMapper>(), nullptr, p);
+    first.start();
+    ASSERT_TRUE(first.wait().error.empty());
+  }
+  // Simulate a kill in the middle of writing scan 5: cut the file inside its
+  // record (no end record) and give it the name of a dump still being written.
+  const fs::path f = dir / "dump.rmd";
+  const DumpContents before = read_dump(f);
+  ASSERT_EQ(before.scans.size(), 6u);
+  std::error_code ec;
+  const auto size = fs::file_size(f);
+  // The last scan record plus its pose record and the end record are at most this long.
+  fs::resize_file(f, size - 200);
+  fs::rename(f, dir / "dump.rmd.part");
+  const DumpContents killed = read_dump(dir);
+  ASSERT_TRUE(killed.truncated);
+  const std::size_t kept = killed.scans.size();
+  ASSERT_GE(kept, 4u);
+  ASSERT_LE(kept, 5u);
+
+  LiveMap live;
+  PipelineParams p;
+  p.dump_dir = dir;
+  Pipeline second(make_memory_source(make_scans(10), "second run"), std::make_unique<FakeMapper>(), &live, p);
+  EXPECT_EQ(second.resumed(), kept);
+  second.start();
+  const PipelineResult& r = second.wait();
+  ASSERT_TRUE(r.error.empty()) << r.error;
+  EXPECT_EQ(r.scans, 10u);
+  EXPECT_EQ(r.resumed, kept);
+  const DumpContents after = read_dump(dir);
+  EXPECT_TRUE(after.complete);
+  ASSERT_EQ(after.scans.size(), 10u);
+  for (int i = 0; i < 10; ++i) EXPECT_EQ(after.scans[static_cast<std::size_t>(i)].index, i);
+  EXPECT_FALSE(fs::exists(dir / "dump.rmd.resume"));
+  EXPECT_FALSE(fs::exists(dir / "dump.rmd.part"));
+  EXPECT_EQ(live.num_scans(), 10u);
+}
+
+TEST(Pipeline, StopFinishesTheScanInProgressAndFlushesTheSinks) {
+  TempDir tmp("rescuemap_stop");
+  PipelineParams p;
+  p.dump_dir = tmp.path / "dump";
+  p.map_dir = tmp.path / "map";
+  p.scan_period_s = 0.3;  // a paced live source
+  LiveMap live;
+  // The memory source is not live, but a chained one pacing its second part is:
+  // here everything is paced because nothing is a replay.
+  Pipeline pipe(make_memory_source(make_scans(100), "paced"), std::make_unique<FakeMapper>(), &live, p);
+  pipe.start();
+  std::this_thread::sleep_for(1000ms);
+  const auto t0 = std::chrono::steady_clock::now();
+  pipe.request_stop();
+  const PipelineResult& r = pipe.wait();
+  EXPECT_LT(std::chrono::steady_clock::now() - t0, 2s);
+  EXPECT_TRUE(r.stopped);
+  EXPECT_GE(r.scans, 2u);
+  EXPECT_LE(r.scans, 6u);
+  const DumpContents d = read_dump(p.dump_dir);
+  EXPECT_TRUE(d.complete);
+  EXPECT_EQ(d.scans.size(), r.scans);
+  EXPECT_TRUE(fs::exists(p.map_dir / "map.ply"));
+  EXPECT_TRUE(live.done());
+  EXPECT_EQ(live.num_scans(), r.scans);
+}
+
+TEST(Pipeline, BadParamsAreRefused) {
+  PipelineParams p;
+  p.queue_capacity = 0;
+  EXPECT_THROW(Pipeline(make_memory_source({}, "x"), std::make_unique<FakeMapper>(), nullptr, p), InvalidArgument);
+  p.queue_capacity = 2;
+  p.scan_period_s = -1;
+  EXPECT_THROW(Pipeline(make_memory_source({}, "x"), std::make_unique<FakeMapper>(), nullptr, p), InvalidArgument);
+}
