@@ -82,9 +82,10 @@ TEST(SimulateCommand, SameSeedGivesByteIdenticalFiles) {
   for (const auto& e : fs::recursive_directory_iterator(dir / "a")) {
     if (!e.is_regular_file()) continue;
     const fs::path rel = fs::relative(e.path(), dir / "a");
+    ++files;
+    if (rel == "simulation.yaml") continue;  // records the thread count, which differs on purpose
     ASSERT_TRUE(fs::exists(dir / "b" / rel)) << rel;
     EXPECT_EQ(read_all(e.path()), read_all(dir / "b" / rel)) << rel;
-    ++files;
   }
   // 3 × (.3d, .pose, .frames) + truth.tum, odometry.tum, raw.rmlog, simulation.yaml
   EXPECT_EQ(files, 13u);
