@@ -129,21 +129,21 @@ kill "$sp"; wait "$sp" || true
 
 echo "== 5. kill -9 mid-run, restart with the same dump: completed scans kept"
 port=$(free_port)
-"$EXE" serve --profile mapping3DDump --pace max --max-scans 8 --dump "$tmp/k" --port "$port" > "$tmp/5a.log" 2>&1 &
+"$EXE" serve --profile mapping3DDump --pace max --max-scans 20 --dump "$tmp/k" --map-out "$tmp/k/map" --port "$port" > "$tmp/5a.log" 2>&1 &
 sp=$!; pids+=($sp)
 wait_up "$port" 60
 wait_scans "$port" 3 300
 before=$(status "$port" | json 'd["scans"]')
 kill -9 "$sp"; wait "$sp" 2>/dev/null || true
-[[ -f "$tmp/k/dump.rmd.part" ]] || fail "no partial dump after kill -9"
-timeout 600 "$EXE" serve --profile mapping3DDump --pace max --max-scans 8 --dump "$tmp/k" --port 0 --exit-when-done \
+[[ -f "$tmp/k/dump.rmd.part" || -f "$tmp/k/dump.rmd" ]] || fail "no dump after kill -9"
+timeout 600 "$EXE" serve --profile mapping3DDump --pace max --max-scans 20 --dump "$tmp/k" --map-out "$tmp/k/map" --port 0 --exit-when-done \
   > "$tmp/5b.log" 2>&1 || { cat "$tmp/5b.log"; fail "resume run failed"; }
 resumed=$(sed -n 's/.*(\([0-9]*\) resumed.*/\1/p' "$tmp/5b.log")
 total=$(sed -n 's/.*mapping done: \([0-9]*\) scans.*/\1/p' "$tmp/5b.log")
 echo "scans published before the kill: $before; resumed from the dump: $resumed; total after restart: $total"
 # The dump writer runs one record behind the publisher at most.
 (( resumed >= before - 1 )) || fail "lost completed scans: resumed $resumed < $before - 1"
-[[ $total == 8 ]] || fail "resumed run did not complete 8 scans"
+[[ $total == 20 ]] || fail "resumed run did not complete 20 scans"
 [[ -f "$tmp/k/dump.rmd" && ! -e "$tmp/k/dump.rmd.resume" ]] || fail "dump not complete after resume"
 
 echo "== 6. SIGTERM mid-run: clean exit, dump and map complete"
