@@ -16,7 +16,7 @@ BUILD_PKGS=(
   nodejs npm
 )
 TEST_PKGS=(
-  clang libclang-rt-14-dev
+  clang libclang-rt-14-dev curl python3
   pcl-tools
   chromium
   wrk
