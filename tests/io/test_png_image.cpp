@@ -9,30 +9,12 @@
 #include "rescuemap/io/io_error.hpp"
 #include "rescuemap/io/png_image.hpp"
 
+#include "io_test_util.hpp"
+
 namespace rescuemap {
 namespace {
 
-// A per-test temporary directory (own helper: keeps these tests independent of
-// the format tests' utilities).
-class TempDir {
- public:
-  TempDir() {
-    std::random_device rd;
-    path_ = std::filesystem::temp_directory_path() / ("rescuemap_png_test_" + std::to_string(rd()) + std::to_string(rd()));
-    std::filesystem::create_directories(path_);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    std::filesystem::remove_all(path_, ec);
-  }
-  TempDir(const TempDir&) = delete;
-  TempDir& operator=(const TempDir&) = delete;
-  const std::filesystem::path& path() const { return path_; }
-  std::filesystem::path operator/(const std::string& name) const { return path_ / name; }
-
- private:
-  std::filesystem::path path_;
-};
+using ::rescuemap::testing::TempDir;  // tests/io/io_test_util.hpp
 
 RgbImage random_image(int w, int h, unsigned seed) {
   RgbImage img(w, h, Rgb{});

@@ -10,30 +10,12 @@
 #include "rescuemap/io/png_image.hpp"
 #include "rescuemap/io/top_view.hpp"
 
+#include "io_test_util.hpp"
+
 namespace rescuemap {
 namespace {
 
-// A per-test temporary directory (own helper: keeps these tests independent of
-// the format tests' utilities).
-class TempDir {
- public:
-  TempDir() {
-    std::random_device rd;
-    path_ = std::filesystem::temp_directory_path() / ("rescuemap_png_test_" + std::to_string(rd()) + std::to_string(rd()));
-    std::filesystem::create_directories(path_);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    std::filesystem::remove_all(path_, ec);
-  }
-  TempDir(const TempDir&) = delete;
-  TempDir& operator=(const TempDir&) = delete;
-  const std::filesystem::path& path() const { return path_; }
-  std::filesystem::path operator/(const std::string& name) const { return path_ / name; }
-
- private:
-  std::filesystem::path path_;
-};
+using ::rescuemap::testing::TempDir;  // tests/io/io_test_util.hpp
 
 // A 10 m x 5 m floor (z = 0) with a 2 m tall box at x in [6, 7], y in [1, 2].
 std::vector<Point3f> floor_and_box() {
