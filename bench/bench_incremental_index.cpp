@@ -8,7 +8,7 @@
 // added "scan" is 100k points from a further visit. Queries: scan001 moved by
 // its pose (81k points), 100 mm maximum distance, 1 thread.
 //
-// Run: build/<dir>/bench/bench_incremental_index [../shared/data] [runs=5]
+// Run: build/<dir>/bench/bench_incremental_index [../shared/data] [runs=5] [cell_size=0.1] [sub_cells=4]
 
 #include <algorithm>
 #include <chrono>
@@ -48,6 +48,9 @@ Transform random_error(std::mt19937& rng) {
 int main(int argc, char** argv) {
   const std::filesystem::path data = argc > 1 ? argv[1] : "../shared/data";
   const int runs = argc > 2 ? std::max(1, std::atoi(argv[2])) : 5;
+  IncrementalIndexParams ip;  // optional: cell size (m) and sub-cells per edge, for the sweep
+  if (argc > 3) ip.cell_size = std::atof(argv[3]);
+  if (argc > 4) ip.sub_cells = std::atoi(argv[4]);
   const auto dir = data / "3dtk_dat";
   ReadOptions ro;
   ro.min_range = 0.48;
@@ -88,7 +91,7 @@ int main(int argc, char** argv) {
   fmt::print("map {} points, additions of {} points, {} queries, {} runs\n", map.size(), additions[0].size(),
              queries.size(), runs);
 
-  IncrementalIndex inc;
+  IncrementalIndex inc(ip);
   auto t = Clock::now();
   inc.add(map);
   const double initial_ms = ms_since(t);
@@ -125,7 +128,8 @@ int main(int argc, char** argv) {
   fmt::print("kdtree: rebuild over {} points: median {:.1f} ms\n", all.size(), median(rebuild_ms));
   fmt::print("1-NN 100 mm, {} queries, 1 thread: incremental {:.2f} ms, kdtree {:.2f} ms, ratio {:.2f}\n",
              queries.size(), median(q_inc), median(q_tree), median(q_inc) / median(q_tree));
-  fmt::print("incremental depth {}, leaves {}; results differing from kdtree: {}\n", inc.depth(), inc.leaf_count(),
-             mismatches);
+  fmt::print("incremental: cell {} m, {} sub-cells per edge, {} cells, at most {} points in one; results differing "
+             "from kdtree: {}\n",
+             ip.cell_size, ip.sub_cells, inc.cell_count(), inc.max_cell_points(), mismatches);
   return mismatches == 0 ? 0 : 1;
 }

@@ -17,23 +17,42 @@
 #include "rescuemap/search/detail/morton.hpp"
 #include "rescuemap/search/distance.hpp"
 
-// Measured on 3dtk_dat (scan001 moved by its pose against scan000, 81k x 81k,
-// 100 mm, 1 thread; bench-nns, see docs/benchmarks.md for the numbers):
-//  * SoA leaves in leaf order instead of an index array into the caller's
-//    points (nanoflann's layout): the biggest single gain.
-//  * The gap bounds [left max, right min] instead of one cut value: fewer cells
-//    entered at 100 mm.
-//  * Bound from max_dist at the root and the distance to the root box: queries
-//    far from the model (scan001 sees parts scan000 does not) end at the root.
-//  * chain_hints (bound from the previous query's answer): kept, see the bench.
-//  * sort_queries (Morton order): scans are already ordered along scan lines;
-//    off by default, see the bench.
+// What each idea gave, measured with bench/bench_nns_ideas (3dtk_dat scan001
+// moved by its pose against scan000, 81,360 x 77,595 points, exact 1-NN within
+// 100 mm, 1 thread, thread CPU time, min of 11 interleaved runs on the loaded
+// 2-core machine, 2026-12-14; nanoflann leaf 10 in the same runs: 14.5 ms):
+//  * Splits along the widest side of the *tight* point box (not the cell
+//    narrowed by the gaps above): 15.9 -> 12.9 ms. The cell split walls across
+//    their thickness, so queries near a wall visited both halves.
+//  * Leaf coordinates in chunks x[16] y[16] z[16] (one block per leaf) instead
+//    of three separate arrays: one cache line run per leaf instead of three;
+//    with leaf padding to whole chunks the 1-NN scan is branch-free vector code
+//    (distance + min reduction; the branch only when a chunk improves).
+//  * Leaf size sweep (chunks of 16): 4: 16.7, 6: 14.9, 12: 12.0, 16: 11.2,
+//    24: 10.7, 32: 10.5 ms; 32 is the default (build also fastest: 6.9 ms).
+//  * Build: sample-median cut + one partition pass for nodes > 4096 points,
+//    exact leaf-rounded nth_element below; the tight-box pass on locals (stores
+//    through lo/hi pointers kept it in memory: a third of the build time).
+//  * The gap bounds [left max, right min] instead of one cut value, and the
+//    bound from max_dist at the root (queries far from the model end there).
+//  * chain_hints (bound from the previous query's answer): neutral
+//    (13.2 vs 13.7 ms); kept on.
+//  * start_at_hint_leaf (the cached kd-tree's bottom-up start, Nüchter 2007):
+//    slower here (16.5 vs 13.2 ms): the climb's cell reads cost more than the
+//    well-predicted top levels of a root descent; off by default.
+//  * sort_queries (Morton order): slower (17.3 ms): scans are already ordered
+//    along scan lines, which is the better order; off by default.
 
 namespace rescuemap {
 
 namespace {
 constexpr std::uint32_t kLeafDim = 3;
 constexpr std::size_t kBatchBlock = 256;  // fixed: results never depend on the thread count
+constexpr std::uint32_t kLane = KdTree::kChunk;  // leaf slots come in chunks of 16 floats (one AVX-512 register)
+constexpr std::uint32_t padded(std::uint32_t count) { return (count + kLane - 1) / kLane * kLane; }
+static_assert(KdTree::kChunk == kLane);
+constexpr std::uint32_t kSampleSplitAbove = 4096;  // nodes larger than this split at a sample median
+constexpr std::uint32_t kSample = 63;
 
 }  // namespace
 
@@ -43,6 +62,7 @@ KdTree::KdTree(KdTreeParams params) : params_(params) { params_.validate(); }
 
 void KdTree::build(std::span<const Point3f> points) {
   detail::check_build_input("kdtree", points);
+  built_ = false;
   const auto n = static_cast<std::uint32_t>(points.size());
   std::vector<Item> items(n);
   for (std::uint32_t i = 0; i < n; ++i) items[i] = Item{{points[i].x(), points[i].y(), points[i].z()}, i};
@@ -56,94 +76,152 @@ void KdTree::build(std::span<const Point3f> points) {
       box_hi_[d] = std::max(box_hi_[d], it.p[d]);
     }
   nodes_.clear();
-  nodes_.reserve(2 * (n / static_cast<std::uint32_t>(params_.leaf_size) + 1));
+  cells_.clear();
+  const std::size_t node_guess = 2 * (n / static_cast<std::uint32_t>(params_.leaf_size) + 1);
+  nodes_.reserve(node_guess);
+  if (params_.start_at_hint_leaf) cells_.reserve(node_guess);
   float lo[3] = {box_lo_[0], box_lo_[1], box_lo_[2]};
   float hi[3] = {box_hi_[0], box_hi_[1], box_hi_[2]};
-  build_node(items, 0, n, lo, hi);
-  xs_.resize(n);
-  ys_.resize(n);
-  zs_.resize(n);
-  index_.resize(n);
+  build_node(items, 0, n, lo, hi, Neighbor::kNone);
+  // Leaves were created left to right, so item order is leaf order. Each leaf
+  // gets a multiple of kLane slots (padding at +inf: never closer than a real
+  // point) so the 1-NN leaf scan is whole vector chunks without a remainder.
+  std::size_t slots = 0;
+  for (const Node& nd : nodes_)
+    if ((nd.meta & 3U) == kLeafDim) slots += padded(nd.meta >> 2);
+  constexpr float kInf = std::numeric_limits<float>::infinity();
+  pts_.assign(3 * slots, kInf);
+  index_.assign(slots, Neighbor::kNone);
+  leaf_of_.assign(params_.start_at_hint_leaf ? slots : 0, 0);
   slot_of_.resize(n);
-  for (std::uint32_t s = 0; s < n; ++s) {
-    xs_[s] = items[s].p[0];
-    ys_[s] = items[s].p[1];
-    zs_[s] = items[s].p[2];
-    index_[s] = items[s].idx;
-    slot_of_[items[s].idx] = s;
+  std::uint32_t next = 0;
+  for (std::uint32_t id = 0; id < nodes_.size(); ++id) {
+    Node& nd = nodes_[id];
+    if ((nd.meta & 3U) != kLeafDim) continue;
+    const std::uint32_t count = nd.meta >> 2;
+    const std::uint32_t first_item = nd.link;
+    for (std::uint32_t k = 0; k < count; ++k) {
+      const Item& it = items[first_item + k];
+      const std::uint32_t s = next + k;
+      float* chunk = &pts_[3 * (s & ~(kLane - 1))];
+      chunk[s % kLane] = it.p[0];
+      chunk[kLane + s % kLane] = it.p[1];
+      chunk[2 * kLane + s % kLane] = it.p[2];
+      index_[s] = it.idx;
+      slot_of_[it.idx] = s;
+      if (!leaf_of_.empty()) leaf_of_[s] = id;
+    }
+    nd.link = next;
+    next += padded(count);
   }
   built_ = true;
 }
 
-// Median split along the widest side of the node's cell (the root box narrowed
-// by the gaps above it: no extra pass over the points per level). When the
-// median does not separate (many equal coordinates) the cell is tightened to
-// the points' real box once and the axis chosen again.
+// Split along the widest side of the node's *tight* point box (one pass per
+// level, as nanoflann), at the median rounded to whole leaves (the left side
+// gets floor(L/2) full leaves of leaf_size points, so nearly every leaf is full
+// and padding stays small). Measured: splitting along the widest side of the
+// cell narrowed by the gaps above (the first version) cut walls across their
+// thickness, so queries near a wall visited both halves; the tight box never
+// splits a flat surface across its thin side. When the median does not
+// separate (equal coordinates), the box midpoint does (a partition).
 std::uint32_t KdTree::build_node(std::vector<Item>& items, std::uint32_t begin, std::uint32_t end, float* lo,
-                                 float* hi) {
+                                 float* hi, std::uint32_t parent) {
   const auto id = static_cast<std::uint32_t>(nodes_.size());
   nodes_.push_back(Node{0, 0, 0, 0});
   const std::uint32_t count = end - begin;
-  auto make_leaf = [&] { nodes_[id] = Node{0, 0, begin, kLeafDim | (count << 2)}; };
-  if (count <= static_cast<std::uint32_t>(params_.leaf_size)) {
-    make_leaf();
+  // lo/hi come in as the partition cell (root box narrowed by the ancestors'
+  // gaps: what the climb tests, larger than the tight box, so it climbs less)
+  // and are replaced by the tight box for the split.
+  if (params_.start_at_hint_leaf) cells_.push_back(Cell{{lo[0], lo[1], lo[2]}, {hi[0], hi[1], hi[2]}, parent});
+  const float cell_lo[3] = {lo[0], lo[1], lo[2]};
+  const float cell_hi[3] = {hi[0], hi[1], hi[2]};
+  {
+    // Locals, not lo/hi: stores through pointers that may alias the items
+    // kept this loop in memory (a third of the build time, perf annotate).
+    float l0 = items[begin].p[0], l1 = items[begin].p[1], l2 = items[begin].p[2];
+    float h0 = l0, h1 = l1, h2 = l2;
+    for (std::uint32_t i = begin + 1; i < end; ++i) {
+      const Item& it = items[i];
+      l0 = std::min(l0, it.p[0]);
+      l1 = std::min(l1, it.p[1]);
+      l2 = std::min(l2, it.p[2]);
+      h0 = std::max(h0, it.p[0]);
+      h1 = std::max(h1, it.p[1]);
+      h2 = std::max(h2, it.p[2]);
+    }
+    lo[0] = l0, lo[1] = l1, lo[2] = l2;
+    hi[0] = h0, hi[1] = h1, hi[2] = h2;
+  }
+  const auto leaf = static_cast<std::uint32_t>(params_.leaf_size);
+  int dim = 0;
+  for (int e = 1; e < 3; ++e)
+    if (hi[e] - lo[e] > hi[dim] - lo[dim]) dim = e;
+  if (count <= leaf || !(hi[dim] > lo[dim])) {  // small enough, or all points equal: one leaf
+    nodes_[id] = Node{0, 0, begin, kLeafDim | (count << 2)};
     return id;
   }
-  auto widest = [&] {
-    int d = 0;
-    for (int e = 1; e < 3; ++e)
-      if (hi[e] - lo[e] > hi[d] - lo[d]) d = e;
-    return d;
-  };
-  const std::uint32_t mid = begin + count / 2;
-  int dim = widest();
-  float lo_max = 0;
-  float hi_min = 0;
-  for (int attempt = 0; attempt < 2; ++attempt) {
-    if (!(hi[dim] > lo[dim])) {
-      if (attempt == 1) break;
-    } else {
-      std::nth_element(items.begin() + begin, items.begin() + mid, items.begin() + end,
-                       [dim](const Item& a, const Item& b) { return a.p[dim] < b.p[dim]; });
-      lo_max = -std::numeric_limits<float>::infinity();
+  const std::uint32_t leaves = (count + leaf - 1) / leaf;
+  std::uint32_t mid = begin + (leaves / 2) * leaf;
+  float lo_max = -std::numeric_limits<float>::infinity();
+  float hi_min = std::numeric_limits<float>::infinity();
+  bool split = false;
+  if (count > kSampleSplitAbove) {
+    // Large nodes: the median of a strided sample as the cut, then one
+    // partition pass (nth_element over all points costs ~3 passes). Only the
+    // small subtrees below get exact, leaf-rounded medians, so at most one
+    // partial leaf per such subtree.
+    float sample[kSample];
+    const std::uint32_t stride = count / kSample;
+    for (std::uint32_t k = 0; k < kSample; ++k) sample[k] = items[begin + k * stride].p[dim];
+    std::nth_element(sample, sample + kSample / 2, sample + kSample);
+    const float cut = sample[kSample / 2];
+    const auto it = std::partition(items.begin() + begin, items.begin() + end,
+                                   [dim, cut](const Item& x) { return x.p[dim] < cut; });
+    mid = static_cast<std::uint32_t>(it - items.begin());
+    if (mid - begin >= count / 8 && end - mid >= count / 8) {
       for (std::uint32_t i = begin; i < mid; ++i) lo_max = std::max(lo_max, items[i].p[dim]);
-      hi_min = items[mid].p[dim];
-      if (lo_max < hi_min || attempt == 1) break;
+      for (std::uint32_t i = mid; i < end; ++i) hi_min = std::min(hi_min, items[i].p[dim]);
+      split = true;
+    } else {
+      mid = begin + (leaves / 2) * leaf;  // a skewed sample: fall back to the exact median
     }
-    // Tighten the cell to the points and choose again.
-    for (int d = 0; d < 3; ++d) {
-      lo[d] = std::numeric_limits<float>::infinity();
-      hi[d] = -std::numeric_limits<float>::infinity();
-    }
-    for (std::uint32_t i = begin; i < end; ++i)
-      for (int d = 0; d < 3; ++d) {
-        lo[d] = std::min(lo[d], items[i].p[d]);
-        hi[d] = std::max(hi[d], items[i].p[d]);
-      }
-    dim = widest();
-    if (!(hi[dim] > lo[dim])) break;  // all points equal: one (large) leaf
   }
-  if (!(hi[dim] > lo[dim])) {
-    make_leaf();
-    return id;
+  if (!split) {
+    std::nth_element(items.begin() + begin, items.begin() + mid, items.begin() + end,
+                     [dim](const Item& x, const Item& y) { return x.p[dim] < y.p[dim]; });
+    lo_max = -std::numeric_limits<float>::infinity();
+    for (std::uint32_t i = begin; i < mid; ++i) lo_max = std::max(lo_max, items[i].p[dim]);
+    hi_min = items[mid].p[dim];
   }
-  float child_lo[3] = {lo[0], lo[1], lo[2]};
-  float child_hi[3] = {hi[0], hi[1], hi[2]};
+  if (!(lo_max < hi_min)) {
+    float cut = lo[dim] + 0.5F * (hi[dim] - lo[dim]);
+    if (!(cut > lo[dim])) cut = hi[dim];
+    const auto it = std::partition(items.begin() + begin, items.begin() + end,
+                                   [dim, cut](const Item& x) { return x.p[dim] < cut; });
+    mid = static_cast<std::uint32_t>(it - items.begin());
+    lo_max = -std::numeric_limits<float>::infinity();
+    hi_min = std::numeric_limits<float>::infinity();
+    for (std::uint32_t i = begin; i < mid; ++i) lo_max = std::max(lo_max, items[i].p[dim]);
+    for (std::uint32_t i = mid; i < end; ++i) hi_min = std::min(hi_min, items[i].p[dim]);
+  }
+  float child_lo[3] = {cell_lo[0], cell_lo[1], cell_lo[2]};
+  float child_hi[3] = {cell_hi[0], cell_hi[1], cell_hi[2]};
   child_hi[dim] = lo_max;
-  build_node(items, begin, mid, child_lo, child_hi);
+  build_node(items, begin, mid, child_lo, child_hi, id);
   for (int d = 0; d < 3; ++d) {
-    child_lo[d] = lo[d];
-    child_hi[d] = hi[d];
+    child_lo[d] = cell_lo[d];
+    child_hi[d] = cell_hi[d];
   }
   child_lo[dim] = hi_min;
-  const std::uint32_t right = build_node(items, mid, end, child_lo, child_hi);
+  const std::uint32_t right = build_node(items, mid, end, child_lo, child_hi, id);
   nodes_[id] = Node{lo_max, hi_min, right, static_cast<std::uint32_t>(dim)};
   return id;
 }
 
 Point3f KdTree::point(std::uint32_t i) const {
   const std::uint32_t s = slot_of_.at(i);
-  return Point3f(xs_[s], ys_[s], zs_[s]);
+  return Point3f(px(s), py(s), pz(s));
 }
 
 void KdTree::check(const Point3f& q) const { detail::check_query("kdtree", built_, q); }
@@ -169,14 +247,24 @@ void KdTree::search_nn(std::uint32_t node, float rd, float* off, const float* q,
     const Node& n = nodes_[node];
     const std::uint32_t dim = n.meta & 3U;
     if (dim == kLeafDim) {
+      // Whole chunks of kLane slots: the distances are one vector op, the
+      // minimum a vector reduction; the branch is taken only when the chunk
+      // improves the bound (padding is +inf and never wins over a real point).
       const std::uint32_t b = n.link;
-      const std::uint32_t e = b + (n.meta >> 2);
+      const std::uint32_t e = b + padded(n.meta >> 2);
       const float qx = q[0], qy = q[1], qz = q[2];
-      for (std::uint32_t i = b; i < e; ++i) {
-        const float d = squared_distance(qx, qy, qz, xs_[i], ys_[i], zs_[i]);
-        if (d <= best) {
-          best = d;
-          best_slot = i;
+      for (std::uint32_t c = b; c < e; c += kLane) {
+        const float* chunk = &pts_[3 * c];
+        float d[kLane];
+        for (std::uint32_t k = 0; k < kLane; ++k)
+          d[k] = squared_distance(qx, qy, qz, chunk[k], chunk[kLane + k], chunk[2 * kLane + k]);
+        float m = d[0];
+        for (std::uint32_t k = 1; k < kLane; ++k) m = std::min(m, d[k]);
+        if (m <= best) {
+          std::uint32_t k = 0;
+          while (d[k] != m) ++k;
+          best = m;
+          best_slot = c + k;
         }
       }
       return;
@@ -218,7 +306,7 @@ void KdTree::search_collect(std::uint32_t node, float rd, float* off, const floa
     const std::uint32_t b = n.link;
     const std::uint32_t e = b + (n.meta >> 2);
     for (std::uint32_t i = b; i < e; ++i) {
-      const float d = squared_distance(q[0], q[1], q[2], xs_[i], ys_[i], zs_[i]);
+      const float d = squared_distance(q[0], q[1], q[2], px(i), py(i), pz(i));
       if (d <= c.bound()) c.add(d, i);
     }
     return;
@@ -240,15 +328,51 @@ void KdTree::search_collect(std::uint32_t node, float rd, float* off, const floa
   }
 }
 
-Neighbor KdTree::nearest_bounded(const Point3f& query, float bound_sq, std::uint32_t seed) const {
-  const float q[3] = {query.x(), query.y(), query.z()};
+// The cached kd-tree start (Nüchter, Lingemann & Hertzberg 2007): instead of
+// descending from the root, climb from the leaf that holds the seed point
+// until the node's cell contains the whole ball of radius sqrt(bound) around q.
+// Every point outside a node's subtree lies strictly outside its cell (the
+// gaps), so no point outside that subtree can beat the bound, and the search
+// below that node alone is exact. Float rounding is monotone, so a face
+// distance f with fl(f²) >= bound also bounds every outside point's fl(d²).
+std::uint32_t KdTree::start_node(const float* q, float bound, std::uint32_t seed_slot) const {
+  if (!params_.start_at_hint_leaf || seed_slot == Neighbor::kNone) return 0;
+  std::uint32_t node = leaf_of_[seed_slot];
+  for (;;) {
+    const Cell& c = cells_[node];
+    bool inside = true;
+    for (int d = 0; d < 3; ++d) {
+      const float a = q[d] - c.lo[d];
+      const float b = c.hi[d] - q[d];
+      inside = inside && a >= 0 && b >= 0 && a * a >= bound && b * b >= bound;
+    }
+    if (inside || c.parent == Neighbor::kNone) return node;
+    node = c.parent;
+  }
+}
+
+Neighbor KdTree::search_from(const float* q, std::uint32_t start, float bound, std::uint32_t seed_slot) const {
+  const float* lo = start == 0 ? box_lo_ : cells_[start].lo;  // the root's cell is the box
+  const float* hi = start == 0 ? box_hi_ : cells_[start].hi;
   float off[3];
-  const float rd = root_distance(q, off);
-  float best = bound_sq;
-  std::uint32_t best_slot = seed == Neighbor::kNone ? Neighbor::kNone : slot_of_[seed];
-  if (rd <= best) search_nn(0, rd, off, q, best, best_slot);
+  float rd = 0;
+  for (int d = 0; d < 3; ++d) {
+    off[d] = 0;
+    if (q[d] < lo[d]) off[d] = q[d] - lo[d];
+    if (q[d] > hi[d]) off[d] = q[d] - hi[d];
+    rd += off[d] * off[d];
+  }
+  float best = bound;
+  std::uint32_t best_slot = seed_slot;
+  if (rd <= best) search_nn(start, rd, off, q, best, best_slot);
   if (best_slot == Neighbor::kNone) return Neighbor{};
   return Neighbor{index_[best_slot], best};
+}
+
+Neighbor KdTree::nearest_bounded(const Point3f& query, float bound_sq, std::uint32_t seed) const {
+  const float q[3] = {query.x(), query.y(), query.z()};
+  const std::uint32_t seed_slot = seed == Neighbor::kNone ? Neighbor::kNone : slot_of_[seed];
+  return search_from(q, start_node(q, bound_sq, seed_slot), bound_sq, seed_slot);
 }
 
 Neighbor KdTree::nearest(const Point3f& query, float max_dist) const {
@@ -266,7 +390,7 @@ void KdTree::knn(const Point3f& query, std::size_t k, float max_dist, std::vecto
   float off[3];
   const float rd = root_distance(q, off);
   const float limit = squared_limit(max_dist);
-  if (k >= index_.size()) {
+  if (k >= slot_of_.size()) {
     detail::AllCollector c{limit, out};
     if (rd <= limit) search_collect(0, rd, off, q, c);
     detail::sort_by_distance(out);
@@ -281,7 +405,7 @@ void KdTree::knn(const Point3f& query, std::size_t k, float max_dist, std::vecto
 void KdTree::radius(const Point3f& query, float r, std::size_t max_results, std::vector<Neighbor>& out) const {
   check(query);
   detail::check_distance("kdtree", "radius", r);
-  knn(query, max_results == 0 ? index_.size() : max_results, r, out);
+  knn(query, max_results == 0 ? slot_of_.size() : max_results, r, out);
 }
 
 void KdTree::run_batch(std::span<const Point3f> queries, const std::uint32_t* hints, float max_dist,
@@ -305,9 +429,9 @@ void KdTree::run_batch(std::span<const Point3f> queries, const std::uint32_t* hi
       float bound = limit;
       std::uint32_t seed = Neighbor::kNone;
       auto offer = [&](std::uint32_t cand) {
-        if (cand == Neighbor::kNone || cand >= index_.size()) return;
+        if (cand == Neighbor::kNone || cand >= slot_of_.size()) return;
         const std::uint32_t s = slot_of_[cand];
-        const float d = squared_distance(q.x(), q.y(), q.z(), xs_[s], ys_[s], zs_[s]);
+        const float d = squared_distance(q.x(), q.y(), q.z(), px(s), py(s), pz(s));
         if (d <= bound) {
           bound = d;
           seed = cand;

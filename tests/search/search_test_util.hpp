@@ -22,20 +22,6 @@ inline std::vector<Point3f> uniform_points(std::size_t n, unsigned seed, float e
 }
 
 // Compares nearest() of `index` with brute force for every query and bound.
-inline void expect_nearest_matches(const NearestNeighborIndex& index, const BruteForceIndex& brute,
-                                   const std::vector<Point3f>& queries, float max_dist, const std::string& what) {
-  int mismatches = 0;
-  for (std::size_t i = 0; i < queries.size(); ++i) {
-    const Neighbor a = index.nearest(queries[i], max_dist);
-    const Neighbor b = brute.nearest(queries[i], max_dist);
-    if (a.found() != b.found() || (b.found() && a.sq_dist != b.sq_dist)) {
-      if (++mismatches <= 5)
-        ADD_FAILURE() << what << " " << index.name() << " query " << i << " max_dist " << max_dist << ": found "
-                      << a.found() << " d2 " << a.sq_dist << " vs brute " << b.found() << " d2 " << b.sq_dist;
-    }
-  }
-  EXPECT_EQ(mismatches, 0) << what << " " << index.name() << " max_dist " << max_dist;
-}
 
 // As above against precomputed oracle answers (brute force once, many backends).
 inline void expect_nearest_matches(const NearestNeighborIndex& index, const std::vector<Neighbor>& truth,
@@ -51,6 +37,28 @@ inline void expect_nearest_matches(const NearestNeighborIndex& index, const std:
     }
   }
   EXPECT_EQ(mismatches, 0) << what << " " << index.name() << " max_dist " << max_dist;
+  // The batch path (chained hints, the cached kd-tree's bottom-up start) against the same oracle.
+  std::vector<Neighbor> batch(queries.size());
+  index.nearest_batch(queries, max_dist, batch, 1);
+  int batch_mismatches = 0;
+  for (std::size_t i = 0; i < queries.size(); ++i) {
+    const Neighbor& a = batch[i];
+    const Neighbor& b = truth[i];
+    if (a.found() != b.found() || (b.found() && a.sq_dist != b.sq_dist)) {
+      if (++batch_mismatches <= 5)
+        ADD_FAILURE() << what << " " << index.name() << " batch query " << i << " max_dist " << max_dist
+                      << ": found " << a.found() << " d2 " << a.sq_dist << " vs brute " << b.found() << " d2 "
+                      << b.sq_dist;
+    }
+  }
+  EXPECT_EQ(batch_mismatches, 0) << what << " " << index.name() << " batch, max_dist " << max_dist;
+}
+
+inline void expect_nearest_matches(const NearestNeighborIndex& index, const BruteForceIndex& brute,
+                                   const std::vector<Point3f>& queries, float max_dist, const std::string& what) {
+  std::vector<Neighbor> truth(queries.size());
+  for (std::size_t i = 0; i < queries.size(); ++i) truth[i] = brute.nearest(queries[i], max_dist);
+  expect_nearest_matches(index, truth, queries, max_dist, what);
 }
 
 inline void expect_same_list(const std::vector<Neighbor>& a, const std::vector<Neighbor>& b, const std::string& what) {

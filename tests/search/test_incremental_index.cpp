@@ -4,6 +4,8 @@
 
 #include <limits>
 #include <random>
+#include <span>
+#include <string>
 
 #include "rescuemap/core/error.hpp"
 #include "rescuemap/search/incremental_index.hpp"
@@ -52,8 +54,9 @@ TEST(IncrementalIndex, ManyAddsEqualBruteOnTheUnion) {
   ASSERT_TRUE(nb.found());
   EXPECT_EQ(nb.sq_dist, 0.0F);
   EXPECT_EQ(index.points()[nb.index], all[1234]);
-  // Balanced enough: growth at the border leaves does not degenerate into a list.
-  EXPECT_LT(index.depth(), 40U);
+  // Cells stay small (0.1 m cells over blobs of ~1 m): no cell holds a large share.
+  EXPECT_GT(index.cell_count(), 500U);
+  EXPECT_LT(index.max_cell_points(), all.size() / 50);
 }
 
 TEST(IncrementalIndex, BuildClearsAndBatchMatchesSingle) {
@@ -105,6 +108,58 @@ TEST(IncrementalIndex, ParamsAreValidated) {
   p.leaf_size = 16;
   p.max_leaf = 8;
   EXPECT_THROW(IncrementalIndex{p}, InvalidArgument);
+  IncrementalIndexParams c;
+  c.cell_size = 0.0;
+  EXPECT_THROW(IncrementalIndex{c}, InvalidArgument);
+  c.cell_size = 0.1;
+  c.sub_cells = 0;
+  EXPECT_THROW(IncrementalIndex{c}, InvalidArgument);
+  c.sub_cells = 17;
+  EXPECT_THROW(IncrementalIndex{c}, InvalidArgument);
+}
+
+// The cell size only couples to speed: queries far larger or far smaller than a
+// cell, unbounded ones, queries outside the occupied cells, points exactly on
+// cell faces and negative coordinates are all exact.
+TEST(IncrementalIndex, ExactForAnyCellSizeAndDistance) {
+  std::vector<Point3f> pts = uniform_points(2500, 61, 1.5F);
+  for (int i = 0; i < 400; ++i) {  // on the faces of 0.1 m and 0.25 m cells
+    const float a = 0.05F * static_cast<float>(i % 21 - 10);
+    const float b = 0.25F * static_cast<float>(i / 21 % 9 - 4);
+    pts.push_back(Point3f(a, b, 0.1F * static_cast<float>(i % 7 - 3)));
+  }
+  BruteForceIndex brute;
+  brute.build(pts);
+  auto queries = uniform_points(250, 62, 2.0F);
+  for (std::size_t i = 0; i < pts.size(); i += 37) queries.push_back(pts[i]);
+  queries.push_back(Point3f(30, -40, 50));  // far outside the occupied cells
+  const float inf = std::numeric_limits<float>::infinity();
+  for (const double cell : {0.013, 0.1, 0.37, 5.0}) {
+    for (const int sub : {1, 4, 7}) {
+      IncrementalIndexParams p;
+      p.cell_size = cell;
+      p.sub_cells = sub;
+      IncrementalIndex index(p);
+      index.add(std::span<const Point3f>(pts.data(), 1000));
+      index.add(std::span<const Point3f>(pts.data() + 1000, pts.size() - 1000));
+      const std::string what = "cell " + std::to_string(cell) + " sub " + std::to_string(sub);
+      for (const float md : {0.0F, 0.004F, 0.1F, 0.8F, inf}) expect_nearest_matches(index, brute, queries, md, what);
+      const std::vector<Point3f> few(queries.begin(), queries.begin() + 40);
+      expect_knn_matches(index, brute, few, 7, inf, what);
+      expect_radius_matches(index, brute, few, 0.3F, 0, what);
+    }
+  }
+}
+
+TEST(IncrementalIndex, RefusesPointsBeyondTheCellRange) {
+  IncrementalIndexParams p;
+  p.cell_size = 0.001;  // 2^20 cells of 1 mm: +-1048 m
+  IncrementalIndex index(p);
+  index.add(std::vector<Point3f>{Point3f(1000, 0, 0)});
+  EXPECT_THROW(index.add(std::vector<Point3f>{Point3f(0, -1100, 0)}), InvalidArgument);
+  EXPECT_EQ(index.size(), 1U);
+  EXPECT_EQ(index.cell_count(), 1U);
+  EXPECT_EQ(index.max_cell_points(), 1U);
 }
 
 TEST(KdTree, HintedBatchIsExactWithGoodAndBadHints) {
@@ -113,6 +168,11 @@ TEST(KdTree, HintedBatchIsExactWithGoodAndBadHints) {
   tree.build(pts);
   BruteForceIndex brute;
   brute.build(pts);
+  KdTreeParams climb_params;
+  climb_params.start_at_hint_leaf = true;
+  climb_params.leaf_size = 5;
+  KdTree climb(climb_params);
+  climb.build(pts);
   const auto queries = uniform_points(2000, 32);
   std::vector<Neighbor> truth(queries.size());
   for (std::size_t i = 0; i < queries.size(); ++i) truth[i] = brute.nearest(queries[i], 0.08F);
@@ -124,12 +184,14 @@ TEST(KdTree, HintedBatchIsExactWithGoodAndBadHints) {
   }
   bad[5] = 4000000000U;  // out of range hints are ignored
   for (const auto* hints : {&good, &bad, &none}) {
-    std::vector<Neighbor> out(queries.size());
-    tree.nearest_batch_hinted(queries, *hints, 0.08F, out, 2);
-    for (std::size_t i = 0; i < queries.size(); ++i) {
-      ASSERT_EQ(out[i].found(), truth[i].found()) << i;
-      if (truth[i].found()) {
-        ASSERT_EQ(out[i].sq_dist, truth[i].sq_dist) << i;
+    for (const KdTree* t : {&tree, &climb}) {
+      std::vector<Neighbor> out(queries.size());
+      t->nearest_batch_hinted(queries, *hints, 0.08F, out, 2);
+      for (std::size_t i = 0; i < queries.size(); ++i) {
+        ASSERT_EQ(out[i].found(), truth[i].found()) << i;
+        if (truth[i].found()) {
+          ASSERT_EQ(out[i].sq_dist, truth[i].sq_dist) << i;
+        }
       }
     }
   }
@@ -140,18 +202,24 @@ TEST(KdTree, HintedBatchIsExactWithGoodAndBadHints) {
 TEST(KdTree, MortonOrderAndNoChainGiveTheSameDistances) {
   const auto pts = uniform_points(10000, 41);
   const auto queries = uniform_points(3000, 42);
-  KdTreeParams a, b;
+  KdTreeParams a, b, c;
   b.sort_queries = true;
   b.chain_hints = false;
-  KdTree ta(a), tb(b);
+  c.start_at_hint_leaf = true;  // the cached kd-tree's climb from the previous answer's leaf
+  c.leaf_size = 13;              // leaves padded to 16 slots
+  KdTree ta(a), tb(b), tc(c);
   ta.build(pts);
   tb.build(pts);
-  std::vector<Neighbor> ra(queries.size()), rb(queries.size());
+  tc.build(pts);
+  std::vector<Neighbor> ra(queries.size()), rb(queries.size()), rc(queries.size());
   ta.nearest_batch(queries, 0.1F, ra, 1);
   tb.nearest_batch(queries, 0.1F, rb, 2);
+  tc.nearest_batch(queries, 0.1F, rc, 1);
   for (std::size_t i = 0; i < queries.size(); ++i) {
     ASSERT_EQ(ra[i].found(), rb[i].found());
     ASSERT_EQ(ra[i].sq_dist, rb[i].sq_dist);
+    ASSERT_EQ(ra[i].found(), rc[i].found());
+    ASSERT_EQ(ra[i].sq_dist, rc[i].sq_dist);
   }
   KdTreeParams bad;
   bad.leaf_size = 0;

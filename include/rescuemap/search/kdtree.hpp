@@ -3,18 +3,22 @@
 //
 // Layout: a flat array of 16-byte nodes in depth-first order (the left child
 // follows its parent, the right child's index is stored); the points are
-// reordered into leaf order and stored as three float arrays (x, y, z: SoA) so a
-// bucket leaf is a contiguous, vectorisable scan without index indirection.
-// Splits: the median along the widest extent of the node's points; each inner
-// node stores the gap [left max, right min] along its axis.
+// reordered into leaf order and stored in chunks of 16 slots as x[16] y[16]
+// z[16] (SoA per chunk), each leaf padded to whole chunks, so a bucket leaf is
+// a contiguous, branch-free vector scan without index indirection.
+// Splits: the median (rounded to whole leaves; a sample median for large
+// nodes) along the widest side of the node's tight point box; each inner node
+// stores the gap [left max, right min] along its axis.
 // Search: Arya & Mount's incremental distance (per-axis offsets to the nearest
 // cell; "Algorithms for fast vector quantization", DCC 1993), started with the
 // maximum distance as the bound, so whole subtrees beyond max_dist are never
 // entered. Batches can warm-start each query from a hint (the "cached kd-tree"
 // of Nüchter, Lingemann, Hertzberg 2007: the previous ICP correspondence), and
-// by default from the previous query's answer, which pays on laser scans because
-// consecutive points are neighbours along a scan line. What each idea gave is
-// recorded in src/search/kdtree.cpp and docs/benchmarks.md.
+// by default from the previous query's answer (consecutive points of a scan
+// are neighbours along a scan line; measured neutral on 3dtk_dat, kept). The bottom-up start of
+// the cached kd-tree (climb from the hint's leaf) is an option, off by default
+// because it measured slower. What each idea gave is recorded in
+// src/search/kdtree.cpp and docs/benchmarks.md.
 
 #include <cstdint>
 #include <span>
@@ -25,20 +29,22 @@
 namespace rescuemap {
 
 struct KdTreeParams {
-  int leaf_size = 8;               // max points per bucket leaf, [1, 256]
+  int leaf_size = 32;              // max points per bucket leaf, [1, 256] (sweep: docs/benchmarks.md)
   bool chain_hints = true;         // nearest_batch: start each query's bound from the previous answer
   bool sort_queries = false;       // nearest_batch: visit queries in Morton (z-order) order
+  bool start_at_hint_leaf = false;  // hinted/chained queries climb from the hint's leaf (cached kd-tree); measured slower
   void validate() const;
 };
 
 class KdTree final : public NearestNeighborIndex {
  public:
+  static constexpr std::uint32_t kChunk = 16;  // leaf slots per vector chunk (16 floats: one AVX-512 / two AVX2 registers)
   explicit KdTree(KdTreeParams params = {});
 
   std::string name() const override { return "kdtree"; }
   bool exact() const override { return true; }
   void build(std::span<const Point3f> points) override;  // copies the points
-  std::size_t size() const override { return index_.size(); }
+  std::size_t size() const override { return slot_of_.size(); }
 
   Neighbor nearest(const Point3f& query, float max_dist) const override;
   void knn(const Point3f& query, std::size_t k, float max_dist, std::vector<Neighbor>& out) const override;
@@ -73,7 +79,18 @@ class KdTree final : public NearestNeighborIndex {
     float p[3];
     std::uint32_t idx;
   };
-  std::uint32_t build_node(std::vector<Item>& items, std::uint32_t begin, std::uint32_t end, float* lo, float* hi);
+  // The cell of a node (the root box narrowed by the gaps above it, or the
+  // node's tightened point box) and its parent: what the bottom-up start of
+  // the cached kd-tree needs. Never touched by a top-down search.
+  struct Cell {
+    float lo[3];
+    float hi[3];
+    std::uint32_t parent;
+  };
+  std::uint32_t build_node(std::vector<Item>& items, std::uint32_t begin, std::uint32_t end, float* lo, float* hi,
+                           std::uint32_t parent);
+  std::uint32_t start_node(const float* q, float bound, std::uint32_t seed_slot) const;
+  Neighbor search_from(const float* q, std::uint32_t start, float bound, std::uint32_t seed_slot) const;
   void check(const Point3f& q) const;
   void search_nn(std::uint32_t node, float rd, float* off, const float* q, float& best,
                  std::uint32_t& best_slot) const;
@@ -85,8 +102,16 @@ class KdTree final : public NearestNeighborIndex {
 
   KdTreeParams params_;
   std::vector<Node> nodes_;
-  std::vector<float> xs_, ys_, zs_;          // points in leaf order
-  std::vector<std::uint32_t> index_;         // slot -> original index
+  std::vector<Cell> cells_;                  // per node, for the bottom-up start
+  std::vector<std::uint32_t> leaf_of_;       // slot -> its leaf node (padding slots: unused)
+  // Points in leaf order, each leaf padded to a multiple of kChunk slots, stored
+  // as chunks of kChunk slots laid out x[16] y[16] z[16] (192 bytes: a leaf's
+  // coordinates are one contiguous run instead of three separate arrays' lines).
+  std::vector<float> pts_;
+  float px(std::uint32_t s) const { return pts_[3 * (s & ~(kChunk - 1)) + s % kChunk]; }
+  float py(std::uint32_t s) const { return pts_[3 * (s & ~(kChunk - 1)) + kChunk + s % kChunk]; }
+  float pz(std::uint32_t s) const { return pts_[3 * (s & ~(kChunk - 1)) + 2 * kChunk + s % kChunk]; }
+  std::vector<std::uint32_t> index_;         // slot -> original index (kNone for padding)
   std::vector<std::uint32_t> slot_of_;       // original index -> slot
   float box_lo_[3] = {0, 0, 0}, box_hi_[3] = {0, 0, 0};
   bool built_ = false;
