@@ -10,6 +10,8 @@
 //
 // Run: build/<dir>/bench/bench_incremental_index [../shared/data] [runs=5] [cell_size=0.1] [sub_cells=4]
 
+#include <time.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -31,6 +33,12 @@ using Clock = std::chrono::steady_clock;
 
 namespace {
 double ms_since(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
+// Thread CPU time: on the shared, loaded machine wall time mostly measures the other jobs.
+double cpu_ms() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) * 1e3 + static_cast<double>(ts.tv_nsec) * 1e-6;
+}
 double median(std::vector<double> v) {
   std::sort(v.begin(), v.end());
   return v.empty() ? 0 : v[v.size() / 2];
@@ -95,10 +103,12 @@ int main(int argc, char** argv) {
   auto t = Clock::now();
   inc.add(map);
   const double initial_ms = ms_since(t);
-  std::vector<double> add_ms;
+  std::vector<double> add_ms, add_cpu;
   for (const auto& a : additions) {
     t = Clock::now();
+    const double c0 = cpu_ms();
     inc.add(a);
+    add_cpu.push_back(cpu_ms() - c0);
     add_ms.push_back(ms_since(t));
   }
   std::vector<Point3f> all = map;
@@ -111,23 +121,31 @@ int main(int argc, char** argv) {
     rebuild_ms.push_back(ms_since(t));
   }
   std::vector<Neighbor> a(queries.size()), b(queries.size());
-  std::vector<double> q_inc, q_tree;
+  std::vector<double> q_inc, q_tree, c_inc, c_tree;
   for (int r = 0; r < runs; ++r) {
     t = Clock::now();
+    double c0 = cpu_ms();
     inc.nearest_batch(queries, max_dist, a, 1);
+    c_inc.push_back(cpu_ms() - c0);
     q_inc.push_back(ms_since(t));
     t = Clock::now();
+    c0 = cpu_ms();
     tree.nearest_batch(queries, max_dist, b, 1);
+    c_tree.push_back(cpu_ms() - c0);
     q_tree.push_back(ms_since(t));
   }
   std::size_t mismatches = 0;
   for (std::size_t i = 0; i < queries.size(); ++i)
     mismatches += (a[i].found() != b[i].found() || (a[i].found() && a[i].sq_dist != b[i].sq_dist)) ? 1 : 0;
-  fmt::print("incremental: first add of the 2M map {:.1f} ms; add 100k to the map: median {:.2f} ms (max {:.2f})\n",
-             initial_ms, median(add_ms), *std::max_element(add_ms.begin(), add_ms.end()));
+  fmt::print("incremental: first add of the 2M map {:.1f} ms; add 100k to the map: median {:.2f} ms wall (max {:.2f}), "
+             "{:.2f} ms CPU (max {:.2f})\n",
+             initial_ms, median(add_ms), *std::max_element(add_ms.begin(), add_ms.end()), median(add_cpu),
+             *std::max_element(add_cpu.begin(), add_cpu.end()));
   fmt::print("kdtree: rebuild over {} points: median {:.1f} ms\n", all.size(), median(rebuild_ms));
-  fmt::print("1-NN 100 mm, {} queries, 1 thread: incremental {:.2f} ms, kdtree {:.2f} ms, ratio {:.2f}\n",
-             queries.size(), median(q_inc), median(q_tree), median(q_inc) / median(q_tree));
+  fmt::print("1-NN 100 mm, {} queries, 1 thread: incremental {:.2f} ms, kdtree {:.2f} ms, ratio {:.2f} (wall); CPU "
+             "{:.2f} vs {:.2f} ms, ratio {:.2f}\n",
+             queries.size(), median(q_inc), median(q_tree), median(q_inc) / median(q_tree), median(c_inc),
+             median(c_tree), median(c_inc) / median(c_tree));
   fmt::print("incremental: cell {} m, {} sub-cells per edge, {} cells, at most {} points in one; results differing "
              "from kdtree: {}\n",
              ip.cell_size, ip.sub_cells, inc.cell_count(), inc.max_cell_points(), mismatches);

@@ -19,7 +19,12 @@
 // the first version was a kd-tree with bucket leaves, leaf splits and
 // scapegoat rebuilds: 680 ms per add on the loaded machine (rebuilds of large
 // out-of-balance subtrees, one heap vector per leaf). The voxel hash has no
-// rebalancing at all; see docs/benchmarks.md for its figures.
+// rebalancing at all. Sweep (same bench, thread CPU time, loaded machine,
+// 2026-12-14): cell 0.1 m with 4 sub-cells per edge: add 41 ms, 1-NN 76 ms;
+// 2 sub-cells: add 35 ms, 1-NN 66 ms (the default); 1 sub-cell: 73 ms;
+// 0.05 m cells: 99 ms; 0.2 m cells with 8 sub-cells: 126 ms. Scanning the
+// sub-cells in vectorised chunks of 16 gave 105 -> 76 ms at 4 sub-cells.
+// The static kdtree over the same points: ~30 ms (see docs/benchmarks.md).
 
 namespace rescuemap {
 
@@ -265,7 +270,23 @@ void IncrementalIndex::search(const float* q, Collect& col) const {
       if constexpr (std::is_same_v<Collect, NearestCollector>) {
         float best = col.best;
         std::uint32_t best_i = Neighbor::kNone;
-        for (std::uint32_t i = sub.begin; i < sub.end; ++i) {
+        std::uint32_t i = sub.begin;
+        // Chunks of 16: distances and their minimum vectorise; the branch is
+        // taken only when a chunk improves the bound.
+        for (; i + 16 <= sub.end; i += 16) {
+          float dd[16];
+          for (std::uint32_t k = 0; k < 16; ++k)
+            dd[k] = squared_distance(q[0], q[1], q[2], xs[i + k], ys[i + k], zs[i + k]);
+          float m = dd[0];
+          for (std::uint32_t k = 1; k < 16; ++k) m = std::min(m, dd[k]);
+          if (m <= best) {
+            std::uint32_t k = 0;
+            while (dd[k] != m) ++k;
+            best = m;
+            best_i = i + k;
+          }
+        }
+        for (; i < sub.end; ++i) {
           const float dd = squared_distance(q[0], q[1], q[2], xs[i], ys[i], zs[i]);
           if (dd <= best) {
             best = dd;

@@ -37,7 +37,7 @@ namespace rescuemap {
 
 struct IncrementalIndexParams {
   double cell_size = 0.1;   // m, edge of a hash cell, [1e-4, 1e4]; ~ the usual query max_dist is fastest
-  int sub_cells = 4;        // sub-cells per cell edge, [1, 16]
+  int sub_cells = 2;        // sub-cells per cell edge, [1, 16] (sweep: docs/benchmarks.md)
   bool chain_hints = true;  // nearest_batch: bound from the previous query's answer
   // Kept for source compatibility with the kd-tree version (factory, callers);
   // validated but not used by the voxel hash.
