@@ -26,7 +26,7 @@ scanner:
   step_deg: 0.36
   range_min: 0.02
   range_max: 5.6
-  scan_rate_hz: 40
+  scan_rate_hz: 20
   mirror_fraction: 0.6666666666666666
   noise_sigma_near: 0.01
   noise_near_limit: 1

@@ -36,8 +36,8 @@ TEST(LaserScanner, HokuyoGeometry) {
   EXPECT_NEAR(g.beam_angle(0), -g.beam_angle(g.num_beams - 1), 1e-12);
   EXPECT_NEAR(g.angle_increment, 0.36 * kDeg, 1e-12);
   EXPECT_NEAR(g.beam_angle(g.num_beams - 1) - g.beam_angle(0), 666 * 0.36 * kDeg, 1e-9);
-  // A 40 Hz mirror spends 2/3 of its 25 ms turn on the 240° field of view.
-  EXPECT_NEAR(g.time_increment * 666, 0.025 * 2.0 / 3.0, 1e-12);
+  // A 20 Hz mirror spends 2/3 of its 50 ms turn on the 240° field of view.
+  EXPECT_NEAR(g.time_increment * 666, 0.050 * 2.0 / 3.0, 1e-12);
   EXPECT_DOUBLE_EQ(g.range_min, 0.02);
   EXPECT_DOUBLE_EQ(g.range_max, 5.6);
 }
@@ -120,9 +120,9 @@ TEST(TiltActuator, SweepAndReadingsWithLatency) {
 TEST(NoddingScanner, ScansCoverTheSweep) {
   NoddingScannerParams p;
   const auto st = p.scan_stamps(5.0);
-  EXPECT_EQ(st.size(), 360u);  // 40 Hz for 9 s
+  EXPECT_EQ(st.size(), 180u);  // 20 Hz for 9 s: 180 lines x 667 beams = 120,060 beams per 3D scan
   EXPECT_DOUBLE_EQ(st.front(), 5.0);
-  EXPECT_NEAR(st[1] - st[0], 0.025, 1e-12);
+  EXPECT_NEAR(st[1] - st[0], 0.050, 1e-12);
 }
 
 TEST(Mount, ScannerPoseFollowsTilt) {

@@ -186,3 +186,15 @@ TEST(RobotRun, RawStopAssemblesToTheSameCloud) {
   EXPECT_TRUE(T_odom_robot(raw).isApprox(s.T_odom_robot, 0.0));
   EXPECT_GT(a.invalid, 0u);  // rays over the walls see nothing
 }
+
+// SYSTEM.md §1: one 3D scan of Robbie's is "about 100,000 points" (240° at
+// 0.36°, 9 s sweep). The default sensor (20 Hz: 180 lines of 667 beams) must
+// give that after the invalid returns are dropped, not the ~220k of 40 Hz.
+TEST(RobotRun, DefaultScanIsAboutHundredThousandPoints) {
+  const RobotRun run(SimulationParams{}, 1);
+  for (std::size_t i : {std::size_t{1}, std::size_t{6}}) {
+    const std::size_t n = run.stop(i).cloud.size();
+    EXPECT_GT(n, 90000u) << "stop " << i;
+    EXPECT_LT(n, 125000u) << "stop " << i;
+  }
+}

@@ -45,7 +45,11 @@ struct LaserScannerParams {
   double step_deg = 0.36;          // angular resolution
   double range_min = 0.02;         // m
   double range_max = 5.6;          // m
-  double scan_rate_hz = 40.0;      // 2D scans per second
+  // 2D scans per second. The thesis gives 240° at 0.36° (667 beams), a 9 s sweep
+  // and "about 100,000 points" per 3D scan (SYSTEM.md §1) but no scan rate; 20 Hz
+  // gives 180 lines (120,060 beams), about 110k valid points in the default arena
+  // (40 Hz gave ~220k), and a vertical step of 0.5°, close to the 0.36° across.
+  double scan_rate_hz = 20.0;
   double mirror_fraction = 2.0 / 3.0;  // part of a mirror turn spent measuring the FOV (240°/360°)
   double noise_sigma_near = 0.01;  // m, range noise sigma up to noise_near_limit
   double noise_near_limit = 1.0;   // m
