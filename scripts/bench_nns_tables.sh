@@ -3,7 +3,8 @@
 # on 3dtk_dat and prints them as markdown (median of RUNS runs; cells show
 # "median (runs)"). Also writes the two figures as SVG.
 #   scripts/bench_nns_tables.sh [BUILD_DIR=build/release] [OUT_DIR=build/bench-nns] [RUNS=5] [THREADS=1]
-# Environment: ALGOS (default kdtree,nanoflann,ann,flann), DATA (default ../shared/data).
+# Environment: ALGOS (default kdtree,nanoflann,ann,flann), DATA (default ../shared/data),
+# CLOCK (wall or cpu, default wall; cpu = thread CPU time, for a loaded machine, THREADS=1 only).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 BUILD=${1:-build/release}
@@ -12,10 +13,11 @@ RUNS=${3:-5}
 THREADS=${4:-1}
 ALGOS=${ALGOS:-kdtree,nanoflann,ann,flann}
 DATA=${DATA:-../shared/data}
+CLOCK=${CLOCK:-wall}
 EXE="$BUILD/apps/rescuemap/rescuemap"
 D="$DATA/3dtk_dat"
 mkdir -p "$OUT"
-COMMON=(--min-range 0.48 --max-range 30 --algorithms "$ALGOS" --threads "$THREADS" --runs "$RUNS")
+COMMON=(--min-range 0.48 --max-range 30 --algorithms "$ALGOS" --threads "$THREADS" --runs "$RUNS" --clock "$CLOCK")
 MODEL=(--model "$D/scan000.3d,$D/scan001.3d,$D/scan002.3d")
 QUERIES=(--queries "$D/scan001.3d" --queries-pose "$D/scan001.pose")
 

@@ -14,6 +14,7 @@
 
 #include <CLI/CLI.hpp>
 #include <fmt/core.h>
+#include <time.h>
 #include <unistd.h>
 
 #include "bench_nns_plot.hpp"
@@ -47,11 +48,28 @@ struct BenchNnsOptions {
   double min_range = 0.0, max_range = 0.0;
   int leaf_size = 0, trees = 4, checks = 64;
   long long max_results = 0;
+  std::string clock = "wall";
 };
 
 double ms_since(Clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
 }
+
+// --clock cpu: the calling thread's CPU time. On a shared, loaded machine wall
+// time includes whole scheduler time slices lost to other processes (10+ ms
+// steps in a 20 ms measurement); the thread's CPU time does not.
+double thread_cpu_ms() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) * 1e3 + static_cast<double>(ts.tv_nsec) * 1e-6;
+}
+
+struct Stopwatch {
+  bool cpu;
+  Clock::time_point t0 = Clock::now();
+  double c0 = thread_cpu_ms();
+  double ms() const { return cpu ? thread_cpu_ms() - c0 : ms_since(t0); }
+};
 
 double median(std::vector<double> v) {
   if (v.empty()) return 0;
@@ -96,6 +114,10 @@ int run_bench_nns(const BenchNnsOptions& o) {
   require_in_range("--runs", o.runs, 1, 1000);
   require_in_range("--points", static_cast<double>(o.points), 0, 4e9);
   require_in_range("--max-results", static_cast<double>(o.max_results), 0, 1e9);
+  if (o.clock != "wall" && o.clock != "cpu") throw InvalidArgument("--clock must be wall or cpu, got '" + o.clock + "'");
+  if (o.clock == "cpu" && o.threads != 1)
+    throw InvalidArgument("--clock cpu measures the calling thread only: use it with --threads 1");
+  const bool cpu_clock = o.clock == "cpu";
   SearchParams sp;
   sp.leaf_size = o.leaf_size;
   sp.trees = o.trees;
@@ -146,17 +168,17 @@ int run_bench_nns(const BenchNnsOptions& o) {
   for (int run = 0; run < o.runs; ++run) {
     for (const auto& name : algorithms) {
       auto index = make_nn_index(name, sp);
-      const auto tb = Clock::now();
+      const Stopwatch tb{cpu_clock};
       index->build(model);
-      const double b_ms = ms_since(tb);
+      const double b_ms = tb.ms();
       build_ms[name].push_back(b_ms);
       for (const long long q : counts) {
         const std::span<const Point3f> qs(queries.data(), static_cast<std::size_t>(q));
         std::size_t found = 0;
-        const auto tq = Clock::now();
+        const Stopwatch tq{cpu_clock};
         if (o.mode == "nn") {
           index->nearest_batch(qs, max_dist, std::span<Neighbor>(result.data(), qs.size()), o.threads);
-          const double q_ms = ms_since(tq);
+          const double q_ms = tq.ms();
           for (std::size_t i = 0; i < qs.size(); ++i) found += result[i].found() ? 1 : 0;
           query_ms[name][q].push_back(q_ms);
         } else {
@@ -164,7 +186,7 @@ int run_bench_nns(const BenchNnsOptions& o) {
             index->radius(p, max_dist, static_cast<std::size_t>(o.max_results), hits);
             found += hits.empty() ? 0 : 1;
           }
-          query_ms[name][q].push_back(ms_since(tq));
+          query_ms[name][q].push_back(tq.ms());
         }
         found_of[name][q] = found;
         csv += fmt::format("{},{},{:g},{},{},{},{},{:.3f},{:.3f},{}\n", name, o.mode, o.radius_mm, model.size(), q,
@@ -192,8 +214,8 @@ int run_bench_nns(const BenchNnsOptions& o) {
   }
   if (!o.log.empty()) write_text_atomic(o.log, csv);
 
-  fmt::print("bench-nns: mode {}, max distance {:g} mm, model {} points, {} threads, median of {} runs\n", o.mode,
-             o.radius_mm, model.size(), o.threads, o.runs);
+  fmt::print("bench-nns: mode {}, max distance {:g} mm, model {} points, {} threads, median of {} runs, {} time\n",
+             o.mode, o.radius_mm, model.size(), o.threads, o.runs, o.clock);
   fmt::print("{:<12} {:>10} {:>10} {:>12} {:>10}\n", "algorithm", "build_ms", "queries", "query_ms", "found");
   for (const auto& name : algorithms)
     for (const long long q : counts)
@@ -261,6 +283,10 @@ Action add_bench_nns_command(CLI::App& app) {
   app.add_option("--trees", o->trees, "flann-rand: number of randomised trees")->capture_default_str();
   app.add_option("--checks", o->checks, "flann-rand: leaves checked per query")->capture_default_str();
   app.add_option("--max-results", o->max_results, "radius mode: keep only the N closest (0 = all)")
+      ->capture_default_str();
+  app.add_option("--clock", o->clock,
+                 "wall (elapsed time) or cpu (the calling thread's CPU time, --threads 1 only: robust on a loaded "
+                 "machine); build_ms and query_ms in milliseconds of this clock")
       ->capture_default_str();
   return [o] { return run_bench_nns(*o); };
 }

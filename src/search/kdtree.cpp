@@ -238,6 +238,29 @@ float KdTree::root_distance(const float* q, float* off) const {
   return rd;
 }
 
+// Whole chunks of kLane slots: the distances are one vector op, the minimum a
+// vector reduction; the branch is taken only when the chunk improves the bound
+// (padding is +inf and never wins over a real point).
+void KdTree::scan_leaf(const Node& n, const float* q, float& best, std::uint32_t& best_slot) const {
+  const std::uint32_t b = n.link;
+  const std::uint32_t e = b + padded(n.meta >> 2);
+  const float qx = q[0], qy = q[1], qz = q[2];
+  for (std::uint32_t c = b; c < e; c += kLane) {
+    const float* chunk = &pts_[3 * c];
+    float d[kLane];
+    for (std::uint32_t k = 0; k < kLane; ++k)
+      d[k] = squared_distance(qx, qy, qz, chunk[k], chunk[kLane + k], chunk[2 * kLane + k]);
+    float m = d[0];
+    for (std::uint32_t k = 1; k < kLane; ++k) m = std::min(m, d[k]);
+    if (m <= best) {
+      std::uint32_t k = 0;
+      while (d[k] != m) ++k;
+      best = m;
+      best_slot = c + k;
+    }
+  }
+}
+
 // Arya & Mount's incremental distance: rd is a lower bound on the squared
 // distance from q to any point below `node`, off[d] the offset that makes up
 // the d-th term. Entering the far child replaces one term only.
@@ -247,26 +270,7 @@ void KdTree::search_nn(std::uint32_t node, float rd, float* off, const float* q,
     const Node& n = nodes_[node];
     const std::uint32_t dim = n.meta & 3U;
     if (dim == kLeafDim) {
-      // Whole chunks of kLane slots: the distances are one vector op, the
-      // minimum a vector reduction; the branch is taken only when the chunk
-      // improves the bound (padding is +inf and never wins over a real point).
-      const std::uint32_t b = n.link;
-      const std::uint32_t e = b + padded(n.meta >> 2);
-      const float qx = q[0], qy = q[1], qz = q[2];
-      for (std::uint32_t c = b; c < e; c += kLane) {
-        const float* chunk = &pts_[3 * c];
-        float d[kLane];
-        for (std::uint32_t k = 0; k < kLane; ++k)
-          d[k] = squared_distance(qx, qy, qz, chunk[k], chunk[kLane + k], chunk[2 * kLane + k]);
-        float m = d[0];
-        for (std::uint32_t k = 1; k < kLane; ++k) m = std::min(m, d[k]);
-        if (m <= best) {
-          std::uint32_t k = 0;
-          while (d[k] != m) ++k;
-          best = m;
-          best_slot = c + k;
-        }
-      }
+      scan_leaf(n, q, best, best_slot);
       return;
     }
     const float v = q[dim];
@@ -337,18 +341,17 @@ void KdTree::search_collect(std::uint32_t node, float rd, float* off, const floa
 // distance f with fl(f²) >= bound also bounds every outside point's fl(d²).
 std::uint32_t KdTree::start_node(const float* q, float bound, std::uint32_t seed_slot) const {
   if (!params_.start_at_hint_leaf || seed_slot == Neighbor::kNone) return 0;
-  std::uint32_t node = leaf_of_[seed_slot];
-  for (;;) {
-    const Cell& c = cells_[node];
-    bool inside = true;
-    for (int d = 0; d < 3; ++d) {
-      const float a = q[d] - c.lo[d];
-      const float b = c.hi[d] - q[d];
-      inside = inside && a >= 0 && b >= 0 && a * a >= bound && b * b >= bound;
-    }
-    if (inside || c.parent == Neighbor::kNone) return node;
-    node = c.parent;
+  const std::uint32_t node = leaf_of_[seed_slot];
+  const Cell& c = cells_[node];
+  bool inside = true;
+  for (int d = 0; d < 3; ++d) {
+    const float a = q[d] - c.lo[d];
+    const float b = c.hi[d] - q[d];
+    inside = inside && a >= 0 && b >= 0 && a * a >= bound && b * b >= bound;
   }
+  // Climbing further (to the first ancestor whose cell holds the ball, then
+  // searching below it) measured slower than the root descent: only the leaf.
+  return inside ? node : 0;
 }
 
 Neighbor KdTree::search_from(const float* q, std::uint32_t start, float bound, std::uint32_t seed_slot) const {
@@ -372,7 +375,18 @@ Neighbor KdTree::search_from(const float* q, std::uint32_t start, float bound, s
 Neighbor KdTree::nearest_bounded(const Point3f& query, float bound_sq, std::uint32_t seed) const {
   const float q[3] = {query.x(), query.y(), query.z()};
   const std::uint32_t seed_slot = seed == Neighbor::kNone ? Neighbor::kNone : slot_of_[seed];
-  return search_from(q, start_node(q, bound_sq, seed_slot), bound_sq, seed_slot);
+  if (params_.start_at_hint_leaf && seed_slot != Neighbor::kNone) {
+    // Scan the seed's leaf first: its best point shrinks the bound; if the
+    // ball of that radius lies inside the leaf's cell, nothing elsewhere can
+    // be closer and the query is done (see start_node for why this is exact).
+    const std::uint32_t leaf = leaf_of_[seed_slot];
+    float best = bound_sq;
+    std::uint32_t best_slot = seed_slot;
+    scan_leaf(nodes_[leaf], q, best, best_slot);
+    if (start_node(q, best, best_slot) == leaf) return Neighbor{index_[best_slot], best};
+    return search_from(q, 0, best, best_slot);
+  }
+  return search_from(q, 0, bound_sq, seed_slot);
 }
 
 Neighbor KdTree::nearest(const Point3f& query, float max_dist) const {

@@ -90,6 +90,7 @@ class KdTree final : public NearestNeighborIndex {
   std::uint32_t build_node(std::vector<Item>& items, std::uint32_t begin, std::uint32_t end, float* lo, float* hi,
                            std::uint32_t parent);
   std::uint32_t start_node(const float* q, float bound, std::uint32_t seed_slot) const;
+  void scan_leaf(const Node& n, const float* q, float& best, std::uint32_t& best_slot) const;
   Neighbor search_from(const float* q, std::uint32_t start, float bound, std::uint32_t seed_slot) const;
   void check(const Point3f& q) const;
   void search_nn(std::uint32_t node, float rd, float* off, const float* q, float& best,
