@@ -53,7 +53,7 @@ table() {  # strategy cells
     d=$(awk -v mm="$mm" 'BEGIN { printf "%.3f", mm / 1000 }')
     row "$mm / $it / $verdict" "$s" --max-dist "$d" --shrink 1 --max-iter "$it"
   done
-  row "demo schedule: 250 -> 50 (x0.85 per iteration) / 100" "$s" --max-dist 0.25 --shrink 0.85 --min-dist 0.05 --max-iter 100
+  row "demo schedule: 250 -> 50 (x0.93 per iteration) / 150" "$s" --max-dist 0.25 --shrink 0.93 --min-dist 0.05 --max-iter 150
   row "odometry only (reference)" odometry
 }
 

@@ -40,10 +40,16 @@ struct DemoOptions {
   std::string profile;
   std::vector<std::string> strategies = {"odometry", "pairwise", "metascan"};
   double voxel = 0.05;
+  // ICP distance schedule: 0.25 m shrinking x0.93 per iteration to 5 cm (reached after
+  // 22 iterations), at most 150. Point-to-point ICP slides only slowly along the arena's
+  // lanes (the walls and floor hold it back; corners and clutter pull it along); with
+  // the faster x0.85 (5 cm after 10 iterations) those features fell out of the
+  // correspondence distance first and the scans stopped 1-6 cm short along the lane
+  // (docs/simulator.md: seeds 1-5, metascan rotation error 0.46-0.99° -> 0.44-0.63°).
   double max_dist = 0.25;
-  double shrink = 0.85;
+  double shrink = 0.93;
   double min_dist = 0.05;
-  int iterations = 100;
+  int iterations = 150;
   double max_turn_deg = 120.0;
   double sparse_min_dist = 0.03;
   int threads = 2;
