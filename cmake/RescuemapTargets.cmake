@@ -7,10 +7,10 @@ function(rescuemap_setup_target tgt)
     -Wnon-virtual-dtor -Wold-style-cast -Wcast-align
     # GCC 12 reports false positives inside its own AVX-512 intrinsics headers
     # when Eigen code is inlined (__m512d __Y = __Y in avx512fintrin.h).
-    -Wno-maybe-uninitialized
+    $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>
     # GCC 12 -Wrestrict false positives in libstdc++'s std::string inlined at -O3
     # (GCC bug 105329).
-    -Wno-restrict)
+    $<$<CXX_COMPILER_ID:GNU>:-Wno-restrict>)
   if(RESCUEMAP_WERROR)
     target_compile_options(${tgt} PRIVATE -Werror)
   endif()

@@ -10,6 +10,7 @@ endif()
 # (the regular rescuemap::io library is not: it is built without -fsanitize=fuzzer-no-link).
 set(fuzz_parser_srcs
   ${PROJECT_SOURCE_DIR}/src/io/text_util.cpp
+  ${PROJECT_SOURCE_DIR}/src/io/atomic_file.cpp
   ${PROJECT_SOURCE_DIR}/src/io/cloud_io.cpp
   ${PROJECT_SOURCE_DIR}/src/io/xyz_text_format.cpp
   ${PROJECT_SOURCE_DIR}/src/io/ply_format.cpp

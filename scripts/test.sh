@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
-# Runs the whole test suite: unit and data tests (Release), the same tests under
-# ASan+UBSan, and the bounded fuzzing runs. Installs what it needs first.
+# Runs the whole test suite: unit and data tests (Release), the live server's load
+# and fault tests, the browser test, the same unit and data tests under ASan+UBSan,
+# and the bounded fuzzing runs. Installs what it needs first. Every step gates: the
+# first failure stops the run with a non-zero exit.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/install-deps.sh --test
@@ -17,21 +19,12 @@ scripts/test_server_load.sh build/release
 echo "== Browser viewer tests"
 scripts/test_e2e.sh
 
-# The two steps below were added at the end of the first development session and
-# have not yet completed once on the development machine (time ran out): they run
-# in every CI run and print their result, but do not yet gate it. See README
-# "Status". Each is bounded so CI stays within its time limit.
-status_asan=0
-status_fuzz=0
+echo "== ASan + UBSan build (clang) and the same tests under the sanitizers"
+scripts/build.sh asan
+ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+  ctest --test-dir build/asan -j "$jobs" --output-on-failure --timeout 900
 
-echo "== ASan + UBSan build and tests (reported, not gating yet)"
-timeout 1800 bash -c '
-  scripts/build.sh asan &&
-  ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-    ctest --test-dir build/asan -j "'"$jobs"'" --output-on-failure --timeout 600 -LE slow' || status_asan=$?
+echo "== Bounded fuzzing of every parser (FUZZ_SECONDS per target, default 30, two at a time)"
+FUZZ_SECONDS="${FUZZ_SECONDS:-30}" timeout 900 scripts/fuzz.sh
 
-echo "== Bounded fuzzing of every parser (FUZZ_SECONDS per target, default 20; reported, not gating yet)"
-timeout 600 scripts/fuzz.sh || status_fuzz=$?
-
-echo "== ASan+UBSan tests: $([[ $status_asan == 0 ]] && echo passed || echo "FAILED (status $status_asan)")"
-echo "== Fuzzing: $([[ $status_fuzz == 0 ]] && echo passed || echo "FAILED (status $status_fuzz)")"
+echo "== All test steps passed"

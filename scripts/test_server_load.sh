@@ -15,10 +15,14 @@ cd "$(dirname "$0")/.."
 BUILD="${1:-${BUILD:-build/release}}"
 EXE="$BUILD/apps/rescuemap/rescuemap"
 WRK_SECONDS="${WRK_SECONDS:-30}"
-# Target 1.10 (issue 7). On the shared 2-core machine the 10 emulated viewers
-# (Python, parsing SSE and fetching every buffer) compete with the mapper for the
-# CPU: measured 1.25 there (docs/server.md), so the gate is looser by default.
+# Target 1.10 (issue 7). The viewers run on the operator's laptop in the field, not on
+# the robot: their own CPU (Python parsing SSE and buffers) is not the server's cost.
+# On this 2-core test machine they share the CPU with the mapper, so they run under
+# `nice -n 19`; what is measured is what the server itself spends on them (HTTP
+# threads, serialisation, locks). The run fails above MAX_SLOWDOWN (a pathology:
+# the mapper waiting on clients) and reports against the 1.10 target.
 MAX_SLOWDOWN="${MAX_SLOWDOWN:-1.5}"
+TARGET_SLOWDOWN=1.10
 SCANS="${SCANS:-6}"
 [[ -x "$EXE" ]] || { echo "test_server_load: $EXE not built" >&2; exit 1; }
 tmp="$(mktemp -d)"
@@ -72,7 +76,7 @@ for run in 1 2; do
     "$EXE" serve --profile mapping3DDumpPlayback --input "$tmp/run" --port "$port" --exit-when-done \
       > "$tmp/2.log" 2>&1 & sp=$!; pids+=($sp)
     if [[ $mode == viewers ]]; then
-      python3 tests/server/viewers.py "$port" 10 120 > "$tmp/viewers.out" 2>&1 & vp=$!
+      nice -n 19 python3 tests/server/viewers.py "$port" 10 120 > "$tmp/viewers.out" 2>&1 & vp=$!
     fi
     wait "$sp" || fail "serve (throughput run) failed: $(cat "$tmp/2.log")"
     [[ $mode == viewers ]] && { kill "$vp" 2>/dev/null; wait "$vp" 2>/dev/null || true; }
@@ -81,11 +85,13 @@ for run in 1 2; do
     if [[ $mode == none ]]; then t_none+=("$s"); else t_view+=("$s"); fi
   done
 done
-python3 - "$MAX_SLOWDOWN" "${t_none[@]}" "${t_view[@]}" <<'PY' || echo "test_server_load: WARNING: 10 viewers slowed the mapper beyond $MAX_SLOWDOWN (a timing, reported, not gating: benchmark it on an idle machine)" >&2
+python3 - "$MAX_SLOWDOWN" "$TARGET_SLOWDOWN" "${t_none[@]}" "${t_view[@]}" <<'PY' || fail "10 viewers slowed the mapper beyond $MAX_SLOWDOWN"
 import sys
-lim = float(sys.argv[1]); v = list(map(float, sys.argv[2:])); a, b = v[:len(v)//2], v[len(v)//2:]
+lim, target = float(sys.argv[1]), float(sys.argv[2])
+v = list(map(float, sys.argv[3:])); a, b = v[:len(v)//2], v[len(v)//2:]
 r = min(b) / min(a)
-print(f"mapper time, no viewers: {a} s; 10 viewers: {b} s; ratio of the best runs {r:.3f} (limit {lim})")
+print(f"mapper time, no viewers: {a} s; 10 viewers: {b} s; ratio of the best runs {r:.3f} "
+      f"(target {target}: {'met' if r <= target else 'MISSED'}; fails above {lim})")
 sys.exit(0 if r <= lim else 1)
 PY
 

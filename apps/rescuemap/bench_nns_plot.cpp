@@ -2,13 +2,11 @@
 
 #include <algorithm>
 #include <cmath>
-#include <fstream>
 #include <limits>
 
 #include <fmt/core.h>
-#include <unistd.h>
 
-#include "rescuemap/io/io_error.hpp"
+#include "rescuemap/io/atomic_file.hpp"
 
 namespace rescuemap::app {
 
@@ -121,20 +119,7 @@ std::string render_svg_plot(const std::vector<PlotSeries>& series, const PlotOpt
 
 void write_svg_plot(const std::filesystem::path& path, const std::vector<PlotSeries>& series,
                     const PlotOptions& options) {
-  const std::string text = render_svg_plot(series, options);
-  const std::filesystem::path tmp = path.string() + ".tmp" + std::to_string(::getpid());
-  {
-    std::ofstream f(tmp, std::ios::binary);
-    f << text;
-    f.flush();
-    if (!f) throw IoError("cannot write " + tmp.string());
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) {
-    std::filesystem::remove(tmp, ec);
-    throw IoError("cannot rename " + tmp.string() + " to " + path.string());
-  }
+  write_file_atomic(path, render_svg_plot(series, options));
 }
 
 }  // namespace rescuemap::app

@@ -3,7 +3,6 @@
 
 #include <cmath>
 #include <filesystem>
-#include <fstream>
 #include <map>
 #include <string>
 #include <vector>
@@ -11,12 +10,12 @@
 #include <CLI/CLI.hpp>
 #include <fmt/core.h>
 #include <nlohmann/json.hpp>
-#include <unistd.h>
 
 #include "command.hpp"
 #include "rescuemap/core/error.hpp"
 #include "rescuemap/eval/map_quality.hpp"
 #include "rescuemap/eval/trajectory_error.hpp"
+#include "rescuemap/io/atomic_file.hpp"
 #include "rescuemap/io/cloud_io.hpp"
 #include "rescuemap/io/io_error.hpp"
 #include "rescuemap/io/pose_io.hpp"
@@ -91,27 +90,6 @@ Trajectory load_trajectory(const fs::path& p) {
   return read_trajectory(p);
 }
 
-// Atomic text write: temp file beside the target, then rename.
-void write_text_atomic(const fs::path& path, const std::string& text) {
-  fs::path tmp = path;
-  tmp += ".tmp" + std::to_string(::getpid());
-  {
-    std::ofstream out(tmp, std::ios::binary);
-    out << text;
-    if (!out.flush()) {
-      std::error_code ec;
-      fs::remove(tmp, ec);
-      throw IoError(path.string() + ": cannot write the report");
-    }
-  }
-  std::error_code ec;
-  fs::rename(tmp, path, ec);
-  if (ec) {
-    fs::remove(tmp, ec);
-    throw IoError(path.string() + ": cannot rename the report into place: " + ec.message());
-  }
-}
-
 json matrix_json(const Transform& T) {
   json m = json::array();
   for (int r = 0; r < 4; ++r)
@@ -183,7 +161,7 @@ int run_trajectory(const EvalOptions& o) {
       }
       j["per_pose"] = per;
     }
-    write_text_atomic(o.report, j.dump(2) + "\n");
+    write_file_atomic(o.report, j.dump(2) + "\n");
   }
   return kExitOk;
 }
@@ -289,7 +267,7 @@ int run_map_quality(const EvalOptions& o) {
       per.push_back(s);
     }
     j["per_scan"] = per;
-    write_text_atomic(o.report, j.dump(2) + "\n");
+    write_file_atomic(o.report, j.dump(2) + "\n");
   }
   return kExitOk;
 }

@@ -4,7 +4,6 @@
 
 #include <chrono>
 #include <filesystem>
-#include <fstream>
 #include <memory>
 #include <string>
 #include <system_error>
@@ -13,13 +12,13 @@
 #include <CLI/CLI.hpp>
 #include <fmt/core.h>
 #include <nlohmann/json.hpp>
-#include <unistd.h>
 
 #include "command.hpp"
 #include "rescuemap/core/error.hpp"
 #include "rescuemap/core/transform.hpp"
 #include "rescuemap/icp/icp.hpp"
 #include "rescuemap/icp/normals.hpp"
+#include "rescuemap/io/atomic_file.hpp"
 #include "rescuemap/io/cloud_io.hpp"
 #include "rescuemap/io/io_error.hpp"
 #include "rescuemap/io/pose_io.hpp"
@@ -45,26 +44,6 @@ struct RegisterOptions {
   bool trace = false;
   IcpParams icp;
 };
-
-void write_text_atomic(const fs::path& path, const std::string& text) {
-  fs::path tmp = path;
-  tmp += ".tmp" + std::to_string(::getpid());
-  {
-    std::ofstream out(tmp, std::ios::binary);
-    out << text;
-    if (!out.flush()) {
-      std::error_code ec;
-      fs::remove(tmp, ec);
-      throw IoError(path.string() + ": cannot write the report");
-    }
-  }
-  std::error_code ec;
-  fs::rename(tmp, path, ec);
-  if (ec) {
-    fs::remove(tmp, ec);
-    throw IoError(path.string() + ": cannot rename the report into place: " + ec.message());
-  }
-}
 
 int run_register(const RegisterOptions& o) {
   using Clock = std::chrono::steady_clock;
@@ -166,7 +145,7 @@ int run_register(const RegisterOptions& o) {
         tr.push_back({{"iteration", it.iteration}, {"max_dist", it.max_dist}, {"pairs", it.pairs}, {"mse", it.mse}});
       j["trace"] = tr;
     }
-    write_text_atomic(o.report, j.dump(2) + "\n");
+    write_file_atomic(o.report, j.dump(2) + "\n");
   }
   return r.converged ? kExitOk : kExitNotConverged;
 }

@@ -25,33 +25,6 @@ std::string read_file_bytes(const std::filesystem::path& path) {
   return std::move(s).str();
 }
 
-void write_file_atomic(const std::filesystem::path& path, std::string_view data) {
-  // A random suffix keeps concurrent writers of the same target from sharing a temp file.
-  std::random_device rd;
-  const std::filesystem::path tmp =
-      path.string() + ".tmp" + std::to_string(::getpid()) + "-" + std::to_string(rd());
-  std::FILE* f = std::fopen(tmp.c_str(), "wb");
-  if (f == nullptr)
-    throw IoError(path.string() + ": cannot create temporary file " + tmp.string() + ": " +
-                  std::strerror(errno));
-  bool ok = std::fwrite(data.data(), 1, data.size(), f) == data.size();
-  ok = (std::fflush(f) == 0) && ok;
-  ok = (::fsync(::fileno(f)) == 0) && ok;
-  ok = (std::fclose(f) == 0) && ok;
-  std::error_code ec;
-  if (!ok) {
-    const std::string why = std::strerror(errno);
-    std::filesystem::remove(tmp, ec);
-    throw IoError(path.string() + ": write failed: " + why);
-  }
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) {
-    std::error_code ignored;
-    std::filesystem::remove(tmp, ignored);
-    throw IoError(path.string() + ": cannot replace file: " + ec.message());
-  }
-}
-
 bool LineCursor::next() {
   if (pos_ >= text_.size()) return false;
   const std::size_t nl = text_.find('\n', pos_);

@@ -11,6 +11,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "cli_test_util.hpp"
 #include "common/test_data.hpp"
 #include "rescuemap/io/cloud_io.hpp"
 #include "rescuemap/io/trajectory_io.hpp"
@@ -21,58 +22,17 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-class Tmp {
- public:
-  Tmp() {
-    std::random_device rd;
-    path_ = fs::temp_directory_path() / ("rescuemap_info_cli_" + std::to_string(rd()) + std::to_string(rd()));
-    fs::create_directories(path_);
-  }
-  ~Tmp() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  Tmp(const Tmp&) = delete;
-  Tmp& operator=(const Tmp&) = delete;
-  fs::path operator/(const std::string& n) const { return path_ / n; }
+using Tmp = testing::CliTempDir;
 
- private:
-  fs::path path_;
-};
+testing::CliRun run_cli(const std::string& args, const Tmp& tmp) { return testing::run_rescuemap(tmp, args); }
 
-struct CliResult {
-  int rc;
-  std::string out, err;
-};
-
-CliResult run_cli(const std::string& args, const Tmp& tmp) {
-  const fs::path out = tmp / "stdout.txt", err = tmp / "stderr.txt";
-  const std::string cmd = std::string(RESCUEMAP_EXE) + " " + args + " >" + out.string() + " 2>" + err.string();
-  const int status = std::system(cmd.c_str());
-  auto slurp = [](const fs::path& p) {
-    std::string s;
-    if (std::FILE* f = std::fopen(p.c_str(), "rb")) {
-      char buf[4096];
-      std::size_t n;
-      while ((n = std::fread(buf, 1, sizeof buf, f)) > 0) s.append(buf, n);
-      std::fclose(f);
-    }
-    return s;
-  };
-  return CliResult{WIFEXITED(status) ? WEXITSTATUS(status) : -1, slurp(out), slurp(err)};
-}
-
-void write(const fs::path& p, const std::string& s) {
-  std::FILE* f = std::fopen(p.c_str(), "wb");
-  std::fwrite(s.data(), 1, s.size(), f);
-  std::fclose(f);
-}
+void write(const fs::path& p, const std::string& s) { testing::write_text(p, s); }
 
 TEST(InfoCommand, JsonContractOnSmallFile) {
   Tmp t;
   write(t / "a.xyz", "1 0 0\n0 2 0\n0 0 -3\n0 0 0\n");
-  const CliResult r = run_cli("info " + (t / "a.xyz").string() + " --json --drop-zero", t);
-  ASSERT_EQ(r.rc, 0) << r.err;
+  const testing::CliRun r = run_cli("info " + (t / "a.xyz").string() + " --json --drop-zero", t);
+  ASSERT_EQ(r.code, 0) << r.err;
   const json j = json::parse(r.out);
   EXPECT_EQ(j["format"], "xyz");
   EXPECT_EQ(j["points"], 3);
@@ -90,8 +50,8 @@ TEST(InfoCommand, RealScanWithRangeFilterAndTextOutput) {
   REQUIRE_DATA("3dtk_dat/scan000.3d");
   Tmp t;
   const std::string scan = (rescuemap::testing::data_dir() / "3dtk_dat/scan000.3d").string();
-  const CliResult r = run_cli("info " + scan + " --json --min-range 0.48 --max-range 30", t);
-  ASSERT_EQ(r.rc, 0) << r.err;
+  const testing::CliRun r = run_cli("info " + scan + " --json --min-range 0.48 --max-range 30", t);
+  ASSERT_EQ(r.code, 0) << r.err;
   const json j = json::parse(r.out);
   EXPECT_EQ(j["format"], "uos");
   EXPECT_EQ(j["read"], 81360);
@@ -99,16 +59,16 @@ TEST(InfoCommand, RealScanWithRangeFilterAndTextOutput) {
   EXPECT_GT(j["dropped"].get<int>(), 0);
   EXPECT_LE(j["range"]["max"].get<double>(), 30.0);
   EXPECT_GE(j["range"]["min"].get<double>(), 0.48 - 1e-6);
-  const CliResult text = run_cli("info " + scan, t);
-  ASSERT_EQ(text.rc, 0);
+  const testing::CliRun text = run_cli("info " + scan, t);
+  ASSERT_EQ(text.code, 0);
   EXPECT_NE(text.out.find("81360 (read 81360"), std::string::npos) << text.out;
 }
 
 TEST(InfoCommand, DirectoryListsScansAndPoses) {
   REQUIRE_DATA("3dtk_dat/scan002.pose");
   Tmp t;
-  const CliResult r = run_cli("info " + (rescuemap::testing::data_dir() / "3dtk_dat").string() + " --json", t);
-  ASSERT_EQ(r.rc, 0) << r.err;
+  const testing::CliRun r = run_cli("info " + (rescuemap::testing::data_dir() / "3dtk_dat").string() + " --json", t);
+  ASSERT_EQ(r.code, 0) << r.err;
   const json j = json::parse(r.out);
   EXPECT_EQ(j["format"], "directory");
   ASSERT_EQ(j["scans"].size(), 3u);
@@ -120,22 +80,22 @@ TEST(InfoCommand, DirectoryListsScansAndPoses) {
 TEST(InfoCommand, BadInputExitsTwoWithFileAndLine) {
   Tmp t;
   write(t / "bad.3d", "1 2 3\n4 five 6\n");
-  const CliResult r = run_cli("info " + (t / "bad.3d").string(), t);
-  EXPECT_EQ(r.rc, 2);
+  const testing::CliRun r = run_cli("info " + (t / "bad.3d").string(), t);
+  EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.err.find("bad.3d:2"), std::string::npos) << r.err;
-  EXPECT_EQ(run_cli("info " + (t / "missing.ply").string(), t).rc, 2);
-  EXPECT_EQ(run_cli("info " + (t / "bad.3d").string() + " --min-range -1", t).rc, 2);
+  EXPECT_EQ(run_cli("info " + (t / "missing.ply").string(), t).code, 2);
+  EXPECT_EQ(run_cli("info " + (t / "bad.3d").string() + " --min-range -1", t).code, 2);
   fs::create_directories(t / "empty_dir");
-  const CliResult e = run_cli("info " + (t / "empty_dir").string(), t);
-  EXPECT_EQ(e.rc, 2);
+  const testing::CliRun e = run_cli("info " + (t / "empty_dir").string(), t);
+  EXPECT_EQ(e.code, 2);
   EXPECT_NE(e.err.find("no numbered scans"), std::string::npos) << e.err;
-  EXPECT_EQ(run_cli("info", t).rc, 2);
+  EXPECT_EQ(run_cli("info", t).code, 2);
 }
 
 TEST(InfoCommand, HelpExplainsFlags) {
   Tmp t;
-  const CliResult r = run_cli("info --help", t);
-  EXPECT_EQ(r.rc, 0);
+  const testing::CliRun r = run_cli("info --help", t);
+  EXPECT_EQ(r.code, 0);
   for (const char* flag : {"--json", "--min-range", "--max-range", "--drop-zero", "--raw", "metres"})
     EXPECT_NE(r.out.find(flag), std::string::npos) << flag;
 }
@@ -144,8 +104,8 @@ TEST(ConvertCommand, CloudToEveryFormatAndBack) {
   Tmp t;
   write(t / "in.xyz", "1.5 -2 3 0.25\n0.1 0.2 0.3 1\n40 0 0 2\n");
   for (const char* out : {"o.ply", "o.pcd", "o.bin", "o.xyz", "o.3d"}) {
-    const CliResult r = run_cli("convert " + (t / "in.xyz").string() + " " + (t / out).string(), t);
-    ASSERT_EQ(r.rc, 0) << out << r.err;
+    const testing::CliRun r = run_cli("convert " + (t / "in.xyz").string() + " " + (t / out).string(), t);
+    ASSERT_EQ(r.code, 0) << out << r.err;
     const PointCloud c = read_cloud(t / out);
     ASSERT_EQ(c.size(), 3u) << out;
     EXPECT_NEAR(c.points[0].x(), 1.5f, 1e-5) << out;
@@ -160,29 +120,29 @@ TEST(ConvertCommand, CloudToEveryFormatAndBack) {
 TEST(ConvertCommand, FilterRangeAndEncodingsAndFrom3dtk) {
   Tmp t;
   write(t / "in.xyz", "1.5 -2 3\n0.1 0.2 0.3\n40 0 0\n");
-  CliResult r = run_cli("convert " + (t / "in.xyz").string() + " " + (t / "f.pcd").string() +
+  testing::CliRun r = run_cli("convert " + (t / "in.xyz").string() + " " + (t / "f.pcd").string() +
                   " --filter-range 1 10 --encoding compressed",
               t);
-  ASSERT_EQ(r.rc, 0) << r.err;
+  ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_NE(r.out.find("dropped 2"), std::string::npos) << r.out;
   EXPECT_EQ(read_cloud(t / "f.pcd").size(), 1u);
   r = run_cli("convert " + (t / "in.xyz").string() + " " + (t / "be.ply").string() + " --encoding binary_be", t);
-  ASSERT_EQ(r.rc, 0) << r.err;
+  ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_EQ(read_cloud(t / "be.ply").size(), 3u);
   // --from-3dtk-frame: the xyz numbers are 3DTK centimetres: (1.5, -2, 3) -> (0.03, -0.015, -0.02) m.
   r = run_cli("convert " + (t / "in.xyz").string() + " " + (t / "m.ply").string() + " --from-3dtk-frame", t);
-  ASSERT_EQ(r.rc, 0) << r.err;
+  ASSERT_EQ(r.code, 0) << r.err;
   const PointCloud m = read_cloud(t / "m.ply");
   EXPECT_NEAR(m.points[0].x(), 0.03f, 1e-7);
   EXPECT_NEAR(m.points[0].y(), -0.015f, 1e-7);
   EXPECT_NEAR(m.points[0].z(), -0.02f, 1e-7);
   // Refusals: big-endian PCD, compressed PLY, unknown extension, bad range, missing input.
-  EXPECT_EQ(run_cli("convert " + (t / "in.xyz").string() + " " + (t / "x.pcd").string() + " --encoding binary_be", t).rc, 2);
-  EXPECT_EQ(run_cli("convert " + (t / "in.xyz").string() + " " + (t / "x.ply").string() + " --encoding compressed", t).rc, 2);
-  EXPECT_EQ(run_cli("convert " + (t / "in.xyz").string() + " " + (t / "x.las").string(), t).rc, 2);
-  EXPECT_EQ(run_cli("convert " + (t / "in.xyz").string() + " " + (t / "x.ply").string() + " --filter-range 5 1", t).rc, 2);
-  EXPECT_EQ(run_cli("convert " + (t / "nope.xyz").string() + " " + (t / "x.ply").string(), t).rc, 2);
-  EXPECT_EQ(run_cli("convert " + (t / "in.xyz").string() + " " + (t / "no_dir" / "x.ply").string(), t).rc, 2);
+  EXPECT_EQ(run_cli("convert " + (t / "in.xyz").string() + " " + (t / "x.pcd").string() + " --encoding binary_be", t).code, 2);
+  EXPECT_EQ(run_cli("convert " + (t / "in.xyz").string() + " " + (t / "x.ply").string() + " --encoding compressed", t).code, 2);
+  EXPECT_EQ(run_cli("convert " + (t / "in.xyz").string() + " " + (t / "x.las").string(), t).code, 2);
+  EXPECT_EQ(run_cli("convert " + (t / "in.xyz").string() + " " + (t / "x.ply").string() + " --filter-range 5 1", t).code, 2);
+  EXPECT_EQ(run_cli("convert " + (t / "nope.xyz").string() + " " + (t / "x.ply").string(), t).code, 2);
+  EXPECT_EQ(run_cli("convert " + (t / "in.xyz").string() + " " + (t / "no_dir" / "x.ply").string(), t).code, 2);
   EXPECT_FALSE(fs::exists(t / "x.pcd"));
   EXPECT_FALSE(fs::exists(t / "x.ply"));
 }
@@ -191,10 +151,10 @@ TEST(ConvertCommand, Trajectories) {
   REQUIRE_DATA("stanford_bunny/bun.conf");
   Tmp t;
   const std::string conf = (rescuemap::testing::data_dir() / "stanford_bunny/bun.conf").string();
-  CliResult r = run_cli("convert " + conf + " " + (t / "bunny.tum").string(), t);
-  ASSERT_EQ(r.rc, 0) << r.err;
+  testing::CliRun r = run_cli("convert " + conf + " " + (t / "bunny.tum").string(), t);
+  ASSERT_EQ(r.code, 0) << r.err;
   r = run_cli("convert " + (t / "bunny.tum").string() + " " + (t / "bunny.kitti").string(), t);
-  ASSERT_EQ(r.rc, 0) << r.err;
+  ASSERT_EQ(r.code, 0) << r.err;
   const Trajectory a = read_trajectory(conf), b = read_trajectory(t / "bunny.kitti");
   ASSERT_EQ(a.size(), b.size());
   for (std::size_t i = 0; i < a.size(); ++i)
@@ -202,14 +162,14 @@ TEST(ConvertCommand, Trajectories) {
   // A .txt TUM file is recognised as a trajectory.
   fs::copy_file(t / "bunny.tum", t / "traj.txt");
   r = run_cli("convert " + (t / "traj.txt").string() + " " + (t / "again.kitti").string(), t);
-  ASSERT_EQ(r.rc, 0) << r.err;
+  ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_EQ(read_trajectory(t / "again.kitti").size(), 10u);
 }
 
 TEST(ConvertCommand, HelpExplainsFlags) {
   Tmp t;
-  const CliResult r = run_cli("convert --help", t);
-  EXPECT_EQ(r.rc, 0);
+  const testing::CliRun r = run_cli("convert --help", t);
+  EXPECT_EQ(r.code, 0);
   for (const char* flag : {"--from-3dtk-frame", "--filter-range", "--encoding", "--raw", "--kind", "metres"})
     EXPECT_NE(r.out.find(flag), std::string::npos) << flag;
 }

@@ -13,6 +13,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "cli_test_util.hpp"
 #include "common/test_data.hpp"
 #include "rescuemap/core/rotation.hpp"
 #include "rescuemap/core/transform.hpp"
@@ -24,46 +25,22 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
+using testing::CliRun;
+using testing::slurp;
+
+// The shared scratch directory, with `/` giving strings: these tests build shell
+// command lines by concatenation.
 class RegTempDir {
  public:
-  RegTempDir() {
-    std::random_device rd;
-    path_ = fs::temp_directory_path() / ("rescuemap_register_cli_" + std::to_string(rd()) + std::to_string(rd()));
-    fs::create_directories(path_);
-  }
-  ~RegTempDir() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  RegTempDir(const RegTempDir&) = delete;
-  RegTempDir& operator=(const RegTempDir&) = delete;
-  std::string operator/(const std::string& name) const { return (path_ / name).string(); }
+  std::string operator/(const std::string& name) const { return (dir_ / name).string(); }
+  const testing::CliTempDir& base() const { return dir_; }
 
  private:
-  fs::path path_;
-};
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-struct CliRun {
-  int code = -1;
-  std::string out, err;
+  testing::CliTempDir dir_{"register_cli"};
 };
 
 CliRun run_register(const RegTempDir& dir, const std::string& args) {
-  const std::string out = dir / "stdout.txt", err = dir / "stderr.txt";
-  const std::string cmd = std::string("'") + RESCUEMAP_EXE + "' register " + args + " >'" + out + "' 2>'" + err + "'";
-  const int status = std::system(cmd.c_str());
-  CliRun r;
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  r.out = slurp(out);
-  r.err = slurp(err);
-  return r;
+  return testing::run_rescuemap(dir.base(), "register " + args);
 }
 
 // Floor, two walls and a box (m), randomly sampled.

@@ -13,6 +13,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "cli_test_util.hpp"
 #include "rescuemap/io/raw_log.hpp"
 #include "rescuemap/io/trajectory_io.hpp"
 
@@ -21,48 +22,11 @@ namespace {
 
 namespace fs = std::filesystem;
 
-class SimTempDir {
- public:
-  SimTempDir() {
-    std::random_device rd;
-    path_ = fs::temp_directory_path() / ("rescuemap_sim_cli_" + std::to_string(rd()) + std::to_string(rd()));
-    fs::create_directories(path_);
-  }
-  ~SimTempDir() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  SimTempDir(const SimTempDir&) = delete;
-  SimTempDir& operator=(const SimTempDir&) = delete;
-  fs::path operator/(const std::string& name) const { return path_ / name; }
+using SimTempDir = testing::CliTempDir;
+using CliResult = testing::CliRun;
+using testing::slurp;
 
- private:
-  fs::path path_;
-};
-
-std::string read_all(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-struct CliResult {
-  int code = -1;
-  std::string out, err;
-};
-
-CliResult rescuemap_cli(const SimTempDir& dir, const std::string& args) {
-  const fs::path out = dir / "stdout.txt", err = dir / "stderr.txt";
-  const std::string cmd =
-      std::string("'") + RESCUEMAP_EXE + "' " + args + " >'" + out.string() + "' 2>'" + err.string() + "'";
-  const int status = std::system(cmd.c_str());
-  CliResult r;
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  r.out = read_all(out);
-  r.err = read_all(err);
-  return r;
-}
+CliResult rescuemap_cli(const SimTempDir& dir, const std::string& args) { return testing::run_rescuemap(dir, args); }
 
 // A coarse scanner keeps the test fast (also under sanitizers).
 void write_small_profile(const fs::path& p) {
@@ -85,12 +49,12 @@ TEST(SimulateCommand, SameSeedGivesByteIdenticalFiles) {
     ++files;
     if (rel == "simulation.yaml") continue;  // records the thread count, which differs on purpose
     ASSERT_TRUE(fs::exists(dir / "b" / rel)) << rel;
-    EXPECT_EQ(read_all(e.path()), read_all(dir / "b" / rel)) << rel;
+    EXPECT_EQ(slurp(e.path()), slurp(dir / "b" / rel)) << rel;
   }
   // 3 × (.3d, .pose, .frames) + truth.tum, odometry.tum, raw.rmlog, simulation.yaml
   EXPECT_EQ(files, 13u);
-  EXPECT_NE(read_all(dir / "a" / "scan001.3d"), read_all(dir / "c" / "scan001.3d"));
-  EXPECT_NE(read_all(dir / "a" / "raw.rmlog"), read_all(dir / "c" / "raw.rmlog"));
+  EXPECT_NE(slurp(dir / "a" / "scan001.3d"), slurp(dir / "c" / "scan001.3d"));
+  EXPECT_NE(slurp(dir / "a" / "raw.rmlog"), slurp(dir / "c" / "raw.rmlog"));
   // The raw log holds the same stops, and its assembly matches the written scan sizes.
   const auto stops = read_raw_log_assembled(dir / "a" / "raw.rmlog");
   ASSERT_EQ(stops.size(), 3u);
@@ -118,7 +82,7 @@ TEST(SimulateCommand, ShippedDefaultProfileIsTheDefaults) {
   SimTempDir dir;
   const CliResult r = rescuemap_cli(dir, "simulate --print-profile");
   ASSERT_EQ(r.code, 0);
-  EXPECT_EQ(r.out, read_all(fs::path(RESCUEMAP_SOURCE_DIR) / "profiles" / "sim-default.yaml"));
+  EXPECT_EQ(r.out, slurp(fs::path(RESCUEMAP_SOURCE_DIR) / "profiles" / "sim-default.yaml"));
   const CliResult again = rescuemap_cli(dir, "simulate --print-profile --profile '" +
                                            (fs::path(RESCUEMAP_SOURCE_DIR) / "profiles" / "sim-default.yaml").string() +
                                            "'");
@@ -132,7 +96,7 @@ TEST(DemoCommand, ReportHasStrategiesWithErrors) {
                                        (dir / "demo").string() + "' --report '" + (dir / "r.json").string() +
                                        "' --profile '" + (dir / "small.yaml").string() + "'");
   ASSERT_EQ(r.code, 0) << r.err;
-  const auto j = nlohmann::json::parse(read_all(dir / "r.json"));
+  const auto j = nlohmann::json::parse(slurp(dir / "r.json"));
   ASSERT_TRUE(j.contains("time_s"));
   for (const char* s : {"odometry", "metascan"}) {
     ASSERT_TRUE(j["strategies"].contains(s)) << s;

@@ -3,7 +3,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <random>
 #include <string>
 #include <vector>
@@ -12,6 +14,22 @@
 #include "rescuemap/search/nn_index.hpp"
 
 namespace rescuemap::testing {
+
+// Squared distances from two backends agree up to float rounding: each may sum
+// dx²+dy²+dz² in its own order, with or without fused multiply-add (clang contracts
+// by default, GCC at -O3 -march=native differently), so the last bits can differ.
+inline bool same_sq_dist(float a, float b) {
+  return std::abs(a - b) <= 8.0F * std::numeric_limits<float>::epsilon() * std::max({a, b, 1e-30F});
+}
+
+// The same 1-NN answer: both found at the same distance, or both not found, or a
+// neighbour that lies exactly on the bound (within rounding) found by only one.
+inline bool same_answer(const Neighbor& a, const Neighbor& b, float max_dist) {
+  if (a.found() && b.found()) return same_sq_dist(a.sq_dist, b.sq_dist);
+  if (a.found() == b.found()) return true;
+  const Neighbor& f = a.found() ? a : b;
+  return std::isfinite(max_dist) && same_sq_dist(f.sq_dist, max_dist * max_dist);
+}
 
 inline std::vector<Point3f> uniform_points(std::size_t n, unsigned seed, float extent = 1.0F) {
   std::mt19937 rng(seed);
@@ -30,7 +48,7 @@ inline void expect_nearest_matches(const NearestNeighborIndex& index, const std:
   for (std::size_t i = 0; i < queries.size(); ++i) {
     const Neighbor a = index.nearest(queries[i], max_dist);
     const Neighbor& b = truth[i];
-    if (a.found() != b.found() || (b.found() && a.sq_dist != b.sq_dist)) {
+    if (!same_answer(a, b, max_dist)) {
       if (++mismatches <= 5)
         ADD_FAILURE() << what << " " << index.name() << " query " << i << " max_dist " << max_dist << ": found "
                       << a.found() << " d2 " << a.sq_dist << " vs brute " << b.found() << " d2 " << b.sq_dist;
@@ -44,7 +62,7 @@ inline void expect_nearest_matches(const NearestNeighborIndex& index, const std:
   for (std::size_t i = 0; i < queries.size(); ++i) {
     const Neighbor& a = batch[i];
     const Neighbor& b = truth[i];
-    if (a.found() != b.found() || (b.found() && a.sq_dist != b.sq_dist)) {
+    if (!same_answer(a, b, max_dist)) {
       if (++batch_mismatches <= 5)
         ADD_FAILURE() << what << " " << index.name() << " batch query " << i << " max_dist " << max_dist
                       << ": found " << a.found() << " d2 " << a.sq_dist << " vs brute " << b.found() << " d2 "
@@ -63,7 +81,8 @@ inline void expect_nearest_matches(const NearestNeighborIndex& index, const Brut
 
 inline void expect_same_list(const std::vector<Neighbor>& a, const std::vector<Neighbor>& b, const std::string& what) {
   ASSERT_EQ(a.size(), b.size()) << what;
-  for (std::size_t j = 0; j < a.size(); ++j) ASSERT_EQ(a[j].sq_dist, b[j].sq_dist) << what << " rank " << j;
+  for (std::size_t j = 0; j < a.size(); ++j) ASSERT_TRUE(same_sq_dist(a[j].sq_dist, b[j].sq_dist))
+        << what << " rank " << j << ": " << a[j].sq_dist << " vs " << b[j].sq_dist;
 }
 
 inline void expect_knn_matches(const NearestNeighborIndex& index, const BruteForceIndex& brute,

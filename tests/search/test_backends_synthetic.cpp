@@ -201,9 +201,10 @@ TEST(FlannRandomized, RecallIsHighAtDefaultChecks) {
     if (!b.found()) continue;
     ++total;
     const Neighbor a = index->nearest(q, 0.1F);
-    if (a.found() && a.sq_dist == b.sq_dist) ++hits;
+    if (a.found() && testing::same_sq_dist(a.sq_dist, b.sq_dist)) ++hits;
     if (a.found()) {
-      EXPECT_GE(a.sq_dist, b.sq_dist);  // never better than the truth
+      EXPECT_TRUE(a.sq_dist >= b.sq_dist || testing::same_sq_dist(a.sq_dist, b.sq_dist))  // never better than the truth
+          << a.sq_dist << " < " << b.sq_dist;
     }
   }
   ASSERT_GT(total, 1000);

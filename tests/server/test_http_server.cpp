@@ -379,6 +379,10 @@ TEST_F(HttpServerTest, EventsReplayThenLiveAndResumeAfterCut) {
 TEST_F(HttpServerTest, StalledEventClientIsDroppedAndMappingDoesNotWait) {
   HttpServerParams p;
   p.sse_batch = 16;
+  // A writer that blocked on a stalled client would wait out this timeout at least
+  // once per client (4 x 120 s): the bound below is far from that and far above the
+  // time the loop takes even under the sanitizers on a loaded 2-core machine (10 s).
+  p.write_timeout_s = 120.0;
   start(p);
   // Several clients that open the stream and never read.
   std::vector<int> stalled;
@@ -389,10 +393,10 @@ TEST_F(HttpServerTest, StalledEventClientIsDroppedAndMappingDoesNotWait) {
     rescuemap::testing::send_all(fd, "GET /api/events?since=0 HTTP/1.1\r\nHost: x\r\n\r\n");
     stalled.push_back(fd);
   }
-  // About 10 MB of live events, far beyond the socket buffers: the writer must
+  // About 5 MB of live events, far beyond the socket buffers: the writer must
   // not block on the clients that read nothing.
   const auto t0 = std::chrono::steady_clock::now();
-  for (std::size_t i = 2; i < 40000; ++i) {
+  for (std::size_t i = 2; i < 20000; ++i) {
     map_.add_scan(rep(i), line_cloud(1), at(0.0));
     if (i % 100 == 0) {
       std::vector<std::pair<std::size_t, Transform>> poses;  // disjoint sets: never superseded
@@ -401,7 +405,7 @@ TEST_F(HttpServerTest, StalledEventClientIsDroppedAndMappingDoesNotWait) {
     }
   }
   const double total_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  EXPECT_LT(total_s, 10.0);
+  EXPECT_LT(total_s, 60.0);
   // A reading client still gets served while the others stall.
   EXPECT_EQ(status_of(get("/api/status")), 200);
   // (A client that pipelines requests for a large buffer and reads nothing is

@@ -1,7 +1,8 @@
 #include "rescuemap/icp/minimizers/dual_quaternion.hpp"
 
-#include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
+
+#include "rescuemap/icp/minimizers/symmetric_eigen4.hpp"
 
 namespace rescuemap {
 
@@ -50,14 +51,14 @@ MinimizerResult minimize_dual_quaternion(const PairStatistics& s) {
       C1 += s.sum_wdm(b, a) * Q(Eigen::Vector3d::Unit(a)).transpose() * W(Eigen::Vector3d::Unit(b));
   const Eigen::Matrix4d C = Q(s.sum_wm) - W(s.sum_wd);
   const Eigen::Matrix4d A = C1 + C1.transpose() + C.transpose() * C / s.sum_w;
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix4d> eig(A);  // ascending
-  const double spread = eig.eigenvalues()(3) - eig.eigenvalues()(0);
-  if (!(eig.eigenvalues()(3) - eig.eigenvalues()(2) > 1e-12 * spread)) {
+  const SymmetricEigen4 eig = symmetric_eigen4(A);  // ascending
+  const double spread = eig.values(3) - eig.values(0);
+  if (!(eig.values(3) - eig.values(2) > 1e-12 * spread)) {
     r.status = MinimizerStatus::kDegenerate;
     r.failure = "dual quaternion: largest eigenvalue of A is not simple (collinear points)";
     return r;
   }
-  const Eigen::Vector4d rv = eig.eigenvectors().col(3).normalized();
+  const Eigen::Vector4d rv = eig.vectors.col(3).normalized();
   const Eigen::Vector4d sv = C * rv / (2.0 * s.sum_w);
   const Eigen::Quaterniond rq(rv(0), rv(1), rv(2), rv(3));
   const Eigen::Quaterniond sq(sv(0), sv(1), sv(2), sv(3));

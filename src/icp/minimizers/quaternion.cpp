@@ -1,7 +1,8 @@
 #include "rescuemap/icp/minimizers/quaternion.hpp"
 
-#include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
+
+#include "rescuemap/icp/minimizers/symmetric_eigen4.hpp"
 
 namespace rescuemap {
 
@@ -21,11 +22,11 @@ MinimizerResult minimize_quaternion(const PairStatistics& s) {
       syz - szy, sxx - syy - szz, sxy + syx, szx + sxz,   //
       szx - sxz, sxy + syx, -sxx + syy - szz, syz + szy,  //
       sxy - syx, szx + sxz, syz + szy, -sxx - syy + szz;
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix4d> eig(N);  // ascending
-  const Eigen::Vector4d q = eig.eigenvectors().col(3);
+  const SymmetricEigen4 eig = symmetric_eigen4(N);  // ascending
+  const Eigen::Vector4d q = eig.vectors.col(3);
   // Equal largest eigenvalues: the rotation is not unique (Horn §4.D, collinear points).
-  const double spread = eig.eigenvalues()(3) - eig.eigenvalues()(0);
-  if (!(eig.eigenvalues()(3) - eig.eigenvalues()(2) > 1e-12 * spread)) {
+  const double spread = eig.values(3) - eig.values(0);
+  if (!(eig.values(3) - eig.values(2) > 1e-12 * spread)) {
     r.status = MinimizerStatus::kDegenerate;
     r.failure = "quaternion: largest eigenvalue of N is not simple (collinear points)";
     return r;

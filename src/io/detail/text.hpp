@@ -11,16 +11,15 @@
 #include <string_view>
 
 #include "rescuemap/core/error.hpp"
+#include "rescuemap/io/atomic_file.hpp"
 
 namespace rescuemap::io_detail {
 
 // Whole file into memory. Throws ParseError (no position) if it cannot be read.
 std::string read_file_bytes(const std::filesystem::path& path);
 
-// Writes `data` to a temporary file beside `path`, flushes it to disk and renames it
-// over `path`; on any failure the temporary file is removed and IoError thrown, so an
-// existing `path` is either fully replaced or left untouched.
-void write_file_atomic(const std::filesystem::path& path, std::string_view data);
+// The public atomic writer, under its old internal name for the format writers.
+using rescuemap::write_file_atomic;
 
 // Walks a text buffer line by line; '\r' before '\n' is dropped. Line numbers are 1-based.
 class LineCursor {
