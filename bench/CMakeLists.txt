@@ -14,7 +14,7 @@ foreach(src ${bench_srcs})
 endforeach()
 
 # --- ICP (bench_icp.cpp above; peers below) ---
-foreach(tgt bench_icp bench_icp_basin)
+foreach(tgt bench_icp bench_icp_basin bench_map_throughput bench_map_hannover)
   if(TARGET ${tgt})
     target_compile_definitions(${tgt} PRIVATE RESCUEMAP_BENCH_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")
   endif()

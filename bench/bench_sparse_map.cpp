@@ -37,6 +37,7 @@ int main(int argc, char** argv) {
   const int runs = argc > 1 ? std::atoi(argv[1]) : 7;
   const std::size_t map_n = argc > 2 ? std::strtoull(argv[2], nullptr, 10) : 5'000'000;
   const std::size_t scan_n = argc > 3 ? std::strtoull(argv[3], nullptr, 10) : 100'000;
+  std::setvbuf(stdout, nullptr, _IOLBF, 0);
   const float d_min = 0.01f, spacing = 0.012f;
   std::mt19937 rng(1);
   std::uniform_real_distribution<float> jitter(-0.001f, 0.001f);
@@ -79,14 +80,13 @@ int main(int argc, char** argv) {
                 *std::min_element(t.begin(), t.end()), added);
   }
   {
-    IncrementalIndex base_index;
-    t0 = now_ms();
-    base_index.add(map_pts);
-    std::printf("incremental_index build over the map: %.0f ms\n", now_ms() - t0);
     std::vector<double> t;
     std::size_t added = 0;
     for (int r = 0; r < std::min(runs, 3); ++r) {
-      IncrementalIndex idx = base_index;
+      IncrementalIndex idx;  // built afresh per run (the build is not timed)
+      t0 = now_ms();
+      idx.add(map_pts);
+      if (r == 0) std::printf("incremental_index build over the map: %.0f ms\n", now_ms() - t0);
       t0 = now_ms();
       std::vector<Point3f> keep;
       for (const Point3f& p : scan) {

@@ -1,5 +1,6 @@
 #include "rescuemap/mapping/mapper.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <optional>
@@ -7,6 +8,7 @@
 
 #include "rescuemap/core/error.hpp"
 #include "rescuemap/icp/icp.hpp"
+#include "rescuemap/mapping/pose_graph.hpp"
 #include "rescuemap/mapping/rejection.hpp"
 #include "rescuemap/mapping/sparse_point_map.hpp"
 #include "rescuemap/mapping/voxel_reduce.hpp"
@@ -20,12 +22,15 @@ namespace {
 // (it is the measurement registration exists to correct).
 constexpr double kIcpEdgeCost = 1.0;
 constexpr double kOdometryEdgeCost = 10.0;
-// Relaxation weights: ICP edges by their RMSE (floored at 1 mm), odometry as a 0.2 m sigma.
-double icp_information(double rmse) {
-  const double s = std::max(rmse, 1e-3);
-  return 1.0 / (s * s);
+// Relaxation weights: ICP edges from their point pairs (pose_graph.hpp, LUM-style);
+// odometry as a weak prior, σ = 2° in rotation and 0.2 m in translation, so it only
+// carries scans that no registration placed (rejected ones).
+Eigen::Matrix<double, 6, 6> odometry_information() {
+  Eigen::Matrix<double, 6, 1> d;
+  const double sr = 2.0 * M_PI / 180.0, st = 0.2;
+  d << 1 / (sr * sr), 1 / (sr * sr), 1 / (sr * sr), 1 / (st * st), 1 / (st * st), 1 / (st * st);
+  return d.asDiagonal();
 }
-constexpr double kOdometryInformation = 1.0 / (0.2 * 0.2);
 
 double ms_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
@@ -43,12 +48,19 @@ struct Mapper::Impl {
   bool finished = false;
   int passes = 0;
   int last_accepted = -1;
+  RelaxSummary relax_summary;
 
   // The map: sparse (density-bounded) or every merged point; the metascan's
   // incremental index holds the same points for the ICP correspondence search.
   std::optional<SparsePointMap> sparse;
   std::vector<Point3f> dense;
   std::optional<IncrementalIndex> metascan;
+  // metascan_backend != "incremental": the metascan's points, and a static index rebuilt over them when stale.
+  std::vector<Point3f> metascan_points;
+  std::unique_ptr<NearestNeighborIndex> metascan_static;
+  bool metascan_stale = true;
+  bool use_incremental() const { return params.metascan_backend == "incremental"; }
+  std::size_t metascan_size() const { return use_incremental() ? metascan->size() : metascan_points.size(); }
   // Pairwise: index over the last accepted scan (own frame).
   std::unique_ptr<NearestNeighborIndex> prev_index;
   int prev_index_scan = -1;
@@ -63,8 +75,15 @@ struct Mapper::Impl {
     dense.clear();
     sparse.reset();
     metascan.reset();
+    metascan_points.clear();
+    metascan_static.reset();
+    metascan_stale = true;
     if (params.sparse_map.enabled) sparse.emplace(params.sparse_map.min_dist);
-    if (params.strategy == Strategy::kMetascan) metascan.emplace();
+    if (params.strategy == Strategy::kMetascan) {
+      metascan.emplace();
+      // Fail early on an unknown backend name (the factory lists the known ones).
+      if (!use_incremental()) metascan_static = make_nn_index(params.metascan_backend, SearchParams{});
+    }
   }
 
   std::span<const Point3f> map_points() const {
@@ -85,7 +104,14 @@ struct Mapper::Impl {
       dense.insert(dense.end(), moved.begin(), moved.end());
       added = std::span<const Point3f>(dense).subspan(first);
     }
-    if (metascan && !added.empty()) metascan->add(added);
+    if (metascan && !added.empty()) {
+      if (use_incremental()) {
+        metascan->add(added);
+      } else {
+        metascan_points.insert(metascan_points.end(), added.begin(), added.end());
+        metascan_stale = true;
+      }
+    }
   }
 
   const NearestNeighborIndex& index_over_scan(int j) {
@@ -108,8 +134,17 @@ struct Mapper::Impl {
 
   IcpResult register_metascan(int i, const Transform& T_map_guess) {
     RegistrationTarget target;
-    target.index = &*metascan;
-    target.points = metascan->points();
+    if (use_incremental()) {
+      target.index = &*metascan;
+      target.points = metascan->points();
+    } else {
+      if (metascan_stale) {
+        metascan_static->build(metascan_points);
+        metascan_stale = false;
+      }
+      target.index = metascan_static.get();
+      target.points = metascan_points;
+    }
     return icp(target, reduced[static_cast<std::size_t>(i)], T_map_guess, params.icp);
   }
 
@@ -132,6 +167,8 @@ struct Mapper::Impl {
       reduced.push_back(std::move(finite));
     }
     rep.reduced_points = reduced.back().size();
+    rep.reduce_ms = ms_since(t0);
+    const auto t_reg = std::chrono::steady_clock::now();
     odom.push_back(scan.T_odom_scan);
     stamps.push_back(scan.stamp);
 
@@ -159,7 +196,7 @@ struct Mapper::Impl {
           reject = "too few points (" + std::to_string(rep.reduced_points) + " < " +
                    std::to_string(params.min_points) + ")";
         } else if (params.strategy == Strategy::kMetascan) {
-          if (metascan->size() == 0) {
+          if (metascan_size() == 0) {
             reject = std::string("empty metascan (no earlier scan was merged)");
           } else {
             res = register_metascan(i, guess);
@@ -185,20 +222,23 @@ struct Mapper::Impl {
         }
       }
     }
+    rep.register_ms = ms_since(t_reg);
     graph.add_node(std::move(scan.cloud), T);
     if (i > 0)
       graph.add_edge(i - 1, i, EdgeType::kOdometry, odom[static_cast<std::size_t>(i - 1)].inverse() * odom.back(),
-                     kOdometryEdgeCost, kOdometryInformation);
+                     kOdometryEdgeCost, odometry_information());
     if (res && !reject && icp_partner >= 0) {
       const EdgeType type = params.strategy == Strategy::kMetascan ? EdgeType::kMetascanIcp : EdgeType::kPairwiseIcp;
       graph.add_edge(icp_partner, i, type, graph.node(icp_partner).T_map_scan.inverse() * T, kIcpEdgeCost,
-                     icp_information(res->rmse));
+                     icp_information(reduced.back(), res->rmse, res->inlier_ratio));
     }
     rep.accepted = !reject.has_value();
     if (reject) rep.reason = *reject;
     rep.T_map_scan = T;
     if (rep.accepted) {
+      const auto t_merge = std::chrono::steady_clock::now();
       merge(i, T);
+      rep.merge_ms = ms_since(t_merge);
       last_accepted = i;
     }
     rep.time_ms = ms_since(t0);
@@ -255,13 +295,88 @@ struct Mapper::Impl {
     }
   }
 
+  // Loop closing (RelaxMapperParams): for every accepted scan j, the nearest earlier
+  // accepted scans i (j − i >= loop_min_gap, scanner distance <= loop_closure_dist)
+  // are registered pairwise from the current relative pose; a registration with
+  // enough correspondences becomes a kLoopClosure edge.
+  void close_loops() {
+    const RelaxMapperParams& rp = params.relax;
+    if (rp.loop_closure_dist <= 0.0) return;
+    const int n = static_cast<int>(reports.size());
+    for (int j = 0; j < n; ++j) {
+      if (!reports[static_cast<std::size_t>(j)].accepted) continue;
+      const Transform T_map_j = graph.node(j).T_map_scan;
+      std::vector<std::pair<double, int>> cand;
+      for (int i = 0; i + rp.loop_min_gap <= j; ++i) {
+        if (!reports[static_cast<std::size_t>(i)].accepted) continue;
+        const double d = (graph.node(i).T_map_scan.translation() - T_map_j.translation()).norm();
+        if (d <= rp.loop_closure_dist) cand.emplace_back(d, i);
+      }
+      std::sort(cand.begin(), cand.end());
+      if (cand.size() > static_cast<std::size_t>(rp.loop_max_per_scan))
+        cand.resize(static_cast<std::size_t>(rp.loop_max_per_scan));
+      for (const auto& [d, i] : cand) {
+        ++relax_summary.loop_candidates;
+        const Transform guess = graph.node(i).T_map_scan.inverse() * T_map_j;
+        const IcpResult r = register_pair(j, i, guess);
+        if (!r.failure.empty() || !r.T_target_source.matrix().allFinite() ||
+            r.inlier_ratio < rp.loop_min_inlier_ratio)
+          continue;
+        graph.add_edge(i, j, EdgeType::kLoopClosure, r.T_target_source, kIcpEdgeCost,
+                       icp_information(reduced[static_cast<std::size_t>(j)], r.rmse, r.inlier_ratio));
+        ++relax_summary.loop_edges;
+      }
+    }
+  }
+
+  void relax() {
+    const auto t0 = std::chrono::steady_clock::now();
+    close_loops();
+    RelaxParams rp;
+    rp.max_iterations = params.relax.max_iterations;
+    rp.fixed = 0;  // the first scan defines the map frame
+    rp.edge_scale.assign(graph.num_edges(), 1.0);
+    RelaxResult r = relax_pose_graph(graph, rp);
+    relax_summary.initial_error = r.initial_error;
+    // Outlier edges: an ICP result caught in a wrong minimum is as stiff as a good one,
+    // so the optimum would bend every pose towards it. After each round, registration
+    // edges that the relaxed poses contradict by more than the bounds are switched off
+    // and the graph is relaxed again (a hard version of switchable constraints,
+    // Sünderhauf & Protzel 2012). Odometry edges are weak already and stay.
+    for (int round = 0; round < 3; ++round) {
+      int dropped = 0;
+      for (std::size_t k = 0; k < graph.num_edges(); ++k) {
+        const ScanEdge& e = graph.edges()[k];
+        if (e.type == EdgeType::kOdometry || rp.edge_scale[k] == 0.0) continue;
+        const Transform d = e.T_to_from * r.poses[static_cast<std::size_t>(e.from)].inverse() *
+                            r.poses[static_cast<std::size_t>(e.to)];
+        if (translation_norm(d) > params.relax.outlier_m ||
+            rotation_angle(d) * 180.0 / M_PI > params.relax.outlier_deg) {
+          rp.edge_scale[k] = 0.0;
+          ++dropped;
+        }
+      }
+      if (dropped == 0) break;
+      relax_summary.outlier_edges += dropped;
+      r = relax_pose_graph(graph, rp);
+    }
+    for (std::size_t i = 0; i < r.poses.size(); ++i) graph.set_pose(static_cast<int>(i), r.poses[i]);
+    relax_summary.ran = true;
+    relax_summary.iterations = r.iterations;
+    relax_summary.converged = r.converged;
+    relax_summary.final_error = r.final_error;
+    relax_summary.time_ms = ms_since(t0);
+  }
+
   void finish() {
     if (finished) return;
     finished = true;
-    if (params.strategy != Strategy::kPairwiseIterated || reports.size() < 2) return;
+    const bool iterate = params.strategy == Strategy::kPairwiseIterated;
+    if ((!iterate && !params.relax.enabled) || reports.size() < 2) return;
     std::vector<Transform> old;
     for (std::size_t i = 0; i < reports.size(); ++i) old.push_back(graph.node(static_cast<int>(i)).T_map_scan);
-    iterate_chain();
+    if (iterate) iterate_chain();
+    if (params.relax.enabled) relax();
     bool changed = false;
     for (std::size_t i = 0; i < reports.size(); ++i)
       changed = changed || !(graph.node(static_cast<int>(i)).T_map_scan.matrix() == old[i].matrix());
@@ -298,5 +413,6 @@ const Transform& Mapper::odometry(int index) const {
   return impl_->odom[static_cast<std::size_t>(index)];
 }
 int Mapper::passes() const { return impl_->passes; }
+const RelaxSummary& Mapper::relax_summary() const { return impl_->relax_summary; }
 
 }  // namespace rescuemap

@@ -28,6 +28,16 @@ void IterateParams::validate() const {
   require_in_range("iterate.tolerance_deg", tolerance_deg, 0.0, 180.0);
 }
 
+void RelaxMapperParams::validate() const {
+  require_in_range("relax.loop_closure_dist", loop_closure_dist, 0.0, 1e4);
+  require_in_range("relax.loop_min_gap", loop_min_gap, 1, 1000000);
+  require_in_range("relax.loop_max_per_scan", loop_max_per_scan, 1, 1000);
+  require_in_range("relax.loop_min_inlier_ratio", loop_min_inlier_ratio, 0.0, 1.0);
+  require_in_range("relax.max_iterations", max_iterations, 1, 10000);
+  require_in_range("relax.outlier_m", outlier_m, 1e-6, 1e4);
+  require_in_range("relax.outlier_deg", outlier_deg, 1e-6, 180.0);
+}
+
 void MapperParams::validate() const {
   try {
     icp.validate();
@@ -38,8 +48,11 @@ void MapperParams::validate() const {
   sparse_map.validate();
   rejection.validate();
   iterate.validate();
+  relax.validate();
   require_in_range("min_points", min_points, 3, 1e9);
   require_in_range("threads", threads, 1, 256);
+  if (metascan_backend.empty())
+    throw InvalidArgument("metascan_backend must be 'incremental' or a search backend name (e.g. kdtree)");
   if (search_backend.empty()) throw InvalidArgument("search_backend must name a search backend (e.g. kdtree)");
   if (icp.minimizer == MinimizerKind::kPointToPlane)
     throw InvalidArgument("icp.minimizer = plane is not supported by the mapper yet (the metascan has no normals); "

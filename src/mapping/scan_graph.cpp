@@ -8,6 +8,8 @@
 #include <string>
 #include <utility>
 
+#include <Eigen/Cholesky>
+
 #include "rescuemap/core/error.hpp"
 
 namespace rescuemap {
@@ -53,10 +55,24 @@ std::size_t ScanGraph::add_edge(int from, int to, EdgeType type, const Transform
   e.T_to_from = T_from_to.inverse();
   e.cost = cost;
   e.information = information;
+  e.information_matrix = information * Eigen::Matrix<double, 6, 6>::Identity();
   edges_.push_back(e);
   const std::size_t id = edges_.size() - 1;
   nodes_[static_cast<std::size_t>(from)].edges.push_back(id);
   nodes_[static_cast<std::size_t>(to)].edges.push_back(id);
+  return id;
+}
+
+std::size_t ScanGraph::add_edge(int from, int to, EdgeType type, const Transform& T_from_to, double cost,
+                                const Eigen::Matrix<double, 6, 6>& information_matrix) {
+  if (!information_matrix.allFinite()) throw InvalidArgument("edge information matrix is not finite");
+  if (!information_matrix.isApprox(information_matrix.transpose(), 1e-9))
+    throw InvalidArgument("edge information matrix is not symmetric");
+  const Eigen::LDLT<Eigen::Matrix<double, 6, 6>> ldlt(information_matrix);
+  if (ldlt.info() != Eigen::Success || !ldlt.isPositive() || !(ldlt.vectorD().minCoeff() > 0.0))
+    throw InvalidArgument("edge information matrix is not positive definite");
+  const std::size_t id = add_edge(from, to, type, T_from_to, cost, information_matrix.trace() / 6.0);
+  edges_[id].information_matrix = information_matrix;
   return id;
 }
 

@@ -91,7 +91,8 @@ void SparsePointMap::push(Key key, std::uint32_t point_index) {
   heads_[s] = point_index;
 }
 
-bool SparsePointMap::has_point_within_min_dist(const Point3f& p) const {
+template <typename Accept>
+bool SparsePointMap::any_within(const Point3f& p, Accept&& accept_list) const {
   // The ball of radius d_min spans at most two cells of edge 2·d_min per axis.
   const double r = min_dist_ * (1.0 + 1e-6);
   std::int64_t lo[3], hi[3], own[3];
@@ -101,9 +102,7 @@ bool SparsePointMap::has_point_within_min_dist(const Point3f& p) const {
     own[a] = cell_coord(p[a], inv_cell_);
   }
   auto test_cell = [&](std::int64_t x, std::int64_t y, std::int64_t z) {
-    for (std::uint32_t j = head(pack(x, y, z)); j != kEmpty; j = next_[j])
-      if ((points_[j] - p).squaredNorm() < min_dist_sq_) return true;
-    return false;
+    return accept_list(head(pack(x, y, z)));
   };
   // The point's own cell first: when the scan re-observes mapped surface the
   // answer is usually there, and the other seven lookups are skipped.
@@ -115,6 +114,23 @@ bool SparsePointMap::has_point_within_min_dist(const Point3f& p) const {
         if (test_cell(x, y, z)) return true;
       }
   return false;
+}
+
+bool SparsePointMap::has_point_within_min_dist(const Point3f& p) const {
+  return any_within(p, [&](std::uint32_t j) {
+    for (; j != kEmpty; j = next_[j])
+      if ((points_[j] - p).squaredNorm() < min_dist_sq_) return true;
+    return false;
+  });
+}
+
+bool SparsePointMap::has_point_since(const Point3f& p, std::size_t first) const {
+  // Lists run newest first, so the points added since `first` are a prefix of each list.
+  return any_within(p, [&](std::uint32_t j) {
+    for (; j != kEmpty && j >= first; j = next_[j])
+      if ((points_[j] - p).squaredNorm() < min_dist_sq_) return true;
+    return false;
+  });
 }
 
 void SparsePointMap::append_unchecked(std::span<const Point3f> points) {
@@ -132,7 +148,8 @@ SparseInsertResult SparsePointMap::insert(std::span<const Point3f> scan, int thr
   SparseInsertResult result;
   result.offered = scan.size();
   result.first_index = points_.size();
-  // Phase 1 (read-only, parallel): test every point against M_{i-1}.
+  // Phase 1 (read-only, parallel): test every point against M_{i-1}. A point
+  // that fails here fails the full test too (the map only grows).
   std::vector<std::uint8_t> keep(scan.size(), 0);
   auto run = [&](std::size_t begin, std::size_t end) {
     for (std::size_t i = begin; i < end; ++i)
@@ -147,18 +164,19 @@ SparseInsertResult SparsePointMap::insert(std::span<const Point3f> scan, int thr
                         [&](const tbb::blocked_range<std::size_t>& b) { run(b.begin(), b.end()); });
     });
   }
-  // Phase 2 (serial, in scan order): append the survivors. Deterministic.
-  std::size_t n = 0;
-  for (auto k : keep) n += k;
-  // No exact reserve here: push_back's geometric growth keeps appends amortised O(1).
+  // Phase 2 (serial, in scan order): a survivor joins unless a point of this
+  // scan that joined before it lies within d_min (only this scan's points are
+  // read, a prefix of each cell list). Deterministic for every thread count.
+  const std::size_t first = points_.size();
   for (std::size_t i = 0; i < scan.size(); ++i) {
     if (!keep[i]) continue;
+    if (points_.size() > first && has_point_since(scan[i], first)) continue;
     const auto idx = static_cast<std::uint32_t>(points_.size());
     points_.push_back(scan[i]);
     next_.push_back(kEmpty);
     push(key_of(scan[i]), idx);
   }
-  result.added = n;
+  result.added = points_.size() - first;
   return result;
 }
 

@@ -2,6 +2,7 @@
 // rules, determinism, the scan graph it builds, and pairwise-iterated.
 
 #include <cmath>
+#include <cstdio>
 #include <random>
 #include <vector>
 
@@ -259,6 +260,72 @@ TEST(Mapper, BadParametersAreRefusedWithTheirRange) {
   }
   EXPECT_THROW(strategy_from_name("loopy"), InvalidArgument);
   EXPECT_EQ(strategy_from_name("pairwise-iterated"), Strategy::kPairwiseIterated);
+}
+
+}  // namespace
+}  // namespace rescuemap
+
+namespace rescuemap {
+namespace {
+
+// Global relaxation in finish(): loop edges are found among scans far apart in the
+// sequence, the graph error drops, the first scan stays where it was, and the
+// poses stay (at least) as accurate as the sequential pass left them.
+TEST(Mapper, RelaxationWithLoopClosingKeepsTheFirstScanAndImprovesTheGraph) {
+  Sequence seq = make_sequence(6, 21, 0.08, 3.0);
+  MapperParams p = fast_params(Strategy::kPairwise);
+  Mapper plain(p);
+  p.relax.enabled = true;
+  p.relax.loop_closure_dist = 4.0;
+  p.relax.loop_min_gap = 3;
+  p.relax.loop_max_per_scan = 2;
+  Mapper relaxed(p);
+  for (auto& s : seq.scans) {
+    plain.add_scan(s);
+    relaxed.add_scan(s);
+  }
+  const Transform first = relaxed.pose(0);
+  const std::uint64_t version = relaxed.pose_version();
+  plain.finish();
+  relaxed.finish();
+  const RelaxSummary& rs = relaxed.relax_summary();
+  EXPECT_TRUE(rs.ran);
+  EXPECT_FALSE(plain.relax_summary().ran);
+  EXPECT_GE(rs.loop_candidates, 3);
+  EXPECT_GE(rs.loop_edges, 3);
+  EXPECT_LE(rs.final_error, rs.initial_error);
+  EXPECT_EQ(relaxed.pose(0).matrix(), first.matrix());
+  EXPECT_GT(relaxed.pose_version(), version);
+  int loops = 0;
+  for (const ScanEdge& e : relaxed.graph().edges()) loops += e.type == EdgeType::kLoopClosure ? 1 : 0;
+  EXPECT_EQ(loops, rs.loop_edges);
+  double worst_plain = 0, worst_relaxed = 0;
+  for (int i = 0; i < 6; ++i) {
+    double t, r;
+    pose_error(plain.pose(i), seq.truth[static_cast<std::size_t>(i)], t, r);
+    worst_plain = std::max(worst_plain, t);
+    pose_error(relaxed.pose(i), seq.truth[static_cast<std::size_t>(i)], t, r);
+    worst_relaxed = std::max(worst_relaxed, t);
+    EXPECT_LT(r, 0.3) << i;
+  }
+  // With 8 cm / 3° odometry noise two pairwise registrations (0-1, 2-3) land ~3° off;
+  // the loop edges contradict them, they are switched off, and the relaxation fixes the chain.
+  EXPECT_GE(rs.outlier_edges, 1);
+  EXPECT_GT(worst_plain, 0.03);
+  EXPECT_LT(worst_relaxed, 0.01) << "plain " << worst_plain << " relaxed " << worst_relaxed;
+  EXPECT_GT(relaxed.map_points().size(), 1000u);  // the map was rebuilt from the relaxed poses
+}
+
+TEST(Mapper, RelaxParametersAreRefusedWithTheirRange) {
+  MapperParams p;
+  p.relax.loop_closure_dist = -1.0;
+  EXPECT_THROW(Mapper{p}, InvalidArgument);
+  p = MapperParams{};
+  p.relax.loop_min_gap = 0;
+  EXPECT_THROW(Mapper{p}, InvalidArgument);
+  p = MapperParams{};
+  p.relax.loop_min_inlier_ratio = 1.5;
+  EXPECT_THROW(Mapper{p}, InvalidArgument);
 }
 
 }  // namespace

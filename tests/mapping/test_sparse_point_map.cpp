@@ -1,5 +1,6 @@
 // The sparse point map against a brute-force implementation of its definition
-// (Holz & Behnke 2010): M_i = M_{i-1} ∪ {d ∈ D_i | no m ∈ M_{i-1} with ‖d − m‖ < d_min}.
+// (Holz & Behnke 2010): M_i = M_{i-1} ∪ {d ∈ D_i | no m ∈ M with ‖d − m‖ < d_min}, the scan's
+// points taken in order, each one that joined counting for the later ones.
 
 #include <random>
 #include <vector>
@@ -12,13 +13,13 @@
 namespace rescuemap {
 namespace {
 
-// The definition, literally: every new point against the OLD map only.
+// The definition, literally: every new point against the whole map so far,
+// including the points of this scan that joined before it.
 void brute_insert(std::vector<Point3f>& map, const std::vector<Point3f>& scan, float d_min) {
   const float d2 = d_min * d_min;
-  const std::size_t old_size = map.size();
   for (const Point3f& d : scan) {
     bool near = false;
-    for (std::size_t j = 0; j < old_size && !near; ++j) near = (map[j] - d).squaredNorm() < d2;
+    for (std::size_t j = 0; j < map.size() && !near; ++j) near = (map[j] - d).squaredNorm() < d2;
     if (!near) map.push_back(d);
   }
 }
@@ -52,13 +53,31 @@ TEST(SparsePointMap, MatchesBruteForceOverManyScans) {
   EXPECT_LT(ref.size(), 12u * 800u);  // the density bound did remove points
 }
 
-TEST(SparsePointMap, PointsOfOneScanAreNotTestedAgainstEachOther) {
+TEST(SparsePointMap, PointsOfOneScanAreTestedAgainstTheEarlierOnes) {
   SparsePointMap map(0.1);
-  // Two identical points in one scan: both join (tested against M_{i-1} = {} only).
-  std::vector<Point3f> scan{Point3f(1, 1, 1), Point3f(1, 1, 1)};
+  // Two identical points in one scan: only the first joins.
+  std::vector<Point3f> scan{Point3f(1, 1, 1), Point3f(1, 1, 1), Point3f(1.05f, 1, 1), Point3f(1.2f, 1, 1)};
   EXPECT_EQ(map.insert(scan).added, 2u);
-  // The same points again: now the map holds them, so neither joins.
+  ASSERT_EQ(map.size(), 2u);
+  EXPECT_EQ(map.points()[0], Point3f(1, 1, 1));
+  EXPECT_EQ(map.points()[1], Point3f(1.2f, 1, 1));
+  // The same points again: now the map holds them, so none joins.
   EXPECT_EQ(map.insert(scan).added, 0u);
+  // A chain 0.06 apart: 0 joins, 0.06 conflicts with it, 0.12 joins (0.12 from 0 is >= d_min).
+  SparsePointMap chain(0.1);
+  std::vector<Point3f> c{Point3f(0, 0, 0), Point3f(0.06f, 0, 0), Point3f(0.12f, 0, 0)};
+  EXPECT_EQ(chain.insert(c).added, 2u);
+  EXPECT_EQ(chain.points()[1], Point3f(0.12f, 0, 0));
+}
+
+TEST(SparsePointMap, EveryPairOfMapPointsIsAtLeastDMinApart) {
+  std::mt19937 rng(9);
+  SparsePointMap map(0.05);
+  for (int s = 0; s < 3; ++s) map.insert(random_scan(rng, 3000, 0.5f, Point3f(0.1f * s, 0, 0)), 2);
+  const auto pts = map.points();
+  for (std::size_t i = 0; i < pts.size(); ++i)
+    for (std::size_t j = i + 1; j < pts.size(); ++j)
+      ASSERT_GE((pts[i] - pts[j]).squaredNorm(), 0.05f * 0.05f) << i << " " << j;
 }
 
 TEST(SparsePointMap, StrictDistanceAtTheBoundary) {

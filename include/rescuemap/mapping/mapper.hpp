@@ -42,6 +42,24 @@ struct ScanReport {
   std::size_t reduced_points = 0;  // after the voxel reduction (what ICP saw)
   bool converged = true;           // ICP met its epsilon before max_iterations
   double stamp = 0.0;
+  // Where time_ms went (ms): voxel reduction, registration (ICP incl. its index
+  // queries; the pairwise index build too), map insertion (sparse map + metascan index add).
+  double reduce_ms = 0.0;
+  double register_ms = 0.0;
+  double merge_ms = 0.0;
+};
+
+// What the global relaxation in finish() did (RelaxMapperParams).
+struct RelaxSummary {
+  bool ran = false;
+  int loop_candidates = 0;     // loop registrations tried
+  int loop_edges = 0;          // accepted as kLoopClosure edges
+  int outlier_edges = 0;       // registration edges switched off as contradicted by the relaxed poses
+  int iterations = 0;          // Levenberg-Marquardt iterations
+  bool converged = false;
+  double initial_error = 0.0;  // Σ eᵀΩe over the scan graph before
+  double final_error = 0.0;    // and after (outlier edges not counted)
+  double time_ms = 0.0;        // loop closing + relaxation
 };
 
 class Mapper {
@@ -53,7 +71,8 @@ class Mapper {
 
   // Registers and merges one scan; returns its report (valid until the next add_scan).
   const ScanReport& add_scan(ScanInput scan);
-  // End of the sequence: pairwise-iterated refines the chain here. Idempotent.
+  // End of the sequence: pairwise-iterated refines the chain here, then (relax.enabled)
+  // loop closing and the global relaxation; the map is rebuilt from the new poses. Idempotent.
   void finish();
 
   std::size_t num_scans() const;
@@ -69,6 +88,7 @@ class Mapper {
   double stamp(int index) const;
   const Transform& odometry(int index) const;     // T_odom_scan as given
   int passes() const;                             // pairwise-iterated passes run in finish()
+  const RelaxSummary& relax_summary() const;      // the global relaxation in finish()
 
  private:
   struct Impl;

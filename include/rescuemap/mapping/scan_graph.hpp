@@ -10,6 +10,8 @@
 #include <string>
 #include <vector>
 
+#include <Eigen/Core>
+
 #include "rescuemap/core/point_cloud.hpp"
 #include "rescuemap/core/transform.hpp"
 
@@ -33,6 +35,9 @@ struct ScanEdge {
   Transform T_to_from = Transform::Identity();  // its inverse, stored for the reverse direction
   double cost = 1.0;                            // Dijkstra weight, > 0 (e.g. 1, or the ICP RMSE)
   double information = 1.0;                     // weight in a pose-graph relaxation, > 0
+  // The full 6x6 information of the measurement for the relaxation (pose_graph.hpp),
+  // ordered (rotation, translation) in the "to" frame; information · I unless given.
+  Eigen::Matrix<double, 6, 6> information_matrix = Eigen::Matrix<double, 6, 6>::Identity();
 };
 
 // A chain found by Dijkstra: the nodes visited and the composed transform.
@@ -51,6 +56,10 @@ class ScanGraph {
   // nodes, a self-loop or a cost <= 0. Returns the edge index.
   std::size_t add_edge(int from, int to, EdgeType type, const Transform& T_from_to, double cost = 1.0,
                        double information = 1.0);
+  // The same with a full information matrix (symmetric positive definite, finite);
+  // `information` is then its trace / 6.
+  std::size_t add_edge(int from, int to, EdgeType type, const Transform& T_from_to, double cost,
+                       const Eigen::Matrix<double, 6, 6>& information_matrix);
 
   std::size_t num_nodes() const { return nodes_.size(); }
   std::size_t num_edges() const { return edges_.size(); }

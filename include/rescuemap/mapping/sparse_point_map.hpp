@@ -1,12 +1,15 @@
 #pragma once
 // The sparse point map of Holz & Behnke (2010), SYSTEM.md §6:
 //
-//   M_i = M_{i-1} ∪ { d ∈ D_i | no m ∈ M_{i-1} with ‖d − m‖ < d_min }.
+//   M_i = M_{i-1} ∪ { d ∈ D_i | no m ∈ M_{i-1} with ‖d − m‖ < d_min }, where the
+//   scan's points are taken in order and each one that joins is part of the map
+//   for the ones after it (so two points of one scan closer than d_min never both join).
 //
-// Exact semantics: a new point is tested against the map as it was BEFORE the
-// scan (M_{i-1}), never against other points of the same scan, so one insert is
-// a read-only parallel query phase followed by a serial append. d_min bounds
-// the point density of the map.
+// Exact semantics, so every pair of map points is at least d_min apart. One
+// insert is a read-only parallel test against M_{i-1} (a point that fails it can
+// only fail the full test), then a serial pass in scan order that tests the
+// survivors against the points this scan added so far. d_min bounds the point
+// density of the map.
 //
 // Data structure: a hash grid with cell edge 2·d_min. The ball of radius d_min
 // around a query then overlaps at most 2 cells per axis, so one test reads 8
@@ -66,6 +69,12 @@ class SparsePointMap {
   std::uint32_t head(Key key) const;     // kEmpty if the cell has no points
   void push(Key key, std::uint32_t point_index);
   void grow();
+  // True if accept_list(head of a cell's list) is true for one of the (at most 8) cells a
+  // ball of radius d_min around p touches.
+  template <typename Accept>
+  bool any_within(const Point3f& p, Accept&& accept_list) const;
+  // Like has_point_within_min_dist, but only among points with index >= first.
+  bool has_point_since(const Point3f& p, std::size_t first) const;
 
   double min_dist_;
   float min_dist_sq_;

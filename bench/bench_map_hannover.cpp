@@ -1,0 +1,111 @@
+// hannover1 scans 000-065 (the 3DTK loop; issue 5 target: the whole `metascan`
+// run under 6 s on the 2-core development machine). Reads the 66 scans once
+// (timed apart), then maps them with each strategy and the parameters of
+// profiles/map-hannover1.yaml, several runs, and prints the median wall time,
+// where it went (voxel reduction / registration / map insertion, summed over
+// the scans, from ScanReport), and the pose of scan 064 relative to scan 005
+// (odometry: 0.78 m; 3DTK's slam6D with graph relaxation: 9.7 m).
+//
+//   build/mapping/bench/bench_map_hannover [runs=3] [threads=2] [strategy=all|metascan|...] [metascan_backend=incremental|kdtree|nanoflann]
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "rescuemap/io/cloud_io.hpp"
+#include "rescuemap/io/pose_io.hpp"
+#include "rescuemap/mapping/mapper.hpp"
+
+#ifndef RESCUEMAP_BENCH_DATA_DIR
+#define RESCUEMAP_BENCH_DATA_DIR "../shared/data"
+#endif
+
+using namespace rescuemap;
+
+namespace {
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v[v.size() / 2];
+}
+double now_s() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+// profiles/map-hannover1.yaml
+MapperParams hannover_profile(Strategy s, int threads, const std::string& backend) {
+  MapperParams p;
+  p.strategy = s;
+  p.icp.max_dist = 1.0;
+  p.icp.shrink = 0.85;
+  p.icp.min_dist = 0.2;
+  p.icp.max_iterations = 30;
+  p.icp.epsilon = 1e-5;
+  p.voxel.size = 0.3;
+  p.sparse_map.min_dist = 0.1;
+  p.threads = threads;
+  p.metascan_backend = backend;
+  return p;
+}
+}  // namespace
+
+int main(int argc, char** argv) {
+  const int runs = argc > 1 ? std::atoi(argv[1]) : 3;
+  const int threads = argc > 2 ? std::atoi(argv[2]) : 2;
+  const std::string only = argc > 3 ? argv[3] : "all";
+  const std::string backend = argc > 4 ? argv[4] : "incremental";
+  const std::filesystem::path dir = std::filesystem::path(RESCUEMAP_BENCH_DATA_DIR) / "hannover1_scans000-065";
+  if (!std::filesystem::exists(dir / "scan000.asc")) {
+    std::printf("no data: %s\n", dir.string().c_str());
+    return 0;
+  }
+  ReadOptions ro;
+  ro.min_range = 0.5;
+  std::vector<ScanInput> seq;
+  const double t_read = now_s();
+  std::size_t points = 0;
+  for (int i = 0; i <= 65; ++i) {
+    char name[16];
+    std::snprintf(name, sizeof name, "scan%03d", i);
+    ScanInput in;
+    in.cloud = read_cloud(dir / (std::string(name) + ".asc"), ro);
+    in.T_odom_scan = read_pose(dir / (std::string(name) + ".pose"));
+    in.stamp = i;
+    points += in.cloud.size();
+    seq.push_back(std::move(in));
+  }
+  std::printf("hannover1 000-065: %zu scans, %zu points, read in %.2f s; %d threads, %d runs (median), metascan "
+              "index %s\n", seq.size(), points, now_s() - t_read, threads, runs, backend.c_str());
+  std::printf("%-18s %8s %9s %9s %9s %9s %8s %10s\n", "strategy", "wall_s", "reduce_s", "register_s", "merge_s",
+              "finish_s", "rejected", "064-005_m");
+  for (Strategy s : {Strategy::kOdometry, Strategy::kPairwise, Strategy::kPairwiseIterated, Strategy::kMetascan}) {
+    if (only != "all" && only != strategy_name(s)) continue;
+    std::vector<double> wall;
+    double reduce = 0, reg = 0, merge = 0, fin = 0, rel = 0;
+    int rejected = 0;
+    for (int r = 0; r < runs; ++r) {
+      Mapper m(hannover_profile(s, threads, backend));
+      const double t0 = now_s();
+      for (const ScanInput& in : seq) m.add_scan(in);
+      const double t1 = now_s();
+      m.finish();
+      wall.push_back(now_s() - t0);
+      fin = now_s() - t1;
+      reduce = reg = merge = 0;
+      rejected = 0;
+      for (const ScanReport& rep : m.reports()) {
+        reduce += rep.reduce_ms / 1e3;
+        reg += rep.register_ms / 1e3;
+        merge += rep.merge_ms / 1e3;
+        rejected += rep.accepted ? 0 : 1;
+      }
+      rel = translation_norm(m.pose(5).inverse() * m.pose(64));
+    }
+    std::printf("%-18s %8.2f %9.2f %9.2f %9.2f %9.2f %8d %10.2f\n", strategy_name(s).c_str(), median(wall), reduce,
+                reg, merge, fin, rejected, rel);
+  }
+  return 0;
+}
