@@ -42,6 +42,8 @@
 //    well-predicted top levels of a root descent; off by default.
 //  * sort_queries (Morton order): slower (17.3 ms): scans are already ordered
 //    along scan lines, which is the better order; off by default.
+//  * An explicit stack instead of the recursion in search_nn: neutral (1.37x
+//    nanoflann either way); not kept.
 
 namespace rescuemap {
 
