@@ -25,6 +25,7 @@
 #include "rescuemap/io/cloud_io.hpp"
 #include "rescuemap/io/pose_io.hpp"
 #include "rescuemap/search/factory.hpp"
+#include "rescuemap/search/kdtree.hpp"
 
 namespace {
 
@@ -87,14 +88,23 @@ int main(int argc, char** argv) {
   };
   const std::vector<Case> cases{{"kdtree", MinimizerKind::kSvd, 1},       {"kdtree", MinimizerKind::kSvd, 2},
                                 {"kdtree", MinimizerKind::kDualQuaternion, 1}, {"nanoflann", MinimizerKind::kSvd, 1},
-                                {"nanoflann", MinimizerKind::kSvd, 2}};
+                                {"nanoflann", MinimizerKind::kSvd, 2},  {"kdtree-climb", MinimizerKind::kSvd, 1}};
   for (const Case& c : cases) {
     std::vector<double> total, build, icp_ms, cpu;
     IcpResult last;
     for (int r = 0; r < runs; ++r) {
       const std::clock_t c0 = std::clock();
       const auto t0 = std::chrono::steady_clock::now();
-      auto index = make_nn_index(c.backend);
+      // kdtree-climb: the cached kd-tree start (scan the previous iteration's
+      // correspondence's leaf, stop there when the ball fits its cell).
+      std::unique_ptr<NearestNeighborIndex> index;
+      if (c.backend == "kdtree-climb") {
+        KdTreeParams kp;
+        kp.start_at_hint_leaf = true;
+        index = std::make_unique<KdTree>(kp);
+      } else {
+        index = make_nn_index(c.backend);
+      }
       index->build(target.points);
       const auto t1 = std::chrono::steady_clock::now();
       RegistrationTarget tg;
