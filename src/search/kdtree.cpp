@@ -44,6 +44,9 @@
 //    along scan lines, which is the better order; off by default.
 //  * An explicit stack instead of the recursion in search_nn: neutral (1.37x
 //    nanoflann either way); not kept.
+//  * k-NN / radius: vector distances per chunk, adds over the real points only,
+//    and iterating (not recursing) when the far side is pruned: radius search
+//    10 mm, 100k queries 14.5 -> 7.1 ms (nanoflann 12.4 / 8.6 in the same runs).
 
 namespace rescuemap {
 
@@ -306,31 +309,44 @@ void KdTree::search_nn(std::uint32_t node, float rd, float* off, const float* q,
 
 template <typename Collect>
 void KdTree::search_collect(std::uint32_t node, float rd, float* off, const float* q, Collect& c) const {
-  const Node& n = nodes_[node];
-  const std::uint32_t dim = n.meta & 3U;
-  if (dim == kLeafDim) {
-    const std::uint32_t b = n.link;
-    const std::uint32_t e = b + (n.meta >> 2);
-    for (std::uint32_t i = b; i < e; ++i) {
-      const float d = squared_distance(q[0], q[1], q[2], px(i), py(i), pz(i));
-      if (d <= c.bound()) c.add(d, i);
+  for (;;) {
+    const Node& n = nodes_[node];
+    const std::uint32_t dim = n.meta & 3U;
+    if (dim == kLeafDim) {
+      // Distances per chunk in vector code, then the (rarely taken) adds over
+      // the real points only: padding must never be collected, even at +inf.
+      const std::uint32_t b = n.link;
+      const std::uint32_t e = b + (n.meta >> 2);
+      for (std::uint32_t ch = b; ch < e; ch += kLane) {
+        const float* chunk = &pts_[3 * ch];
+        float d[kLane];
+        for (std::uint32_t k = 0; k < kLane; ++k)
+          d[k] = squared_distance(q[0], q[1], q[2], chunk[k], chunk[kLane + k], chunk[2 * kLane + k]);
+        const std::uint32_t cnt = std::min(kLane, e - ch);
+        for (std::uint32_t k = 0; k < cnt; ++k)
+          if (d[k] <= c.bound()) c.add(d[k], ch + k);
+      }
+      return;
     }
-    return;
-  }
-  const float v = q[dim];
-  const float diff_lo = v - n.lo_max;
-  const float diff_hi = v - n.hi_min;
-  const bool left_first = diff_lo + diff_hi < 0;
-  const std::uint32_t near_child = left_first ? node + 1 : n.link;
-  const std::uint32_t far_child = left_first ? n.link : node + 1;
-  const float cut = left_first ? diff_hi : diff_lo;
-  search_collect(near_child, rd, off, q, c);
-  const float old = off[dim];
-  const float far_rd = rd - old * old + cut * cut;
-  if (far_rd <= c.bound()) {
-    off[dim] = cut;
-    search_collect(far_child, far_rd, off, q, c);
-    off[dim] = old;
+    const float v = q[dim];
+    const float diff_lo = v - n.lo_max;
+    const float diff_hi = v - n.hi_min;
+    const bool left_first = diff_lo + diff_hi < 0;
+    const std::uint32_t near_child = left_first ? node + 1 : n.link;
+    const std::uint32_t far_child = left_first ? n.link : node + 1;
+    const float cut = left_first ? diff_hi : diff_lo;
+    const float old = off[dim];
+    const float far_rd = rd - old * old + cut * cut;
+    if (far_rd <= c.bound()) {
+      search_collect(near_child, rd, off, q, c);
+      if (far_rd <= c.bound()) {  // a k-NN bound may have shrunk
+        off[dim] = cut;
+        search_collect(far_child, far_rd, off, q, c);
+        off[dim] = old;
+      }
+      return;
+    }
+    node = near_child;  // far side pruned (bounds only shrink): iterate instead of recursing
   }
 }
 
