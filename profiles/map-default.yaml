@@ -8,6 +8,7 @@ strategy: metascan        # odometry | pairwise | pairwise-iterated | metascan
 threads: 1                # worker threads [1, 256]; poses are identical for every count
 min_points: 20            # a scan with fewer points after the voxel reduction is rejected [3, 1e9]
 search_backend: kdtree    # index over the previous scan for pairwise (brute, kdtree, nanoflann, ann, flann, ...)
+metascan_backend: incremental  # metascan index: incremental (grows per scan), or a backend above rebuilt per scan
 
 icp:                      # the ICP layer (SYSTEM.md §4)
   minimizer: svd          # svd | ortho | quat | dualquat (point-to-plane: not in the mapper yet)
@@ -36,6 +37,16 @@ iterate:                  # pairwise-iterated ("Paarweise Registrierung II"): pa
   max_passes: 10          # [1, 1000]
   tolerance_m: 0.0001     # m: stop when no pose moved more than this in a pass [0, 10]
   tolerance_deg: 0.01     # deg [0, 180]
+
+relax:                    # global relaxation in finish(): loop closing, then pose-graph LM over the scan graph
+  enabled: false          # off by default (docs/mapping.md: what it changes on hannover1 / the bunny)
+  loop_closure_dist: 0.0  # m, loop candidates: earlier scans whose scanner lies within this distance; 0 = no loop search [0, 1e4]
+  loop_min_gap: 10        # a loop candidate is at least this many scans back [1, 1e6]
+  loop_max_per_scan: 1    # loop registrations tried per scan, nearest first [1, 1000]
+  loop_min_inlier_ratio: 0.5  # correspondence share a loop registration needs to become an edge [0, 1]
+  max_iterations: 50      # Levenberg-Marquardt iterations [1, 10000]
+  outlier_m: 0.1          # m: a registration edge the relaxed poses contradict by more is switched off [1e-6, 1e4]
+  outlier_deg: 1.0        # deg, the same in rotation [1e-6, 180]
 
 input:                    # applied when reading a scan directory (not to a dump, which holds what was mapped)
   min_range: 0.0          # m, drop points closer than this to the scanner; 0 = off [0, 1e4]

@@ -228,11 +228,15 @@ struct MapCli {
   double max_dist = 0.0, shrink = 1.0, icp_min_dist = 0.0, epsilon = 0.0, min_inlier = 0.0;
   int max_iter = 0;
   std::string minimizer;
+  bool relax = false;
+  std::string metascan_backend;
+  double loop_closure_dist = 0.0;
   std::vector<double> max_jump;
   std::string trajectory, kitti, report, csv, map, top_view, dump, out_dir = ".";
   double map_sparse = 0.0;
   bool frames = false, progress = false, quiet = false, map_rejected = false;
   std::vector<int> relative;
+  std::vector<int> top_view_size;
   // Which flags were given (CLI flags override the profile).
   std::map<std::string, CLI::Option*> opt;
   bool given(const std::string& name) const {
@@ -261,6 +265,12 @@ MapConfig effective_config(const MapCli& cli, const std::optional<DumpContents>&
   if (cli.given("--epsilon")) m.icp.epsilon = cli.epsilon;
   if (cli.given("--minimizer")) m.icp.minimizer = minimizer_from_name(cli.minimizer);
   if (cli.given("--min-inlier-ratio")) m.rejection.min_inlier_ratio = cli.min_inlier;
+  if (cli.given("--relax")) m.relax.enabled = cli.relax;
+  if (cli.given("--metascan-backend")) m.metascan_backend = cli.metascan_backend;
+  if (cli.given("--loop-closure-dist")) {
+    m.relax.loop_closure_dist = cli.loop_closure_dist;
+    if (cli.loop_closure_dist > 0.0) m.relax.enabled = true;  // a loop search only makes sense with the relaxation
+  }
   if (cli.given("--max-jump")) {
     m.rejection.max_jump_translation = cli.max_jump.at(0);
     m.rejection.max_jump_rotation_deg = cli.max_jump.at(1);
@@ -394,6 +404,10 @@ int run_map(const MapCli& cli) {
     if (!cli.top_view.empty()) {
       TopViewOptions tv;
       tv.rejected = rejected;
+      if (cli.top_view_size.size() == 2) {
+        tv.width = cli.top_view_size[0];
+        tv.height = cli.top_view_size[1];
+      }
       write_top_view_png(cli.top_view, merged.points, poses, tv);
     }
   }
@@ -419,6 +433,9 @@ int run_map(const MapCli& cli) {
                             {"rmse", r.rmse},
                             {"inlier_ratio", r.inlier_ratio},
                             {"time_ms", r.time_ms},
+                            {"reduce_ms", r.reduce_ms},
+                            {"register_ms", r.register_ms},
+                            {"merge_ms", r.merge_ms},
                             {"points", r.points},
                             {"reduced_points", r.reduced_points},
                             {"stamp", r.stamp},
@@ -429,6 +446,16 @@ int run_map(const MapCli& cli) {
   rep["rejected"] = n_rejected;
   rep["pose_version"] = mapper.pose_version();
   rep["passes"] = mapper.passes();
+  {
+    const RelaxSummary& rs = mapper.relax_summary();
+    rep["relax"] = {{"ran", rs.ran},           {"loop_candidates", rs.loop_candidates},
+                    {"loop_edges", rs.loop_edges}, {"outlier_edges", rs.outlier_edges}, {"iterations", rs.iterations},
+                    {"converged", rs.converged}, {"initial_error", rs.initial_error},
+                    {"final_error", rs.final_error}, {"time_ms", rs.time_ms}};
+    if (rs.ran && !cli.quiet)
+      std::printf("relaxation: %d loop edges of %d candidates, error %.4g -> %.4g in %d iterations, %.0f ms\n",
+                  rs.loop_edges, rs.loop_candidates, rs.initial_error, rs.final_error, rs.iterations, rs.time_ms);
+  }
   rep["metascan_points"] = mapper.map_points().size();
   rep["map_points"] = map_points;
   if (!playback.is_null()) rep["playback"] = playback;
@@ -511,6 +538,17 @@ Action add_map_command(CLI::App& sub) {
   o["--min-inlier-ratio"] = sub.add_option("--min-inlier-ratio", c.min_inlier,
                                            "reject a scan whose correspondence share is below, [0, 1] "
                                            "(default 0.30)");
+  o["--metascan-backend"] = sub.add_option("--metascan-backend", c.metascan_backend,
+                                           "index of the metascan: incremental (grows per scan) or a search "
+                                           "backend rebuilt over it per scan: kdtree, nanoflann, ... (default "
+                                           "incremental)");
+  o["--relax"] = sub.add_flag("--relax", c.relax,
+                              "global relaxation at the end: pose-graph optimisation over every scan-graph edge "
+                              "(LM on SE(3), first scan fixed; default off)");
+  o["--loop-closure-dist"] = sub.add_option("--loop-closure-dist", c.loop_closure_dist,
+                                            "M: before relaxing, register each scan against the nearest earlier "
+                                            "scan within M metres and >= relax.loop_min_gap scans back, adding loop "
+                                            "edges; implies --relax; 0 = no loop search (default 0)");
   o["--max-jump"] = sub.add_option("--max-jump", c.max_jump,
                                    "M DEG: reject a scan whose odometry step exceeds M metres or DEG degrees "
                                    "(default 5 60)")
@@ -525,6 +563,9 @@ Action add_map_command(CLI::App& sub) {
                                                "= every point (default 0)");
   sub.add_flag("--map-rejected", c.map_rejected, "include rejected scans (at their odometry pose) in --map");
   sub.add_option("--top-view", c.top_view, "write a top view PNG of the map with the trajectory");
+  sub.add_option("--top-view-size", c.top_view_size, "W H: largest top view size in pixels, [64, 16384] each "
+                                                     "(default 1200 900)")
+      ->expected(2);
   sub.add_flag("--frames", c.frames, "write 3DTK scanNNN.frames files (odometry, then final pose) into --out");
   sub.add_option("--out", c.out_dir, "directory for --frames (default .)");
   sub.add_option("--dump", c.dump, "record every scan and pose change into this directory (playback: rescuemap map "

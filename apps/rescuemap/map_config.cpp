@@ -100,6 +100,7 @@ void apply_map_yaml(const YAML::Node& root, MapConfig& c, const std::string& sou
   top.get("threads", m.threads);
   top.get("min_points", m.min_points);
   top.get("search_backend", m.search_backend);
+  top.get("metascan_backend", m.metascan_backend);
   {
     Section s(top.child("icp"), "icp", source);
     get_enum(s, "minimizer", m.icp.minimizer, minimizer_from_name, source);
@@ -136,6 +137,18 @@ void apply_map_yaml(const YAML::Node& root, MapConfig& c, const std::string& sou
     s.get("max_passes", m.iterate.max_passes);
     s.get("tolerance_m", m.iterate.tolerance_m);
     s.get("tolerance_deg", m.iterate.tolerance_deg);
+    s.check_unknown();
+  }
+  {
+    Section s(top.child("relax"), "relax", source);
+    s.get("enabled", m.relax.enabled);
+    s.get("loop_closure_dist", m.relax.loop_closure_dist);
+    s.get("loop_min_gap", m.relax.loop_min_gap);
+    s.get("loop_max_per_scan", m.relax.loop_max_per_scan);
+    s.get("loop_min_inlier_ratio", m.relax.loop_min_inlier_ratio);
+    s.get("max_iterations", m.relax.max_iterations);
+    s.get("outlier_m", m.relax.outlier_m);
+    s.get("outlier_deg", m.relax.outlier_deg);
     s.check_unknown();
   }
   {
@@ -178,6 +191,7 @@ std::string map_config_yaml(const MapConfig& c) {
   e << YAML::Key << "threads" << YAML::Value << m.threads;
   e << YAML::Key << "min_points" << YAML::Value << m.min_points;
   e << YAML::Key << "search_backend" << YAML::Value << m.search_backend;
+  e << YAML::Key << "metascan_backend" << YAML::Value << m.metascan_backend;
   e << YAML::Key << "icp" << YAML::Value << YAML::BeginMap;
   e << YAML::Key << "minimizer" << YAML::Value << minimizer_name(m.icp.minimizer);
   e << YAML::Key << "max_dist" << YAML::Value << m.icp.max_dist;
@@ -205,6 +219,16 @@ std::string map_config_yaml(const MapConfig& c) {
   e << YAML::Key << "max_passes" << YAML::Value << m.iterate.max_passes;
   e << YAML::Key << "tolerance_m" << YAML::Value << m.iterate.tolerance_m;
   e << YAML::Key << "tolerance_deg" << YAML::Value << m.iterate.tolerance_deg;
+  e << YAML::EndMap;
+  e << YAML::Key << "relax" << YAML::Value << YAML::BeginMap;
+  e << YAML::Key << "enabled" << YAML::Value << m.relax.enabled;
+  e << YAML::Key << "loop_closure_dist" << YAML::Value << m.relax.loop_closure_dist;
+  e << YAML::Key << "loop_min_gap" << YAML::Value << m.relax.loop_min_gap;
+  e << YAML::Key << "loop_max_per_scan" << YAML::Value << m.relax.loop_max_per_scan;
+  e << YAML::Key << "loop_min_inlier_ratio" << YAML::Value << m.relax.loop_min_inlier_ratio;
+  e << YAML::Key << "max_iterations" << YAML::Value << m.relax.max_iterations;
+  e << YAML::Key << "outlier_m" << YAML::Value << m.relax.outlier_m;
+  e << YAML::Key << "outlier_deg" << YAML::Value << m.relax.outlier_deg;
   e << YAML::EndMap;
   e << YAML::Key << "input" << YAML::Value << YAML::BeginMap;
   e << YAML::Key << "min_range" << YAML::Value << c.input.min_range;

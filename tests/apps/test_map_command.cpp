@@ -62,6 +62,18 @@ TEST(MapCommand, PrintConfigAndOutOfRange) {
   fs::remove_all(d);
 }
 
+TEST(MapCommand, RelaxFlagsAndMetascanBackend) {
+  std::string out;
+  EXPECT_EQ(run("map --print-config --loop-closure-dist 7.5 --metascan-backend kdtree", &out), 0);
+  EXPECT_NE(out.find("loop_closure_dist: 7.5"), std::string::npos) << out;
+  EXPECT_NE(out.find("metascan_backend: kdtree"), std::string::npos) << out;
+  const auto relax = out.find("relax:");
+  ASSERT_NE(relax, std::string::npos) << out;
+  EXPECT_NE(out.find("enabled: true", relax), std::string::npos) << out;  // --loop-closure-dist implies --relax
+  EXPECT_EQ(run("map --print-config --loop-closure-dist -1", &out), 2);
+  EXPECT_NE(out.find("relax.loop_closure_dist = -1 is out of range"), std::string::npos) << out;
+}
+
 TEST(MapCommand, HannoverSubsetOutputsAndDumpPlaybackIsBitIdentical) {
   REQUIRE_DATA("hannover1_scans000-065/scan012.asc");
   const fs::path d = temp_dir("playback");
