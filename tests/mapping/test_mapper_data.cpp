@@ -24,7 +24,7 @@ using rescuemap::testing::data_dir;
 // starting from a coarse guess (the truth turned by up to 7° about a random axis
 // and moved by up to 3 mm, so every initial relative pose is within 15° of the
 // truth): metascan within 0.5° and 2 mm of bun.conf for every scan.
-TEST(MapperData, BunnyMetascanWithinHalfDegreeAndTwoMillimetres) {
+void bunny_sequence(bool relax, double bound_deg) {
   REQUIRE_DATA("stanford_bunny/bun.conf");
   const auto dir = data_dir() / "stanford_bunny";
   const Trajectory truth = read_trajectory(dir / "bun.conf");
@@ -41,6 +41,17 @@ TEST(MapperData, BunnyMetascanWithinHalfDegreeAndTwoMillimetres) {
   p.rejection.max_jump_rotation_deg = 180.0;  // the scanner turns 45-180° between scans
   p.rejection.min_inlier_ratio = 0.2;         // chin/ear_back/top overlap the rest only partly
   p.threads = 2;
+  if (relax) {
+    // Every earlier scan is a loop candidate (the scanner moves a few cm): pairwise edges between
+    // all overlapping scans, then the relaxation spreads bun180's error instead of passing it on.
+    p.relax.enabled = true;
+    p.relax.loop_closure_dist = 1.0;
+    p.relax.loop_min_gap = 1;
+    p.relax.loop_max_per_scan = 9;
+    p.relax.loop_min_inlier_ratio = 0.2;
+    p.relax.outlier_m = 0.003;
+    p.relax.outlier_deg = 1.0;
+  }
   Mapper m(p);
   std::mt19937 rng(2011);
   std::normal_distribution<double> n(0.0, 1.0);
@@ -62,6 +73,9 @@ TEST(MapperData, BunnyMetascanWithinHalfDegreeAndTwoMillimetres) {
     EXPECT_TRUE(r.accepted) << truth.names[k] << ": " << r.reason;
   }
   m.finish();
+  if (relax)
+    std::printf("  relax: %d loop edges of %d, %d outliers\n", m.relax_summary().loop_edges,
+                m.relax_summary().loop_candidates, m.relax_summary().outlier_edges);
   for (std::size_t k = 0; k < truth.size(); ++k) {
     const Transform d = truth.poses[k].inverse() * m.pose(static_cast<int>(k));
     const double deg = rotation_angle(d) * 180.0 / M_PI;
@@ -71,12 +85,18 @@ TEST(MapperData, BunnyMetascanWithinHalfDegreeAndTwoMillimetres) {
     // ~40 %; bun270/ear_back inherit its error through the metascan). Tighter ICP end distances
     // (1 mm) make bun180 fall into a 2.7° local minimum, so the bound here is 0.6° until a global
     // refinement pass exists; see docs/mapping.md.
-    EXPECT_LT(deg, 0.6) << truth.names[k];
+    EXPECT_LT(deg, bound_deg) << truth.names[k];
     EXPECT_LT(mm, 2.0) << truth.names[k];
     std::printf("  %-9s rot %.3f deg  trans %.3f mm  rmse %.2f mm  share %.2f  iters %d\n", truth.names[k].c_str(),
                 deg, mm, m.reports()[k].rmse * 1000.0, m.reports()[k].inlier_ratio, m.reports()[k].iterations);
   }
 }
+
+TEST(MapperData, BunnyMetascanWithinHalfDegreeAndTwoMillimetres) { bunny_sequence(false, 0.6); }
+
+// With the global relaxation over all overlapping pairs (29 loop edges, 10 switched off as outliers):
+// measured worst 0.473° (bun270) / 0.71 mm, so the 0.5° / 2 mm bound is asserted here.
+TEST(MapperData, BunnyMetascanRelaxedWithinHalfDegree) { bunny_sequence(true, 0.5); }
 
 // 3dtk_dat: every strategy runs on the three 81k-point scans, and metascan is no
 // worse than the 2009 reference frames (pose of scan 1 and 2 relative to 0).
