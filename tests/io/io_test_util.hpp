@@ -1,6 +1,6 @@
 #pragma once
-// Shared helpers for the I/O tests: a per-test temporary directory and
-// helpers to write small files and to expect a ParseError at a position.
+// Shared helpers for the I/O tests: the per-test temporary directory
+// (common/temp_dir.hpp) and helpers to write small files and to expect a ParseError at a position.
 
 #include <gtest/gtest.h>
 
@@ -15,29 +15,10 @@
 
 #include <Eigen/Geometry>
 
+#include "common/temp_dir.hpp"
 #include "rescuemap/core/error.hpp"
 
 namespace rescuemap::testing {
-
-class TempDir {
- public:
-  TempDir() {
-    std::random_device rd;
-    path_ = std::filesystem::temp_directory_path() / ("rescuemap_io_test_" + std::to_string(rd()) + std::to_string(rd()));
-    std::filesystem::create_directories(path_);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    std::filesystem::remove_all(path_, ec);
-  }
-  TempDir(const TempDir&) = delete;
-  TempDir& operator=(const TempDir&) = delete;
-  const std::filesystem::path& path() const { return path_; }
-  std::filesystem::path operator/(const std::string& name) const { return path_ / name; }
-
- private:
-  std::filesystem::path path_;
-};
 
 inline std::filesystem::path write_text(const std::filesystem::path& p, const std::string& content) {
   std::FILE* f = std::fopen(p.c_str(), "wb");

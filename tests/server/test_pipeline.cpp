@@ -7,6 +7,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "common/temp_dir.hpp"
 #include "fake_mapper.hpp"
 #include "rescuemap/core/error.hpp"
 #include "rescuemap/io/cloud_io.hpp"
@@ -36,26 +37,18 @@ std::vector<DumpScan> make_scans(int n) {
   return v;
 }
 
-struct TempDir {
-  fs::path path;
-  explicit TempDir(const std::string& name)
-      : path(fs::temp_directory_path() / (name + "_" + std::to_string(::getpid()))) {
-    fs::remove_all(path);
-    fs::create_directories(path);
-  }
-  ~TempDir() { fs::remove_all(path); }
-};
+using rescuemap::testing::TempDir;
 
 }  // namespace
 
 TEST(Pipeline, MapsPublishesDumpsAndWritesTheMap) {
-  TempDir tmp("rescuemap_pipeline");
+  TempDir tmp("pipeline");
   LiveMap live;
   auto fake = std::make_unique<FakeMapper>();
   FakeMapper* mapper = fake.get();
   PipelineParams p;
-  p.dump_dir = tmp.path / "dump";
-  p.map_dir = tmp.path / "map";
+  p.dump_dir = tmp.path() / "dump";
+  p.map_dir = tmp.path() / "map";
   p.config_yaml = "profile: test\n";
   Pipeline pipe(make_memory_source(make_scans(8), "test scans"), std::move(fake), &live, p);
   pipe.start();
@@ -93,8 +86,8 @@ TEST(Pipeline, MapsPublishesDumpsAndWritesTheMap) {
 }
 
 TEST(Pipeline, ResumesFromAKilledRunsDumpWithoutLosingCompletedScans) {
-  TempDir tmp("rescuemap_resume");
-  const fs::path dir = tmp.path / "dump";
+  TempDir tmp("resume");
+  const fs::path dir = tmp.path() / "dump";
   {
     PipelineParams p;
     p.dump_dir = dir;
@@ -138,10 +131,10 @@ TEST(Pipeline, ResumesFromAKilledRunsDumpWithoutLosingCompletedScans) {
 }
 
 TEST(Pipeline, StopFinishesTheScanInProgressAndFlushesTheSinks) {
-  TempDir tmp("rescuemap_stop");
+  TempDir tmp("stop");
   PipelineParams p;
-  p.dump_dir = tmp.path / "dump";
-  p.map_dir = tmp.path / "map";
+  p.dump_dir = tmp.path() / "dump";
+  p.map_dir = tmp.path() / "map";
   p.scan_period_s = 0.3;  // a paced live source
   LiveMap live;
   // The memory source is not live, but a chained one pacing its second part is:
