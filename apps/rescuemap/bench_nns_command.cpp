@@ -6,7 +6,6 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
-#include <fstream>
 #include <map>
 #include <sstream>
 #include <string>
@@ -15,10 +14,10 @@
 #include <CLI/CLI.hpp>
 #include <fmt/core.h>
 #include <time.h>
-#include <unistd.h>
 
 #include "bench_nns_plot.hpp"
 #include "command.hpp"
+#include "rescuemap/io/atomic_file.hpp"
 #include "rescuemap/core/error.hpp"
 #include "rescuemap/core/transform.hpp"
 #include "rescuemap/io/cloud_io.hpp"
@@ -85,22 +84,6 @@ std::vector<std::string> split_list(const std::string& s) {
   while (std::getline(ss, item, ','))
     if (!item.empty()) out.push_back(item);
   return out;
-}
-
-void write_text_atomic(const fs::path& path, const std::string& text) {
-  const fs::path tmp = path.string() + ".tmp" + std::to_string(::getpid());
-  {
-    std::ofstream f(tmp, std::ios::binary);
-    f << text;
-    f.flush();
-    if (!f) throw IoError("cannot write " + tmp.string());
-  }
-  std::error_code ec;
-  fs::rename(tmp, path, ec);
-  if (ec) {
-    fs::remove(tmp, ec);
-    throw IoError("cannot rename " + tmp.string() + " to " + path.string());
-  }
 }
 
 int run_bench_nns(const BenchNnsOptions& o) {
@@ -212,7 +195,7 @@ int run_bench_nns(const BenchNnsOptions& o) {
       }
     }
   }
-  if (!o.log.empty()) write_text_atomic(o.log, csv);
+  if (!o.log.empty()) write_file_atomic(o.log, csv);
 
   fmt::print("bench-nns: mode {}, max distance {:g} mm, model {} points, {} threads, median of {} runs, {} time\n",
              o.mode, o.radius_mm, model.size(), o.threads, o.runs, o.clock);

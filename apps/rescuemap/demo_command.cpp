@@ -5,7 +5,6 @@
 
 #include <chrono>
 #include <filesystem>
-#include <fstream>
 #include <memory>
 #include <sstream>
 #include <string>
@@ -16,6 +15,7 @@
 #include <nlohmann/json.hpp>
 
 #include "command.hpp"
+#include "rescuemap/io/atomic_file.hpp"
 #include "rescuemap/core/error.hpp"
 #include "rescuemap/eval/trajectory_error.hpp"
 #include "rescuemap/io/cloud_io.hpp"
@@ -59,19 +59,6 @@ struct DemoOptions {
 
 double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
-
-void write_text_atomic(const fs::path& path, const std::string& text) {
-  const fs::path tmp = path.string() + ".tmp";
-  {
-    std::ofstream f(tmp, std::ios::binary);
-    f << text;
-    f.flush();
-    if (!f) throw IoError("cannot write " + tmp.string());
-  }
-  std::error_code ec;
-  fs::rename(tmp, path, ec);
-  if (ec) throw IoError("cannot rename " + tmp.string() + ": " + ec.message());
 }
 
 struct StrategyResult {
@@ -217,7 +204,7 @@ int run_demo(const DemoOptions& o) {
   report["time_s"] = seconds_since(t_start);
   const fs::path report_path = o.report.empty() ? dir / "report.json" : fs::path(o.report);
   if (report_path.has_parent_path()) fs::create_directories(report_path.parent_path());
-  write_text_atomic(report_path, report.dump(2) + "\n");
+  write_file_atomic(report_path, report.dump(2) + "\n");
   fmt::print("Report: {}\n", report_path.string());
   return kExitOk;
 }
