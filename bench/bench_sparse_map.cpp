@@ -14,6 +14,7 @@
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <ctime>
 #include <random>
 #include <vector>
 
@@ -26,6 +27,13 @@ using namespace rescuemap;
 namespace {
 double now_ms() {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+// CPU time of the calling thread (ms): on the shared machine the wall time of a
+// 1-thread run is mostly waiting for a core; this is what the insert itself cost.
+double thread_cpu_ms() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) * 1e3 + static_cast<double>(ts.tv_nsec) * 1e-6;
 }
 double median(std::vector<double> v) {
   std::sort(v.begin(), v.end());
@@ -68,16 +76,20 @@ int main(int argc, char** argv) {
               now_ms() - t0, scan.size(), d_min * 1000.0);
 
   for (int threads : {1, 2}) {
-    std::vector<double> t;
+    std::vector<double> t, cpu;
     std::size_t added = 0;
     for (int r = 0; r < runs; ++r) {
       SparsePointMap m = base;  // copy: every run inserts into the same 5M-point map
       t0 = now_ms();
+      const double c0 = thread_cpu_ms();
       added = m.insert(scan, threads).added;
+      cpu.push_back(thread_cpu_ms() - c0);
       t.push_back(now_ms() - t0);
     }
-    std::printf("sparse_point_map  threads=%d  insert median %.1f ms (min %.1f)  added %zu\n", threads, median(t),
+    std::printf("sparse_point_map  threads=%d  insert median %.1f ms (min %.1f)  added %zu", threads, median(t),
                 *std::min_element(t.begin(), t.end()), added);
+    if (threads == 1) std::printf("  cpu median %.1f ms", median(cpu));
+    std::printf("\n");
   }
   {
     std::vector<double> t;

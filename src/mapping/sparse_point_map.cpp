@@ -45,8 +45,7 @@ SparsePointMap::SparsePointMap(double min_dist) {
 void SparsePointMap::clear() {
   points_.clear();
   next_.clear();
-  keys_.assign(1024, kEmptyKey);
-  heads_.assign(1024, kEmpty);
+  slots_.assign(1024, Slot{kEmptyKey, kEmpty});
   cells_ = 0;
 }
 
@@ -55,40 +54,37 @@ SparsePointMap::Key SparsePointMap::key_of(const Point3f& p) const {
 }
 
 std::uint32_t SparsePointMap::head(Key key) const {
-  const std::size_t mask = keys_.size() - 1;
+  const std::size_t mask = slots_.size() - 1;
   for (std::size_t s = slot_of(key, mask);; s = (s + 1) & mask) {
-    if (keys_[s] == key) return heads_[s];
-    if (keys_[s] == kEmptyKey) return kEmpty;
+    if (slots_[s].key == key) return slots_[s].head;
+    if (slots_[s].key == kEmptyKey) return kEmpty;
   }
 }
 
 void SparsePointMap::grow() {
-  std::vector<Key> old_keys(keys_.size() * 2, kEmptyKey);
-  std::vector<std::uint32_t> old_heads(heads_.size() * 2, kEmpty);
-  old_keys.swap(keys_);
-  old_heads.swap(heads_);
-  const std::size_t mask = keys_.size() - 1;
-  for (std::size_t i = 0; i < old_keys.size(); ++i) {
-    if (old_keys[i] == kEmptyKey) continue;
-    std::size_t s = slot_of(old_keys[i], mask);
-    while (keys_[s] != kEmptyKey) s = (s + 1) & mask;
-    keys_[s] = old_keys[i];
-    heads_[s] = old_heads[i];
+  std::vector<Slot> old(slots_.size() * 2, Slot{kEmptyKey, kEmpty});
+  old.swap(slots_);
+  const std::size_t mask = slots_.size() - 1;
+  for (const Slot& o : old) {
+    if (o.key == kEmptyKey) continue;
+    std::size_t s = slot_of(o.key, mask);
+    while (slots_[s].key != kEmptyKey) s = (s + 1) & mask;
+    slots_[s] = o;
   }
 }
 
 void SparsePointMap::push(Key key, std::uint32_t point_index) {
-  if ((cells_ + 1) * 2 > keys_.size()) grow();  // load factor <= 1/2 keeps probe chains short
-  const std::size_t mask = keys_.size() - 1;
+  if ((cells_ + 1) * 2 > slots_.size()) grow();  // load factor <= 1/2 keeps probe chains short
+  const std::size_t mask = slots_.size() - 1;
   std::size_t s = slot_of(key, mask);
-  while (keys_[s] != kEmptyKey && keys_[s] != key) s = (s + 1) & mask;
-  if (keys_[s] == kEmptyKey) {
-    keys_[s] = key;
-    heads_[s] = kEmpty;
+  while (slots_[s].key != kEmptyKey && slots_[s].key != key) s = (s + 1) & mask;
+  if (slots_[s].key == kEmptyKey) {
+    slots_[s].key = key;
+    slots_[s].head = kEmpty;
     ++cells_;
   }
-  next_[point_index] = heads_[s];
-  heads_[s] = point_index;
+  next_[point_index] = slots_[s].head;
+  slots_[s].head = point_index;
 }
 
 template <typename Accept>
@@ -119,15 +115,6 @@ bool SparsePointMap::any_within(const Point3f& p, Accept&& accept_list) const {
 bool SparsePointMap::has_point_within_min_dist(const Point3f& p) const {
   return any_within(p, [&](std::uint32_t j) {
     for (; j != kEmpty; j = next_[j])
-      if ((points_[j] - p).squaredNorm() < min_dist_sq_) return true;
-    return false;
-  });
-}
-
-bool SparsePointMap::has_point_since(const Point3f& p, std::size_t first) const {
-  // Lists run newest first, so the points added since `first` are a prefix of each list.
-  return any_within(p, [&](std::uint32_t j) {
-    for (; j != kEmpty && j >= first; j = next_[j])
       if ((points_[j] - p).squaredNorm() < min_dist_sq_) return true;
     return false;
   });
@@ -165,17 +152,17 @@ SparseInsertResult SparsePointMap::insert(std::span<const Point3f> scan, int thr
     });
   }
   // Phase 2 (serial, in scan order): a survivor joins unless a point of this
-  // scan that joined before it lies within d_min (only this scan's points are
-  // read, a prefix of each cell list). Deterministic for every thread count.
+  // scan that joined before it lies within d_min. Those points are tested in a
+  // small grid of their own (cache-resident, unlike the map's table), then
+  // appended to the map. Deterministic for every thread count.
   const std::size_t first = points_.size();
+  SparsePointMap local(min_dist_);
   for (std::size_t i = 0; i < scan.size(); ++i) {
     if (!keep[i]) continue;
-    if (points_.size() > first && has_point_since(scan[i], first)) continue;
-    const auto idx = static_cast<std::uint32_t>(points_.size());
-    points_.push_back(scan[i]);
-    next_.push_back(kEmpty);
-    push(key_of(scan[i]), idx);
+    if (local.size() > 0 && local.has_point_within_min_dist(scan[i])) continue;
+    local.append_unchecked(std::span<const Point3f>(&scan[i], 1));
   }
+  append_unchecked(local.points());
   result.added = points_.size() - first;
   return result;
 }

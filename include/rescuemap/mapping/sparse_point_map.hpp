@@ -8,7 +8,8 @@
 // Exact semantics, so every pair of map points is at least d_min apart. One
 // insert is a read-only parallel test against M_{i-1} (a point that fails it can
 // only fail the full test), then a serial pass in scan order that tests the
-// survivors against the points this scan added so far. d_min bounds the point
+// survivors against the points this scan added so far (in a small grid of
+// their own, which stays in cache). d_min bounds the point
 // density of the map.
 //
 // Data structure: a hash grid with cell edge 2·d_min. The ball of radius d_min
@@ -73,16 +74,19 @@ class SparsePointMap {
   // ball of radius d_min around p touches.
   template <typename Accept>
   bool any_within(const Point3f& p, Accept&& accept_list) const;
-  // Like has_point_within_min_dist, but only among points with index >= first.
-  bool has_point_since(const Point3f& p, std::size_t first) const;
 
   double min_dist_;
   float min_dist_sq_;
   double inv_cell_;  // 1 / (2·d_min)
   std::vector<Point3f> points_;
   std::vector<std::uint32_t> next_;     // intrusive list: next point in the same cell
-  std::vector<Key> keys_;               // hash table, kEmptyKey marks a free slot
-  std::vector<std::uint32_t> heads_;
+  // Hash table slot: the cell key (kEmptyKey = free) and the head of its point list,
+  // side by side so one probe is one cache line.
+  struct Slot {
+    Key key;
+    std::uint32_t head;
+  };
+  std::vector<Slot> slots_;
   std::size_t cells_ = 0;
 };
 
