@@ -26,16 +26,14 @@
 #include "rescuemap/io/pose_io.hpp"
 #include "rescuemap/search/factory.hpp"
 #include "rescuemap/search/kdtree.hpp"
+#include "bench_stats.hpp"
 
 namespace {
+using rescuemap::bench::median;
 
 using namespace rescuemap;
 namespace fs = std::filesystem;
 
-double median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
-}
 
 double median_nn(const NearestNeighborIndex& index, const std::vector<Point3f>& source, const Transform& T) {
   std::vector<Point3f> moved = source;

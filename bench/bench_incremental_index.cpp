@@ -27,22 +27,16 @@
 #include "rescuemap/io/pose_io.hpp"
 #include "rescuemap/search/incremental_index.hpp"
 #include "rescuemap/search/kdtree.hpp"
+#include "bench_stats.hpp"
 
 using namespace rescuemap;
 using Clock = std::chrono::steady_clock;
 
 namespace {
+using rescuemap::bench::median;
+using rescuemap::bench::thread_cpu_ms;
 double ms_since(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
 // Thread CPU time: on the shared, loaded machine wall time mostly measures the other jobs.
-double cpu_ms() {
-  timespec ts{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return static_cast<double>(ts.tv_sec) * 1e3 + static_cast<double>(ts.tv_nsec) * 1e-6;
-}
-double median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  return v.empty() ? 0 : v[v.size() / 2];
-}
 Transform random_error(std::mt19937& rng) {
   std::uniform_real_distribution<double> t(-0.3, 0.3), a(-3.0 * M_PI / 180, 3.0 * M_PI / 180);
   Transform T = Transform::Identity();
@@ -106,9 +100,9 @@ int main(int argc, char** argv) {
   std::vector<double> add_ms, add_cpu;
   for (const auto& a : additions) {
     t = Clock::now();
-    const double c0 = cpu_ms();
+    const double c0 = thread_cpu_ms();
     inc.add(a);
-    add_cpu.push_back(cpu_ms() - c0);
+    add_cpu.push_back(thread_cpu_ms() - c0);
     add_ms.push_back(ms_since(t));
   }
   std::vector<Point3f> all = map;
@@ -124,14 +118,14 @@ int main(int argc, char** argv) {
   std::vector<double> q_inc, q_tree, c_inc, c_tree;
   for (int r = 0; r < runs; ++r) {
     t = Clock::now();
-    double c0 = cpu_ms();
+    double c0 = thread_cpu_ms();
     inc.nearest_batch(queries, max_dist, a, 1);
-    c_inc.push_back(cpu_ms() - c0);
+    c_inc.push_back(thread_cpu_ms() - c0);
     q_inc.push_back(ms_since(t));
     t = Clock::now();
-    c0 = cpu_ms();
+    c0 = thread_cpu_ms();
     tree.nearest_batch(queries, max_dist, b, 1);
-    c_tree.push_back(cpu_ms() - c0);
+    c_tree.push_back(thread_cpu_ms() - c0);
     q_tree.push_back(ms_since(t));
   }
   std::size_t mismatches = 0;

@@ -19,6 +19,7 @@
 #include "rescuemap/io/cloud_io.hpp"
 #include "rescuemap/io/pose_io.hpp"
 #include "rescuemap/mapping/mapper.hpp"
+#include "bench_stats.hpp"
 
 #ifndef RESCUEMAP_BENCH_DATA_DIR
 #define RESCUEMAP_BENCH_DATA_DIR "../shared/data"
@@ -27,13 +28,8 @@
 using namespace rescuemap;
 
 namespace {
-double median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  return v[v.size() / 2];
-}
-double now_s() {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
-}
+using rescuemap::bench::median;
+using rescuemap::bench::now_s;
 
 // profiles/map-hannover1.yaml
 MapperParams hannover_profile(Strategy s, int threads, const std::string& backend) {

@@ -26,6 +26,7 @@
 #include "rescuemap/io/cloud_io.hpp"
 #include "rescuemap/io/pose_io.hpp"
 #include "rescuemap/mapping/mapper.hpp"
+#include "bench_stats.hpp"
 
 #ifndef RESCUEMAP_BENCH_DATA_DIR
 #define RESCUEMAP_BENCH_DATA_DIR "../shared/data"
@@ -34,10 +35,7 @@
 using namespace rescuemap;
 
 namespace {
-double median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  return v[v.size() / 2];
-}
+using rescuemap::bench::median;
 
 // The profile of profiles/map-3dtk-dat.yaml.
 MapperParams profile(Strategy s, bool sparse, int threads, const std::string& backend) {

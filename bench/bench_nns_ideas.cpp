@@ -24,21 +24,15 @@
 #include "rescuemap/io/pose_io.hpp"
 #include "rescuemap/search/backends/nanoflann_index.hpp"
 #include "rescuemap/search/kdtree.hpp"
+#include "bench_stats.hpp"
 
 using namespace rescuemap;
 
 namespace {
-double cpu_ms() {
-  timespec ts{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return static_cast<double>(ts.tv_sec) * 1e3 + static_cast<double>(ts.tv_nsec) * 1e-6;
-}
+using rescuemap::bench::median;
+using rescuemap::bench::thread_cpu_ms;
 double wall_ms() {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now().time_since_epoch()).count();
-}
-double median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  return v.empty() ? 0 : v[v.size() / 2];
 }
 double minimum(const std::vector<double>& v) { return v.empty() ? 0 : *std::min_element(v.begin(), v.end()); }
 struct Variant {
@@ -100,14 +94,14 @@ int main(int argc, char** argv) {
   for (int r = 0; r < runs; ++r)
     for (Variant& v : variants) {
       auto index = v.make();
-      double c0 = cpu_ms();
+      double c0 = thread_cpu_ms();
       index->build(model.points);
-      v.build_cpu.push_back(cpu_ms() - c0);
-      c0 = cpu_ms();
+      v.build_cpu.push_back(thread_cpu_ms() - c0);
+      c0 = thread_cpu_ms();
       const double w0 = wall_ms();
       index->nearest_batch(queries, max_dist, out, 1);
       v.query_wall.push_back(wall_ms() - w0);
-      v.query_cpu.push_back(cpu_ms() - c0);
+      v.query_cpu.push_back(thread_cpu_ms() - c0);
       v.found = static_cast<std::size_t>(std::count_if(out.begin(), out.end(), [](const Neighbor& n) { return n.found(); }));
     }
   fmt::print("model {} points, {} queries, 100 mm, 1 thread, median of {} runs (CPU = thread CPU time)\n",

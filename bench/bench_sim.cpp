@@ -12,17 +12,13 @@
 #include "rescuemap/sensor/raw_stop.hpp"
 #include "rescuemap/sim/robot_run.hpp"
 #include "rescuemap/sim/scan_simulator.hpp"
+#include "bench_stats.hpp"
 
 using namespace rescuemap;
 
 namespace {
-double median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  return v[v.size() / 2];
-}
-double now_s() {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
-}
+using rescuemap::bench::median;
+using rescuemap::bench::now_s;
 }  // namespace
 
 int main(int argc, char** argv) {

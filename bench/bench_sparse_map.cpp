@@ -21,24 +21,18 @@
 #include "rescuemap/mapping/sparse_point_map.hpp"
 #include "rescuemap/search/incremental_index.hpp"
 #include "rescuemap/search/kdtree.hpp"
+#include "bench_stats.hpp"
 
 using namespace rescuemap;
 
 namespace {
+using rescuemap::bench::median;
+using rescuemap::bench::thread_cpu_ms;
 double now_ms() {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
 // CPU time of the calling thread (ms): on the shared machine the wall time of a
 // 1-thread run is mostly waiting for a core; this is what the insert itself cost.
-double thread_cpu_ms() {
-  timespec ts{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return static_cast<double>(ts.tv_sec) * 1e3 + static_cast<double>(ts.tv_nsec) * 1e-6;
-}
-double median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  return v[v.size() / 2];
-}
 }  // namespace
 
 int main(int argc, char** argv) {

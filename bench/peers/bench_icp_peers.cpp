@@ -36,9 +36,11 @@
 #endif
 #ifdef _OPENMP
 #include <omp.h>
+#include "../bench_stats.hpp"
 #endif
 
 namespace {
+using rescuemap::bench::median;
 
 const Eigen::Matrix3d& S() {
   static const Eigen::Matrix3d s = (Eigen::Matrix3d() << 0, 0, 1, -1, 0, 0, 0, 1, 0).finished();
@@ -81,10 +83,6 @@ Eigen::Matrix4d read_pose(const std::string& path) {
   return T;
 }
 
-double median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
-}
 
 using Clock = std::chrono::steady_clock;
 double ms(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double, std::milli>(b - a).count(); }
