@@ -12,6 +12,7 @@
 //   build/<dir>/bench/bench_icp_basin [--data DIR] [--starts N(100)] [--step N(4)] [--threads N(2)]
 
 #include <cstdlib>
+#include <exception>
 #include <filesystem>
 #include <numbers>
 #include <random>
@@ -51,7 +52,7 @@ IcpParams params_of(const Schedule& s, int threads) {
 
 }  // namespace
 
-int main(int argc, char** argv) {
+int run(int argc, char** argv) {
   fs::path data = fs::path(RESCUEMAP_BENCH_DATA_DIR) / "stanford_bunny";
   int starts = 100, step = 4, threads = 2;
   for (int i = 1; i < argc; ++i) {
@@ -149,4 +150,13 @@ int main(int argc, char** argv) {
                ok(r.T_target_source) ? "converged to the truth" : "wrong");
   }
   return 0;
+}
+
+int main(int argc, char** argv) {
+  try {
+    return run(argc, argv);
+  } catch (const std::exception& e) {  // bad --data or unreadable files: say so, exit 2
+    fmt::print(stderr, "bench_icp_basin: error: {}\n", e.what());
+    return 2;
+  }
 }
