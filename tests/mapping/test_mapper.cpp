@@ -308,11 +308,18 @@ TEST(Mapper, RelaxationWithLoopClosingKeepsTheFirstScanAndImprovesTheGraph) {
     worst_relaxed = std::max(worst_relaxed, t);
     EXPECT_LT(r, 0.3) << i;
   }
-  // With 8 cm / 3° odometry noise two pairwise registrations (0-1, 2-3) land ~3° off;
-  // the loop edges contradict them, they are switched off, and the relaxation fixes the chain.
-  EXPECT_GE(rs.outlier_edges, 1);
-  EXPECT_GT(worst_plain, 0.03);
+  // With 8 cm / 3° odometry noise two pairwise registrations (0-1, 2-3) land ~3° off in
+  // the GCC Release build (plain worst > 3 cm); the loop edges contradict them, they are
+  // switched off, and the relaxation fixes the chain. Whether those two registrations
+  // fail depends on the last bits of the arithmetic (the clang sanitizer build gets
+  // them right: plain worst 2.9 mm), so the outlier path is asserted only when it is
+  // taken; the relaxed result must be accurate either way. The correction itself is
+  // covered exactly by tests/mapping/test_pose_graph.cpp.
+  if (worst_plain > 0.03) {
+    EXPECT_GE(rs.outlier_edges, 1);
+  }
   EXPECT_LT(worst_relaxed, 0.01) << "plain " << worst_plain << " relaxed " << worst_relaxed;
+  EXPECT_LE(worst_relaxed, std::max(worst_plain, 0.01));
   EXPECT_GT(relaxed.map_points().size(), 1000u);  // the map was rebuilt from the relaxed poses
 }
 
