@@ -55,12 +55,12 @@ struct Mapper::Impl {
   std::optional<SparsePointMap> sparse;
   std::vector<Point3f> dense;
   std::optional<IncrementalIndex> metascan;
-  // metascan_backend != "incremental": the metascan's points, and a static index rebuilt over them when stale.
-  std::vector<Point3f> metascan_points;
+  // metascan_backend != "incremental": a static index over the map's points (the
+  // metascan is the map), rebuilt when a merge has made it stale.
   std::unique_ptr<NearestNeighborIndex> metascan_static;
   bool metascan_stale = true;
   bool use_incremental() const { return params.metascan_backend == "incremental"; }
-  std::size_t metascan_size() const { return use_incremental() ? metascan->size() : metascan_points.size(); }
+  std::size_t metascan_size() const { return use_incremental() ? metascan->size() : map_points().size(); }
   // Pairwise: index over the last accepted scan (own frame).
   std::unique_ptr<NearestNeighborIndex> prev_index;
   int prev_index_scan = -1;
@@ -75,7 +75,6 @@ struct Mapper::Impl {
     dense.clear();
     sparse.reset();
     metascan.reset();
-    metascan_points.clear();
     metascan_static.reset();
     metascan_stale = true;
     if (params.sparse_map.enabled) sparse.emplace(params.sparse_map.min_dist);
@@ -108,7 +107,6 @@ struct Mapper::Impl {
       if (use_incremental()) {
         metascan->add(added);
       } else {
-        metascan_points.insert(metascan_points.end(), added.begin(), added.end());
         metascan_stale = true;
       }
     }
@@ -139,11 +137,11 @@ struct Mapper::Impl {
       target.points = metascan->points();
     } else {
       if (metascan_stale) {
-        metascan_static->build(metascan_points);
+        metascan_static->build(map_points());
         metascan_stale = false;
       }
       target.index = metascan_static.get();
-      target.points = metascan_points;
+      target.points = map_points();
     }
     return icp(target, reduced[static_cast<std::size_t>(i)], T_map_guess, params.icp);
   }
