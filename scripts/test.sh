@@ -21,8 +21,17 @@ scripts/test_e2e.sh
 
 echo "== ASan + UBSan build (clang) and the same tests under the sanitizers"
 scripts/build.sh asan
+# Four whole-sequence data tests (hannover1 and bunny mapped end to end) are left
+# out here: under ASan they took 122, 80, 79 and 41 s of the 763 s, and the code
+# they run (mapper, metascan, ICP, relaxation, dump playback) is the code the
+# synthetic mapper tests and the shorter data tests run under the sanitizers too.
+# They still run, and gate, in the Release pass above.
+asan_skip='^(MapCommand\.HannoverSubsetOutputsAndDumpPlaybackIsBitIdentical'
+asan_skip+='|MapperData\.HannoverSubsetMetascanAcceptsEveryScan'
+asan_skip+='|MapperData\.BunnyMetascanRelaxedWithinHalfDegree'
+asan_skip+='|MapperData\.BunnyMetascanWithinHalfDegreeAndTwoMillimetres)$'
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-  ctest --test-dir build/asan -j "$jobs" --output-on-failure --timeout 900
+  ctest --test-dir build/asan -j "$jobs" --output-on-failure --timeout 900 -E "$asan_skip"
 
 echo "== Bounded fuzzing of every parser (FUZZ_SECONDS per target, default 30, two at a time)"
 FUZZ_SECONDS="${FUZZ_SECONDS:-30}" timeout 900 scripts/fuzz.sh
