@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <memory>
+#include <utility>
 #include <string>
 #include <type_traits>
 
@@ -32,6 +34,11 @@ namespace {
 constexpr std::size_t kBatchBlock = 256;
 constexpr std::int64_t kEmpty = -1;
 constexpr std::int32_t kCoordLimit = 1 << 20;  // cell coordinates in (-2^20, 2^20): 21 bits each in the key
+constexpr std::uint32_t kSlots = 32;            // slots per leaf block
+constexpr std::uint32_t kLane = 16;             // 1-NN scan chunk (16 floats: one AVX-512 / two AVX2 registers)
+constexpr std::uint32_t kLeafBit = 0x80000000U;  // a child reference with this bit is a leaf (its head block)
+constexpr std::uint32_t kNil = 0xFFFFFFFFU;
+constexpr float kInf = std::numeric_limits<float>::infinity();
 
 std::int64_t pack(const std::int32_t* c) {
   return (static_cast<std::int64_t>(c[0] + kCoordLimit) << 42) | (static_cast<std::int64_t>(c[1] + kCoordLimit) << 21) |
@@ -44,6 +51,35 @@ std::size_t hash_of(std::int64_t key, std::size_t mask) {
   return static_cast<std::size_t>(h >> 32) & mask;
 }
 
+float box_d2(const float* q, const float* lo, const float* hi) {
+  float r = 0;
+  for (int d = 0; d < 3; ++d) {
+    const float v = std::max({lo[d] - q[d], q[d] - hi[d], 0.0F});
+    r += v * v;
+  }
+  return r;
+}
+
+// Fixed-size pages: elements never move when the pool grows (references into
+// it stay valid, and growth copies nothing).
+template <typename T, unsigned kLog>
+class Paged {
+ public:
+  T& operator[](std::uint32_t i) { return pages_[i >> kLog][i & kMask]; }
+  const T& operator[](std::uint32_t i) const { return pages_[i >> kLog][i & kMask]; }
+  std::uint32_t size() const { return size_; }
+  std::uint32_t push(const T& v) {
+    if ((size_ >> kLog) == pages_.size()) pages_.push_back(std::make_unique<T[]>(std::size_t{1} << kLog));
+    (*this)[size_] = v;
+    return size_++;
+  }
+
+ private:
+  static constexpr std::uint32_t kMask = (1U << kLog) - 1;
+  std::vector<std::unique_ptr<T[]>> pages_;
+  std::uint32_t size_ = 0;
+};
+
 // 1-NN collector: the best (d², index) within the bound.
 struct NearestCollector {
   float best;
@@ -51,6 +87,234 @@ struct NearestCollector {
   float bound() const { return best; }
 };
 }  // namespace
+
+// A leaf: a chain of blocks (the head first; the others full). Chains longer
+// than one block only hold points that cannot be split (all equal coordinates,
+// or the side of a split with many equal values).
+struct alignas(64) LeafBlock {
+  float x[kSlots], y[kSlots], z[kSlots];  // unused slots at +inf
+  std::uint32_t idx[kSlots];
+  std::uint32_t count;  // points in this block
+  std::uint32_t next;   // next block of the leaf, kNil at the end
+};
+
+// An inner node of a cell's tree: the split (left: p[dim] < split) and the
+// tight boxes of both children, so one cache line decides which to enter.
+struct alignas(64) TreeNode {
+  float lo[2][3];
+  float hi[2][3];
+  std::uint32_t child[2];  // node id, or head block | kLeafBit
+  float split;
+  std::uint32_t dim;
+};
+
+struct CellRec {
+  std::int32_t c[3];  // integer cell coordinates
+  std::uint32_t root;  // node id or head block | kLeafBit
+  float lo[3], hi[3];  // tight box of the cell's points
+  std::uint32_t count;
+};
+
+struct HashEntry {
+  std::int64_t key;  // packed cell coordinates, kEmpty = free
+  std::uint32_t slot;
+};
+
+struct IncrementalIndex::Storage {
+  Paged<TreeNode, 12> nodes;
+  Paged<LeafBlock, 10> blocks;
+  Paged<CellRec, 12> cells;
+  std::vector<HashEntry> table;
+  std::vector<std::uint32_t> free_blocks;
+  std::int32_t occ_lo[3] = {0, 0, 0}, occ_hi[3] = {0, 0, 0};  // box of the occupied cells
+  float margin = 0;  // m, slack on cell faces for the rounding of floor(p / cell_size)
+  std::uint32_t leaf_cap = kSlots;
+  // Split scratch (add() is not thread-safe anyway).
+  std::vector<float> sp;             // x, y, z interleaved
+  std::vector<std::uint32_t> sid;    // indices
+  std::vector<float> vals;
+
+  std::uint32_t new_block() {
+    LeafBlock b;
+    std::fill(std::begin(b.x), std::end(b.x), kInf);
+    std::fill(std::begin(b.y), std::end(b.y), kInf);
+    std::fill(std::begin(b.z), std::end(b.z), kInf);
+    std::fill(std::begin(b.idx), std::end(b.idx), Neighbor::kNone);
+    b.count = 0;
+    b.next = kNil;
+    if (!free_blocks.empty()) {
+      const std::uint32_t id = free_blocks.back();
+      free_blocks.pop_back();
+      blocks[id] = b;
+      return id;
+    }
+    return blocks.push(b);
+  }
+
+  void rehash(std::size_t capacity) {
+    table.assign(capacity, HashEntry{kEmpty, 0});
+    const std::size_t mask = capacity - 1;
+    for (std::uint32_t s = 0; s < cells.size(); ++s) {
+      const std::int64_t key = pack(cells[s].c);
+      std::size_t h = hash_of(key, mask);
+      while (table[h].key != kEmpty) h = (h + 1) & mask;
+      table[h] = HashEntry{key, s};
+    }
+  }
+
+  std::uint32_t find(std::int64_t key) const {
+    const std::size_t mask = table.size() - 1;
+    for (std::size_t h = hash_of(key, mask);; h = (h + 1) & mask) {
+      if (table[h].key == key) return table[h].slot;
+      if (table[h].key == kEmpty) return Neighbor::kNone;
+    }
+  }
+
+  // The table was sized for the whole batch before: no rehash in here.
+  std::uint32_t find_or_insert(const std::int32_t* c) {
+    const std::int64_t key = pack(c);
+    const std::size_t mask = table.size() - 1;
+    std::size_t h = hash_of(key, mask);
+    for (; table[h].key != kEmpty; h = (h + 1) & mask)
+      if (table[h].key == key) return table[h].slot;
+    CellRec cell{};
+    for (int d = 0; d < 3; ++d) cell.c[d] = c[d];
+    cell.root = kNil;
+    const std::uint32_t s = cells.push(cell);
+    table[h] = HashEntry{key, s};
+    if (s == 0) {
+      for (int d = 0; d < 3; ++d) occ_lo[d] = occ_hi[d] = c[d];
+    } else {
+      for (int d = 0; d < 3; ++d) {
+        occ_lo[d] = std::min(occ_lo[d], c[d]);
+        occ_hi[d] = std::max(occ_hi[d], c[d]);
+      }
+    }
+    return s;
+  }
+
+  static void append(LeafBlock& b, const float* p, std::uint32_t id) {
+    b.x[b.count] = p[0];
+    b.y[b.count] = p[1];
+    b.z[b.count] = p[2];
+    b.idx[b.count] = id;
+    ++b.count;
+  }
+
+  // Writes scratch points [order...] into a new leaf chain; returns its head | kLeafBit.
+  std::uint32_t write_leaf(const std::uint32_t* order, std::uint32_t n, float* lo, float* hi) {
+    std::uint32_t head = kNil;
+    for (int d = 0; d < 3; ++d) {
+      lo[d] = kInf;
+      hi[d] = -kInf;
+    }
+    for (std::uint32_t k = 0; k < n; ++k) {
+      if (head == kNil || blocks[head].count == leaf_cap) {
+        const std::uint32_t b = new_block();
+        blocks[b].next = head;
+        head = b;
+      }
+      const float* p = &sp[3 * static_cast<std::size_t>(order[k])];
+      append(blocks[head], p, sid[order[k]]);
+      for (int d = 0; d < 3; ++d) {
+        lo[d] = std::min(lo[d], p[d]);
+        hi[d] = std::max(hi[d], p[d]);
+      }
+    }
+    return head | kLeafBit;
+  }
+
+  // Splits the full leaf *ref (box lo/hi, already including p) with the new
+  // point p: median along the widest side of the box, both sides non-empty.
+  void split(std::uint32_t* ref, const float* lo, const float* hi, const float* p, std::uint32_t id) {
+    sp.clear();
+    sid.clear();
+    for (std::uint32_t b = *ref & ~kLeafBit; b != kNil;) {
+      const LeafBlock& blk = blocks[b];
+      for (std::uint32_t k = 0; k < blk.count; ++k) {
+        sp.insert(sp.end(), {blk.x[k], blk.y[k], blk.z[k]});
+        sid.push_back(blk.idx[k]);
+      }
+      free_blocks.push_back(b);
+      b = blk.next;
+    }
+    sp.insert(sp.end(), {p[0], p[1], p[2]});
+    sid.push_back(id);
+    const auto n = static_cast<std::uint32_t>(sid.size());
+    std::uint32_t dim = 0;
+    for (std::uint32_t e = 1; e < 3; ++e)
+      if (hi[e] - lo[e] > hi[dim] - lo[dim]) dim = e;
+    vals.resize(n);
+    for (std::uint32_t k = 0; k < n; ++k) vals[k] = sp[3 * k + dim];
+    std::nth_element(vals.begin(), vals.begin() + n / 2, vals.end());
+    float s = vals[n / 2];
+    const float vmin = *std::min_element(vals.begin(), vals.end());
+    if (!(vmin < s)) {  // the median is the minimum: split above the run of equal minima
+      s = kInf;
+      for (const float v : vals)
+        if (v > vmin) s = std::min(s, v);
+    }
+    // Both sides are non-empty: the widest side has extent > 0 (else the caller chains).
+    std::vector<std::uint32_t>& order = scratch_order;
+    order.resize(n);
+    std::uint32_t nl = 0;
+    for (std::uint32_t k = 0; k < n; ++k)
+      if (sp[3 * k + dim] < s) order[nl++] = k;
+    std::uint32_t nr = nl;
+    for (std::uint32_t k = 0; k < n; ++k)
+      if (!(sp[3 * k + dim] < s)) order[nr++] = k;
+    TreeNode node{};
+    node.split = s;
+    node.dim = dim;
+    node.child[0] = write_leaf(order.data(), nl, node.lo[0], node.hi[0]);
+    node.child[1] = write_leaf(order.data() + nl, n - nl, node.lo[1], node.hi[1]);
+    *ref = nodes.push(node);
+  }
+  std::vector<std::uint32_t> scratch_order;
+
+  void insert(std::uint32_t slot, const float* p, std::uint32_t id) {
+    CellRec& cell = cells[slot];
+    if (cell.count == 0) {
+      for (int d = 0; d < 3; ++d) cell.lo[d] = cell.hi[d] = p[d];
+      cell.root = new_block() | kLeafBit;
+    } else {
+      for (int d = 0; d < 3; ++d) {
+        cell.lo[d] = std::min(cell.lo[d], p[d]);
+        cell.hi[d] = std::max(cell.hi[d], p[d]);
+      }
+    }
+    ++cell.count;
+    std::uint32_t* ref = &cell.root;  // pages never move: the pointer stays valid while nodes are added
+    const float* lo = cell.lo;
+    const float* hi = cell.hi;
+    while ((*ref & kLeafBit) == 0) {
+      TreeNode& n = nodes[*ref];
+      const int side = p[n.dim] < n.split ? 0 : 1;
+      for (int d = 0; d < 3; ++d) {
+        n.lo[side][d] = std::min(n.lo[side][d], p[d]);
+        n.hi[side][d] = std::max(n.hi[side][d], p[d]);
+      }
+      lo = n.lo[side];
+      hi = n.hi[side];
+      ref = &n.child[side];
+    }
+    const std::uint32_t head = *ref & ~kLeafBit;
+    LeafBlock& b = blocks[head];
+    if (b.count < leaf_cap) {
+      append(b, p, id);
+      return;
+    }
+    if (lo[0] == hi[0] && lo[1] == hi[1] && lo[2] == hi[2]) {
+      // All points of this leaf are equal: no split separates them; chain a block.
+      const std::uint32_t nb = new_block();
+      blocks[nb].next = head;
+      append(blocks[nb], p, id);
+      *ref = nb | kLeafBit;
+      return;
+    }
+    split(ref, lo, hi, p, id);
+  }
+};
 
 void IncrementalIndexParams::validate() const {
   require_in_range("incremental.cell_size", cell_size, 1e-4, 1e4);
@@ -63,68 +327,25 @@ IncrementalIndex::IncrementalIndex(IncrementalIndexParams params) : params_(para
   params_.validate();
   cell_ = static_cast<float>(params_.cell_size);
   inv_cell_ = static_cast<float>(1.0 / params_.cell_size);
+  clear();
 }
+
+IncrementalIndex::~IncrementalIndex() = default;
+IncrementalIndex::IncrementalIndex(IncrementalIndex&&) noexcept = default;
+IncrementalIndex& IncrementalIndex::operator=(IncrementalIndex&&) noexcept = default;
 
 void IncrementalIndex::clear() {
   points_.clear();
-  cells_.clear();
-  keys_.clear();
-  slots_.clear();
-  margin_ = 0;
+  st_ = std::make_unique<Storage>();
+  st_->leaf_cap = static_cast<std::uint32_t>(std::min(params_.leaf_size, static_cast<int>(kSlots)));
+  // At least two slots per leaf, so that a split always leaves room on both sides.
+  st_->leaf_cap = std::max<std::uint32_t>(st_->leaf_cap, 2);
 }
 
 void IncrementalIndex::build(std::span<const Point3f> points) {
   detail::check_build_input("incremental", points);
   clear();
   add(points);
-}
-
-void IncrementalIndex::cell_of(const float* p, std::int32_t* c) const {
-  for (int d = 0; d < 3; ++d) c[d] = static_cast<std::int32_t>(std::floor(p[d] * inv_cell_));
-}
-
-void IncrementalIndex::rehash(std::size_t capacity) {
-  keys_.assign(capacity, kEmpty);
-  slots_.assign(capacity, 0);
-  const std::size_t mask = capacity - 1;
-  for (std::uint32_t s = 0; s < cells_.size(); ++s) {
-    const std::int64_t key = pack(cells_[s].c);
-    std::size_t h = hash_of(key, mask);
-    while (keys_[h] != kEmpty) h = (h + 1) & mask;
-    keys_[h] = key;
-    slots_[h] = s;
-  }
-}
-
-std::uint32_t IncrementalIndex::find(std::int64_t key) const {
-  const std::size_t mask = keys_.size() - 1;
-  for (std::size_t h = hash_of(key, mask);; h = (h + 1) & mask) {
-    if (keys_[h] == key) return slots_[h];
-    if (keys_[h] == kEmpty) return Neighbor::kNone;
-  }
-}
-
-std::uint32_t IncrementalIndex::find_or_insert(std::int64_t key, const std::int32_t* c) {
-  if (2 * (cells_.size() + 1) > keys_.size()) rehash(std::max<std::size_t>(1024, 2 * keys_.size()));
-  const std::size_t mask = keys_.size() - 1;
-  std::size_t h = hash_of(key, mask);
-  for (; keys_[h] != kEmpty; h = (h + 1) & mask)
-    if (keys_[h] == key) return slots_[h];
-  keys_[h] = key;
-  const auto s = static_cast<std::uint32_t>(cells_.size());
-  slots_[h] = s;
-  Cell cell;
-  for (int d = 0; d < 3; ++d) cell.c[d] = c[d];
-  cells_.push_back(std::move(cell));
-  if (s == 0) {
-    for (int d = 0; d < 3; ++d) occ_lo_[d] = occ_hi_[d] = c[d];
-  } else {
-    for (int d = 0; d < 3; ++d) {
-      occ_lo_[d] = std::min(occ_lo_[d], c[d]);
-      occ_hi_[d] = std::max(occ_hi_[d], c[d]);
-    }
-  }
-  return s;
 }
 
 void IncrementalIndex::add(std::span<const Point3f> points) {
@@ -139,187 +360,188 @@ void IncrementalIndex::add(std::span<const Point3f> points) {
       throw InvalidArgument("incremental: added point " + std::to_string(i) + " is out of range: |coordinate| must be < " +
                             std::to_string(limit) + " m (2^20 cells of " + std::to_string(params_.cell_size) + " m)");
   }
+  Storage& st = *st_;
   const auto base = static_cast<std::uint32_t>(points_.size());
+  if (points_.capacity() < points_.size() + points.size())
+    points_.reserve(std::max(points_.size() + points.size(), 2 * points_.capacity()));
   points_.insert(points_.end(), points.begin(), points.end());
   // Size the table for the worst case of this batch up front: no rehash in the loop.
-  std::size_t capacity = std::max<std::size_t>(1024, keys_.size());
-  while (capacity < 2 * (cells_.size() + points.size())) capacity *= 2;
-  if (capacity != keys_.size()) rehash(capacity);
-  if (cells_.capacity() < cells_.size() + points.size())
-    cells_.reserve(std::max(cells_.size() + points.size(), 2 * cells_.capacity()));
-  std::vector<std::uint32_t>& dirty = scratch_dirty_;
-  dirty.clear();
+  std::size_t capacity = std::max<std::size_t>(1024, st.table.size());
+  while (capacity < 2 * (static_cast<std::size_t>(st.cells.size()) + points.size())) capacity *= 2;
+  if (capacity != st.table.size()) st.rehash(capacity);
   float max_abs = 0;
   for (std::size_t i = 0; i < points.size(); ++i) {
     const float p[3] = {points[i].x(), points[i].y(), points[i].z()};
     max_abs = std::max(max_abs, points[i].cwiseAbs().maxCoeff());
     std::int32_t c[3];
-    cell_of(p, c);
-    const std::uint32_t s = find_or_insert(pack(c), c);
-    Cell& cell = cells_[s];
-    if (cell.sorted == cell.idx.size()) dirty.push_back(s);  // first new point of this cell in this batch
-    cell.x.push_back(p[0]);
-    cell.y.push_back(p[1]);
-    cell.z.push_back(p[2]);
-    cell.idx.push_back(base + static_cast<std::uint32_t>(i));
+    for (int d = 0; d < 3; ++d) c[d] = static_cast<std::int32_t>(std::floor(p[d] * inv_cell_));
+    st.insert(st.find_or_insert(c), p, base + static_cast<std::uint32_t>(i));
   }
   // floor(p / cell) is rounded: a point may sit a few ulps outside its cell's
   // nominal faces. Cell- and ring-level pruning is widened by this margin; the
-  // sub-cell boxes that decide the final scans are tight, computed from points.
-  margin_ = std::max(margin_, 1e-3F * cell_ + 4e-6F * max_abs);
-  for (const std::uint32_t s : dirty) sort_cell(cells_[s]);
+  // boxes inside the cells are tight, computed from the points.
+  st.margin = std::max(st.margin, 1e-3F * cell_ + 4e-6F * max_abs);
 }
 
-// Counting sort of the cell's points by sub-cell, then one tight box per
-// non-empty sub-cell. O(points in the cell).
-void IncrementalIndex::sort_cell(Cell& cell) {
-  const auto n = static_cast<std::uint32_t>(cell.idx.size());
-  const auto S = static_cast<std::uint32_t>(params_.sub_cells);
-  const std::uint32_t subs = S * S * S;
-  const float sub_inv = inv_cell_ * static_cast<float>(S);
-  float origin[3];
-  for (int d = 0; d < 3; ++d) origin[d] = static_cast<float>(cell.c[d]) * cell_;
-  scratch_u_.resize(n);  // sub-cell id per point
-  const float* coord[3] = {cell.x.data(), cell.y.data(), cell.z.data()};
-  for (std::uint32_t i = 0; i < n; ++i) {
-    std::uint32_t id = 0;
-    for (int d = 0; d < 3; ++d) {
-      const float t = (coord[d][i] - origin[d]) * sub_inv;
-      const auto s = static_cast<std::uint32_t>(std::clamp(t, 0.0F, static_cast<float>(S - 1)));
-      id = id * S + s;
-    }
-    scratch_u_[i] = id;
-  }
-  scratch_count_.assign(subs + 1, 0);
-  for (std::uint32_t i = 0; i < n; ++i) ++scratch_count_[scratch_u_[i] + 1];
-  for (std::uint32_t s = 0; s < subs; ++s) scratch_count_[s + 1] += scratch_count_[s];
-  // scratch_f_ holds x, y, z of the sorted order; the index array is permuted through a copy.
-  scratch_f_.resize(3 * static_cast<std::size_t>(n));
-  std::vector<std::uint32_t>& idx = scratch_idx_;
-  idx.resize(n);
-  std::vector<std::uint32_t>& pos = scratch_pos_;
-  pos.assign(scratch_count_.begin(), scratch_count_.end() - 1);
-  for (std::uint32_t i = 0; i < n; ++i) {
-    const std::uint32_t j = pos[scratch_u_[i]]++;
-    scratch_f_[j] = cell.x[i];
-    scratch_f_[n + j] = cell.y[i];
-    scratch_f_[2 * static_cast<std::size_t>(n) + j] = cell.z[i];
-    idx[j] = cell.idx[i];
-  }
-  std::copy(scratch_f_.begin(), scratch_f_.begin() + n, cell.x.begin());
-  std::copy(scratch_f_.begin() + n, scratch_f_.begin() + 2 * n, cell.y.begin());
-  std::copy(scratch_f_.begin() + 2 * n, scratch_f_.begin() + 3 * n, cell.z.begin());
-  std::copy(idx.begin(), idx.end(), cell.idx.begin());
-  cell.subs.clear();
-  for (std::uint32_t s = 0; s < subs; ++s) {
-    const std::uint32_t b = scratch_count_[s], e = scratch_count_[s + 1];
-    if (b == e) continue;
-    Sub sub{{cell.x[b], cell.y[b], cell.z[b]}, {cell.x[b], cell.y[b], cell.z[b]}, b, e};
-    for (std::uint32_t i = b + 1; i < e; ++i) {
-      const float p[3] = {cell.x[i], cell.y[i], cell.z[i]};
-      for (int d = 0; d < 3; ++d) {
-        sub.lo[d] = std::min(sub.lo[d], p[d]);
-        sub.hi[d] = std::max(sub.hi[d], p[d]);
-      }
-    }
-    cell.subs.push_back(sub);
-  }
-  cell.sorted = n;
-}
+std::size_t IncrementalIndex::cell_count() const { return st_->cells.size(); }
 
 std::size_t IncrementalIndex::max_cell_points() const {
   std::size_t m = 0;
-  for (const Cell& c : cells_) m = std::max(m, c.idx.size());
+  for (std::uint32_t s = 0; s < st_->cells.size(); ++s) m = std::max<std::size_t>(m, st_->cells[s].count);
   return m;
 }
 
-void IncrementalIndex::check(const Point3f& q) const { detail::check_query("incremental", !cells_.empty(), q); }
+std::size_t IncrementalIndex::leaf_count() const {
+  // Leaves, not blocks: a chain of blocks is one leaf.
+  std::size_t leaves = 0;
+  std::vector<std::uint32_t> stack;
+  for (std::uint32_t s = 0; s < st_->cells.size(); ++s) {
+    stack.push_back(st_->cells[s].root);
+    while (!stack.empty()) {
+      const std::uint32_t r = stack.back();
+      stack.pop_back();
+      if ((r & kLeafBit) != 0) {
+        ++leaves;
+      } else {
+        stack.push_back(st_->nodes[r].child[0]);
+        stack.push_back(st_->nodes[r].child[1]);
+      }
+    }
+  }
+  return leaves;
+}
+
+std::size_t IncrementalIndex::depth() const {
+  std::size_t deepest = 0;
+  std::vector<std::pair<std::uint32_t, std::size_t>> stack;
+  for (std::uint32_t s = 0; s < st_->cells.size(); ++s) {
+    stack.emplace_back(st_->cells[s].root, 1);
+    while (!stack.empty()) {
+      const auto [r, dep] = stack.back();
+      stack.pop_back();
+      deepest = std::max(deepest, dep);
+      if ((r & kLeafBit) == 0) {
+        stack.emplace_back(st_->nodes[r].child[0], dep + 1);
+        stack.emplace_back(st_->nodes[r].child[1], dep + 1);
+      }
+    }
+  }
+  return deepest;
+}
+
+void IncrementalIndex::check(const Point3f& q) const {
+  detail::check_query("incremental", st_->cells.size() > 0, q);
+}
+
+namespace {
+// Branch-free 1-NN scan of a leaf chain: whole chunks of kLane slots (the
+// unused slots are +inf), the branch only when a chunk improves the bound.
+void scan_leaf_nn(const Paged<LeafBlock, 10>& blocks, std::uint32_t b, const float* q, float& best,
+                  std::uint32_t& best_id) {
+  for (; b != kNil;) {
+    const LeafBlock& blk = blocks[b];
+    const std::uint32_t chunks = (blk.count + kLane - 1) / kLane;
+    for (std::uint32_t c = 0; c < chunks; ++c) {
+      const float* xs = blk.x + c * kLane;
+      const float* ys = blk.y + c * kLane;
+      const float* zs = blk.z + c * kLane;
+      float dd[kLane];
+      for (std::uint32_t k = 0; k < kLane; ++k) dd[k] = squared_distance(q[0], q[1], q[2], xs[k], ys[k], zs[k]);
+      float m = dd[0];
+      for (std::uint32_t k = 1; k < kLane; ++k) m = std::min(m, dd[k]);
+      if (m <= best) {
+        std::uint32_t k = 0;
+        while (dd[k] != m) ++k;
+        best = m;
+        best_id = blk.idx[c * kLane + k];
+      }
+    }
+    b = blk.next;
+  }
+}
+
+template <typename Collect>
+void scan_leaf_collect(const Paged<LeafBlock, 10>& blocks, std::uint32_t b, const float* q, Collect& col) {
+  for (; b != kNil;) {
+    const LeafBlock& blk = blocks[b];
+    for (std::uint32_t k = 0; k < blk.count; ++k) {
+      const float dd = squared_distance(q[0], q[1], q[2], blk.x[k], blk.y[k], blk.z[k]);
+      if (dd <= col.bound()) col.add(dd, blk.idx[k]);
+    }
+    b = blk.next;
+  }
+}
+
+// A cell's tree, nearer child first (by the children's tight boxes); a child
+// only when its box is within the current bound. Iterates down the near side,
+// recurses for the far side only when both are in reach.
+template <typename Collect>
+void search_tree(const Paged<TreeNode, 12>& nodes, const Paged<LeafBlock, 10>& blocks, std::uint32_t ref,
+                 const float* q, Collect& col) {
+  while ((ref & kLeafBit) == 0) {
+    const TreeNode& n = nodes[ref];
+    const float d0 = box_d2(q, n.lo[0], n.hi[0]);
+    const float d1 = box_d2(q, n.lo[1], n.hi[1]);
+    const int near = (d1 < d0 || (d1 == d0 && !(q[n.dim] < n.split))) ? 1 : 0;
+    const float dn = near != 0 ? d1 : d0;
+    const float df = near != 0 ? d0 : d1;
+    if (dn > col.bound()) return;
+    if (df <= col.bound()) {
+      search_tree(nodes, blocks, n.child[near], q, col);
+      if (df > col.bound()) return;  // the bound may have shrunk
+      ref = n.child[1 - near];
+      continue;
+    }
+    ref = n.child[near];
+  }
+  if constexpr (std::is_same_v<Collect, NearestCollector>) {
+    scan_leaf_nn(blocks, ref & ~kLeafBit, q, col.best, col.index);
+  } else {
+    scan_leaf_collect(blocks, ref & ~kLeafBit, q, col);
+  }
+}
+}  // namespace
 
 // Ring walk (see the header). Collect has bound() (a squared distance) and is
 // either the NearestCollector or a k-NN / radius collector with add().
 template <typename Collect>
 void IncrementalIndex::search(const float* q, Collect& col) const {
+  const Storage& st = *st_;
   std::int32_t c[3];
-  cell_of(q, c);
-  for (int d = 0; d < 3; ++d) c[d] = std::clamp(c[d], -kCoordLimit + 1, kCoordLimit - 1);
+  for (int d = 0; d < 3; ++d)
+    c[d] = std::clamp(static_cast<std::int32_t>(std::max(std::min(std::floor(q[d] * inv_cell_), 2e9F), -2e9F)),
+                      -kCoordLimit + 1, kCoordLimit - 1);
   std::int32_t kmax = 0;
-  for (int d = 0; d < 3; ++d) kmax = std::max({kmax, c[d] - occ_lo_[d], occ_hi_[d] - c[d]});
-  auto box_d2 = [&](const float* lo, const float* hi) {
-    float r = 0;
-    for (int d = 0; d < 3; ++d) {
-      const float v = std::max({lo[d] - q[d], q[d] - hi[d], 0.0F});
-      r += v * v;
-    }
-    return r;
-  };
+  for (int d = 0; d < 3; ++d) kmax = std::max({kmax, c[d] - st.occ_lo[d], st.occ_hi[d] - c[d]});
+  const float margin = st.margin;
   auto visit_cell = [&](const std::int32_t* cc) {
     float lo[3], hi[3];
     for (int d = 0; d < 3; ++d) {
-      lo[d] = static_cast<float>(cc[d]) * cell_ - margin_;
-      hi[d] = static_cast<float>(cc[d] + 1) * cell_ + margin_;
+      lo[d] = static_cast<float>(cc[d]) * cell_ - margin;
+      hi[d] = static_cast<float>(cc[d] + 1) * cell_ + margin;
     }
-    if (box_d2(lo, hi) > col.bound()) return;
-    const std::uint32_t s = find(pack(cc));
+    if (box_d2(q, lo, hi) > col.bound()) return;  // before the hash probe
+    const std::uint32_t s = st.find(pack(cc));
     if (s == Neighbor::kNone) return;
-    const Cell& cell = cells_[s];
-    const float* xs = cell.x.data();
-    const float* ys = cell.y.data();
-    const float* zs = cell.z.data();
-    for (const Sub& sub : cell.subs) {
-      if (box_d2(sub.lo, sub.hi) > col.bound()) continue;
-      if constexpr (std::is_same_v<Collect, NearestCollector>) {
-        float best = col.best;
-        std::uint32_t best_i = Neighbor::kNone;
-        std::uint32_t i = sub.begin;
-        // Chunks of 16: distances and their minimum vectorise; the branch is
-        // taken only when a chunk improves the bound.
-        for (; i + 16 <= sub.end; i += 16) {
-          float dd[16];
-          for (std::uint32_t k = 0; k < 16; ++k)
-            dd[k] = squared_distance(q[0], q[1], q[2], xs[i + k], ys[i + k], zs[i + k]);
-          float m = dd[0];
-          for (std::uint32_t k = 1; k < 16; ++k) m = std::min(m, dd[k]);
-          if (m <= best) {
-            std::uint32_t k = 0;
-            while (dd[k] != m) ++k;
-            best = m;
-            best_i = i + k;
-          }
-        }
-        for (; i < sub.end; ++i) {
-          const float dd = squared_distance(q[0], q[1], q[2], xs[i], ys[i], zs[i]);
-          if (dd <= best) {
-            best = dd;
-            best_i = i;
-          }
-        }
-        if (best_i != Neighbor::kNone) {
-          col.best = best;
-          col.index = cell.idx[best_i];
-        }
-      } else {
-        for (std::uint32_t i = sub.begin; i < sub.end; ++i) {
-          const float dd = squared_distance(q[0], q[1], q[2], xs[i], ys[i], zs[i]);
-          if (dd <= col.bound()) col.add(dd, cell.idx[i]);
-        }
-      }
-    }
+    const CellRec& cell = st.cells[s];
+    if (box_d2(q, cell.lo, cell.hi) > col.bound()) return;
+    search_tree(st.nodes, st.blocks, cell.root, q, col);
   };
   for (std::int32_t k = 0; k <= kmax; ++k) {
     if (k > 0) {
       // Points of ring k are at least this far: q to the faces of the block of rings < k.
-      float lb = std::numeric_limits<float>::infinity();
+      float lb = kInf;
       for (int d = 0; d < 3; ++d) {
         lb = std::min(lb, q[d] - static_cast<float>(c[d] - k + 1) * cell_);
         lb = std::min(lb, static_cast<float>(c[d] + k) * cell_ - q[d]);
       }
-      lb -= margin_;
+      lb -= margin;
       if (lb > 0 && lb * lb > col.bound()) break;
     }
     std::int32_t lo[3], hi[3];
     for (int d = 0; d < 3; ++d) {
-      lo[d] = std::max(c[d] - k, occ_lo_[d]);
-      hi[d] = std::min(c[d] + k, occ_hi_[d]);
+      lo[d] = std::max(c[d] - k, st.occ_lo[d]);
+      hi[d] = std::min(c[d] + k, st.occ_hi[d]);
     }
     std::int32_t cc[3];
     for (cc[0] = lo[0]; cc[0] <= hi[0]; ++cc[0]) {
@@ -383,7 +605,7 @@ void IncrementalIndex::nearest_batch(std::span<const Point3f> queries, float max
                                      int threads) const {
   detail::check_batch(queries.size(), out.size(), threads);
   detail::check_distance("incremental", "max_dist", max_dist);
-  if (cells_.empty()) throw std::logic_error("incremental: query before build()");
+  if (st_->cells.size() == 0) throw std::logic_error("incremental: query before build()");
   for (const Point3f& q : queries)
     if (!q.allFinite()) throw InvalidArgument("incremental: query point has a non-finite coordinate");
   const float limit = squared_limit(max_dist);

@@ -2,32 +2,41 @@
 // An index that grows: points are added without rebuilding what exists (the
 // metascan and the sparse point map add one scan at a time).
 //
-// Structure: a voxel hash (as kiss-icp's VoxelHashMap, Vizzo et al. 2023, but
-// exact). Space is cut into cubic cells of edge cell_size; an open-addressing
-// hash table maps a cell's integer coordinates to its slot. Each cell keeps its
-// points as contiguous float arrays (SoA), sorted by sub-cell (a sub_cells³
-// grid inside the cell), with the tight box of every non-empty sub-cell.
-// add() appends each point to its cell (one hash probe) and afterwards re-sorts
-// only the cells that grew (a counting sort): O(batch + points of the touched
-// cells), nothing else moves, and there is no rebalancing.
+// Structure: a voxel hash on top (as kiss-icp's VoxelHashMap, Vizzo et al.
+// 2023, but exact) and, inside every cell, a small kd-tree that grows by leaf
+// splits (the bucket kd-tree of ikd-tree, Cai et al. 2021, without its
+// rebalancing; the leaf blocks of i-Octree, Zhu et al. 2024). Space is cut into
+// cubic cells of edge cell_size; an open-addressing hash table maps a cell's
+// integer coordinates to its slot. A cell's points sit in leaf blocks of 32
+// slots (SoA x[32] y[32] z[32], unused slots at +inf so the 1-NN scan is
+// branch-free vector code, as src/search/kdtree.cpp's leaves). A full leaf
+// splits at its median along the widest side of its tight box into two leaves;
+// every inner node keeps the tight boxes of both children. So the structure is
+// density-adaptive: a revisited cell with thousands of points is a deeper tree
+// of small leaves, not one long scan.
+// add() is one hash probe and one descent per point (O(batch * depth)); a leaf
+// split touches at most 33 points; nothing else moves: no re-sorting of the
+// touched cells, no rebalancing, and storage is paged (nodes, blocks, cells in
+// fixed pages: growth never copies them). The only copies on growth are the
+// points() array (contiguous by contract; geometric growth) and the hash table
+// (sized ahead for the whole batch before the first insert).
 //
 // Search (exact for every max_dist, also +inf): the cells are visited in rings
 // of growing Chebyshev distance around the query's cell; ring k can only hold
-// points at least the distance from q to the faces of the (2k−1)³ block inside
+// points at least the distance from q to the faces of the (2k-1)^3 block inside
 // it, so the walk stops as soon as that bound exceeds the best distance found
-// (or the ring leaves the occupied cells' box). Inside a cell, a sub-cell is
-// scanned only if its box is within the current bound. So the cell size
-// couples to the query distance only through speed: a query whose max_dist is
-// at most cell_size touches at most the 27 cells around it; a larger max_dist
-// (or an unbounded one) walks more rings and stays exact.
+// (or the ring leaves the occupied cells' box). Inside a cell, the tree is
+// searched nearer child first, a child only if its tight box is within the
+// current bound. The cell size couples to the query distance only through speed.
 //
-// Coordinates must satisfy |x| / cell_size < 2^20 (±104 km at 0.1 m cells);
+// Coordinates must satisfy |x| / cell_size < 2^20 (+-104 km at 0.1 m cells);
 // add() refuses points beyond that.
 //
 // Thread safety: add()/build() are not thread-safe; const queries are (as in
 // the interface), but not concurrently with add().
 
 #include <cstdint>
+#include <memory>
 #include <span>
 #include <vector>
 
@@ -36,12 +45,12 @@
 namespace rescuemap {
 
 struct IncrementalIndexParams {
-  double cell_size = 0.1;   // m, edge of a hash cell, [1e-4, 1e4]; ~ the usual query max_dist is fastest
-  int sub_cells = 2;        // sub-cells per cell edge, [1, 16] (sweep: docs/benchmarks.md)
+  double cell_size = 0.2;   // m, edge of a hash cell, [1e-4, 1e4] (sweep: src/search/incremental_index.cpp)
+  int leaf_size = 32;       // points in a leaf before it splits, [1, 256]; leaf blocks hold 32, so min(leaf_size, 32)
   bool chain_hints = true;  // nearest_batch: bound from the previous query's answer
-  // Kept for source compatibility with the kd-tree version (factory, callers);
-  // validated but not used by the voxel hash.
-  int leaf_size = 12;   // [1, 256]
+  // Kept for source compatibility with earlier versions (the 2x2x2 sub-cell
+  // hash, the kd-tree version); validated but not used.
+  int sub_cells = 2;    // [1, 16]
   int max_leaf = 48;    // [leaf_size, 4096]
   void validate() const;
 };
@@ -49,6 +58,9 @@ struct IncrementalIndexParams {
 class IncrementalIndex final : public NearestNeighborIndex {  // name() == "incremental"
  public:
   explicit IncrementalIndex(IncrementalIndexParams params = {});
+  ~IncrementalIndex() override;
+  IncrementalIndex(IncrementalIndex&&) noexcept;
+  IncrementalIndex& operator=(IncrementalIndex&&) noexcept;
 
   std::string name() const override { return "incremental"; }
   bool exact() const override { return true; }
@@ -68,47 +80,23 @@ class IncrementalIndex final : public NearestNeighborIndex {  // name() == "incr
                      int threads) const override;
 
   const IncrementalIndexParams& params() const { return params_; }
-  // Statistics (tests, benchmark): occupied cells, and the most points in one cell.
-  std::size_t cell_count() const { return cells_.size(); }
+  // Statistics (tests, benchmark): occupied cells, the most points in one cell,
+  // leaves (blocks in use) and the deepest leaf below its cell (root = depth 1).
+  std::size_t cell_count() const;
   std::size_t max_cell_points() const;
-  // Compatibility with the kd-tree version: leaf_count() = cell_count(); depth() = 1 (flat).
-  std::size_t leaf_count() const { return cell_count(); }
-  std::size_t depth() const { return cells_.empty() ? 0 : 1; }
+  std::size_t leaf_count() const;
+  std::size_t depth() const;
 
  private:
-  struct Sub {  // one non-empty sub-cell: slots [begin, end) of its cell, tight box
-    float lo[3];
-    float hi[3];
-    std::uint32_t begin;
-    std::uint32_t end;
-  };
-  struct Cell {
-    std::int32_t c[3];  // integer cell coordinates
-    std::vector<float> x, y, z;
-    std::vector<std::uint32_t> idx;
-    std::vector<Sub> subs;
-    std::uint32_t sorted = 0;  // points [0, sorted) are in sub-cell order; the rest were appended since
-  };
-  void rehash(std::size_t capacity);
-  std::uint32_t find(std::int64_t key) const;  // cell slot or kNone
-  std::uint32_t find_or_insert(std::int64_t key, const std::int32_t* c);
-  void sort_cell(Cell& cell);
-  void cell_of(const float* p, std::int32_t* c) const;
+  struct Storage;  // paged nodes, leaf blocks, cells and the hash table (incremental_index.cpp)
   template <typename Collect>
   void search(const float* q, Collect& c) const;
   void check(const Point3f& q) const;
 
   IncrementalIndexParams params_;
-  float cell_ = 0.1F, inv_cell_ = 10.0F;
+  float cell_ = 0.2F, inv_cell_ = 5.0F;
   std::vector<Point3f> points_;
-  std::vector<Cell> cells_;
-  std::vector<std::int64_t> keys_;    // hash table: packed cell coordinates (kEmpty = free)
-  std::vector<std::uint32_t> slots_;  // hash table: index into cells_
-  std::int32_t occ_lo_[3] = {0, 0, 0}, occ_hi_[3] = {0, 0, 0};  // box of the occupied cells
-  float margin_ = 0;  // m, slack on cell faces for the rounding of floor(p / cell_size)
-  std::vector<std::uint32_t> scratch_count_;  // sort_cell's buffers (reused, not thread-safe like add())
-  std::vector<float> scratch_f_;
-  std::vector<std::uint32_t> scratch_u_, scratch_idx_, scratch_pos_, scratch_dirty_;
+  std::unique_ptr<Storage> st_;
 };
 
 }  // namespace rescuemap
