@@ -8,7 +8,7 @@
 // added "scan" is 100k points from a further visit. Queries: scan001 moved by
 // its pose (81k points), 100 mm maximum distance, 1 thread.
 //
-// Run: build/<dir>/bench/bench_incremental_index [../shared/data] [runs=5] [cell_size=0.1] [sub_cells=4]
+// Run: build/<dir>/bench/bench_incremental_index [../shared/data] [runs=5] [cell_size=0.2] [leaf_size=32]
 
 #include <time.h>
 
@@ -50,9 +50,9 @@ Transform random_error(std::mt19937& rng) {
 int main(int argc, char** argv) {
   const std::filesystem::path data = argc > 1 ? argv[1] : "../shared/data";
   const int runs = argc > 2 ? std::max(1, std::atoi(argv[2])) : 5;
-  IncrementalIndexParams ip;  // optional: cell size (m) and sub-cells per edge, for the sweep
+  IncrementalIndexParams ip;  // optional: cell size (m) and leaf size, for the sweep
   if (argc > 3) ip.cell_size = std::atof(argv[3]);
-  if (argc > 4) ip.sub_cells = std::atoi(argv[4]);
+  if (argc > 4) ip.leaf_size = std::atoi(argv[4]);
   const auto dir = data / "3dtk_dat";
   ReadOptions ro;
   ro.min_range = 0.48;
@@ -140,8 +140,12 @@ int main(int argc, char** argv) {
              "{:.2f} vs {:.2f} ms, ratio {:.2f}\n",
              queries.size(), median(q_inc), median(q_tree), median(q_inc) / median(q_tree), median(c_inc),
              median(c_tree), median(c_inc) / median(c_tree));
-  fmt::print("incremental: cell {} m, {} sub-cells per edge, {} cells, at most {} points in one; results differing "
-             "from kdtree: {}\n",
-             ip.cell_size, ip.sub_cells, inc.cell_count(), inc.max_cell_points(), mismatches);
+  std::string each;
+  for (const double c : add_cpu) each += fmt::format(" {:.1f}", c);
+  fmt::print("incremental: each add (ms CPU):{}\n", each);
+  fmt::print("incremental: cell {} m, leaf size {}, {} cells, at most {} points in one, {} leaves, depth {}; results "
+             "differing from kdtree: {}\n",
+             ip.cell_size, ip.leaf_size, inc.cell_count(), inc.max_cell_points(), inc.leaf_count(), inc.depth(),
+             mismatches);
   return mismatches == 0 ? 0 : 1;
 }

@@ -8,6 +8,8 @@
 #include <string>
 #include <type_traits>
 
+#include <sys/mman.h>
+
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
@@ -60,23 +62,104 @@ float box_d2(const float* q, const float* lo, const float* hi) {
   return r;
 }
 
+// Memory mapped in 2 MB huge pages (MADV_HUGEPAGE; THP in "madvise" mode is
+// the Debian default). Why: every fresh 4 KB page costs a fault, measured at
+// 17 us on the development VM (100 MB touched: 440 ms with 4 KB pages, 12 ms
+// with huge pages), which made page faults most of an add's time.
+constexpr std::size_t kHuge = std::size_t{2} << 20;
+std::size_t round_huge(std::size_t bytes) { return (bytes + kHuge - 1) / kHuge * kHuge; }
+
+void* map_huge(std::size_t bytes) {  // bytes: a multiple of kHuge; the result is kHuge-aligned
+  // Over-map by one huge page and trim, so the region starts on a 2 MB boundary
+  // (only aligned 2 MB ranges can become huge pages).
+  void* raw = mmap(nullptr, bytes + kHuge, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+  if (raw == MAP_FAILED) throw std::bad_alloc();
+  const auto a = reinterpret_cast<std::uintptr_t>(raw);
+  const std::uintptr_t aligned = (a + kHuge - 1) / kHuge * kHuge;
+  if (aligned > a) munmap(raw, aligned - a);
+  if (aligned + bytes < a + bytes + kHuge) munmap(reinterpret_cast<void*>(aligned + bytes), a + kHuge - aligned);
+  void* p = reinterpret_cast<void*>(aligned);
+  madvise(p, bytes, MADV_HUGEPAGE);  // advice only: without THP it is 4 KB pages, still correct
+  return p;
+}
+
+// A growable array of trivially relocatable T in mapped memory: growth is
+// mremap (page tables move, bytes do not), so no copy and no new faults for
+// what exists.
+template <typename T>
+class MappedArray {
+  static_assert(std::is_trivially_destructible_v<T>);
+
+ public:
+  MappedArray() = default;
+  MappedArray(const MappedArray&) = delete;
+  MappedArray& operator=(const MappedArray&) = delete;
+  ~MappedArray() {
+    if (data_ != nullptr) munmap(data_, bytes_);
+  }
+  T* data() { return data_; }
+  const T* data() const { return data_; }
+  std::size_t size() const { return size_; }
+  T& operator[](std::size_t i) { return data_[i]; }
+  const T& operator[](std::size_t i) const { return data_[i]; }
+  void reserve(std::size_t n) {
+    if (n * sizeof(T) <= bytes_) return;
+    const std::size_t want = round_huge(std::max(n * sizeof(T), 2 * bytes_));
+    if (data_ == nullptr) {
+      data_ = static_cast<T*>(map_huge(want));
+    } else {
+      void* p = mremap(data_, bytes_, want, MREMAP_MAYMOVE);
+      if (p == MAP_FAILED) throw std::bad_alloc();
+      madvise(p, want, MADV_HUGEPAGE);
+      data_ = static_cast<T*>(p);
+    }
+    bytes_ = want;
+  }
+  void append(const T* first, std::size_t n) {
+    reserve(size_ + n);
+    std::uninitialized_copy(first, first + n, data_ + size_);
+    size_ += n;
+  }
+  // n copies of v, replacing the contents (the hash table's rehash).
+  void assign(std::size_t n, const T& v) {
+    size_ = 0;
+    reserve(n);
+    std::uninitialized_fill(data_, data_ + n, v);
+    size_ = n;
+  }
+
+ private:
+  T* data_ = nullptr;
+  std::size_t size_ = 0;
+  std::size_t bytes_ = 0;
+};
+
 // Fixed-size pages: elements never move when the pool grows (references into
 // it stay valid, and growth copies nothing).
 template <typename T, unsigned kLog>
 class Paged {
+  static_assert(std::is_trivially_destructible_v<T>);
+
  public:
+  Paged() = default;
+  Paged(const Paged&) = delete;
+  Paged& operator=(const Paged&) = delete;
+  ~Paged() {
+    for (T* p : pages_) munmap(p, kPageBytes);
+  }
   T& operator[](std::uint32_t i) { return pages_[i >> kLog][i & kMask]; }
   const T& operator[](std::uint32_t i) const { return pages_[i >> kLog][i & kMask]; }
   std::uint32_t size() const { return size_; }
   std::uint32_t push(const T& v) {
-    if ((size_ >> kLog) == pages_.size()) pages_.push_back(std::make_unique<T[]>(std::size_t{1} << kLog));
-    (*this)[size_] = v;
+    if ((size_ >> kLog) == pages_.size()) pages_.push_back(static_cast<T*>(map_huge(kPageBytes)));
+    new (&(*this)[size_]) T(v);
     return size_++;
   }
 
  private:
   static constexpr std::uint32_t kMask = (1U << kLog) - 1;
-  std::vector<std::unique_ptr<T[]>> pages_;
+  static constexpr std::size_t kPageBytes = (sizeof(T) * (std::size_t{1} << kLog) + kHuge - 1) / kHuge * kHuge;
+  std::vector<T*> pages_;
   std::uint32_t size_ = 0;
 };
 
@@ -121,10 +204,11 @@ struct HashEntry {
 };
 
 struct IncrementalIndex::Storage {
-  Paged<TreeNode, 12> nodes;
-  Paged<LeafBlock, 10> blocks;
-  Paged<CellRec, 12> cells;
-  std::vector<HashEntry> table;
+  Paged<TreeNode, 15> nodes;
+  Paged<LeafBlock, 14> blocks;
+  Paged<CellRec, 15> cells;
+  MappedArray<HashEntry> table;
+  MappedArray<Point3f> points;  // insertion order (points())
   std::vector<std::uint32_t> free_blocks;
   std::int32_t occ_lo[3] = {0, 0, 0}, occ_hi[3] = {0, 0, 0};  // box of the occupied cells
   float margin = 0;  // m, slack on cell faces for the rounding of floor(p / cell_size)
@@ -331,12 +415,26 @@ IncrementalIndex::IncrementalIndex(IncrementalIndexParams params) : params_(para
 }
 
 IncrementalIndex::~IncrementalIndex() = default;
-IncrementalIndex::IncrementalIndex(IncrementalIndex&&) noexcept = default;
-IncrementalIndex& IncrementalIndex::operator=(IncrementalIndex&&) noexcept = default;
+IncrementalIndex::IncrementalIndex(IncrementalIndex&& o) noexcept
+    : params_(o.params_), cell_(o.cell_), inv_cell_(o.inv_cell_), points_(o.points_), size_(o.size_),
+      st_(std::move(o.st_)) {
+  o.points_ = nullptr;
+  o.size_ = 0;
+}
+IncrementalIndex& IncrementalIndex::operator=(IncrementalIndex&& o) noexcept {
+  params_ = o.params_;
+  cell_ = o.cell_;
+  inv_cell_ = o.inv_cell_;
+  points_ = std::exchange(o.points_, nullptr);
+  size_ = std::exchange(o.size_, 0);
+  st_ = std::move(o.st_);
+  return *this;
+}
 
 void IncrementalIndex::clear() {
-  points_.clear();
   st_ = std::make_unique<Storage>();
+  points_ = nullptr;
+  size_ = 0;
   st_->leaf_cap = static_cast<std::uint32_t>(std::min(params_.leaf_size, static_cast<int>(kSlots)));
   // At least two slots per leaf, so that a split always leaves room on both sides.
   st_->leaf_cap = std::max<std::uint32_t>(st_->leaf_cap, 2);
@@ -350,7 +448,7 @@ void IncrementalIndex::build(std::span<const Point3f> points) {
 
 void IncrementalIndex::add(std::span<const Point3f> points) {
   if (points.empty()) return;
-  if (points_.size() + points.size() >= Neighbor::kNone)
+  if (size_ + points.size() >= Neighbor::kNone)
     throw InvalidArgument("incremental: too many points for 32-bit indices");
   const double limit = static_cast<double>(kCoordLimit - 1) * params_.cell_size;
   for (std::size_t i = 0; i < points.size(); ++i) {
@@ -361,10 +459,10 @@ void IncrementalIndex::add(std::span<const Point3f> points) {
                             std::to_string(limit) + " m (2^20 cells of " + std::to_string(params_.cell_size) + " m)");
   }
   Storage& st = *st_;
-  const auto base = static_cast<std::uint32_t>(points_.size());
-  if (points_.capacity() < points_.size() + points.size())
-    points_.reserve(std::max(points_.size() + points.size(), 2 * points_.capacity()));
-  points_.insert(points_.end(), points.begin(), points.end());
+  const auto base = static_cast<std::uint32_t>(size_);
+  st.points.append(points.data(), points.size());
+  points_ = st.points.data();
+  size_ = st.points.size();
   // Size the table for the worst case of this batch up front: no rehash in the loop.
   std::size_t capacity = std::max<std::size_t>(1024, st.table.size());
   while (capacity < 2 * (static_cast<std::size_t>(st.cells.size()) + points.size())) capacity *= 2;
@@ -436,7 +534,7 @@ void IncrementalIndex::check(const Point3f& q) const {
 namespace {
 // Branch-free 1-NN scan of a leaf chain: whole chunks of kLane slots (the
 // unused slots are +inf), the branch only when a chunk improves the bound.
-void scan_leaf_nn(const Paged<LeafBlock, 10>& blocks, std::uint32_t b, const float* q, float& best,
+void scan_leaf_nn(const Paged<LeafBlock, 14>& blocks, std::uint32_t b, const float* q, float& best,
                   std::uint32_t& best_id) {
   for (; b != kNil;) {
     const LeafBlock& blk = blocks[b];
@@ -461,7 +559,7 @@ void scan_leaf_nn(const Paged<LeafBlock, 10>& blocks, std::uint32_t b, const flo
 }
 
 template <typename Collect>
-void scan_leaf_collect(const Paged<LeafBlock, 10>& blocks, std::uint32_t b, const float* q, Collect& col) {
+void scan_leaf_collect(const Paged<LeafBlock, 14>& blocks, std::uint32_t b, const float* q, Collect& col) {
   for (; b != kNil;) {
     const LeafBlock& blk = blocks[b];
     for (std::uint32_t k = 0; k < blk.count; ++k) {
@@ -476,7 +574,7 @@ void scan_leaf_collect(const Paged<LeafBlock, 10>& blocks, std::uint32_t b, cons
 // only when its box is within the current bound. Iterates down the near side,
 // recurses for the far side only when both are in reach.
 template <typename Collect>
-void search_tree(const Paged<TreeNode, 12>& nodes, const Paged<LeafBlock, 10>& blocks, std::uint32_t ref,
+void search_tree(const Paged<TreeNode, 15>& nodes, const Paged<LeafBlock, 14>& blocks, std::uint32_t ref,
                  const float* q, Collect& col) {
   while ((ref & kLeafBit) == 0) {
     const TreeNode& n = nodes[ref];
@@ -583,7 +681,7 @@ void IncrementalIndex::knn(const Point3f& query, std::size_t k, float max_dist, 
   if (k == 0) return;
   const float q[3] = {query.x(), query.y(), query.z()};
   const float limit = squared_limit(max_dist);
-  if (k >= points_.size()) {
+  if (k >= size_) {
     detail::AllCollector c{limit, out};
     search(q, c);
     detail::sort_by_distance(out);
@@ -598,7 +696,7 @@ void IncrementalIndex::radius(const Point3f& query, float r, std::size_t max_res
                               std::vector<Neighbor>& out) const {
   check(query);
   detail::check_distance("incremental", "radius", r);
-  knn(query, max_results == 0 ? points_.size() : max_results, r, out);
+  knn(query, max_results == 0 ? size_ : max_results, r, out);
 }
 
 void IncrementalIndex::nearest_batch(std::span<const Point3f> queries, float max_dist, std::span<Neighbor> out,

@@ -17,9 +17,12 @@
 // add() is one hash probe and one descent per point (O(batch * depth)); a leaf
 // split touches at most 33 points; nothing else moves: no re-sorting of the
 // touched cells, no rebalancing, and storage is paged (nodes, blocks, cells in
-// fixed pages: growth never copies them). The only copies on growth are the
-// points() array (contiguous by contract; geometric growth) and the hash table
-// (sized ahead for the whole batch before the first insert).
+// fixed pages: growth never copies them). The points() array (contiguous by
+// contract) grows with mremap, which moves page tables, not bytes; the hash
+// table is sized ahead for the whole batch before the first insert. All of it
+// sits in memory mapped with MADV_HUGEPAGE (2 MB pages): on the development VM
+// a 4 KB page fault costs ~17 us, so fresh memory, not computation, was most of
+// the cost of an add (see src/search/incremental_index.cpp).
 //
 // Search (exact for every max_dist, also +inf): the cells are visited in rings
 // of growing Chebyshev distance around the query's cell; ring k can only hold
@@ -66,10 +69,10 @@ class IncrementalIndex final : public NearestNeighborIndex {  // name() == "incr
   bool exact() const override { return true; }
   // build(points) = clear + add(points); an empty set throws as for every backend.
   void build(std::span<const Point3f> points) override;
-  std::size_t size() const override { return points_.size(); }
+  std::size_t size() const override { return size_; }
 
   void add(std::span<const Point3f> points);  // appends; indices continue from size()
-  std::span<const Point3f> points() const { return points_; }  // insertion order
+  std::span<const Point3f> points() const { return {points_, size_}; }  // insertion order
   void clear();
 
   Neighbor nearest(const Point3f& query, float max_dist) const override;
@@ -95,7 +98,8 @@ class IncrementalIndex final : public NearestNeighborIndex {  // name() == "incr
 
   IncrementalIndexParams params_;
   float cell_ = 0.2F, inv_cell_ = 5.0F;
-  std::vector<Point3f> points_;
+  const Point3f* points_ = nullptr;  // st_'s point array (moves only when it grows)
+  std::size_t size_ = 0;
   std::unique_ptr<Storage> st_;
 };
 
