@@ -11,6 +11,12 @@ function(rescuemap_setup_target tgt)
     # GCC 12 -Wrestrict false positives in libstdc++'s std::string inlined at -O3
     # (GCC bug 105329).
     $<$<CXX_COMPILER_ID:GNU>:-Wno-restrict>)
+  if(CMAKE_UNITY_BUILD)
+    # A unity build (scripts/build.sh turns it on: it halves the CI build) makes
+    # every .cpp an included file, and GCC then reports a class using a type
+    # from that file's anonymous namespace as if it were declared in a header.
+    target_compile_options(${tgt} PRIVATE $<$<CXX_COMPILER_ID:GNU>:-Wno-subobject-linkage>)
+  endif()
   if(RESCUEMAP_WERROR)
     target_compile_options(${tgt} PRIVATE -Werror)
   endif()

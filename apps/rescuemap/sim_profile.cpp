@@ -1,7 +1,6 @@
 #include "sim_profile.hpp"
 
 #include <fstream>
-#include <numbers>
 #include <sstream>
 #include <variant>
 #include <vector>
@@ -11,12 +10,12 @@
 
 #include "rescuemap/core/error.hpp"
 #include "rescuemap/io/io_error.hpp"
+#include "rescuemap/core/units.hpp"
 
 namespace rescuemap::app {
 
 namespace {
 
-constexpr double kDeg = std::numbers::pi / 180.0;
 
 struct Field {
   std::string path;  // dotted, e.g. "scanner.range_max"

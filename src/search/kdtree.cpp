@@ -52,7 +52,7 @@ namespace rescuemap {
 
 namespace {
 constexpr std::uint32_t kLeafDim = 3;
-constexpr std::size_t kBatchBlock = 256;  // fixed: results never depend on the thread count
+constexpr std::size_t kQueryBlock = 256;  // fixed: results never depend on the thread count
 constexpr std::uint32_t kLane = KdTree::kChunk;  // leaf slots come in chunks of 16 floats (one AVX-512 register)
 constexpr std::uint32_t padded(std::uint32_t count) { return (count + kLane - 1) / kLane * kLane; }
 static_assert(KdTree::kChunk == kLane);
@@ -452,8 +452,8 @@ void KdTree::run_batch(std::span<const Point3f> queries, const std::uint32_t* hi
   if (params_.sort_queries) order = detail::morton_order(queries);
   const std::size_t n = queries.size();
   auto run_block = [&](std::size_t block) {
-    const std::size_t begin = block * kBatchBlock;
-    const std::size_t end = std::min(n, begin + kBatchBlock);
+    const std::size_t begin = block * kQueryBlock;
+    const std::size_t end = std::min(n, begin + kQueryBlock);
     std::uint32_t prev = Neighbor::kNone;  // previous answer in this block (original index)
     for (std::size_t j = begin; j < end; ++j) {
       const std::size_t i = order.empty() ? j : order[j];
@@ -476,7 +476,7 @@ void KdTree::run_batch(std::span<const Point3f> queries, const std::uint32_t* hi
       if (nb.found()) prev = nb.index;
     }
   };
-  const std::size_t blocks = (n + kBatchBlock - 1) / kBatchBlock;
+  const std::size_t blocks = (n + kQueryBlock - 1) / kQueryBlock;
   if (threads == 1 || blocks <= 1) {
     for (std::size_t b = 0; b < blocks; ++b) run_block(b);
     return;

@@ -2,15 +2,14 @@
 
 #include <algorithm>
 #include <cmath>
-#include <numbers>
 
 #include "rescuemap/core/error.hpp"
 #include "rescuemap/sensor/rng.hpp"
+#include "rescuemap/core/units.hpp"
 
 namespace rescuemap {
 
 namespace {
-constexpr double kDeg = std::numbers::pi / 180.0;
 }
 
 void TiltActuatorParams::validate() const {

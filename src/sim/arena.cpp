@@ -3,16 +3,15 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <numbers>
 
 #include "rescuemap/core/error.hpp"
 #include "rescuemap/sensor/rng.hpp"
+#include "rescuemap/core/units.hpp"
 
 namespace rescuemap {
 
 namespace {
 
-constexpr double kDeg = std::numbers::pi / 180.0;
 
 Eigen::Vector3f v3(double x, double y, double z) {
   return Eigen::Vector3f(static_cast<float>(x), static_cast<float>(y), static_cast<float>(z));

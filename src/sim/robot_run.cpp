@@ -1,18 +1,17 @@
 #include "rescuemap/sim/robot_run.hpp"
 
 #include <cmath>
-#include <numbers>
 
 #include "rescuemap/core/error.hpp"
 #include "rescuemap/core/rotation.hpp"
 #include "rescuemap/sensor/rng.hpp"
 #include "rescuemap/sim/scan_simulator.hpp"
+#include "rescuemap/core/units.hpp"
 
 namespace rescuemap {
 
 namespace {
 
-constexpr double kDeg = std::numbers::pi / 180.0;
 constexpr std::uint64_t kStreamPath = 0x9A7;
 constexpr std::uint64_t kStreamOdom = 0x0D0;
 

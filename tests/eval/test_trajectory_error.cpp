@@ -1,5 +1,4 @@
 #include <cmath>
-#include <numbers>
 #include <random>
 #include <vector>
 
@@ -9,11 +8,11 @@
 #include "rescuemap/core/error.hpp"
 #include "rescuemap/core/rotation.hpp"
 #include "rescuemap/eval/trajectory_error.hpp"
+#include "rescuemap/core/units.hpp"
 
 namespace rescuemap {
 namespace {
 
-constexpr double kDeg = std::numbers::pi / 180.0;
 
 Transform pose(double x, double y, double z, double yaw_rad) {
   return make_transform(rotation_from_rpy(0.0, 0.0, yaw_rad), {x, y, z});

@@ -3,7 +3,6 @@
 // must assemble into exactly those planes.
 
 #include <cmath>
-#include <numbers>
 
 #include <Eigen/Eigenvalues>
 #include <gtest/gtest.h>
@@ -13,12 +12,12 @@
 #include "rescuemap/sensor/nodding_scanner.hpp"
 #include "rescuemap/sensor/raw_stop.hpp"
 #include "rescuemap/sensor/rng.hpp"
+#include "rescuemap/core/units.hpp"
 
 using namespace rescuemap;
 
 namespace {
 
-constexpr double kDeg = std::numbers::pi / 180.0;
 
 struct Plane {
   Eigen::Vector3d n;  // unit

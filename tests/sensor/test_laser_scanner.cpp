@@ -9,11 +9,11 @@
 #include "rescuemap/sensor/nodding_scanner.hpp"
 #include "rescuemap/sensor/rng.hpp"
 #include "rescuemap/sensor/tilt_actuator.hpp"
+#include "rescuemap/core/units.hpp"
 
 using namespace rescuemap;
 
 namespace {
-constexpr double kDeg = std::numbers::pi / 180.0;
 
 double sample_sigma(const LaserScannerParams& p, double r, int n, Rng& rng) {
   double s = 0, s2 = 0;

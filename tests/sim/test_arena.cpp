@@ -1,15 +1,14 @@
 #include <cmath>
-#include <numbers>
 
 #include <gtest/gtest.h>
 
 #include "rescuemap/core/error.hpp"
 #include "rescuemap/sim/arena.hpp"
+#include "rescuemap/core/units.hpp"
 
 using namespace rescuemap;
 
 namespace {
-constexpr double kDeg = std::numbers::pi / 180.0;
 }
 
 TEST(Arena, DeterministicFromSeed) {

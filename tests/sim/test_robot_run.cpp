@@ -2,7 +2,6 @@
 // error present and sized as configured.
 
 #include <cmath>
-#include <numbers>
 
 #include <gtest/gtest.h>
 
@@ -10,12 +9,12 @@
 #include "rescuemap/core/transform.hpp"
 #include "rescuemap/sensor/pose6.hpp"
 #include "rescuemap/sim/robot_run.hpp"
+#include "rescuemap/core/units.hpp"
 
 using namespace rescuemap;
 
 namespace {
 
-constexpr double kDeg = std::numbers::pi / 180.0;
 
 // A coarser scanner so the tests stay fast under sanitizers (~20k beams per stop).
 SimulationParams small_params() {

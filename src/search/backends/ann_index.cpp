@@ -19,10 +19,6 @@ std::mutex& ann_mutex() {
   static std::mutex m;  // guards third-party global state only; holds no settings
   return m;
 }
-
-double inclusive(float limit) {
-  return std::nextafter(static_cast<double>(limit), std::numeric_limits<double>::infinity());
-}
 }  // namespace
 
 struct AnnIndex::Impl {
@@ -71,7 +67,7 @@ Neighbor AnnIndex::nearest(const Point3f& query, float max_dist) const {
   ANNdist dd = 0;
   {
     std::lock_guard<std::mutex> lock(ann_mutex());
-    impl_->tree->annkFRSearch(q, inclusive(limit), 1, &idx, &dd, 0.0);
+    impl_->tree->annkFRSearch(q, detail::inclusive_bound<double>(limit), 1, &idx, &dd, 0.0);
   }
   if (idx == ANN_NULL_IDX || idx < 0) return Neighbor{};
   const auto i = static_cast<std::uint32_t>(idx);
@@ -92,11 +88,11 @@ void AnnIndex::knn(const Point3f& query, std::size_t k, float max_dist, std::vec
   {
     std::lock_guard<std::mutex> lock(ann_mutex());
     int want = static_cast<int>(std::min(k, points_.size()));
-    if (k >= points_.size()) want = impl_->tree->annkFRSearch(q, inclusive(limit), 0, nullptr, nullptr, 0.0);
+    if (k >= points_.size()) want = impl_->tree->annkFRSearch(q, detail::inclusive_bound<double>(limit), 0, nullptr, nullptr, 0.0);
     if (want == 0) return;
     idx.assign(static_cast<std::size_t>(want), ANN_NULL_IDX);
     dd.assign(static_cast<std::size_t>(want), 0.0);
-    impl_->tree->annkFRSearch(q, inclusive(limit), want, idx.data(), dd.data(), 0.0);
+    impl_->tree->annkFRSearch(q, detail::inclusive_bound<double>(limit), want, idx.data(), dd.data(), 0.0);
   }
   for (const ANNidx i : idx) {
     if (i == ANN_NULL_IDX || i < 0) continue;

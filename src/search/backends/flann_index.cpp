@@ -20,14 +20,12 @@
 namespace rescuemap {
 
 namespace {
-using Dist = flann::L2_Simple<float>;  // squared L2
-
-float inclusive(float limit) { return std::nextafter(limit, std::numeric_limits<float>::infinity()); }
+using FlannDist = flann::L2_Simple<float>;  // squared L2
 
 // 1-NN within a bound (FLANN tests dist < worstDist()).
-class BoundedNearest final : public flann::ResultSet<float> {
+class FlannNearest final : public flann::ResultSet<float> {
  public:
-  explicit BoundedNearest(float limit) : worst_(inclusive(limit)) {}
+  explicit FlannNearest(float limit) : worst_(detail::inclusive_bound<float>(limit)) {}
   bool full() const override { return true; }
   void addPoint(float dist, std::size_t index) override {
     if (dist < worst_) {
@@ -44,10 +42,10 @@ class BoundedNearest final : public flann::ResultSet<float> {
 };
 
 // k best within a bound; k may be "all".
-class BoundedKnn final : public flann::ResultSet<float> {
+class FlannKnn final : public flann::ResultSet<float> {
  public:
-  BoundedKnn(std::size_t k, float limit, std::vector<std::pair<float, std::size_t>>& out)
-      : k_(k), limit_(inclusive(limit)), out_(out) {
+  FlannKnn(std::size_t k, float limit, std::vector<std::pair<float, std::size_t>>& out)
+      : k_(k), limit_(detail::inclusive_bound<float>(limit)), out_(out) {
     out_.clear();
   }
   bool full() const override { return true; }
@@ -67,9 +65,9 @@ class BoundedKnn final : public flann::ResultSet<float> {
 };
 
 // Radius without a cap: unsorted collection, sorted afterwards.
-class AllWithin final : public flann::ResultSet<float> {
+class FlannAllWithin final : public flann::ResultSet<float> {
  public:
-  AllWithin(float limit, std::vector<std::pair<float, std::size_t>>& out) : limit_(inclusive(limit)), out_(out) {
+  FlannAllWithin(float limit, std::vector<std::pair<float, std::size_t>>& out) : limit_(detail::inclusive_bound<float>(limit)), out_(out) {
     out_.clear();
   }
   bool full() const override { return true; }
@@ -86,7 +84,7 @@ class AllWithin final : public flann::ResultSet<float> {
 
 struct FlannIndex::Impl {
   std::vector<float> flat;
-  std::unique_ptr<flann::NNIndex<Dist>> index;
+  std::unique_ptr<flann::NNIndex<FlannDist>> index;
   flann::SearchParams search;
 };
 
@@ -109,11 +107,11 @@ void FlannIndex::build(std::span<const Point3f> points) {
     for (int d = 0; d < 3; ++d) impl->flat[3 * i + static_cast<std::size_t>(d)] = points[i][d];
   flann::Matrix<float> data(impl->flat.data(), points.size(), 3);
   if (kind_ == Kind::kSingle) {
-    impl->index = std::make_unique<flann::KDTreeSingleIndex<Dist>>(
+    impl->index = std::make_unique<flann::KDTreeSingleIndex<FlannDist>>(
         data, flann::KDTreeSingleIndexParams(params_.leaf_size, true));
     impl->search = flann::SearchParams(flann::FLANN_CHECKS_UNLIMITED);
   } else {
-    impl->index = std::make_unique<flann::KDTreeIndex<Dist>>(data, flann::KDTreeIndexParams(params_.trees));
+    impl->index = std::make_unique<flann::KDTreeIndex<FlannDist>>(data, flann::KDTreeIndexParams(params_.trees));
     impl->search = flann::SearchParams(params_.checks);
   }
   impl->index->buildIndex();
@@ -124,7 +122,7 @@ Neighbor FlannIndex::nearest(const Point3f& query, float max_dist) const {
   detail::check_query(name().c_str(), impl_ != nullptr, query);
   detail::check_distance(name().c_str(), "max_dist", max_dist);
   const float limit = squared_limit(max_dist);
-  BoundedNearest rs(limit);
+  FlannNearest rs(limit);
   impl_->index->findNeighbors(rs, query.data(), impl_->search);
   if (rs.index() >= points_.size()) return Neighbor{};
   const auto i = static_cast<std::uint32_t>(rs.index());
@@ -141,10 +139,10 @@ void FlannIndex::knn(const Point3f& query, std::size_t k, float max_dist, std::v
   const float limit = squared_limit(max_dist);
   std::vector<std::pair<float, std::size_t>> found;
   if (k >= points_.size()) {
-    AllWithin rs(limit, found);
+    FlannAllWithin rs(limit, found);
     impl_->index->findNeighbors(rs, query.data(), impl_->search);
   } else {
-    BoundedKnn rs(k, limit, found);
+    FlannKnn rs(k, limit, found);
     impl_->index->findNeighbors(rs, query.data(), impl_->search);
   }
   for (const auto& [dn, i] : found) {

@@ -20,7 +20,7 @@
 namespace rescuemap {
 
 namespace {
-struct CloudAdaptor {
+struct NanoflannCloud {
   const std::vector<Point3f>* pts;
   std::size_t kdtree_get_point_count() const { return pts->size(); }
   float kdtree_get_pt(std::size_t i, std::size_t d) const { return (*pts)[i][static_cast<Eigen::Index>(d)]; }
@@ -29,15 +29,15 @@ struct CloudAdaptor {
     return false;
   }
 };
-using Tree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<float, CloudAdaptor>, CloudAdaptor, 3,
+using Tree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<float, NanoflannCloud>, NanoflannCloud, 3,
                                                  std::uint32_t>;
 
 // 1-NN with an initial bound: nanoflann prunes with worstDist() from the root.
 // nanoflann tests dist < worstDist(), so the bound is one ulp above max_dist²
 // to keep "within" inclusive.
-class BoundedNearest {
+class NanoflannNearest {
  public:
-  explicit BoundedNearest(float limit) : worst_(std::nextafter(limit, std::numeric_limits<float>::infinity())) {}
+  explicit NanoflannNearest(float limit) : worst_(detail::inclusive_bound<float>(limit)) {}
   // nanoflann reads worstDist() once per leaf, so a later point of the same
   // leaf can arrive that is worse than one just added: compare again.
   bool addPoint(float dist, std::uint32_t index) {
@@ -57,14 +57,14 @@ class BoundedNearest {
 };
 
 // k best within a bound (sorted insertion; k is small for ICP use).
-class BoundedKnn {
+class NanoflannKnn {
  public:
-  BoundedKnn(std::size_t k, float limit, std::vector<std::pair<float, std::uint32_t>>& out)
-      : k_(k), limit_(std::nextafter(limit, std::numeric_limits<float>::infinity())), out_(out) {
+  NanoflannKnn(std::size_t k, float limit, std::vector<std::pair<float, std::uint32_t>>& out)
+      : k_(k), limit_(detail::inclusive_bound<float>(limit)), out_(out) {
     out_.clear();
   }
   bool addPoint(float dist, std::uint32_t index) {
-    if (!(dist < worstDist())) return true;  // see BoundedNearest
+    if (!(dist < worstDist())) return true;  // see NanoflannNearest
     if (out_.size() == k_) out_.pop_back();
     auto it = std::upper_bound(out_.begin(), out_.end(), dist,
                                [](float v, const std::pair<float, std::uint32_t>& e) { return v < e.first; });
@@ -82,7 +82,7 @@ class BoundedKnn {
 }  // namespace
 
 struct NanoflannIndex::Impl {
-  CloudAdaptor adaptor;
+  NanoflannCloud adaptor;
   Tree tree;
   Impl(const std::vector<Point3f>* pts, int leaf)
       : adaptor{pts}, tree(3, adaptor, nanoflann::KDTreeSingleIndexAdaptorParams(static_cast<std::size_t>(leaf))) {}
@@ -104,7 +104,7 @@ Neighbor NanoflannIndex::nearest(const Point3f& query, float max_dist) const {
   detail::check_query("nanoflann", impl_ != nullptr, query);
   detail::check_distance("nanoflann", "max_dist", max_dist);
   const float limit = squared_limit(max_dist);
-  BoundedNearest result(limit);
+  NanoflannNearest result(limit);
   impl_->tree.findNeighbors(result, query.data(), nanoflann::SearchParams());
   if (result.index() == Neighbor::kNone) return Neighbor{};
   const float d = squared_distance(query, points_[result.index()]);
@@ -121,12 +121,12 @@ void NanoflannIndex::knn(const Point3f& query, std::size_t k, float max_dist, st
   std::vector<std::pair<float, std::uint32_t>> found;
   if (k >= points_.size()) {
     std::vector<std::pair<std::uint32_t, float>> all;
-    nanoflann::RadiusResultSet<float, std::uint32_t> rs(std::nextafter(limit, std::numeric_limits<float>::infinity()),
+    nanoflann::RadiusResultSet<float, std::uint32_t> rs(detail::inclusive_bound<float>(limit),
                                                          all);
     impl_->tree.findNeighbors(rs, query.data(), nanoflann::SearchParams());
     for (const auto& [i, d] : all) found.emplace_back(d, i);
   } else {
-    BoundedKnn rs(k, limit, found);
+    NanoflannKnn rs(k, limit, found);
     impl_->tree.findNeighbors(rs, query.data(), nanoflann::SearchParams());
   }
   for (const auto& [dn, i] : found) {

@@ -2,6 +2,7 @@
 // Argument checks shared by the backends (internal header).
 
 #include <cmath>
+#include <limits>
 #include <span>
 #include <stdexcept>
 #include <string>
@@ -31,6 +32,13 @@ inline void check_distance(const char* backend, const char* what, float d) {
   if (!(d >= 0.0F))
     throw InvalidArgument(std::string(backend) + ": " + what + " = " + std::to_string(d) +
                           " is out of range [0, inf] (metres)");
+}
+
+// The interface's bound is inclusive (a neighbour at exactly max_dist counts), while
+// the peers' result sets test dist < worst: their bound is the next value up.
+template <typename T>
+T inclusive_bound(float limit) {
+  return std::nextafter(static_cast<T>(limit), std::numeric_limits<T>::infinity());
 }
 
 inline void check_batch(std::size_t queries, std::size_t out, int threads) {
