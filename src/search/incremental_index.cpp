@@ -308,9 +308,66 @@ struct IncrementalIndex::Storage {
     return head | kLeafBit;
   }
 
-  // Splits the full leaf *ref (box lo/hi, already including p) with the new
-  // point p: median along the widest side of the box, both sides non-empty.
-  void split(std::uint32_t* ref, const float* lo, const float* hi, const float* p, std::uint32_t id) {
+  // Builds the subtree over scratch points order[0, n) inside `region`; returns
+  // its reference (kNil when empty) and the points' tight box in lo/hi.
+  // Splits are at the region's midpoint along the widest side of the points'
+  // box (a bintree: positions fixed by geometry, not by the data). Measured:
+  // median splits of the leaf's points (the first version) degenerate into
+  // vines when a scan line sweeps through a cell (every split peels off one
+  // leaf at the end: depth 45 on the benchmark's map).
+  std::uint32_t build(std::uint32_t* order, std::uint32_t n, float* rlo, float* rhi, float* lo, float* hi) {
+    for (int d = 0; d < 3; ++d) {
+      lo[d] = kInf;
+      hi[d] = -kInf;
+    }
+    if (n == 0) return kNil;
+    for (std::uint32_t k = 0; k < n; ++k)
+      for (int d = 0; d < 3; ++d) {
+        lo[d] = std::min(lo[d], sp[3 * order[k] + d]);
+        hi[d] = std::max(hi[d], sp[3 * order[k] + d]);
+      }
+    std::uint32_t dim = 0;
+    for (std::uint32_t e = 1; e < 3; ++e)
+      if (hi[e] - lo[e] > hi[dim] - lo[dim]) dim = e;
+    if (n <= leaf_cap || !(hi[dim] > lo[dim])) {  // small enough, or all points equal: one leaf (chain)
+      float l[3], h[3];
+      return write_leaf(order, n, l, h);
+    }
+    float s = 0.5F * (rlo[dim] + rhi[dim]);
+    if (!(rhi[dim] - rlo[dim] >= hi[dim] - lo[dim]) || !(s > rlo[dim] && s < rhi[dim])) {
+      // The points reach outside the region (floor() rounding at cell faces)
+      // or the region is exhausted in floats: split at the median instead,
+      // which always separates (both sides non-empty).
+      vals.resize(n);
+      for (std::uint32_t k = 0; k < n; ++k) vals[k] = sp[3 * order[k] + dim];
+      std::nth_element(vals.begin(), vals.begin() + n / 2, vals.begin() + n);
+      s = vals[n / 2];
+      if (!(lo[dim] < s)) {
+        s = kInf;
+        for (std::uint32_t k = 0; k < n; ++k)
+          if (vals[k] > lo[dim]) s = std::min(s, vals[k]);
+      }
+      rlo[dim] = std::min(rlo[dim], lo[dim]);
+      rhi[dim] = std::max(rhi[dim], hi[dim]);
+    }
+    const auto mid = static_cast<std::uint32_t>(
+        std::partition(order, order + n, [&](std::uint32_t k) { return sp[3 * k + dim] < s; }) - order);
+    TreeNode node{};
+    node.split = s;
+    node.dim = dim;
+    const float rmax = rhi[dim];
+    rhi[dim] = s;
+    node.child[0] = build(order, mid, rlo, rhi, node.lo[0], node.hi[0]);
+    rhi[dim] = rmax;
+    const float rmin = rlo[dim];
+    rlo[dim] = s;
+    node.child[1] = build(order + mid, n - mid, rlo, rhi, node.lo[1], node.hi[1]);
+    rlo[dim] = rmin;
+    return nodes.push(node);
+  }
+
+  // Replaces the full leaf *ref (inside `region`) by a subtree over its points and p.
+  void split(std::uint32_t* ref, float* rlo, float* rhi, const float* p, std::uint32_t id) {
     sp.clear();
     sid.clear();
     for (std::uint32_t b = *ref & ~kLeafBit; b != kNil;) {
@@ -325,38 +382,14 @@ struct IncrementalIndex::Storage {
     sp.insert(sp.end(), {p[0], p[1], p[2]});
     sid.push_back(id);
     const auto n = static_cast<std::uint32_t>(sid.size());
-    std::uint32_t dim = 0;
-    for (std::uint32_t e = 1; e < 3; ++e)
-      if (hi[e] - lo[e] > hi[dim] - lo[dim]) dim = e;
-    vals.resize(n);
-    for (std::uint32_t k = 0; k < n; ++k) vals[k] = sp[3 * k + dim];
-    std::nth_element(vals.begin(), vals.begin() + n / 2, vals.end());
-    float s = vals[n / 2];
-    const float vmin = *std::min_element(vals.begin(), vals.end());
-    if (!(vmin < s)) {  // the median is the minimum: split above the run of equal minima
-      s = kInf;
-      for (const float v : vals)
-        if (v > vmin) s = std::min(s, v);
-    }
-    // Both sides are non-empty: the widest side has extent > 0 (else the caller chains).
-    std::vector<std::uint32_t>& order = scratch_order;
-    order.resize(n);
-    std::uint32_t nl = 0;
-    for (std::uint32_t k = 0; k < n; ++k)
-      if (sp[3 * k + dim] < s) order[nl++] = k;
-    std::uint32_t nr = nl;
-    for (std::uint32_t k = 0; k < n; ++k)
-      if (!(sp[3 * k + dim] < s)) order[nr++] = k;
-    TreeNode node{};
-    node.split = s;
-    node.dim = dim;
-    node.child[0] = write_leaf(order.data(), nl, node.lo[0], node.hi[0]);
-    node.child[1] = write_leaf(order.data() + nl, n - nl, node.lo[1], node.hi[1]);
-    *ref = nodes.push(node);
+    scratch_order.resize(n);
+    for (std::uint32_t k = 0; k < n; ++k) scratch_order[k] = k;
+    float lo[3], hi[3];
+    *ref = build(scratch_order.data(), n, rlo, rhi, lo, hi);
   }
   std::vector<std::uint32_t> scratch_order;
 
-  void insert(std::uint32_t slot, const float* p, std::uint32_t id) {
+  void insert(std::uint32_t slot, const float* p, std::uint32_t id, float cell_size) {
     CellRec& cell = cells[slot];
     if (cell.count == 0) {
       for (int d = 0; d < 3; ++d) cell.lo[d] = cell.hi[d] = p[d];
@@ -368,6 +401,11 @@ struct IncrementalIndex::Storage {
       }
     }
     ++cell.count;
+    float rlo[3], rhi[3];  // the region of *ref: the cell's nominal box, halved on the way down
+    for (int d = 0; d < 3; ++d) {
+      rlo[d] = static_cast<float>(cell.c[d]) * cell_size;
+      rhi[d] = static_cast<float>(cell.c[d] + 1) * cell_size;
+    }
     std::uint32_t* ref = &cell.root;  // pages never move: the pointer stays valid while nodes are added
     const float* lo = cell.lo;
     const float* hi = cell.hi;
@@ -378,9 +416,16 @@ struct IncrementalIndex::Storage {
         n.lo[side][d] = std::min(n.lo[side][d], p[d]);
         n.hi[side][d] = std::max(n.hi[side][d], p[d]);
       }
+      (side == 0 ? rhi : rlo)[n.dim] = n.split;
       lo = n.lo[side];
       hi = n.hi[side];
       ref = &n.child[side];
+    }
+    if (*ref == kNil) {  // an empty half of a bintree split: its first point
+      const std::uint32_t nb = new_block();
+      append(blocks[nb], p, id);
+      *ref = nb | kLeafBit;
+      return;
     }
     const std::uint32_t head = *ref & ~kLeafBit;
     LeafBlock& b = blocks[head];
@@ -396,7 +441,7 @@ struct IncrementalIndex::Storage {
       *ref = nb | kLeafBit;
       return;
     }
-    split(ref, lo, hi, p, id);
+    split(ref, rlo, rhi, p, id);
   }
 };
 
@@ -473,7 +518,7 @@ void IncrementalIndex::add(std::span<const Point3f> points) {
     max_abs = std::max(max_abs, points[i].cwiseAbs().maxCoeff());
     std::int32_t c[3];
     for (int d = 0; d < 3; ++d) c[d] = static_cast<std::int32_t>(std::floor(p[d] * inv_cell_));
-    st.insert(st.find_or_insert(c), p, base + static_cast<std::uint32_t>(i));
+    st.insert(st.find_or_insert(c), p, base + static_cast<std::uint32_t>(i), cell_);
   }
   // floor(p / cell) is rounded: a point may sit a few ulps outside its cell's
   // nominal faces. Cell- and ring-level pruning is widened by this margin; the
@@ -498,6 +543,7 @@ std::size_t IncrementalIndex::leaf_count() const {
     while (!stack.empty()) {
       const std::uint32_t r = stack.back();
       stack.pop_back();
+      if (r == kNil) continue;
       if ((r & kLeafBit) != 0) {
         ++leaves;
       } else {
@@ -517,6 +563,7 @@ std::size_t IncrementalIndex::depth() const {
     while (!stack.empty()) {
       const auto [r, dep] = stack.back();
       stack.pop_back();
+      if (r == kNil) continue;
       deepest = std::max(deepest, dep);
       if ((r & kLeafBit) == 0) {
         stack.emplace_back(st_->nodes[r].child[0], dep + 1);
@@ -576,6 +623,7 @@ void scan_leaf_collect(const Paged<LeafBlock, 14>& blocks, std::uint32_t b, cons
 template <typename Collect>
 void search_tree(const Paged<TreeNode, 15>& nodes, const Paged<LeafBlock, 14>& blocks, std::uint32_t ref,
                  const float* q, Collect& col) {
+  if (ref == kNil) return;  // an empty half
   while ((ref & kLeafBit) == 0) {
     const TreeNode& n = nodes[ref];
     const float d0 = box_d2(q, n.lo[0], n.hi[0]);
@@ -588,9 +636,10 @@ void search_tree(const Paged<TreeNode, 15>& nodes, const Paged<LeafBlock, 14>& b
       search_tree(nodes, blocks, n.child[near], q, col);
       if (df > col.bound()) return;  // the bound may have shrunk
       ref = n.child[1 - near];
-      continue;
+    } else {
+      ref = n.child[near];
     }
-    ref = n.child[near];
+    if (ref == kNil) return;
   }
   if constexpr (std::is_same_v<Collect, NearestCollector>) {
     scan_leaf_nn(blocks, ref & ~kLeafBit, q, col.best, col.index);
@@ -625,6 +674,37 @@ void IncrementalIndex::search(const float* q, Collect& col) const {
     if (box_d2(q, cell.lo, cell.hi) > col.bound()) return;
     search_tree(st.nodes, st.blocks, cell.root, q, col);
   };
+  // Bounded queries: only the cells that meet the bound's box, the query's own
+  // cell first (its answer usually shrinks the bound below the others' boxes).
+  // Measured: the ring walk's per-cell tests were a quarter of the 1-NN time.
+  // Exact: a point within the bound lies within sqrt(bound) of q per axis, and
+  // floor(x / cell) is monotone in x; r is padded for the rounding of sqrt and
+  // of the distance, and by the margin.
+  const float b0 = col.bound();
+  if (b0 < kInf) {
+    const float r = std::sqrt(b0) * (1.0F + 1e-5F) + margin;
+    std::int32_t blo[3], bhi[3];
+    std::int64_t volume = 1;
+    for (int d = 0; d < 3; ++d) {
+      const float l = std::max(std::floor((q[d] - r) * inv_cell_), -2e9F);
+      const float h = std::min(std::floor((q[d] + r) * inv_cell_), 2e9F);
+      blo[d] = std::max(static_cast<std::int32_t>(l), st.occ_lo[d]);
+      bhi[d] = std::min(static_cast<std::int32_t>(h), st.occ_hi[d]);
+      if (blo[d] > bhi[d]) return;  // nothing occupied within the bound
+      volume *= bhi[d] - blo[d] + 1;
+    }
+    if (volume <= 27) {
+      const bool own_inside = c[0] >= blo[0] && c[0] <= bhi[0] && c[1] >= blo[1] && c[1] <= bhi[1] &&
+                              c[2] >= blo[2] && c[2] <= bhi[2];
+      if (own_inside) visit_cell(c);
+      std::int32_t cc[3];
+      for (cc[0] = blo[0]; cc[0] <= bhi[0]; ++cc[0])
+        for (cc[1] = blo[1]; cc[1] <= bhi[1]; ++cc[1])
+          for (cc[2] = blo[2]; cc[2] <= bhi[2]; ++cc[2])
+            if (!own_inside || cc[0] != c[0] || cc[1] != c[1] || cc[2] != c[2]) visit_cell(cc);
+      return;
+    }
+  }
   for (std::int32_t k = 0; k <= kmax; ++k) {
     if (k > 0) {
       // Points of ring k are at least this far: q to the faces of the block of rings < k.
