@@ -38,8 +38,21 @@ constexpr std::int64_t kEmpty = -1;
 constexpr std::int32_t kCoordLimit = 1 << 20;  // cell coordinates in (-2^20, 2^20): 21 bits each in the key
 constexpr std::uint32_t kSlots = 32;            // slots per leaf block
 constexpr std::uint32_t kLane = 16;             // 1-NN scan chunk (16 floats: one AVX-512 / two AVX2 registers)
-constexpr std::uint32_t kLeafBit = 0x80000000U;  // a child reference with this bit is a leaf (its head block)
-constexpr std::uint32_t kNil = 0xFFFFFFFFU;
+// A child reference: an inner node's id, or a leaf: kLeafBit | chain bit |
+// points in the head block (6 bits) | head block id (24 bits). The count sits
+// in the reference so that a leaf scan reads only the lines it needs (with the
+// count in the block, its header line was the most frequent miss, perf).
+constexpr std::uint32_t kLeafBit = 0x80000000U;
+constexpr std::uint32_t kChainBit = 0x40000000U;  // the head block has a next block
+constexpr std::uint32_t kIdMask = 0x00FFFFFFU;
+constexpr std::uint32_t kMaxBlocks = kIdMask;    // id kIdMask is reserved (kNil)
+constexpr std::uint32_t kNil = 0xFFFFFFFFU;      // an empty child
+constexpr std::uint32_t leaf_ref(std::uint32_t block, std::uint32_t count, bool chained) {
+  return kLeafBit | (chained ? kChainBit : 0U) | (count << 24) | block;
+}
+constexpr std::uint32_t ref_block(std::uint32_t ref) { return ref & kIdMask; }
+constexpr std::uint32_t ref_count(std::uint32_t ref) { return (ref >> 24) & 63U; }
+constexpr bool ref_chained(std::uint32_t ref) { return (ref & kChainBit) != 0; }
 constexpr float kInf = std::numeric_limits<float>::infinity();
 
 std::int64_t pack(const std::int32_t* c) {
@@ -171,14 +184,12 @@ struct NearestCollector {
 };
 }  // namespace
 
-// A leaf: a chain of blocks (the head first; the others full). Chains longer
-// than one block only hold points that cannot be split (all equal coordinates,
-// or the side of a split with many equal values).
+// A leaf: a chain of blocks (the head first; the others full: leaf_cap
+// points). Chains longer than one block only hold points that cannot be split
+// (all equal coordinates). 512 bytes: 4096 blocks fill one 2 MB page.
 struct alignas(64) LeafBlock {
   float x[kSlots], y[kSlots], z[kSlots];  // unused slots at +inf
   std::uint32_t idx[kSlots];
-  std::uint32_t count;  // points in this block
-  std::uint32_t next;   // next block of the leaf, kNil at the end
 };
 
 // An inner node of a cell's tree: the split (left: p[dim] < split) and the
@@ -205,7 +216,8 @@ struct HashEntry {
 
 struct IncrementalIndex::Storage {
   Paged<TreeNode, 15> nodes;
-  Paged<LeafBlock, 14> blocks;
+  Paged<LeafBlock, 12> blocks;
+  Paged<std::uint32_t, 19> next_of;  // per block: the next block of its leaf (kNil at the end)
   Paged<CellRec, 15> cells;
   MappedArray<HashEntry> table;
   MappedArray<Point3f> points;  // insertion order (points())
@@ -224,14 +236,16 @@ struct IncrementalIndex::Storage {
     std::fill(std::begin(b.y), std::end(b.y), kInf);
     std::fill(std::begin(b.z), std::end(b.z), kInf);
     std::fill(std::begin(b.idx), std::end(b.idx), Neighbor::kNone);
-    b.count = 0;
-    b.next = kNil;
     if (!free_blocks.empty()) {
       const std::uint32_t id = free_blocks.back();
       free_blocks.pop_back();
       blocks[id] = b;
+      next_of[id] = kNil;
       return id;
     }
+    if (blocks.size() >= kMaxBlocks)
+      throw InvalidArgument("incremental: too many leaf blocks (" + std::to_string(kMaxBlocks) + ")");
+    next_of.push(kNil);
     return blocks.push(b);
   }
 
@@ -277,35 +291,36 @@ struct IncrementalIndex::Storage {
     return s;
   }
 
-  static void append(LeafBlock& b, const float* p, std::uint32_t id) {
-    b.x[b.count] = p[0];
-    b.y[b.count] = p[1];
-    b.z[b.count] = p[2];
-    b.idx[b.count] = id;
-    ++b.count;
+  static void append(LeafBlock& b, std::uint32_t slot, const float* p, std::uint32_t id) {
+    b.x[slot] = p[0];
+    b.y[slot] = p[1];
+    b.z[slot] = p[2];
+    b.idx[slot] = id;
   }
 
   // Writes scratch points [order...] into a new leaf chain; returns its head | kLeafBit.
   std::uint32_t write_leaf(const std::uint32_t* order, std::uint32_t n, float* lo, float* hi) {
     std::uint32_t head = kNil;
+    std::uint32_t count = 0;
     for (int d = 0; d < 3; ++d) {
       lo[d] = kInf;
       hi[d] = -kInf;
     }
     for (std::uint32_t k = 0; k < n; ++k) {
-      if (head == kNil || blocks[head].count == leaf_cap) {
+      if (head == kNil || count == leaf_cap) {
         const std::uint32_t b = new_block();
-        blocks[b].next = head;
+        next_of[b] = head;
         head = b;
+        count = 0;
       }
       const float* p = &sp[3 * static_cast<std::size_t>(order[k])];
-      append(blocks[head], p, sid[order[k]]);
+      append(blocks[head], count++, p, sid[order[k]]);
       for (int d = 0; d < 3; ++d) {
         lo[d] = std::min(lo[d], p[d]);
         hi[d] = std::max(hi[d], p[d]);
       }
     }
-    return head | kLeafBit;
+    return leaf_ref(head, count, next_of[head] != kNil);
   }
 
   // Builds the subtree over scratch points order[0, n) inside `region`; returns
@@ -370,14 +385,15 @@ struct IncrementalIndex::Storage {
   void split(std::uint32_t* ref, float* rlo, float* rhi, const float* p, std::uint32_t id) {
     sp.clear();
     sid.clear();
-    for (std::uint32_t b = *ref & ~kLeafBit; b != kNil;) {
+    std::uint32_t count = ref_count(*ref);
+    for (std::uint32_t b = ref_block(*ref); b != kNil; count = leaf_cap) {
       const LeafBlock& blk = blocks[b];
-      for (std::uint32_t k = 0; k < blk.count; ++k) {
+      for (std::uint32_t k = 0; k < count; ++k) {
         sp.insert(sp.end(), {blk.x[k], blk.y[k], blk.z[k]});
         sid.push_back(blk.idx[k]);
       }
       free_blocks.push_back(b);
-      b = blk.next;
+      b = next_of[b];
     }
     sp.insert(sp.end(), {p[0], p[1], p[2]});
     sid.push_back(id);
@@ -393,7 +409,7 @@ struct IncrementalIndex::Storage {
     CellRec& cell = cells[slot];
     if (cell.count == 0) {
       for (int d = 0; d < 3; ++d) cell.lo[d] = cell.hi[d] = p[d];
-      cell.root = new_block() | kLeafBit;
+      cell.root = leaf_ref(new_block(), 0, false);
     } else {
       for (int d = 0; d < 3; ++d) {
         cell.lo[d] = std::min(cell.lo[d], p[d]);
@@ -423,22 +439,23 @@ struct IncrementalIndex::Storage {
     }
     if (*ref == kNil) {  // an empty half of a bintree split: its first point
       const std::uint32_t nb = new_block();
-      append(blocks[nb], p, id);
-      *ref = nb | kLeafBit;
+      append(blocks[nb], 0, p, id);
+      *ref = leaf_ref(nb, 1, false);
       return;
     }
-    const std::uint32_t head = *ref & ~kLeafBit;
-    LeafBlock& b = blocks[head];
-    if (b.count < leaf_cap) {
-      append(b, p, id);
+    const std::uint32_t head = ref_block(*ref);
+    const std::uint32_t count = ref_count(*ref);
+    if (count < leaf_cap) {
+      append(blocks[head], count, p, id);
+      *ref = leaf_ref(head, count + 1, ref_chained(*ref));
       return;
     }
     if (lo[0] == hi[0] && lo[1] == hi[1] && lo[2] == hi[2]) {
       // All points of this leaf are equal: no split separates them; chain a block.
       const std::uint32_t nb = new_block();
-      blocks[nb].next = head;
-      append(blocks[nb], p, id);
-      *ref = nb | kLeafBit;
+      next_of[nb] = head;
+      append(blocks[nb], 0, p, id);
+      *ref = leaf_ref(nb, 1, true);
       return;
     }
     split(ref, rlo, rhi, p, id);
@@ -581,11 +598,12 @@ void IncrementalIndex::check(const Point3f& q) const {
 namespace {
 // Branch-free 1-NN scan of a leaf chain: whole chunks of kLane slots (the
 // unused slots are +inf), the branch only when a chunk improves the bound.
-void scan_leaf_nn(const Paged<LeafBlock, 14>& blocks, std::uint32_t b, const float* q, float& best,
-                  std::uint32_t& best_id) {
-  for (; b != kNil;) {
+void scan_leaf_nn(const Paged<LeafBlock, 12>& blocks, const Paged<std::uint32_t, 19>& next_of, std::uint32_t ref,
+                  std::uint32_t full, const float* q, float& best, std::uint32_t& best_id) {
+  std::uint32_t count = ref_count(ref);
+  for (std::uint32_t b = ref_block(ref);;) {
     const LeafBlock& blk = blocks[b];
-    const std::uint32_t chunks = (blk.count + kLane - 1) / kLane;
+    const std::uint32_t chunks = (count + kLane - 1) / kLane;
     for (std::uint32_t c = 0; c < chunks; ++c) {
       const float* xs = blk.x + c * kLane;
       const float* ys = blk.y + c * kLane;
@@ -601,19 +619,24 @@ void scan_leaf_nn(const Paged<LeafBlock, 14>& blocks, std::uint32_t b, const flo
         best_id = blk.idx[c * kLane + k];
       }
     }
-    b = blk.next;
+    if (!ref_chained(ref)) return;
+    b = next_of[b];
+    if (b == kNil) return;
+    count = full;
   }
 }
 
 template <typename Collect>
-void scan_leaf_collect(const Paged<LeafBlock, 14>& blocks, std::uint32_t b, const float* q, Collect& col) {
-  for (; b != kNil;) {
+void scan_leaf_collect(const Paged<LeafBlock, 12>& blocks, const Paged<std::uint32_t, 19>& next_of,
+                       std::uint32_t ref, std::uint32_t full, const float* q, Collect& col) {
+  std::uint32_t count = ref_count(ref);
+  for (std::uint32_t b = ref_block(ref); b != kNil; count = full) {
     const LeafBlock& blk = blocks[b];
-    for (std::uint32_t k = 0; k < blk.count; ++k) {
+    for (std::uint32_t k = 0; k < count; ++k) {
       const float dd = squared_distance(q[0], q[1], q[2], blk.x[k], blk.y[k], blk.z[k]);
       if (dd <= col.bound()) col.add(dd, blk.idx[k]);
     }
-    b = blk.next;
+    b = next_of[b];
   }
 }
 
@@ -621,8 +644,9 @@ void scan_leaf_collect(const Paged<LeafBlock, 14>& blocks, std::uint32_t b, cons
 // only when its box is within the current bound. Iterates down the near side,
 // recurses for the far side only when both are in reach.
 template <typename Collect>
-void search_tree(const Paged<TreeNode, 15>& nodes, const Paged<LeafBlock, 14>& blocks, std::uint32_t ref,
-                 const float* q, Collect& col) {
+void search_tree(const Paged<TreeNode, 15>& nodes, const Paged<LeafBlock, 12>& blocks,
+                 const Paged<std::uint32_t, 19>& next_of, std::uint32_t full, std::uint32_t ref, const float* q,
+                 Collect& col) {
   if (ref == kNil) return;  // an empty half
   while ((ref & kLeafBit) == 0) {
     const TreeNode& n = nodes[ref];
@@ -633,7 +657,7 @@ void search_tree(const Paged<TreeNode, 15>& nodes, const Paged<LeafBlock, 14>& b
     const float df = near != 0 ? d0 : d1;
     if (dn > col.bound()) return;
     if (df <= col.bound()) {
-      search_tree(nodes, blocks, n.child[near], q, col);
+      search_tree(nodes, blocks, next_of, full, n.child[near], q, col);
       if (df > col.bound()) return;  // the bound may have shrunk
       ref = n.child[1 - near];
     } else {
@@ -642,9 +666,9 @@ void search_tree(const Paged<TreeNode, 15>& nodes, const Paged<LeafBlock, 14>& b
     if (ref == kNil) return;
   }
   if constexpr (std::is_same_v<Collect, NearestCollector>) {
-    scan_leaf_nn(blocks, ref & ~kLeafBit, q, col.best, col.index);
+    scan_leaf_nn(blocks, next_of, ref, full, q, col.best, col.index);
   } else {
-    scan_leaf_collect(blocks, ref & ~kLeafBit, q, col);
+    scan_leaf_collect(blocks, next_of, ref, full, q, col);
   }
 }
 }  // namespace
@@ -672,7 +696,7 @@ void IncrementalIndex::search(const float* q, Collect& col) const {
     if (s == Neighbor::kNone) return;
     const CellRec& cell = st.cells[s];
     if (box_d2(q, cell.lo, cell.hi) > col.bound()) return;
-    search_tree(st.nodes, st.blocks, cell.root, q, col);
+    search_tree(st.nodes, st.blocks, st.next_of, st.leaf_cap, cell.root, q, col);
   };
   // Bounded queries: only the cells that meet the bound's box, the query's own
   // cell first (its answer usually shrinks the bound below the others' boxes).
