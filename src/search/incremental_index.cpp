@@ -268,13 +268,23 @@ struct IncrementalIndex::Storage {
     }
   }
 
-  // The table was sized for the whole batch before: no rehash in here.
+  // The table grows (doubles) when a new cell would fill it beyond half: one
+  // rehash of the cells (not of the points) every doubling. Measured: sizing
+  // it ahead for the whole batch's worst case (one new cell per point) made it
+  // 4M entries (64 MB) for 36k cells after the 2M-point build, and every
+  // query's probe a cache and TLB miss; compact, it stays in cache.
   std::uint32_t find_or_insert(const std::int32_t* c) {
     const std::int64_t key = pack(c);
-    const std::size_t mask = table.size() - 1;
+    std::size_t mask = table.size() - 1;
     std::size_t h = hash_of(key, mask);
     for (; table[h].key != kEmpty; h = (h + 1) & mask)
       if (table[h].key == key) return table[h].slot;
+    if (2 * (static_cast<std::size_t>(cells.size()) + 1) > table.size()) {
+      rehash(2 * table.size());
+      mask = table.size() - 1;
+      for (h = hash_of(key, mask); table[h].key != kEmpty; h = (h + 1) & mask) {
+      }
+    }
     CellRec cell{};
     for (int d = 0; d < 3; ++d) cell.c[d] = c[d];
     cell.root = kNil;
@@ -525,10 +535,7 @@ void IncrementalIndex::add(std::span<const Point3f> points) {
   st.points.append(points.data(), points.size());
   points_ = st.points.data();
   size_ = st.points.size();
-  // Size the table for the worst case of this batch up front: no rehash in the loop.
-  std::size_t capacity = std::max<std::size_t>(1024, st.table.size());
-  while (capacity < 2 * (static_cast<std::size_t>(st.cells.size()) + points.size())) capacity *= 2;
-  if (capacity != st.table.size()) st.rehash(capacity);
+  if (st.table.size() == 0) st.rehash(1024);
   float max_abs = 0;
   for (std::size_t i = 0; i < points.size(); ++i) {
     const float p[3] = {points[i].x(), points[i].y(), points[i].z()};

@@ -19,7 +19,8 @@
 // touched cells, no rebalancing, and storage is paged (nodes, blocks, cells in
 // fixed pages: growth never copies them). The points() array (contiguous by
 // contract) grows with mremap, which moves page tables, not bytes; the hash
-// table is sized ahead for the whole batch before the first insert. All of it
+// table doubles when half full, rehashing the cells only (tens of thousands,
+// not the points). All of it
 // sits in memory mapped with MADV_HUGEPAGE (2 MB pages): on the development VM
 // a 4 KB page fault costs ~17 us, so fresh memory, not computation, was most of
 // the cost of an add (see src/search/incremental_index.cpp).
