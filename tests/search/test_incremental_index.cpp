@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <limits>
 #include <random>
 #include <span>
@@ -54,8 +56,9 @@ TEST(IncrementalIndex, ManyAddsEqualBruteOnTheUnion) {
   ASSERT_TRUE(nb.found());
   EXPECT_EQ(nb.sq_dist, 0.0F);
   EXPECT_EQ(index.points()[nb.index], all[1234]);
-  // Cells stay small (0.1 m cells over blobs of ~1 m): no cell holds a large share.
-  EXPECT_GT(index.cell_count(), 500U);
+  // Cells stay small (0.2 m cells over blobs of ~1 m): no cell holds a large share.
+  EXPECT_GT(index.cell_count(), 200U);
+  EXPECT_GT(index.leaf_count(), index.cell_count());
   EXPECT_LT(index.max_cell_points(), all.size() / 50);
 }
 
@@ -134,16 +137,23 @@ TEST(IncrementalIndex, ExactForAnyCellSizeAndDistance) {
   for (std::size_t i = 0; i < pts.size(); i += 37) queries.push_back(pts[i]);
   queries.push_back(Point3f(30, -40, 50));  // far outside the occupied cells
   const float inf = std::numeric_limits<float>::infinity();
+  const float mds[] = {0.0F, 0.004F, 0.1F, 0.8F, inf};
+  std::vector<std::vector<Neighbor>> truth;  // brute force once per bound
+  for (const float md : mds) {
+    truth.emplace_back(queries.size());
+    for (std::size_t i = 0; i < queries.size(); ++i) truth.back()[i] = brute.nearest(queries[i], md);
+  }
   for (const double cell : {0.013, 0.1, 0.37, 5.0}) {
-    for (const int sub : {1, 4, 7}) {
+    for (const int leaf : {1, 5, 200}) {  // leaf blocks hold 32: 200 acts as 32, 1 as 2
       IncrementalIndexParams p;
       p.cell_size = cell;
-      p.sub_cells = sub;
+      p.leaf_size = leaf;
+      p.max_leaf = std::max(p.max_leaf, leaf);
       IncrementalIndex index(p);
       index.add(std::span<const Point3f>(pts.data(), 1000));
       index.add(std::span<const Point3f>(pts.data() + 1000, pts.size() - 1000));
-      const std::string what = "cell " + std::to_string(cell) + " sub " + std::to_string(sub);
-      for (const float md : {0.0F, 0.004F, 0.1F, 0.8F, inf}) expect_nearest_matches(index, brute, queries, md, what);
+      const std::string what = "cell " + std::to_string(cell) + " leaf " + std::to_string(leaf);
+      for (std::size_t m = 0; m < std::size(mds); ++m) expect_nearest_matches(index, truth[m], queries, mds[m], what);
       const std::vector<Point3f> few(queries.begin(), queries.begin() + 40);
       expect_knn_matches(index, brute, few, 7, inf, what);
       expect_radius_matches(index, brute, few, 0.3F, 0, what);
@@ -160,6 +170,137 @@ TEST(IncrementalIndex, RefusesPointsBeyondTheCellRange) {
   EXPECT_EQ(index.size(), 1U);
   EXPECT_EQ(index.cell_count(), 1U);
   EXPECT_EQ(index.max_cell_points(), 1U);
+}
+
+// Duplicates mixed with distinct points: leaves of equal points become block
+// chains, and a chain is split again once a distinct point reaches it.
+TEST(IncrementalIndex, DuplicateChainsSplitWhenDistinctPointsArrive) {
+  IncrementalIndex index;
+  std::vector<Point3f> all;
+  std::mt19937 rng(71);
+  std::uniform_real_distribution<float> u(-0.05F, 0.05F);
+  for (int batch = 0; batch < 12; ++batch) {
+    std::vector<Point3f> b(300 + 50 * static_cast<std::size_t>(batch), Point3f(0.01F, 0.02F, 0.03F));
+    for (int i = 0; i < 40; ++i) b.push_back(Point3f(0.01F + u(rng), 0.02F + u(rng), 0.03F));  // same z: a plane
+    b.push_back(Point3f(0.01F, 0.02F, 0.03F + 1e-6F));  // a near-duplicate
+    std::shuffle(b.begin(), b.end(), rng);
+    index.add(b);
+    all.insert(all.end(), b.begin(), b.end());
+  }
+  BruteForceIndex brute;
+  brute.build(all);
+  auto queries = uniform_points(200, 72, 0.1F);
+  queries.push_back(Point3f(0.01F, 0.02F, 0.03F));
+  queries.push_back(Point3f(0.01F, 0.02F, 0.03F + 2e-6F));
+  for (const float md : {0.0F, 1e-6F, 0.01F, std::numeric_limits<float>::infinity()})
+    expect_nearest_matches(index, brute, queries, md, "duplicates");
+  const std::vector<Point3f> few(queries.end() - 12, queries.end());
+  expect_knn_matches(index, brute, few, 50, 0.02F, "duplicates");
+  expect_radius_matches(index, brute, few, 0.001F, 0, "duplicates");
+  expect_radius_matches(index, brute, few, 0.001F, 7, "duplicates");
+}
+
+// One point per add, sorted along lines (a scan line sweeping through cells):
+// the bintree splits keep the cell trees shallow (median splits of the leaf's
+// points made a vine here, one level per leaf).
+TEST(IncrementalIndex, SweptScanLinesStayShallowAndExact) {
+  IncrementalIndexParams p;
+  p.leaf_size = 8;
+  IncrementalIndex index(p);
+  std::vector<Point3f> all;
+  for (int line = 0; line < 6; ++line)
+    for (int i = 0; i < 2000; ++i) {
+      const Point3f q(-0.3F + 0.0003F * static_cast<float>(i), 0.01F * static_cast<float>(line), 0.05F);
+      index.add(std::span<const Point3f>(&q, 1));
+      all.push_back(q);
+    }
+  EXPECT_EQ(index.size(), all.size());
+  // 12,000 points on 0.6 m of six lines, 8 per leaf: a balanced tree is ~11
+  // deep; a vine would be ~1,500 deep.
+  EXPECT_LT(index.depth(), 40U);
+  BruteForceIndex brute;
+  brute.build(all);
+  auto queries = uniform_points(300, 81, 0.35F);
+  for (std::size_t i = 0; i < all.size(); i += 97) queries.push_back(all[i] + Point3f(0, 0.001F, 0));
+  for (const float md : {0.002F, 0.05F, std::numeric_limits<float>::infinity()})
+    expect_nearest_matches(index, brute, queries, md, "sweep");
+  const std::vector<Point3f> few(queries.begin(), queries.begin() + 40);
+  expect_knn_matches(index, brute, few, 5, 0.1F, "sweep");
+}
+
+// Queries exactly on cell faces, edges and corners (0.2 m cells), and points
+// there too, on both sides of the origin; bounds of exactly one cell and of
+// exactly the distance to a point.
+TEST(IncrementalIndex, QueriesOnCellBordersAreExact) {
+  std::vector<Point3f> pts;
+  std::vector<Point3f> queries;
+  std::mt19937 rng(91);
+  std::uniform_int_distribution<int> k(-5, 5);
+  std::uniform_real_distribution<float> jitter(-0.01F, 0.01F);
+  for (int i = 0; i < 3000; ++i) {
+    const Point3f face(0.2F * static_cast<float>(k(rng)), 0.2F * static_cast<float>(k(rng)) + jitter(rng),
+                       0.2F * static_cast<float>(k(rng)) + jitter(rng));
+    pts.push_back(i % 3 == 0 ? face : Point3f(face.y(), face.x(), face.z()));
+  }
+  for (int i = 0; i < 400; ++i) {
+    const Point3f corner(0.2F * static_cast<float>(k(rng)), 0.2F * static_cast<float>(k(rng)),
+                         0.2F * static_cast<float>(k(rng)));
+    queries.push_back(i % 2 == 0 ? corner : corner + Point3f(0, 0, jitter(rng)));
+  }
+  IncrementalIndex index;
+  for (std::size_t b = 0; b < pts.size(); b += 250)
+    index.add(std::span<const Point3f>(pts.data() + b, std::min<std::size_t>(250, pts.size() - b)));
+  BruteForceIndex brute;
+  brute.build(pts);
+  for (const float md : {0.0F, 0.01F, 0.2F, 0.35F, 1.0F}) expect_nearest_matches(index, brute, queries, md, "borders");
+  const std::vector<Point3f> few(queries.begin(), queries.begin() + 60);
+  expect_knn_matches(index, brute, few, 10, 0.2F, "borders");
+  expect_radius_matches(index, brute, few, 0.2F, 0, "borders");
+  expect_radius_matches(index, brute, few, 0.2F, 3, "borders");
+}
+
+// Large coordinates: floor(p / cell) rounds, so points sit a few ulps outside
+// their cell's faces (the margin and the median fallback of the splits).
+TEST(IncrementalIndex, LargeCoordinatesNearTheRangeLimit) {
+  IncrementalIndexParams p;
+  p.cell_size = 0.001;  // +-1048 m
+  IncrementalIndex index(p);
+  std::vector<Point3f> pts;
+  std::mt19937 rng(101);
+  std::uniform_int_distribution<int> cell(1000000, 1000040);
+  std::uniform_int_distribution<int> ulps(-3, 3);
+  for (int i = 0; i < 4000; ++i) {
+    float x = static_cast<float>(cell(rng)) * 0.001F;
+    for (int u = ulps(rng); u != 0; u += u > 0 ? -1 : 1) x = std::nextafter(x, u > 0 ? 2e3F : -2e3F);
+    pts.push_back(Point3f(x, -x + 0.0005F * static_cast<float>(i % 7), 0.001F * static_cast<float>(i % 5)));
+  }
+  index.add(std::span<const Point3f>(pts.data(), 2000));
+  index.add(std::span<const Point3f>(pts.data() + 2000, 2000));
+  BruteForceIndex brute;
+  brute.build(pts);
+  std::vector<Point3f> queries;
+  for (std::size_t i = 0; i < pts.size(); i += 13) queries.push_back(pts[i] + Point3f(0.0003F, 0, 0));
+  for (const float md : {0.0005F, 0.003F, std::numeric_limits<float>::infinity()})
+    expect_nearest_matches(index, brute, queries, md, "large coordinates");
+}
+
+TEST(IncrementalIndex, MovedIndexKeepsItsPoints) {
+  const auto pts = uniform_points(5000, 111);
+  IncrementalIndex a;
+  a.add(pts);
+  IncrementalIndex b(std::move(a));
+  EXPECT_EQ(b.size(), pts.size());
+  EXPECT_EQ(b.points()[17], pts[17]);
+  IncrementalIndex c;
+  c.add(uniform_points(10, 112));
+  c = std::move(b);
+  EXPECT_EQ(c.size(), pts.size());
+  const Neighbor nb = c.nearest(pts[4321], 0.0F);
+  ASSERT_TRUE(nb.found());
+  EXPECT_EQ(c.points()[nb.index], pts[4321]);
+  c.clear();
+  EXPECT_EQ(c.size(), 0U);
+  EXPECT_THROW(c.nearest(pts[0], 1.0F), std::logic_error);
 }
 
 TEST(KdTree, HintedBatchIsExactWithGoodAndBadHints) {
