@@ -705,9 +705,13 @@ void IncrementalIndex::search(const float* q, Collect& col) const {
     if (box_d2(q, cell.lo, cell.hi) > col.bound()) return;
     search_tree(st.nodes, st.blocks, st.next_of, st.leaf_cap, cell.root, q, col);
   };
-  // Bounded queries: only the cells that meet the bound's box, the query's own
-  // cell first (its answer usually shrinks the bound below the others' boxes).
-  // Measured: the ring walk's per-cell tests were a quarter of the 1-NN time.
+  // The query's own cell first: it usually holds the answer, and the bound it
+  // leaves decides which other cells are worth a probe.
+  visit_cell(c);
+  // Bounded queries: then only the cells that meet the (shrunk) bound's box.
+  // Measured: the ring walk's per-cell tests were a quarter of the 1-NN time
+  // on the benchmark's map and two thirds of the index's time in the mapper
+  // (sparse map, ICP bounds of 0.25 m: 4^3 cells in the initial bound's box).
   // Exact: a point within the bound lies within sqrt(bound) of q per axis, and
   // floor(x / cell) is monotone in x; r is padded for the rounding of sqrt and
   // of the distance, and by the margin.
@@ -724,20 +728,17 @@ void IncrementalIndex::search(const float* q, Collect& col) const {
       if (blo[d] > bhi[d]) return;  // nothing occupied within the bound
       volume *= bhi[d] - blo[d] + 1;
     }
-    if (volume <= 27) {
-      const bool own_inside = c[0] >= blo[0] && c[0] <= bhi[0] && c[1] >= blo[1] && c[1] <= bhi[1] &&
-                              c[2] >= blo[2] && c[2] <= bhi[2];
-      if (own_inside) visit_cell(c);
+    if (volume <= 64) {
       std::int32_t cc[3];
       for (cc[0] = blo[0]; cc[0] <= bhi[0]; ++cc[0])
         for (cc[1] = blo[1]; cc[1] <= bhi[1]; ++cc[1])
           for (cc[2] = blo[2]; cc[2] <= bhi[2]; ++cc[2])
-            if (!own_inside || cc[0] != c[0] || cc[1] != c[1] || cc[2] != c[2]) visit_cell(cc);
+            if (cc[0] != c[0] || cc[1] != c[1] || cc[2] != c[2]) visit_cell(cc);
       return;
     }
   }
-  for (std::int32_t k = 0; k <= kmax; ++k) {
-    if (k > 0) {
+  for (std::int32_t k = 1; k <= kmax; ++k) {  // ring 0 (the own cell) is done
+    {
       // Points of ring k are at least this far: q to the faces of the block of rings < k.
       float lb = kInf;
       for (int d = 0; d < 3; ++d) {
