@@ -9,6 +9,12 @@
 // static kd-tree that must be rebuilt over the whole map for every scan.
 //
 //   build/release/bench/bench_sparse_map [runs=7] [map_points=5000000] [scan_points=100000]
+//
+// Every run inserts into a fresh copy of the same map (the copy is not timed), so
+// every figure is a first insert into a copied map: cold scratch, and storage
+// that must grow. Reported per thread count: median and max wall time of the
+// runs, and the median CPU time of the calling thread (the load-independent
+// figure at 1 thread on the shared machine; at 2 threads it covers the caller only).
 
 #include <algorithm>
 #include <chrono>
@@ -16,6 +22,7 @@
 #include <cstdlib>
 #include <ctime>
 #include <random>
+#include <string>
 #include <vector>
 
 #include "rescuemap/mapping/sparse_point_map.hpp"
@@ -31,14 +38,46 @@ using rescuemap::bench::thread_cpu_ms;
 double now_ms() {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
-// CPU time of the calling thread (ms): on the shared machine the wall time of a
-// 1-thread run is mostly waiting for a core; this is what the insert itself cost.
+// argv[i] as a whole number in [lo, hi], or the default when absent; anything
+// else is refused with the allowed range (exit 2).
+bool parse_arg(int argc, char** argv, int i, const char* name, unsigned long long lo, unsigned long long hi,
+               unsigned long long& value) {
+  if (argc <= i) return true;
+  const std::string text = argv[i];
+  std::size_t used = 0;
+  unsigned long long v = 0;
+  bool ok = !text.empty() && text[0] != '-' && text[0] != '+';
+  if (ok) {
+    try {
+      v = std::stoull(text, &used, 10);
+    } catch (const std::exception&) {
+      ok = false;
+    }
+  }
+  if (!ok || used != text.size() || v < lo || v > hi) {
+    std::fprintf(stderr, "error: %s must be a whole number in [%llu, %llu], got '%s'\n", name, lo, hi, text.c_str());
+    return false;
+  }
+  value = v;
+  return true;
+}
 }  // namespace
 
 int main(int argc, char** argv) {
-  const int runs = argc > 1 ? std::atoi(argv[1]) : 7;
-  const std::size_t map_n = argc > 2 ? std::strtoull(argv[2], nullptr, 10) : 5'000'000;
-  const std::size_t scan_n = argc > 3 ? std::strtoull(argv[3], nullptr, 10) : 100'000;
+  if (argc > 4 || (argc > 1 && (std::string(argv[1]) == "-h" || std::string(argv[1]) == "--help"))) {
+    std::fprintf(argc > 4 ? stderr : stdout,
+                 "usage: bench_sparse_map [runs=7 (1-1000)] [map_points=5000000 (1000-50000000)] "
+                 "[scan_points=100000 (1-10000000)]\n");
+    return argc > 4 ? 2 : 0;
+  }
+  unsigned long long runs_arg = 7, map_arg = 5'000'000, scan_arg = 100'000;
+  if (!parse_arg(argc, argv, 1, "runs", 1, 1000, runs_arg) ||
+      !parse_arg(argc, argv, 2, "map_points", 1000, 50'000'000, map_arg) ||
+      !parse_arg(argc, argv, 3, "scan_points", 1, 10'000'000, scan_arg))
+    return 2;
+  const int runs = static_cast<int>(runs_arg);
+  const auto map_n = static_cast<std::size_t>(map_arg);
+  const auto scan_n = static_cast<std::size_t>(scan_arg);
   std::setvbuf(stdout, nullptr, _IOLBF, 0);
   const float d_min = 0.01f, spacing = 0.012f;
   std::mt19937 rng(1);
@@ -80,10 +119,10 @@ int main(int argc, char** argv) {
       cpu.push_back(thread_cpu_ms() - c0);
       t.push_back(now_ms() - t0);
     }
-    std::printf("sparse_point_map  threads=%d  insert median %.1f ms (min %.1f)  added %zu", threads, median(t),
-                *std::min_element(t.begin(), t.end()), added);
-    if (threads == 1) std::printf("  cpu median %.1f ms", median(cpu));
-    std::printf("\n");
+    std::printf("sparse_point_map  threads=%d  insert median %.1f ms  max %.1f  min %.1f  (%d runs)  "
+                "thread cpu median %.1f ms  added %zu\n",
+                threads, median(t), *std::max_element(t.begin(), t.end()), *std::min_element(t.begin(), t.end()),
+                runs, median(cpu), added);
   }
   {
     std::vector<double> t;

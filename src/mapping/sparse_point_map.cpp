@@ -1,7 +1,10 @@
 #include "rescuemap/mapping/sparse_point_map.hpp"
 
+#include <sys/mman.h>
+
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
@@ -11,9 +14,69 @@
 
 namespace rescuemap {
 
+namespace detail {
 namespace {
-constexpr std::uint64_t kEmptyKey = ~0ull;  // packed keys use 63 bits, so this never occurs
+constexpr std::size_t kSmallPage = 4096;
+constexpr std::size_t kHugePage = std::size_t{2} << 20;
+
+void* map_aligned(std::size_t bytes, std::size_t align) {
+  // Over-map by one alignment unit and cut the ends off, so that a mapping of
+  // 2 MiB pages starts on a 2 MiB boundary (otherwise the kernel cannot back
+  // its first and last pages with huge pages, and mremap splits them).
+  const std::size_t extra = align > kSmallPage ? align : 0;
+  void* raw = ::mmap(nullptr, bytes + extra, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+  if (raw == MAP_FAILED) throw std::bad_alloc();
+  auto* base = static_cast<char*>(raw);
+  if (extra == 0) return base;
+  const auto addr = reinterpret_cast<std::uintptr_t>(base);
+  const std::size_t lead = (align - addr % align) % align;
+  if (lead > 0) ::munmap(base, lead);
+  if (extra - lead > 0) ::munmap(base + lead + bytes, extra - lead);
+  // 2 MiB pages: 512x fewer page faults and TLB misses on the random probes.
+  ::madvise(base + lead, bytes, MADV_HUGEPAGE);
+  return base + lead;
+}
+}  // namespace
+
+std::size_t round_to_pages(std::size_t bytes) {
+  const std::size_t page = bytes >= kHugePage ? kHugePage : kSmallPage;
+  return (bytes + page - 1) / page * page;
+}
+
+void* map_pages(std::size_t bytes) { return map_aligned(bytes, bytes >= kHugePage ? kHugePage : kSmallPage); }
+
+void* remap_pages(void* p, std::size_t old_bytes, std::size_t new_bytes) {
+  // In place if the address range after the mapping is free; otherwise the old
+  // pages are moved (page-table entries only) to the front of a new aligned
+  // mapping. Either way no byte is copied and no old page is faulted again.
+  void* q = ::mremap(p, old_bytes, new_bytes, 0);
+  if (q != MAP_FAILED) {
+    if (new_bytes >= kHugePage) ::madvise(q, new_bytes, MADV_HUGEPAGE);
+    return q;
+  }
+  void* fresh = map_pages(new_bytes);
+  q = ::mremap(p, old_bytes, old_bytes, MREMAP_MAYMOVE | MREMAP_FIXED, fresh);
+  if (q == MAP_FAILED) {
+    unmap_pages(fresh, new_bytes);
+    throw std::bad_alloc();
+  }
+  return q;
+}
+
+void unmap_pages(void* p, std::size_t bytes) noexcept { ::munmap(p, bytes); }
+}  // namespace detail
+
+namespace {
 constexpr std::int64_t kOffset = 1 << 20;   // 21 bits per axis
+// A new cell pays for this many slots of the table's incremental doubling, and
+// every insert call for at least 1/64 of the old table (>= 1024 slots), so a
+// doubling ends after the cells grew by a quarter (new table at <= 3/8 load, old
+// one at <= 3/4) or after 64 inserts, whichever is first.
+constexpr std::size_t kMigratePerCell = 4;
+constexpr std::size_t kMinMigrateShift = 6;
+constexpr std::size_t kMinMigrate = 1024;
+// Lookahead (points) of the software prefetch of the next queries' 8 cells.
+constexpr std::size_t kAhead = 8;
 
 std::uint64_t pack(std::int64_t x, std::int64_t y, std::int64_t z) {
   // Out-of-range cells alias onto others: that only adds candidates to a list,
@@ -22,14 +85,33 @@ std::uint64_t pack(std::int64_t x, std::int64_t y, std::int64_t z) {
   return c(x) | (c(y) << 21) | (c(z) << 42);
 }
 
-std::size_t slot_of(std::uint64_t key, std::size_t mask) {
-  // Fibonacci hashing of the packed key (Knuth, TAOCP 6.4).
-  return static_cast<std::size_t>((key * 0x9E3779B97F4A7C15ull) >> 20) & mask;
+// The slot index is the low bits of a well-mixed 64-bit hash (the splitmix64
+// finaliser, Steele et al. 2014). Taking bits 20+ of a Fibonacci product, as
+// before, ignored the z coordinate in tables below 2^22 slots: every cell of a
+// wall's column shared one home, and the probes ran long (the scan-local grid
+// took 40-70 ms for 100k points on a new wall, 5x the rest of the insert).
+// Low bits of one hash also mean a table of twice the size puts a key at home h
+// or h + C (C the old capacity): the doubling drains the old table in slot
+// order and writes the new one in two sequential runs.
+std::size_t hash_of(std::uint64_t key) {
+  key ^= key >> 30;
+  key *= 0xbf58476d1ce4e5b9ull;
+  key ^= key >> 27;
+  key *= 0x94d049bb133111ebull;
+  key ^= key >> 31;
+  return static_cast<std::size_t>(key);
 }
 
 // Cell coordinate of v; v is widened by a relative 1e-6 of the cell at the caller,
 // so a rounding step in float never hides a cell holding a neighbour.
 std::int64_t cell_coord(double v, double inv_cell) { return static_cast<std::int64_t>(std::floor(v * inv_cell)); }
+
+template <typename Table>
+auto* probe(Table& t, std::uint64_t tag) {
+  const std::size_t mask = t.size() - 1;
+  for (std::size_t s = hash_of(tag - 1) & mask;; s = (s + 1) & mask)
+    if (t[s].tag == tag || t[s].tag == 0) return &t[s];
+}
 }  // namespace
 
 void SparseMapParams::validate() const { require_in_range("sparse_map.min_dist", min_dist, 1e-4, 10.0); }
@@ -43,52 +125,160 @@ SparsePointMap::SparsePointMap(double min_dist) {
 }
 
 void SparsePointMap::clear() {
-  points_.clear();
-  next_.clear();
-  slots_.assign(1024, Slot{kEmptyKey, kEmpty});
-  cells_ = 0;
+  points_.release();
+  buckets_.release();
+  old_slots_.release();
+  slots_.assign_zeroed(1024);
+  cursor_ = credit_ = cells_ = 0;
+  scratch_ = Scratch();
 }
 
 SparsePointMap::Key SparsePointMap::key_of(const Point3f& p) const {
   return pack(cell_coord(p.x(), inv_cell_), cell_coord(p.y(), inv_cell_), cell_coord(p.z(), inv_cell_));
 }
 
-std::uint32_t SparsePointMap::head(Key key) const {
-  const std::size_t mask = slots_.size() - 1;
-  for (std::size_t s = slot_of(key, mask);; s = (s + 1) & mask) {
-    if (slots_[s].key == key) return slots_[s].head;
-    if (slots_[s].key == kEmptyKey) return kEmpty;
+// While the table doubles, a cell lives in the old table if its slot there is at
+// or after cursor_ (not yet copied), else in the new one. A cell created in that
+// time goes to the old table when its free slot there lies at or after the
+// cursor, so the new table is only written behind the cursor (pages touched in order).
+const SparsePointMap::Slot* SparsePointMap::find(Key key) const {
+  const std::uint64_t tag = key + 1;
+  if (!old_slots_.empty()) {
+    const std::size_t mask = old_slots_.size() - 1;
+    const std::size_t h = hash_of(key) & mask;
+    bool wrapped = false;
+    for (std::size_t s = h;;) {
+      const Slot& o = old_slots_[s];
+      if (o.tag == tag) {
+        if (s >= cursor_) return &o;
+        break;  // copied: the live slot is in the new table
+      }
+      if (o.tag == 0) {
+        // Not in the old table; a cell whose home is ahead of the cursor can
+        // only be in the new one if its probe wrapped around.
+        if (!wrapped && h >= cursor_) return nullptr;
+        break;
+      }
+      s = (s + 1) & mask;
+      wrapped = wrapped || s == 0;
+    }
+  }
+  const Slot* s = probe(slots_, tag);
+  return s->tag == tag ? s : nullptr;
+}
+
+void SparsePointMap::prefetch(Key key) const {
+  const std::size_t h = hash_of(key);
+  if (!old_slots_.empty() && (h & (old_slots_.size() - 1)) >= cursor_)
+    __builtin_prefetch(&old_slots_[h & (old_slots_.size() - 1)]);
+  else
+    __builtin_prefetch(&slots_[h & (slots_.size() - 1)]);
+}
+
+void SparsePointMap::migrate(std::size_t n_slots) {
+  if (old_slots_.empty()) return;
+  const std::size_t cap = old_slots_.size();
+  const std::size_t end = std::min(cap, cursor_ + n_slots);
+  // Touch the two destination runs' pages in order (a write each: one fault per
+  // page, not a zero-page read fault and then a write fault).
+  constexpr std::size_t kPerPage = 4096 / sizeof(Slot);
+  for (std::size_t s = cursor_; s < end; s += kPerPage)
+    for (std::size_t d : {s, s + cap}) {
+      volatile std::uint32_t* u = &slots_[d].count;
+      *u = *u;
+    }
+  for (std::size_t s = cursor_; s < end; ++s) {
+    const Slot& o = old_slots_[s];
+    if (o.tag == 0) continue;
+    *probe(slots_, o.tag) = o;
+  }
+  cursor_ = end;
+  if (cursor_ == cap) {
+    old_slots_.release();
+    cursor_ = 0;
+    credit_ = 0;
   }
 }
 
-void SparsePointMap::grow() {
-  std::vector<Slot> old(slots_.size() * 2, Slot{kEmptyKey, kEmpty});
-  old.swap(slots_);
-  const std::size_t mask = slots_.size() - 1;
-  for (const Slot& o : old) {
-    if (o.key == kEmptyKey) continue;
-    std::size_t s = slot_of(o.key, mask);
-    while (slots_[s].key != kEmptyKey) s = (s + 1) & mask;
-    slots_[s] = o;
+SparsePointMap::Slot& SparsePointMap::find_or_insert(Key key) {
+  if (old_slots_.empty() && (cells_ + 1) * 2 > slots_.size()) {
+    // Load 1/2 reached: start doubling. The new table is fresh zero pages (no
+    // memset); it is filled by migrate(), a few slots per new cell.
+    old_slots_ = std::move(slots_);
+    slots_.assign_zeroed(old_slots_.size() * 2);
+    cursor_ = credit_ = 0;
   }
-}
-
-void SparsePointMap::push(Key key, std::uint32_t point_index) {
-  if ((cells_ + 1) * 2 > slots_.size()) grow();  // load factor <= 1/2 keeps probe chains short
-  const std::size_t mask = slots_.size() - 1;
-  std::size_t s = slot_of(key, mask);
-  while (slots_[s].key != kEmptyKey && slots_[s].key != key) s = (s + 1) & mask;
-  if (slots_[s].key == kEmptyKey) {
-    slots_[s].key = key;
-    slots_[s].head = kEmpty;
+  if (!old_slots_.empty()) {
+    // Pay the migration's debt before probing (the slot returned stays valid).
+    if (credit_ >= 256 || (cells_ + 1) * 2 > slots_.size()) {
+      migrate((cells_ + 1) * 2 > slots_.size() ? old_slots_.size() : credit_);
+      credit_ = 0;
+    }
+  }
+  const std::uint64_t tag = key + 1;
+  if (!old_slots_.empty()) {
+    const std::size_t mask = old_slots_.size() - 1;
+    std::size_t s = hash_of(key) & mask;
+    while (old_slots_[s].tag != tag && old_slots_[s].tag != 0) s = (s + 1) & mask;
+    Slot& o = old_slots_[s];
+    if (o.tag == tag && s >= cursor_) return o;
+    if (o.tag == 0 && s >= cursor_) {
+      o = Slot{tag, kEmpty, 0};
+      ++cells_;
+      credit_ += kMigratePerCell;
+      return o;
+    }
+    // Copied already, or its free slot lies behind the cursor: the new table.
+  }
+  Slot* s = probe(slots_, tag);
+  if (s->tag == 0) {
+    *s = Slot{tag, kEmpty, 0};
     ++cells_;
+    if (!old_slots_.empty()) credit_ += kMigratePerCell;
   }
-  next_[point_index] = slots_[s].head;
-  slots_[s].head = point_index;
+  return *s;
 }
 
-template <typename Accept>
-bool SparsePointMap::any_within(const Point3f& p, Accept&& accept_list) const {
+namespace {
+// Appends p to the cell of slot s (a new bucket when the newest one is full).
+template <typename Slot, typename Buckets>
+void cell_add(Slot& s, Buckets& buckets, const Point3f& p, std::uint32_t per_bucket, std::uint32_t none) {
+  const std::uint32_t fill = s.count % per_bucket;
+  if (fill == 0) {
+    typename Buckets::value_type b{};
+    b.next = s.count == 0 ? none : s.head;
+    s.head = static_cast<std::uint32_t>(buckets.size());
+    buckets.push_back(b);
+  }
+  float* xyz = buckets[s.head].xyz + 3 * fill;
+  xyz[0] = p.x();
+  xyz[1] = p.y();
+  xyz[2] = p.z();
+  ++s.count;
+}
+
+// True if a point of the cell of slot s lies strictly closer than sqrt(d2) to p.
+// The distance is the brute-force definition's expression (Eigen, float).
+template <typename Slot, typename Buckets>
+bool cell_has_within(const Slot& s, const Buckets& buckets, const Point3f& p, float d2, std::uint32_t per_bucket) {
+  std::uint32_t k = (s.count - 1) % per_bucket + 1;  // points in the newest bucket
+  for (std::uint32_t b = s.head, left = s.count; left > 0; left -= k, k = per_bucket) {
+    const auto& bucket = buckets[b];
+    for (std::uint32_t i = 0; i < k; ++i)
+      if ((Eigen::Map<const Point3f>(bucket.xyz + 3 * i) - p).squaredNorm() < d2) return true;
+    b = bucket.next;
+  }
+  return false;
+}
+}  // namespace
+
+void SparsePointMap::add_point(const Point3f& p) {
+  points_.push_back(p);
+  cell_add(find_or_insert(key_of(p)), buckets_, p, kPerBucket, kEmpty);
+}
+
+template <typename SlotOf>
+bool SparsePointMap::any_within(const Point3f& p, SlotOf&& slot_of, const detail::MappedArray<Bucket>& buckets) const {
   // The ball of radius d_min spans at most two cells of edge 2·d_min per axis.
   const double r = min_dist_ * (1.0 + 1e-6);
   std::int64_t lo[3], hi[3], own[3];
@@ -98,7 +288,8 @@ bool SparsePointMap::any_within(const Point3f& p, Accept&& accept_list) const {
     own[a] = cell_coord(p[a], inv_cell_);
   }
   auto test_cell = [&](std::int64_t x, std::int64_t y, std::int64_t z) {
-    return accept_list(head(pack(x, y, z)));
+    const Slot* s = slot_of(pack(x, y, z));
+    return s != nullptr && cell_has_within(*s, buckets, p, min_dist_sq_, kPerBucket);
   };
   // The point's own cell first: when the scan re-observes mapped surface the
   // answer is usually there, and the other seven lookups are skipped.
@@ -112,35 +303,59 @@ bool SparsePointMap::any_within(const Point3f& p, Accept&& accept_list) const {
   return false;
 }
 
-bool SparsePointMap::has_point_within_min_dist(const Point3f& p) const {
-  return any_within(p, [&](std::uint32_t j) {
-    for (; j != kEmpty; j = next_[j])
-      if ((points_[j] - p).squaredNorm() < min_dist_sq_) return true;
-    return false;
-  });
+void SparsePointMap::prefetch_ball(const Point3f& p) const {
+  if (!p.allFinite()) return;
+  const double r = min_dist_ * (1.0 + 1e-6);
+  std::int64_t lo[3], hi[3];
+  for (int a = 0; a < 3; ++a) {
+    lo[a] = cell_coord(p[a] - r, inv_cell_);
+    hi[a] = cell_coord(p[a] + r, inv_cell_);
+  }
+  for (std::int64_t x = lo[0]; x <= hi[0]; ++x)
+    for (std::int64_t y = lo[1]; y <= hi[1]; ++y)
+      for (std::int64_t z = lo[2]; z <= hi[2]; ++z) prefetch(pack(x, y, z));
 }
 
+void SparsePointMap::prefetch_own_bucket(const Point3f& p) const {
+  if (!p.allFinite()) return;
+  if (const Slot* s = find(key_of(p))) __builtin_prefetch(&buckets_[s->head]);
+}
+
+bool SparsePointMap::near_map_point(const Point3f& p) const {
+  return any_within(p, [&](Key k) { return find(k); }, buckets_);
+}
+
+bool SparsePointMap::has_point_within_min_dist(const Point3f& p) const { return near_map_point(p); }
+
 void SparsePointMap::append_unchecked(std::span<const Point3f> points) {
-  for (const Point3f& p : points) {
-    if (!p.allFinite()) continue;
-    const auto idx = static_cast<std::uint32_t>(points_.size());
-    points_.push_back(p);
-    next_.push_back(kEmpty);
-    push(key_of(p), idx);
-  }
+  require_in_range("sparse map size", static_cast<double>(points_.size() + points.size()), 0.0,
+                   static_cast<double>(kEmpty - 1));
+  for (const Point3f& p : points)
+    if (p.allFinite()) add_point(p);
+  migrate(std::max({credit_, kMinMigrate, old_slots_.size() >> kMinMigrateShift}));
+  credit_ = 0;
 }
 
 SparseInsertResult SparsePointMap::insert(std::span<const Point3f> scan, int threads) {
   require_in_range("threads", threads, 1, 1024);
+  require_in_range("sparse map size", static_cast<double>(points_.size() + scan.size()), 0.0,
+                   static_cast<double>(kEmpty - 1));
   SparseInsertResult result;
   result.offered = scan.size();
   result.first_index = points_.size();
   // Phase 1 (read-only, parallel): test every point against M_{i-1}. A point
-  // that fails here fails the full test too (the map only grows).
-  std::vector<std::uint8_t> keep(scan.size(), 0);
+  // that fails here fails the full test too (the map only grows). Software
+  // prefetch in two stages, so the cache misses of several queries overlap: the
+  // table slots of the 8 cells of the point 2·kAhead places on, then the bucket
+  // of the own cell of the point kAhead places on (its slot is in cache by then).
+  std::vector<std::uint8_t>& keep = scratch_.keep;
+  keep.assign(scan.size(), 0);
   auto run = [&](std::size_t begin, std::size_t end) {
-    for (std::size_t i = begin; i < end; ++i)
-      keep[i] = scan[i].allFinite() && !has_point_within_min_dist(scan[i]) ? 1 : 0;
+    for (std::size_t i = begin; i < end; ++i) {
+      if (i + 2 * kAhead < end) prefetch_ball(scan[i + 2 * kAhead]);
+      if (i + kAhead < end) prefetch_own_bucket(scan[i + kAhead]);
+      keep[i] = scan[i].allFinite() && !near_map_point(scan[i]) ? 1 : 0;
+    }
   };
   if (threads == 1 || scan.size() < 4096) {
     run(0, scan.size());
@@ -153,17 +368,41 @@ SparseInsertResult SparsePointMap::insert(std::span<const Point3f> scan, int thr
   }
   // Phase 2 (serial, in scan order): a survivor joins unless a point of this
   // scan that joined before it lies within d_min. Those points are tested in a
-  // small grid of their own (cache-resident, unlike the map's table), then
-  // appended to the map. Deterministic for every thread count.
+  // small grid of their own (cache-resident, unlike the map's table; sized for
+  // all survivors, so it never grows), appended to points_ as they join, and
+  // entered into the map's cells afterwards. Deterministic for every thread count.
   const std::size_t first = points_.size();
-  SparsePointMap local(min_dist_);
+  std::size_t survivors = 0;
+  for (std::uint8_t k : keep) survivors += k;
+  std::size_t cap = 64;
+  while (cap < 2 * survivors) cap *= 2;
+  detail::MappedArray<Slot>& local = scratch_.slots;
+  detail::MappedArray<Bucket>& local_buckets = scratch_.buckets;
+  local.reset_zeroed(cap);
+  local_buckets.clear();
+  auto local_slot = [&](Key k) -> const Slot* {
+    const Slot* s = probe(local, k + 1);
+    return s->tag != 0 ? s : nullptr;
+  };
   for (std::size_t i = 0; i < scan.size(); ++i) {
     if (!keep[i]) continue;
-    if (local.size() > 0 && local.has_point_within_min_dist(scan[i])) continue;
-    local.append_unchecked(std::span<const Point3f>(&scan[i], 1));
+    const Point3f& p = scan[i];
+    if (any_within(p, local_slot, local_buckets)) continue;
+    points_.push_back(p);
+    const Key k = key_of(p);
+    Slot* s = probe(local, k + 1);
+    if (s->tag == 0) *s = Slot{k + 1, kEmpty, 0};
+    cell_add(*s, local_buckets, p, kPerBucket, kEmpty);
   }
-  append_unchecked(local.points());
-  result.added = points_.size() - first;
+  // The joined points into the map's cells (their slots prefetched ahead).
+  const std::size_t end = points_.size();
+  for (std::size_t idx = first; idx < end; ++idx) {
+    if (idx + kAhead < end) prefetch(key_of(points_[idx + kAhead]));
+    cell_add(find_or_insert(key_of(points_[idx])), buckets_, points_[idx], kPerBucket, kEmpty);
+  }
+  migrate(std::max({credit_, kMinMigrate, old_slots_.size() >> kMinMigrateShift}));
+  credit_ = 0;
+  result.added = end - first;
   return result;
 }
 

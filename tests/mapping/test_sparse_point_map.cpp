@@ -2,6 +2,7 @@
 // (Holz & Behnke 2010): M_i = M_{i-1} ∪ {d ∈ D_i | no m ∈ M with ‖d − m‖ < d_min}, the scan's
 // points taken in order, each one that joined counting for the later ones.
 
+#include <cmath>
 #include <random>
 #include <vector>
 
@@ -133,6 +134,159 @@ TEST(SparsePointMap, NonFinitePointsNeverJoinAndBadParamsAreRefused) {
   SparseMapParams p;
   p.min_dist = 20.0;
   EXPECT_THROW(p.validate(), InvalidArgument);
+}
+
+// has_point_within_min_dist against the definition, for random probes.
+void expect_queries_match(const SparsePointMap& map, const std::vector<Point3f>& ref, std::mt19937& rng,
+                          Point3f lo, float extent, int n) {
+  std::uniform_real_distribution<float> u(0.0f, extent);
+  const float d2 = static_cast<float>(map.min_dist()) * static_cast<float>(map.min_dist());
+  for (int q = 0; q < n; ++q) {
+    const Point3f p = lo + Point3f(u(rng), u(rng), u(rng));
+    bool near = false;
+    for (std::size_t j = 0; j < ref.size() && !near; ++j) near = (ref[j] - p).squaredNorm() < d2;
+    ASSERT_EQ(map.has_point_within_min_dist(p), near) << "probe " << q;
+  }
+}
+
+TEST(SparsePointMap, TableDoublesIncrementallyAndStaysExact) {
+  // Enough cells for the table (1024 slots at the start) to double four times;
+  // the incremental doubling is in progress during several of the inserts, so
+  // lookups and new cells go through both tables. Negative coordinates throughout.
+  std::mt19937 rng(3);
+  const double d_min = 0.02;
+  SparsePointMap map(d_min);
+  std::vector<Point3f> ref;
+  int inserts_while_migrating = 0;
+  for (int scan = 0; scan < 24; ++scan) {
+    if (map.table_migrating()) {
+      ++inserts_while_migrating;
+      expect_queries_match(map, ref, rng, Point3f(-1.1f, -0.35f, -0.3f), 2.5f, 300);
+    }
+    auto pts = random_scan(rng, 400, 0.5f, Point3f(-1.0f + 0.06f * scan, -0.3f, -0.25f));
+    const auto r = map.insert(pts, 1 + scan % 2);
+    const std::size_t before = ref.size();
+    brute_insert(ref, pts, static_cast<float>(d_min));
+    ASSERT_EQ(r.added, ref.size() - before) << "scan " << scan;
+    ASSERT_EQ(map.size(), ref.size());
+    for (std::size_t i = 0; i < ref.size(); ++i) ASSERT_EQ(map.points()[i], ref[i]) << "point " << i;
+  }
+  EXPECT_GE(map.table_capacity(), 16384u);
+  EXPECT_GT(inserts_while_migrating, 0);
+  EXPECT_LE(2 * map.cell_count(), map.table_capacity() + 2);
+  expect_queries_match(map, ref, rng, Point3f(-1.1f, -0.35f, -0.3f), 2.5f, 2000);
+}
+
+TEST(SparsePointMap, AppendUncheckedGrowsAcrossDoublingsAndFindsEveryPoint) {
+  // One big append (the table doubles many times inside it, including while a
+  // doubling is still draining) and then every point must be found again.
+  std::mt19937 rng(5);
+  SparsePointMap map(0.01);
+  std::vector<Point3f> pts = random_scan(rng, 60000, 4.0f, Point3f(-2.0f, -2.0f, -2.0f));
+  map.append_unchecked(pts);
+  ASSERT_EQ(map.size(), pts.size());
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    ASSERT_EQ(map.points()[i], pts[i]);
+    ASSERT_TRUE(map.has_point_within_min_dist(pts[i] + Point3f(0.004f, -0.004f, 0.004f))) << i;
+  }
+  EXPECT_LE(2 * map.cell_count(), map.table_capacity() + 2);
+}
+
+TEST(SparsePointMap, InsertIntoACopyLeavesTheOriginalAlone) {
+  std::mt19937 rng(11);
+  const double d_min = 0.03;
+  SparsePointMap map(d_min);
+  std::vector<Point3f> ref;
+  for (int s = 0; s < 6; ++s) {
+    auto pts = random_scan(rng, 600, 0.8f, Point3f(0.1f * s, -0.5f, 0.0f));
+    map.insert(pts);
+    brute_insert(ref, pts, static_cast<float>(d_min));
+  }
+  const bool was_migrating = map.table_migrating();
+  SparsePointMap copy = map;
+  auto scan = random_scan(rng, 3000, 1.2f, Point3f(-0.2f, -0.6f, -0.1f));
+  std::vector<Point3f> ref_copy = ref;
+  const auto r = copy.insert(scan, 2);
+  brute_insert(ref_copy, scan, static_cast<float>(d_min));
+  ASSERT_EQ(copy.size(), ref_copy.size());
+  EXPECT_EQ(r.added, ref_copy.size() - ref.size());
+  for (std::size_t i = 0; i < ref_copy.size(); ++i) ASSERT_EQ(copy.points()[i], ref_copy[i]);
+  // The original: unchanged, and still answers like its own reference.
+  ASSERT_EQ(map.size(), ref.size());
+  EXPECT_EQ(map.table_migrating(), was_migrating);
+  expect_queries_match(map, ref, rng, Point3f(-0.3f, -0.7f, -0.2f), 1.5f, 1000);
+  // The same scan into the original gives the same result as into the copy.
+  map.insert(scan, 1);
+  ASSERT_EQ(map.size(), copy.size());
+  for (std::size_t i = 0; i < map.size(); ++i) ASSERT_EQ(map.points()[i], copy.points()[i]);
+  // Copy assignment over a used map, then clear() of the source.
+  SparsePointMap other(d_min);
+  other = copy;
+  copy.clear();
+  EXPECT_EQ(copy.size(), 0u);
+  EXPECT_FALSE(copy.has_point_within_min_dist(map.points()[0]));
+  EXPECT_TRUE(other.has_point_within_min_dist(map.points()[0]));
+}
+
+TEST(SparsePointMap, CrowdedCellSpillsIntoMoreBuckets) {
+  // append_unchecked has no density bound, so one cell (edge 2·d_min = 0.2) can
+  // hold many points: 23 points fill five buckets of five. Each must be found,
+  // and a point just outside d_min of all of them must not be.
+  SparsePointMap map(0.1);
+  std::vector<Point3f> pts;
+  for (int i = 0; i < 23; ++i) pts.emplace_back(0.01f + 0.008f * static_cast<float>(i), 0.05f, 0.05f);
+  map.append_unchecked(pts);
+  EXPECT_EQ(map.cell_count(), 1u);
+  for (const Point3f& p : pts) EXPECT_TRUE(map.has_point_within_min_dist(p + Point3f(0, 0.09f, 0)));
+  // Only the last point (x = 0.186) is within 0.1 of (0.27, 0.05, 0.05) in x.
+  EXPECT_TRUE(map.has_point_within_min_dist(Point3f(0.27f, 0.05f, 0.05f)));
+  EXPECT_FALSE(map.has_point_within_min_dist(Point3f(0.30f, 0.05f, 0.05f)));
+  // The first point alone is within 0.1 of x = -0.085.
+  EXPECT_TRUE(map.has_point_within_min_dist(Point3f(-0.085f, 0.05f, 0.05f)));
+  std::vector<Point3f> scan{Point3f(0.30f, 0.05f, 0.05f), Point3f(0.1f, 0.1f, 0.1f)};
+  EXPECT_EQ(map.insert(scan).added, 1u);
+}
+
+TEST(SparsePointMap, NegativeCellBordersBothSides) {
+  // Points exactly on cell borders (multiples of 2·d_min = 0.5 below zero) and
+  // pairs across them, at just under and exactly d_min.
+  SparsePointMap map(0.25);
+  std::vector<Point3f> border{Point3f(-0.5f, -1.0f, -1.5f)};
+  map.insert(border);
+  for (int axis = 0; axis < 3; ++axis) {
+    for (float sign : {-1.0f, 1.0f}) {
+      Point3f in = border[0], at = border[0];
+      in[axis] += sign * 0.2499f;
+      at[axis] += sign * 0.25f;
+      EXPECT_TRUE(map.has_point_within_min_dist(in)) << axis << " " << sign;
+      EXPECT_FALSE(map.has_point_within_min_dist(at)) << axis << " " << sign;
+    }
+  }
+  // A diagonal neighbour across three borders at once.
+  EXPECT_TRUE(map.has_point_within_min_dist(border[0] + Point3f(0.14f, 0.14f, 0.14f)));
+  EXPECT_TRUE(map.has_point_within_min_dist(border[0] - Point3f(0.14f, 0.14f, 0.14f)));
+  EXPECT_FALSE(map.has_point_within_min_dist(border[0] - Point3f(0.15f, 0.15f, 0.15f)));
+}
+
+TEST(SparsePointMap, MappedArrayGrowsWithoutLosingElements) {
+  detail::MappedArray<std::uint32_t> a;
+  for (std::uint32_t i = 0; i < 3'000'000; ++i) a.push_back(i * 7u);
+  ASSERT_EQ(a.size(), 3'000'000u);
+  for (std::uint32_t i = 0; i < 3'000'000; i += 997) ASSERT_EQ(a[i], i * 7u);
+  detail::MappedArray<std::uint32_t> b = a;
+  a.clear();
+  a.push_back(1);
+  EXPECT_EQ(b.size(), 3'000'000u);
+  EXPECT_EQ(b[2'999'999], 2'999'999u * 7u);
+  EXPECT_EQ(a[0], 1u);
+  detail::MappedArray<std::uint64_t> z;
+  z.assign_zeroed(1 << 20);
+  EXPECT_EQ(z[0], 0u);
+  EXPECT_EQ(z[(1 << 20) - 1], 0u);
+  z[5] = 9;
+  z.reset_zeroed(16);
+  EXPECT_EQ(z.size(), 16u);
+  EXPECT_EQ(z[5], 0u);
 }
 
 }  // namespace

@@ -9,20 +9,49 @@
 // insert is a read-only parallel test against M_{i-1} (a point that fails it can
 // only fail the full test), then a serial pass in scan order that tests the
 // survivors against the points this scan added so far (in a small grid of
-// their own, which stays in cache). d_min bounds the point
-// density of the map.
+// their own, which stays in cache). d_min bounds the point density of the map.
 //
 // Data structure: a hash grid with cell edge 2·d_min. The ball of radius d_min
 // around a query then overlaps at most 2 cells per axis, so one test reads 8
 // cells (instead of 27 with edge d_min). Cells are kept in an open-addressing
-// table (linear probing, power-of-two capacity) mapping a packed cell key to the
-// head of an intrusive singly linked list of point indices. The thesis's version
+// table (linear probing, power-of-two capacity, load <= 1/2) mapping a packed
+// cell key to the cell's points, stored contiguously in 64-byte buckets of five
+// (points() keeps a second copy in insertion order). The thesis's version
 // (radius search + removal in a static ANN tree) was "far too slow"; this one is
 // O(1) per point and never rebuilds.
+//
+// Real time for EVERY insert, not only on average (issue 5: 100k points into a
+// 5M-point map in < 100 ms). On the development machine a first touch of fresh
+// memory costs ~15 µs per 4 KiB page (a VM; docs/benchmarks.md), so what an
+// insert must never do is copy or re-touch the whole map. What each measure
+// gave on bench_sparse_map (5M-point map, 100k-point scan, 1 thread, loaded machine):
+//  - the arrays live in their own memory mappings (MappedArray below) that grow
+//    with mremap: page-table entries move, no byte is copied and no old page is
+//    faulted again. std::vector's doubling copied 80 MB inside the insert (first
+//    push_back after the copy): 250 of the 325-400 ms; without it ~90-130 ms.
+//  - 2 MiB pages are advised for the mappings (fewer TLB misses and page faults).
+//  - the cell table doubles incrementally: a second table of twice the size is
+//    filled a few slots per new cell while both answer lookups, in slot order, so
+//    its pages are first touched sequentially and in small steps (a one-shot
+//    rehash of 4M slots costs ~100 ms plus its page faults in the insert that hits it;
+//    the bench's map is mid-doubling, as a real map often is).
+//  - per-cell buckets instead of intrusive lists of point indices: re-observed
+//    surface (the usual case in SLAM) costs one probe and one bucket, where a
+//    list cost a miss per point and per link: phase 1 on mapped floor 58-68 ->
+//    42-50 ms per 100k points.
+//  - a mixing hash: the old index (bits 20+ of a Fibonacci product) ignored z in
+//    tables below 2^22 slots, so a wall's cells piled onto one probe run.
+//  - software prefetch of the next queries' slots and buckets: within the noise
+//    of the loaded machine (kept: it never cost).
+//  - the serial phase's scratch is kept between inserts (a copy starts without).
 
 #include <cstddef>
 #include <cstdint>
+#include <cstring>
+#include <memory>
+#include <new>
 #include <span>
+#include <type_traits>
 #include <vector>
 
 #include "rescuemap/core/point_cloud.hpp"
@@ -41,13 +70,111 @@ struct SparseInsertResult {
   std::size_t first_index = 0;  // index of the first added point in points()
 };
 
+namespace detail {
+// Anonymous private mappings (Linux): zero-filled, 2 MiB pages advised. Throw std::bad_alloc.
+void* map_pages(std::size_t bytes);
+void* remap_pages(void* p, std::size_t old_bytes, std::size_t new_bytes);
+void unmap_pages(void* p, std::size_t bytes) noexcept;
+std::size_t round_to_pages(std::size_t bytes);
+
+// A growable array in its own memory mapping. Growth is mremap (no element is
+// copied); new storage reads as zero bytes, so for trivial T (the hash tables)
+// resize_zeroed() is free until a page is written. T must be trivially
+// destructible and relocatable by moving its bytes (true for Eigen's fixed-size
+// float vectors, which are a plain float[3]).
+template <typename T>
+class MappedArray {
+  static_assert(std::is_trivially_destructible_v<T>);
+
+ public:
+  using value_type = T;
+  MappedArray() = default;
+  MappedArray(const MappedArray& o) { copy_from(o); }
+  MappedArray& operator=(const MappedArray& o) {
+    if (this != &o) {
+      release();
+      copy_from(o);
+    }
+    return *this;
+  }
+  MappedArray(MappedArray&& o) noexcept : data_(o.data_), size_(o.size_), cap_(o.cap_), bytes_(o.bytes_) {
+    o.data_ = nullptr;
+    o.size_ = o.cap_ = o.bytes_ = 0;
+  }
+  MappedArray& operator=(MappedArray&& o) noexcept {
+    if (this != &o) {
+      release();
+      data_ = o.data_;
+      size_ = o.size_;
+      cap_ = o.cap_;
+      bytes_ = o.bytes_;
+      o.data_ = nullptr;
+      o.size_ = o.cap_ = o.bytes_ = 0;
+    }
+    return *this;
+  }
+  ~MappedArray() { release(); }
+
+  T* data() { return data_; }
+  const T* data() const { return data_; }
+  std::size_t size() const { return size_; }
+  bool empty() const { return size_ == 0; }
+  T& operator[](std::size_t i) { return data_[i]; }
+  const T& operator[](std::size_t i) const { return data_[i]; }
+
+  void reserve(std::size_t n) {
+    if (n <= cap_) return;
+    const std::size_t bytes = round_to_pages(n * sizeof(T));
+    data_ = static_cast<T*>(data_ ? remap_pages(data_, bytes_, bytes) : map_pages(bytes));
+    bytes_ = bytes;
+    cap_ = bytes / sizeof(T);
+  }
+  void push_back(const T& v) {
+    if (size_ == cap_) reserve(cap_ < 1024 ? 1024 : cap_ * 2);
+    ::new (static_cast<void*>(data_ + size_)) T(v);
+    ++size_;
+  }
+  // n elements of zero bytes (trivial T only), in fresh pages.
+  void assign_zeroed(std::size_t n) {
+    static_assert(std::is_trivially_copyable_v<T>);
+    release();
+    reserve(n);
+    size_ = n;
+  }
+  // The first n elements set to zero bytes in the pages already mapped (trivial T only).
+  void reset_zeroed(std::size_t n) {
+    static_assert(std::is_trivially_copyable_v<T>);
+    reserve(n);
+    if (n > 0) std::memset(static_cast<void*>(data_), 0, n * sizeof(T));
+    size_ = n;
+  }
+  void clear() { size_ = 0; }
+  void release() noexcept {
+    if (data_) unmap_pages(data_, bytes_);
+    data_ = nullptr;
+    size_ = cap_ = bytes_ = 0;
+  }
+
+ private:
+  void copy_from(const MappedArray& o) {
+    reserve(o.size_);
+    for (std::size_t i = 0; i < o.size_; ++i) ::new (static_cast<void*>(data_ + i)) T(o.data_[i]);
+    size_ = o.size_;
+  }
+  T* data_ = nullptr;
+  std::size_t size_ = 0;
+  std::size_t cap_ = 0;    // elements that fit in the mapping
+  std::size_t bytes_ = 0;  // length of the mapping
+};
+}  // namespace detail
+
 class SparsePointMap {
  public:
   explicit SparsePointMap(double min_dist);
 
   double min_dist() const { return min_dist_; }
   std::size_t size() const { return points_.size(); }
-  std::span<const Point3f> points() const { return points_; }
+  std::span<const Point3f> points() const { return {points_.data(), points_.size()}; }
 
   // Inserts one scan (points in the map frame) with the semantics above.
   // `threads` >= 1 parallelises the query phase; the result is identical for
@@ -62,32 +189,69 @@ class SparsePointMap {
 
   void clear();
 
+  // Introspection for tests and benchmarks: occupied cells, table capacity, and
+  // whether an incremental doubling of the table is in progress.
+  std::size_t cell_count() const { return cells_; }
+  std::size_t table_capacity() const { return slots_.size(); }
+  bool table_migrating() const { return !old_slots_.empty(); }
+
  private:
   using Key = std::uint64_t;
   static constexpr std::uint32_t kEmpty = 0xffffffffu;
+  // Hash table slot: tag = cell key + 1 (0 = free, so fresh zero pages are an
+  // empty table), the cell's newest bucket and its point count; four slots per cache line.
+  struct Slot {
+    std::uint64_t tag;
+    std::uint32_t head;
+    std::uint32_t count;
+  };
+  // A cell's points are stored contiguously, five to a cache line: the newest
+  // bucket holds 1-5 of them, older ones (reached by `next`) 5 each. One probe
+  // and one bucket answer a query on re-observed surface, where a list of point
+  // indices cost one cache miss per point and per link.
+  struct alignas(64) Bucket {
+    float xyz[15];
+    std::uint32_t next;
+  };
+  static constexpr std::uint32_t kPerBucket = 5;
+  // Scratch of the serial phase, kept between inserts (its pages stay mapped and
+  // warm); a copy of the map starts with none.
+  struct Scratch {
+    Scratch() = default;
+    Scratch(const Scratch&) {}
+    Scratch& operator=(const Scratch&) { return *this; }
+    Scratch(Scratch&&) noexcept = default;
+    Scratch& operator=(Scratch&&) noexcept = default;
+    std::vector<std::uint8_t> keep;
+    detail::MappedArray<Slot> slots;      // the grid of this scan's joined points
+    detail::MappedArray<Bucket> buckets;
+  };
 
   Key key_of(const Point3f& p) const;
-  std::uint32_t head(Key key) const;     // kEmpty if the cell has no points
-  void push(Key key, std::uint32_t point_index);
-  void grow();
-  // True if accept_list(head of a cell's list) is true for one of the (at most 8) cells a
-  // ball of radius d_min around p touches.
-  template <typename Accept>
-  bool any_within(const Point3f& p, Accept&& accept_list) const;
+  const Slot* find(Key key) const;   // nullptr if the cell has no points
+  void prefetch(Key key) const;
+  Slot& find_or_insert(Key key);
+  void add_point(const Point3f& p);  // appends to points_ and to its cell
+  void migrate(std::size_t n_slots);
+  // True if one of the (at most 8) cells a ball of radius d_min around p touches
+  // holds a point closer than d_min; slot_of(key) gives the cell's slot or nullptr.
+  template <typename SlotOf>
+  bool any_within(const Point3f& p, SlotOf&& slot_of, const detail::MappedArray<Bucket>& buckets) const;
+  void prefetch_ball(const Point3f& p) const;
+  void prefetch_own_bucket(const Point3f& p) const;
+  bool near_map_point(const Point3f& p) const;
 
   double min_dist_;
   float min_dist_sq_;
   double inv_cell_;  // 1 / (2·d_min)
-  std::vector<Point3f> points_;
-  std::vector<std::uint32_t> next_;     // intrusive list: next point in the same cell
-  // Hash table slot: the cell key (kEmptyKey = free) and the head of its point list,
-  // side by side so one probe is one cache line.
-  struct Slot {
-    Key key;
-    std::uint32_t head;
-  };
-  std::vector<Slot> slots_;
+  detail::MappedArray<Point3f> points_;      // insertion order (points())
+  detail::MappedArray<Bucket> buckets_;      // the same points, by cell
+  detail::MappedArray<Slot> slots_;          // the table (the new one while migrating)
+  detail::MappedArray<Slot> old_slots_;      // the half-size table being drained; empty if none
+  std::size_t cursor_ = 0;                   // old_slots_[0, cursor_) are copied to slots_
+  std::size_t credit_ = 0;                   // slots the migration owes (4 per new cell)
   std::size_t cells_ = 0;
+  Scratch scratch_;
 };
 
 }  // namespace rescuemap
