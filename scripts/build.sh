@@ -6,8 +6,14 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 kind="${1:-release}"
 jobs="${JOBS:-$(nproc)}"
+# Unity builds (CMake batches of 8 sources per translation unit) parse Eigen, gtest
+# and CLI11 once per batch instead of once per file: measured on this code, 34 s
+# instead of 55 s CPU for the ICP layer's minimisers and 18 s instead of 65 s for
+# five CLI test files. Developers' own build trees can leave it off for faster
+# incremental rebuilds of one file.
+unity=-DCMAKE_UNITY_BUILD=ON
 case "$kind" in
-  release) cmake -S . -B build/release -G Ninja -DCMAKE_BUILD_TYPE=Release ;;
+  release) cmake -S . -B build/release -G Ninja -DCMAKE_BUILD_TYPE=Release $unity ;;
   # The sanitizer build uses clang: it compiles this Eigen-heavy code about twice as
   # fast as GCC with the sanitizers on (measured: 142 s vs 268 s for one minimiser
   # file under load), which keeps CI within its time. -O1 with line tables only: the
@@ -16,7 +22,7 @@ case "$kind" in
   # bounds checks run as well.
   asan)    cmake -S . -B build/asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
                  -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -gline-tables-only" \
-                 -DRESCUEMAP_SANITIZE=ON -DRESCUEMAP_BUILD_BENCH=OFF ;;
+                 -DRESCUEMAP_SANITIZE=ON -DRESCUEMAP_BUILD_BENCH=OFF $unity ;;
   *) echo "usage: scripts/build.sh [release|asan]" >&2; exit 2 ;;
 esac
 cmake --build "build/$kind" -j "$jobs"

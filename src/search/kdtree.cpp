@@ -53,9 +53,9 @@ namespace rescuemap {
 namespace {
 constexpr std::uint32_t kLeafDim = 3;
 constexpr std::size_t kQueryBlock = 256;  // fixed: results never depend on the thread count
-constexpr std::uint32_t kLane = KdTree::kChunk;  // leaf slots come in chunks of 16 floats (one AVX-512 register)
-constexpr std::uint32_t padded(std::uint32_t count) { return (count + kLane - 1) / kLane * kLane; }
-static_assert(KdTree::kChunk == kLane);
+constexpr std::uint32_t kLeafLane = KdTree::kChunk;  // leaf slots come in chunks of 16 floats (one AVX-512 register)
+constexpr std::uint32_t padded(std::uint32_t count) { return (count + kLeafLane - 1) / kLeafLane * kLeafLane; }
+static_assert(KdTree::kChunk == kLeafLane);
 constexpr std::uint32_t kSampleSplitAbove = 4096;  // nodes larger than this split at a sample median
 constexpr std::uint32_t kSample = 63;
 
@@ -89,7 +89,7 @@ void KdTree::build(std::span<const Point3f> points) {
   float hi[3] = {box_hi_[0], box_hi_[1], box_hi_[2]};
   build_node(items, 0, n, lo, hi, Neighbor::kNone);
   // Leaves were created left to right, so item order is leaf order. Each leaf
-  // gets a multiple of kLane slots (padding at +inf: never closer than a real
+  // gets a multiple of kLeafLane slots (padding at +inf: never closer than a real
   // point) so the 1-NN leaf scan is whole vector chunks without a remainder.
   std::size_t slots = 0;
   for (const Node& nd : nodes_)
@@ -108,10 +108,10 @@ void KdTree::build(std::span<const Point3f> points) {
     for (std::uint32_t k = 0; k < count; ++k) {
       const Item& it = items[first_item + k];
       const std::uint32_t s = next + k;
-      float* chunk = &pts_[3 * (s & ~(kLane - 1))];
-      chunk[s % kLane] = it.p[0];
-      chunk[kLane + s % kLane] = it.p[1];
-      chunk[2 * kLane + s % kLane] = it.p[2];
+      float* chunk = &pts_[3 * (s & ~(kLeafLane - 1))];
+      chunk[s % kLeafLane] = it.p[0];
+      chunk[kLeafLane + s % kLeafLane] = it.p[1];
+      chunk[2 * kLeafLane + s % kLeafLane] = it.p[2];
       index_[s] = it.idx;
       slot_of_[it.idx] = s;
       if (!leaf_of_.empty()) leaf_of_[s] = id;
@@ -243,20 +243,20 @@ float KdTree::root_distance(const float* q, float* off) const {
   return rd;
 }
 
-// Whole chunks of kLane slots: the distances are one vector op, the minimum a
+// Whole chunks of kLeafLane slots: the distances are one vector op, the minimum a
 // vector reduction; the branch is taken only when the chunk improves the bound
 // (padding is +inf and never wins over a real point).
 void KdTree::scan_leaf(const Node& n, const float* q, float& best, std::uint32_t& best_slot) const {
   const std::uint32_t b = n.link;
   const std::uint32_t e = b + padded(n.meta >> 2);
   const float qx = q[0], qy = q[1], qz = q[2];
-  for (std::uint32_t c = b; c < e; c += kLane) {
+  for (std::uint32_t c = b; c < e; c += kLeafLane) {
     const float* chunk = &pts_[3 * c];
-    float d[kLane];
-    for (std::uint32_t k = 0; k < kLane; ++k)
-      d[k] = squared_distance(qx, qy, qz, chunk[k], chunk[kLane + k], chunk[2 * kLane + k]);
+    float d[kLeafLane];
+    for (std::uint32_t k = 0; k < kLeafLane; ++k)
+      d[k] = squared_distance(qx, qy, qz, chunk[k], chunk[kLeafLane + k], chunk[2 * kLeafLane + k]);
     float m = d[0];
-    for (std::uint32_t k = 1; k < kLane; ++k) m = std::min(m, d[k]);
+    for (std::uint32_t k = 1; k < kLeafLane; ++k) m = std::min(m, d[k]);
     if (m <= best) {
       std::uint32_t k = 0;
       while (d[k] != m) ++k;
@@ -317,12 +317,12 @@ void KdTree::search_collect(std::uint32_t node, float rd, float* off, const floa
       // the real points only: padding must never be collected, even at +inf.
       const std::uint32_t b = n.link;
       const std::uint32_t e = b + (n.meta >> 2);
-      for (std::uint32_t ch = b; ch < e; ch += kLane) {
+      for (std::uint32_t ch = b; ch < e; ch += kLeafLane) {
         const float* chunk = &pts_[3 * ch];
-        float d[kLane];
-        for (std::uint32_t k = 0; k < kLane; ++k)
-          d[k] = squared_distance(q[0], q[1], q[2], chunk[k], chunk[kLane + k], chunk[2 * kLane + k]);
-        const std::uint32_t cnt = std::min(kLane, e - ch);
+        float d[kLeafLane];
+        for (std::uint32_t k = 0; k < kLeafLane; ++k)
+          d[k] = squared_distance(q[0], q[1], q[2], chunk[k], chunk[kLeafLane + k], chunk[2 * kLeafLane + k]);
+        const std::uint32_t cnt = std::min(kLeafLane, e - ch);
         for (std::uint32_t k = 0; k < cnt; ++k)
           if (d[k] <= c.bound()) c.add(d[k], ch + k);
       }
