@@ -507,11 +507,17 @@ Action add_map_command(CLI::App& sub) {
   sub.add_option("--profile", c.profile, "YAML profile (see profiles/map-default.yaml); flags override it")
       ->check(CLI::ExistingFile);
   sub.add_flag("--print-config", c.print_config, "print the effective configuration as YAML and exit");
+  // Defaults in the help come from the parameter structs, so they cannot drift.
+  const MapConfig d;
+  const MapperParams& dm = d.mapper;
+  const TopViewOptions dtv;
   auto& o = c.opt;
   o["--strategy"] = sub.add_option("--strategy", c.strategy,
-                                   "odometry | pairwise | pairwise-iterated | metascan (default metascan)");
-  o["--threads"] = sub.add_option("--threads", c.threads, "worker threads, [1, 256] (default 1); poses do not "
-                                                          "depend on it");
+                                   fmt::format("odometry | pairwise | pairwise-iterated | metascan (default {})",
+                                               strategy_name(dm.strategy)));
+  o["--threads"] = sub.add_option("--threads", c.threads, fmt::format("worker threads, [1, 256] (default {}); poses "
+                                                                      "do not depend on it",
+                                                                      dm.threads));
   sub.add_option("--start", c.start, "first scan number (inclusive, like 3DTK -s; default: first)");
   sub.add_option("--end", c.end, "last scan number (inclusive, like 3DTK -e; default: last)");
   sub.add_option("--poses", c.poses,
@@ -519,39 +525,51 @@ Action add_map_command(CLI::App& sub) {
                  "then define the sequence); default: the .pose/.frames files, else identity");
   sub.add_flag("--no-poses", c.no_poses, "ignore every initial pose (all identity)");
   o["--filter-range"] = sub.add_option("--filter-range", c.filter_range,
-                                       "MIN MAX: keep points with MIN <= range <= MAX (m); 0 = no bound "
-                                       "(default 0 0; 3dtk_dat wants 0.48 30)")
+                                       fmt::format("MIN MAX: keep points with MIN <= range <= MAX (m); 0 = no "
+                                                   "bound (default {} {}; 3dtk_dat wants 0.48 30)",
+                                                   d.input.min_range, d.input.max_range))
                             ->expected(2);
-  o["--voxel"] = sub.add_option("--voxel", c.voxel, "voxel edge (m) for reducing scans before matching; 0 = off "
-                                                    "(default 0)");
+  o["--voxel"] = sub.add_option("--voxel", c.voxel, fmt::format("voxel edge (m) for reducing scans before "
+                                                                "matching; 0 = off (default {})",
+                                                                dm.voxel.size));
   o["--sparse"] = sub.add_option("--sparse", c.sparse,
-                                 "sparse point map d_min (m) for the metascan; 0 = keep every point (default 0.01)");
-  o["--max-dist"] = sub.add_option("--max-dist", c.max_dist, "ICP correspondence distance of the first "
-                                                             "iteration (m, default 0.25)");
-  o["--shrink"] = sub.add_option("--shrink", c.shrink, "factor per ICP iteration on the distance, (0, 1]; 1 = "
-                                                       "fixed (default 1)");
-  o["--min-dist"] = sub.add_option("--min-dist", c.icp_min_dist, "lower bound of the shrinking ICP distance (m, "
-                                                                 "default 0)");
-  o["--max-iter"] = sub.add_option("--max-iter", c.max_iter, "ICP iterations at most (default 50)");
-  o["--epsilon"] = sub.add_option("--epsilon", c.epsilon, "ICP stops when |dMSE| < epsilon (m^2, default 1e-8)");
-  o["--minimizer"] = sub.add_option("--minimizer", c.minimizer, "svd | ortho | quat | dualquat (default svd)");
+                                 fmt::format("sparse point map d_min (m) for the metascan; 0 = keep every point "
+                                             "(default {})",
+                                             dm.sparse_map.enabled ? dm.sparse_map.min_dist : 0.0));
+  o["--max-dist"] = sub.add_option("--max-dist", c.max_dist, fmt::format("ICP correspondence distance of the first "
+                                                                         "iteration (m, default {})",
+                                                                         dm.icp.max_dist));
+  o["--shrink"] = sub.add_option("--shrink", c.shrink, fmt::format("factor per ICP iteration on the distance, (0, "
+                                                                   "1]; 1 = fixed (default {})",
+                                                                   dm.icp.shrink));
+  o["--min-dist"] = sub.add_option("--min-dist", c.icp_min_dist, fmt::format("lower bound of the shrinking ICP distance "
+                                                                             "(m, default {})",
+                                                                             dm.icp.min_dist));
+  o["--max-iter"] = sub.add_option("--max-iter", c.max_iter, fmt::format("ICP iterations at most (default {})", dm.icp.max_iterations));
+  o["--epsilon"] = sub.add_option("--epsilon", c.epsilon, fmt::format("ICP stops when |dMSE| < epsilon (m^2, default {})", dm.icp.epsilon));
+  o["--minimizer"] = sub.add_option("--minimizer", c.minimizer, fmt::format("svd | ortho | quat | dualquat (default {})", minimizer_name(dm.icp.minimizer)));
   o["--min-inlier-ratio"] = sub.add_option("--min-inlier-ratio", c.min_inlier,
-                                           "reject a scan whose correspondence share is below, [0, 1] "
-                                           "(default 0.30)");
+                                           fmt::format("reject a scan whose correspondence share is below, [0, 1] "
+                                                       "(default {})",
+                                                       dm.rejection.min_inlier_ratio));
   o["--metascan-backend"] = sub.add_option("--metascan-backend", c.metascan_backend,
-                                           "index of the metascan: incremental (grows per scan) or a search "
-                                           "backend rebuilt over it per scan: kdtree, nanoflann, ... (default "
-                                           "incremental)");
+                                           fmt::format("index of the metascan: incremental (grows per scan) or a "
+                                                       "search backend rebuilt over it per scan: kdtree, "
+                                                       "nanoflann, ... (default {})",
+                                                       dm.metascan_backend));
   o["--relax"] = sub.add_flag("--relax", c.relax,
                               "global relaxation at the end: pose-graph optimisation over every scan-graph edge "
-                              "(LM on SE(3), first scan fixed; default off)");
+                              "(LM on SE(3), first scan fixed; default " + std::string(dm.relax.enabled ? "on" : "off") + ")");
   o["--loop-closure-dist"] = sub.add_option("--loop-closure-dist", c.loop_closure_dist,
                                             "M: before relaxing, register each scan against the nearest earlier "
                                             "scan within M metres and >= relax.loop_min_gap scans back, adding loop "
-                                            "edges; implies --relax; 0 = no loop search (default 0)");
+                                            "edges; implies --relax; 0 = no loop search (default " + fmt::format("{}", dm.relax.loop_closure_dist) +
+                                                ")");
   o["--max-jump"] = sub.add_option("--max-jump", c.max_jump,
-                                   "M DEG: reject a scan whose odometry step exceeds M metres or DEG degrees "
-                                   "(default 5 60)")
+                                   fmt::format("M DEG: reject a scan whose odometry step exceeds M metres or DEG "
+                                               "degrees (default {} {})",
+                                               dm.rejection.max_jump_translation,
+                                               dm.rejection.max_jump_rotation_deg))
                         ->expected(2);
   sub.add_option("--trajectory", c.trajectory, "write the TUM trajectory (stamp = scan number unless the input "
                                                "has stamps)");
@@ -560,11 +578,12 @@ Action add_map_command(CLI::App& sub) {
   sub.add_option("--csv", c.csv, "write the per-scan report as CSV");
   sub.add_option("--map", c.map, "write the merged map (.ply, .pcd, .xyz, .3d by extension)");
   sub.add_option("--map-sparse", c.map_sparse, "thin the written map with a sparse point map of this d_min (m); 0 "
-                                               "= every point (default 0)");
+                                               "= every point (default " + fmt::format("{}", c.map_sparse) + ")");
   sub.add_flag("--map-rejected", c.map_rejected, "include rejected scans (at their odometry pose) in --map");
   sub.add_option("--top-view", c.top_view, "write a top view PNG of the map with the trajectory");
-  sub.add_option("--top-view-size", c.top_view_size, "W H: largest top view size in pixels, [64, 16384] each "
-                                                     "(default 1200 900)")
+  sub.add_option("--top-view-size", c.top_view_size, fmt::format("W H: largest top view size in pixels, [64, 16384] each "
+                                                                 "(default {} {})",
+                                                                 dtv.width, dtv.height))
       ->expected(2);
   sub.add_flag("--frames", c.frames, "write 3DTK scanNNN.frames files (odometry, then final pose) into --out");
   sub.add_option("--out", c.out_dir, "directory for --frames (default .)");
