@@ -94,8 +94,8 @@ void KdTree::build(std::span<const Point3f> points) {
   std::size_t slots = 0;
   for (const Node& nd : nodes_)
     if ((nd.meta & 3U) == kLeafDim) slots += padded(nd.meta >> 2);
-  constexpr float kInf = std::numeric_limits<float>::infinity();
-  pts_.assign(3 * slots, kInf);
+  constexpr float kPadding = std::numeric_limits<float>::infinity();  // padding slots never win a distance test
+  pts_.assign(3 * slots, kPadding);
   index_.assign(slots, Neighbor::kNone);
   leaf_of_.assign(params_.start_at_hint_leaf ? slots : 0, 0);
   slot_of_.resize(n);
