@@ -26,6 +26,7 @@
 #include "rescuemap/io/pose_io.hpp"
 #include "rescuemap/search/factory.hpp"
 #include "rescuemap/search/kdtree.hpp"
+#include "bench_args.hpp"
 #include "bench_stats.hpp"
 
 namespace {
@@ -54,8 +55,8 @@ int main(int argc, char** argv) {
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--data" && i + 1 < argc) data = argv[++i];
-    else if (a == "--runs" && i + 1 < argc) runs = std::atoi(argv[++i]);
-    else if (a == "--iterations" && i + 1 < argc) iterations = std::atoi(argv[++i]);
+    else if (a == "--runs" && i + 1 < argc) runs = rescuemap::bench::parse_number(argv[++i], "--runs", 1, 1000);
+    else if (a == "--iterations" && i + 1 < argc) iterations = rescuemap::bench::parse_number(argv[++i], "--iterations", 1, 100000);
     else if (a == "--filter") filter = true;
     else {
       fmt::print(stderr, "usage: bench_icp [--data DIR(3dtk_dat)] [--runs N(5)] [--iterations N(50)] [--filter]\n"

@@ -27,6 +27,7 @@
 #include "rescuemap/io/cloud_io.hpp"
 #include "rescuemap/io/trajectory_io.hpp"
 #include "rescuemap/search/factory.hpp"
+#include "bench_args.hpp"
 
 namespace {
 
@@ -58,9 +59,9 @@ int run(int argc, char** argv) {
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--data" && i + 1 < argc) data = argv[++i];
-    else if (a == "--starts" && i + 1 < argc) starts = std::atoi(argv[++i]);
-    else if (a == "--step" && i + 1 < argc) step = std::atoi(argv[++i]);
-    else if (a == "--threads" && i + 1 < argc) threads = std::atoi(argv[++i]);
+    else if (a == "--starts" && i + 1 < argc) starts = rescuemap::bench::parse_number(argv[++i], "--starts", 1, 100000);
+    else if (a == "--step" && i + 1 < argc) step = rescuemap::bench::parse_number(argv[++i], "--step", 1, 1000);
+    else if (a == "--threads" && i + 1 < argc) threads = rescuemap::bench::parse_number(argv[++i], "--threads", 1, 256);
     else {
       fmt::print(stderr, "usage: bench_icp_basin [--data DIR] [--starts N(100)] [--step N(4): use every Nth source point] "
                          "[--threads N(2)]\n");

@@ -19,6 +19,7 @@
 #include "rescuemap/io/cloud_io.hpp"
 #include "rescuemap/io/pose_io.hpp"
 #include "rescuemap/mapping/mapper.hpp"
+#include "bench_args.hpp"
 #include "bench_stats.hpp"
 
 #ifndef RESCUEMAP_BENCH_DATA_DIR
@@ -49,8 +50,8 @@ MapperParams hannover_profile(Strategy s, int threads, const std::string& backen
 }  // namespace
 
 int main(int argc, char** argv) {
-  const int runs = argc > 1 ? std::atoi(argv[1]) : 3;
-  const int threads = argc > 2 ? std::atoi(argv[2]) : 2;
+  const int runs = rescuemap::bench::positional(argc, argv, 1, "runs", 3, 1, 1000);
+  const int threads = rescuemap::bench::positional(argc, argv, 2, "threads", 2, 1, 256);
   const std::string only = argc > 3 ? argv[3] : "all";
   const std::string backend = argc > 4 ? argv[4] : "incremental";
   const std::filesystem::path dir = std::filesystem::path(RESCUEMAP_BENCH_DATA_DIR) / "hannover1_scans000-065";

@@ -26,6 +26,7 @@
 #include "rescuemap/io/cloud_io.hpp"
 #include "rescuemap/io/pose_io.hpp"
 #include "rescuemap/mapping/mapper.hpp"
+#include "bench_args.hpp"
 #include "bench_stats.hpp"
 
 #ifndef RESCUEMAP_BENCH_DATA_DIR
@@ -55,9 +56,9 @@ MapperParams profile(Strategy s, bool sparse, int threads, const std::string& ba
 }  // namespace
 
 int main(int argc, char** argv) {
-  const int runs = argc > 1 ? std::atoi(argv[1]) : 3;
-  const int n_scans = argc > 2 ? std::atoi(argv[2]) : 30;
-  const int threads = argc > 3 ? std::atoi(argv[3]) : 2;
+  const int runs = rescuemap::bench::positional(argc, argv, 1, "runs", 3, 1, 1000);
+  const int n_scans = rescuemap::bench::positional(argc, argv, 2, "scans", 30, 2, 100000);
+  const int threads = rescuemap::bench::positional(argc, argv, 3, "threads", 2, 1, 256);
   const bool skip_incremental = argc > 4 && std::string(argv[4]) == "no-incremental";
   const std::filesystem::path dir = std::filesystem::path(RESCUEMAP_BENCH_DATA_DIR) / "3dtk_dat";
   if (!std::filesystem::exists(dir / "scan000.3d")) {

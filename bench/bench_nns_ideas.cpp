@@ -24,6 +24,7 @@
 #include "rescuemap/io/pose_io.hpp"
 #include "rescuemap/search/backends/nanoflann_index.hpp"
 #include "rescuemap/search/kdtree.hpp"
+#include "bench_args.hpp"
 #include "bench_stats.hpp"
 
 using namespace rescuemap;
@@ -45,7 +46,7 @@ struct Variant {
 
 int main(int argc, char** argv) {
   const std::filesystem::path data = argc > 1 ? argv[1] : "../shared/data";
-  const int runs = argc > 2 ? std::max(1, std::atoi(argv[2])) : 9;
+  const int runs = rescuemap::bench::positional(argc, argv, 2, "runs", 9, 1, 1000);
   const auto dir = data / "3dtk_dat";
   ReadOptions ro;
   ro.min_range = 0.48;

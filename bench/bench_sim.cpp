@@ -12,6 +12,7 @@
 #include "rescuemap/sensor/raw_stop.hpp"
 #include "rescuemap/sim/robot_run.hpp"
 #include "rescuemap/sim/scan_simulator.hpp"
+#include "bench_args.hpp"
 #include "bench_stats.hpp"
 
 using namespace rescuemap;
@@ -22,8 +23,8 @@ using rescuemap::bench::now_s;
 }  // namespace
 
 int main(int argc, char** argv) {
-  const int reps = argc > 1 ? std::atoi(argv[1]) : 5;
-  const int max_threads = argc > 2 ? std::atoi(argv[2]) : 2;
+  const int reps = rescuemap::bench::positional(argc, argv, 1, "reps", 5, 1, 1000);
+  const int max_threads = rescuemap::bench::positional(argc, argv, 2, "max_threads", 2, 1, 256);
   SimulationParams params;
   const double t_build0 = now_s();
   RobotRun run(params, 1);
