@@ -116,7 +116,9 @@ int main(int argc, char** argv) {
   }
   std::vector<Neighbor> a(queries.size()), b(queries.size());
   std::vector<double> q_inc, q_tree, c_inc, c_tree;
-  for (int r = 0; r < runs; ++r) {
+  // Queries are cheap next to the rebuilds: 3 x runs query passes, the two
+  // indices interleaved, so both see the same machine load.
+  for (int r = 0; r < 3 * runs; ++r) {
     t = Clock::now();
     double c0 = thread_cpu_ms();
     inc.nearest_batch(queries, max_dist, a, 1);
@@ -136,9 +138,9 @@ int main(int argc, char** argv) {
              initial_ms, median(add_ms), *std::max_element(add_ms.begin(), add_ms.end()), median(add_cpu),
              *std::max_element(add_cpu.begin(), add_cpu.end()));
   fmt::print("kdtree: rebuild over {} points: median {:.1f} ms\n", all.size(), median(rebuild_ms));
-  fmt::print("1-NN 100 mm, {} queries, 1 thread: incremental {:.2f} ms, kdtree {:.2f} ms, ratio {:.2f} (wall); CPU "
+  fmt::print("1-NN 100 mm, {} queries, 1 thread, median of {} passes: incremental {:.2f} ms, kdtree {:.2f} ms, ratio {:.2f} (wall); CPU "
              "{:.2f} vs {:.2f} ms, ratio {:.2f}\n",
-             queries.size(), median(q_inc), median(q_tree), median(q_inc) / median(q_tree), median(c_inc),
+             queries.size(), q_inc.size(), median(q_inc), median(q_tree), median(q_inc) / median(q_tree), median(c_inc),
              median(c_tree), median(c_inc) / median(c_tree));
   std::string each;
   for (const double c : add_cpu) each += fmt::format(" {:.1f}", c);

@@ -187,9 +187,16 @@ struct NearestCollector {
 // A leaf: a chain of blocks (the head first; the others full: leaf_cap
 // points). Chains longer than one block only hold points that cannot be split
 // (all equal coordinates). 512 bytes: 4096 blocks fill one 2 MB page.
+// Chunks of 16 slots as x[16] y[16] z[16] (as the static kd-tree's leaves):
+// a chunk's coordinates are three adjacent cache lines, which the adjacent-line
+// prefetch fetches together (against separate x[32] y[32] z[32] arrays:
+// neutral within the noise, kept for the shorter memory runs).
 struct alignas(64) LeafBlock {
-  float x[kSlots], y[kSlots], z[kSlots];  // unused slots at +inf
+  float c[kSlots / kLane][3][kLane];  // unused slots at +inf
   std::uint32_t idx[kSlots];
+  float x(std::uint32_t s) const { return c[s / kLane][0][s % kLane]; }
+  float y(std::uint32_t s) const { return c[s / kLane][1][s % kLane]; }
+  float z(std::uint32_t s) const { return c[s / kLane][2][s % kLane]; }
 };
 
 // An inner node of a cell's tree: the split (left: p[dim] < split) and the
@@ -232,9 +239,7 @@ struct IncrementalIndex::Storage {
 
   std::uint32_t new_block() {
     LeafBlock b;
-    std::fill(std::begin(b.x), std::end(b.x), kInf);
-    std::fill(std::begin(b.y), std::end(b.y), kInf);
-    std::fill(std::begin(b.z), std::end(b.z), kInf);
+    std::fill(&b.c[0][0][0], &b.c[0][0][0] + 3 * kSlots, kInf);
     std::fill(std::begin(b.idx), std::end(b.idx), Neighbor::kNone);
     if (!free_blocks.empty()) {
       const std::uint32_t id = free_blocks.back();
@@ -302,9 +307,7 @@ struct IncrementalIndex::Storage {
   }
 
   static void append(LeafBlock& b, std::uint32_t slot, const float* p, std::uint32_t id) {
-    b.x[slot] = p[0];
-    b.y[slot] = p[1];
-    b.z[slot] = p[2];
+    for (int d = 0; d < 3; ++d) b.c[slot / kLane][d][slot % kLane] = p[d];
     b.idx[slot] = id;
   }
 
@@ -399,7 +402,7 @@ struct IncrementalIndex::Storage {
     for (std::uint32_t b = ref_block(*ref); b != kNil; count = leaf_cap) {
       const LeafBlock& blk = blocks[b];
       for (std::uint32_t k = 0; k < count; ++k) {
-        sp.insert(sp.end(), {blk.x[k], blk.y[k], blk.z[k]});
+        sp.insert(sp.end(), {blk.x(k), blk.y(k), blk.z(k)});
         sid.push_back(blk.idx[k]);
       }
       free_blocks.push_back(b);
@@ -612,9 +615,9 @@ void scan_leaf_nn(const Paged<LeafBlock, 12>& blocks, const Paged<std::uint32_t,
     const LeafBlock& blk = blocks[b];
     const std::uint32_t chunks = (count + kLane - 1) / kLane;
     for (std::uint32_t c = 0; c < chunks; ++c) {
-      const float* xs = blk.x + c * kLane;
-      const float* ys = blk.y + c * kLane;
-      const float* zs = blk.z + c * kLane;
+      const float* xs = blk.c[c][0];
+      const float* ys = blk.c[c][1];
+      const float* zs = blk.c[c][2];
       float dd[kLane];
       for (std::uint32_t k = 0; k < kLane; ++k) dd[k] = squared_distance(q[0], q[1], q[2], xs[k], ys[k], zs[k]);
       float m = dd[0];
@@ -640,7 +643,7 @@ void scan_leaf_collect(const Paged<LeafBlock, 12>& blocks, const Paged<std::uint
   for (std::uint32_t b = ref_block(ref); b != kNil; count = full) {
     const LeafBlock& blk = blocks[b];
     for (std::uint32_t k = 0; k < count; ++k) {
-      const float dd = squared_distance(q[0], q[1], q[2], blk.x[k], blk.y[k], blk.z[k]);
+      const float dd = squared_distance(q[0], q[1], q[2], blk.x(k), blk.y(k), blk.z(k));
       if (dd <= col.bound()) col.add(dd, blk.idx[k]);
     }
     b = next_of[b];
