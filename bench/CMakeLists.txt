@@ -13,6 +13,12 @@ foreach(src ${bench_srcs})
   rescuemap_setup_target(${name})
 endforeach()
 
+# The mapping benchmarks map with the YAML profiles the CLI uses (profiles/).
+foreach(tgt bench_map_throughput bench_map_hannover)
+  target_link_libraries(${tgt} PRIVATE rescuemap_map_config)
+  target_compile_definitions(${tgt} PRIVATE RESCUEMAP_PROFILES_DIR="${PROJECT_SOURCE_DIR}/profiles")
+endforeach()
+
 # --- ICP (bench_icp.cpp above; peers below) ---
 foreach(tgt bench_icp bench_icp_basin bench_map_throughput bench_map_hannover)
   if(TARGET ${tgt})

@@ -1,12 +1,12 @@
 // hannover1 scans 000-065 (the 3DTK loop; issue 5 target: the whole `metascan`
 // run under 6 s on the 2-core development machine). Reads the 66 scans once
 // (timed apart), then maps them with each strategy and the parameters of
-// profiles/map-hannover1.yaml, several runs, and prints the median wall time,
+// profiles/map-hannover1.yaml (read from the file), several runs, and prints the median wall time,
 // where it went (voxel reduction / registration / map insertion, summed over
 // the scans, from ScanReport), and the pose of scan 064 relative to scan 005
 // (odometry: 0.78 m; 3DTK's slam6D with graph relaxation: 9.7 m).
 //
-//   build/mapping/bench/bench_map_hannover [runs=3] [threads=2] [strategy=all|metascan|...] [metascan_backend=incremental|kdtree|nanoflann]
+//   build/mapping/bench/bench_map_hannover [runs=3] [threads=2] [strategy=all|metascan|...] [metascan_backend=the profile's|incremental|kdtree|nanoflann]
 
 #include <algorithm>
 #include <chrono>
@@ -18,6 +18,7 @@
 
 #include "rescuemap/io/cloud_io.hpp"
 #include "rescuemap/io/pose_io.hpp"
+#include "map_config.hpp"
 #include "rescuemap/mapping/mapper.hpp"
 #include "bench_args.hpp"
 #include "bench_stats.hpp"
@@ -32,35 +33,28 @@ namespace {
 using rescuemap::bench::median;
 using rescuemap::bench::now_s;
 
-// profiles/map-hannover1.yaml
-MapperParams hannover_profile(Strategy s, int threads, const std::string& backend) {
-  MapperParams p;
-  p.strategy = s;
-  p.icp.max_dist = 1.0;
-  p.icp.shrink = 0.85;
-  p.icp.min_dist = 0.2;
-  p.icp.max_iterations = 30;
-  p.icp.epsilon = 1e-5;
-  p.voxel.size = 0.3;
-  p.sparse_map.min_dist = 0.1;
-  p.threads = threads;
-  p.metascan_backend = backend;
-  return p;
+// profiles/map-hannover1.yaml, read as `rescuemap map --profile` reads it.
+app::MapConfig hannover_profile() {
+  app::MapConfig c;
+  app::load_map_profile(std::filesystem::path(RESCUEMAP_PROFILES_DIR) / "map-hannover1.yaml", c);
+  return c;
 }
 }  // namespace
 
 int main(int argc, char** argv) {
   const int runs = rescuemap::bench::positional(argc, argv, 1, "runs", 3, 1, 1000);
-  const int threads = rescuemap::bench::positional(argc, argv, 2, "threads", 2, 1, 256);
+  const app::MapConfig profile = hannover_profile();
+  const int threads = rescuemap::bench::positional(argc, argv, 2, "threads", profile.mapper.threads, 1, 256);
   const std::string only = argc > 3 ? argv[3] : "all";
-  const std::string backend = argc > 4 ? argv[4] : "incremental";
+  const std::string backend = argc > 4 ? argv[4] : profile.mapper.metascan_backend;
   const std::filesystem::path dir = std::filesystem::path(RESCUEMAP_BENCH_DATA_DIR) / "hannover1_scans000-065";
   if (!std::filesystem::exists(dir / "scan000.asc")) {
     std::printf("no data: %s\n", dir.string().c_str());
     return 0;
   }
   ReadOptions ro;
-  ro.min_range = 0.5;
+  ro.min_range = profile.input.min_range;
+  ro.max_range = profile.input.max_range;
   std::vector<ScanInput> seq;
   const double t_read = now_s();
   std::size_t points = 0;
@@ -84,7 +78,11 @@ int main(int argc, char** argv) {
     double reduce = 0, reg = 0, merge = 0, fin = 0, rel = 0;
     int rejected = 0;
     for (int r = 0; r < runs; ++r) {
-      Mapper m(hannover_profile(s, threads, backend));
+      MapperParams p = profile.mapper;
+      p.strategy = s;
+      p.threads = threads;
+      p.metascan_backend = backend;
+      Mapper m(p);
       const double t0 = now_s();
       for (const ScanInput& in : seq) m.add_scan(in);
       const double t1 = now_s();

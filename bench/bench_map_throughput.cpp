@@ -25,6 +25,7 @@
 #include "rescuemap/core/rotation.hpp"
 #include "rescuemap/io/cloud_io.hpp"
 #include "rescuemap/io/pose_io.hpp"
+#include "map_config.hpp"
 #include "rescuemap/mapping/mapper.hpp"
 #include "bench_args.hpp"
 #include "bench_stats.hpp"
@@ -38,17 +39,12 @@ using namespace rescuemap;
 namespace {
 using rescuemap::bench::median;
 
-// The profile of profiles/map-3dtk-dat.yaml.
-MapperParams profile(Strategy s, bool sparse, int threads, const std::string& backend) {
-  MapperParams p;
+// profiles/map-3dtk-dat.yaml, read as `rescuemap map --profile` reads it; each
+// case below changes only the strategy, the sparse map, the index and threads.
+MapperParams profile(const app::MapConfig& base, Strategy s, bool sparse, int threads, const std::string& backend) {
+  MapperParams p = base.mapper;
   p.strategy = s;
-  p.icp.max_dist = 0.25;
-  p.icp.shrink = 0.9;
-  p.icp.min_dist = 0.05;
-  p.icp.max_iterations = 50;
-  p.voxel.size = 0.05;
   p.sparse_map.enabled = sparse;
-  p.sparse_map.min_dist = 0.03;
   p.threads = threads;
   p.metascan_backend = backend;
   return p;
@@ -65,9 +61,11 @@ int main(int argc, char** argv) {
     std::printf("no data: %s\n", dir.string().c_str());
     return 0;
   }
+  app::MapConfig base;
+  app::load_map_profile(std::filesystem::path(RESCUEMAP_PROFILES_DIR) / "map-3dtk-dat.yaml", base);
   ReadOptions ro;
-  ro.min_range = 0.48;
-  ro.max_range = 30.0;
+  ro.min_range = base.input.min_range;
+  ro.max_range = base.input.max_range;
   std::vector<PointCloud> clouds;
   std::vector<Transform> odo;
   std::size_t raw = 0;
@@ -110,7 +108,7 @@ int main(int argc, char** argv) {
     int rejected = 0;
     double worst_ms = 0.0;
     for (int r = 0; r < runs; ++r) {
-      Mapper m(profile(c.strategy, c.sparse, threads, c.backend));
+      Mapper m(profile(base, c.strategy, c.sparse, threads, c.backend));
       const auto t0 = std::chrono::steady_clock::now();
       for (const ScanInput& in : seq) m.add_scan(in);
       m.finish();
