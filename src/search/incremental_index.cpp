@@ -19,16 +19,34 @@
 #include "rescuemap/search/detail/collectors.hpp"
 #include "rescuemap/search/distance.hpp"
 
-// History (bench/bench_incremental_index.cpp, 2M-point map + 100k-point scan):
-// the first version was a kd-tree with bucket leaves, leaf splits and
-// scapegoat rebuilds: 680 ms per add on the loaded machine (rebuilds of large
-// out-of-balance subtrees, one heap vector per leaf). The voxel hash has no
-// rebalancing at all. Sweep (same bench, thread CPU time, loaded machine,
-// 2026-12-14): cell 0.1 m with 4 sub-cells per edge: add 41 ms, 1-NN 76 ms;
-// 2 sub-cells: add 35 ms, 1-NN 66 ms (the default); 1 sub-cell: 73 ms;
-// 0.05 m cells: 99 ms; 0.2 m cells with 8 sub-cells: 126 ms. Scanning the
-// sub-cells in vectorised chunks of 16 gave 105 -> 76 ms at 4 sub-cells.
-// The static kdtree over the same points: ~30 ms (see docs/benchmarks.md).
+// History (bench/bench_incremental_index.cpp, 2M-point map + 100k-point scan,
+// 77,830 queries at 100 mm, thread CPU time, 2-core machine at load 3-6,
+// 2026-12-14; ratios against the static kdtree in the same run):
+//  * A kd-tree with bucket leaves, leaf splits and scapegoat rebuilds (the
+//    first version): 680 ms per add (rebuilds of large subtrees).
+//  * The exact voxel hash with 2x2x2 sub-cells (0.1 m cells; the previous
+//    version): add median 42 ms, worst 154 ms; 1-NN 2.35x. Density-blind: a
+//    revisited cell held up to 3,289 points and the sub-cell scans dominated.
+//  * Per-cell trees grown by leaf splits at the leaf's median: 1-NN 1.84x, but
+//    depth 45 (vines along scan lines); add unchanged (42 ms, worst 137 ms).
+//  * Storage in 2 MB huge pages, points() grown by mremap: add 28 ms, worst
+//    29 ms (on this VM a 4 KB page fault costs 17 us: the fresh pages of the
+//    grown arrays, not the work, were most of the add, and all of its worst
+//    case); 1-NN 1.69x (fewer TLB misses too).
+//  * Bintree splits at the region midpoint: depth 45 -> 20, 1-NN 1.67x.
+//  * Bounded queries visit the own cell first, then only the cells meeting the
+//    box of the shrunk bound (<= 64 cells; else the ring walk): 1-NN 1.67x ->
+//    1.42x; in the mapper (sparse map, ICP bounds up to 0.25 m) the cell walk
+//    had been two thirds of the index's time.
+//  * The leaf's point count in the child reference (the block's header line
+//    was the most frequent miss): 1.58x -> 1.54x, add 18 ms.
+//  * Hash table doubling when half full instead of sized for the batch's
+//    worst case (4M entries for 36k cells): compact and cached.
+//  * Prefetching the next node / leaf on the descent: neutral, not kept.
+//  * Leaf size sweep (0.2 m cells, same run each): 16: 1.83x, 24: 1.69x,
+//    32: 1.58x, 40: 1.48x, 48: 1.40x, 64: 1.30x (blocks of 64 slots: the
+//    default). Cell sweep at leaf 32: 0.1 m 1.63x, 0.15 m 1.55x, 0.2 m 1.49x,
+//    0.3 m 1.83x, 0.4 m 1.75x, 1 m 1.98x; at leaf 64: 0.3 m 1.56x vs 0.2 m 1.30x.
 
 namespace rescuemap {
 
@@ -36,22 +54,22 @@ namespace {
 constexpr std::size_t kBatchBlock = 256;
 constexpr std::int64_t kEmpty = -1;
 constexpr std::int32_t kCoordLimit = 1 << 20;  // cell coordinates in (-2^20, 2^20): 21 bits each in the key
-constexpr std::uint32_t kSlots = 32;            // slots per leaf block
+constexpr std::uint32_t kSlots = 64;            // slots per leaf block
 constexpr std::uint32_t kLane = 16;             // 1-NN scan chunk (16 floats: one AVX-512 / two AVX2 registers)
 // A child reference: an inner node's id, or a leaf: kLeafBit | chain bit |
-// points in the head block (6 bits) | head block id (24 bits). The count sits
+// points in the head block (7 bits) | head block id (23 bits). The count sits
 // in the reference so that a leaf scan reads only the lines it needs (with the
 // count in the block, its header line was the most frequent miss, perf).
 constexpr std::uint32_t kLeafBit = 0x80000000U;
 constexpr std::uint32_t kChainBit = 0x40000000U;  // the head block has a next block
-constexpr std::uint32_t kIdMask = 0x00FFFFFFU;
+constexpr std::uint32_t kIdMask = 0x007FFFFFU;
 constexpr std::uint32_t kMaxBlocks = kIdMask;    // id kIdMask is reserved (kNil)
 constexpr std::uint32_t kNil = 0xFFFFFFFFU;      // an empty child
 constexpr std::uint32_t leaf_ref(std::uint32_t block, std::uint32_t count, bool chained) {
-  return kLeafBit | (chained ? kChainBit : 0U) | (count << 24) | block;
+  return kLeafBit | (chained ? kChainBit : 0U) | (count << 23) | block;
 }
 constexpr std::uint32_t ref_block(std::uint32_t ref) { return ref & kIdMask; }
-constexpr std::uint32_t ref_count(std::uint32_t ref) { return (ref >> 24) & 63U; }
+constexpr std::uint32_t ref_count(std::uint32_t ref) { return (ref >> 23) & 127U; }
 constexpr bool ref_chained(std::uint32_t ref) { return (ref & kChainBit) != 0; }
 constexpr float kInf = std::numeric_limits<float>::infinity();
 
@@ -186,7 +204,7 @@ struct NearestCollector {
 
 // A leaf: a chain of blocks (the head first; the others full: leaf_cap
 // points). Chains longer than one block only hold points that cannot be split
-// (all equal coordinates). 512 bytes: 4096 blocks fill one 2 MB page.
+// (all equal coordinates). 1 KB: 2048 blocks fill one 2 MB page.
 // Chunks of 16 slots as x[16] y[16] z[16] (as the static kd-tree's leaves):
 // a chunk's coordinates are three adjacent cache lines, which the adjacent-line
 // prefetch fetches together (against separate x[32] y[32] z[32] arrays:
@@ -223,7 +241,7 @@ struct HashEntry {
 
 struct IncrementalIndex::Storage {
   Paged<TreeNode, 15> nodes;
-  Paged<LeafBlock, 12> blocks;
+  Paged<LeafBlock, 11> blocks;
   Paged<std::uint32_t, 19> next_of;  // per block: the next block of its leaf (kNil at the end)
   Paged<CellRec, 15> cells;
   MappedArray<HashEntry> table;
@@ -608,7 +626,7 @@ void IncrementalIndex::check(const Point3f& q) const {
 namespace {
 // Branch-free 1-NN scan of a leaf chain: whole chunks of kLane slots (the
 // unused slots are +inf), the branch only when a chunk improves the bound.
-void scan_leaf_nn(const Paged<LeafBlock, 12>& blocks, const Paged<std::uint32_t, 19>& next_of, std::uint32_t ref,
+void scan_leaf_nn(const Paged<LeafBlock, 11>& blocks, const Paged<std::uint32_t, 19>& next_of, std::uint32_t ref,
                   std::uint32_t full, const float* q, float& best, std::uint32_t& best_id) {
   std::uint32_t count = ref_count(ref);
   for (std::uint32_t b = ref_block(ref);;) {
@@ -637,7 +655,7 @@ void scan_leaf_nn(const Paged<LeafBlock, 12>& blocks, const Paged<std::uint32_t,
 }
 
 template <typename Collect>
-void scan_leaf_collect(const Paged<LeafBlock, 12>& blocks, const Paged<std::uint32_t, 19>& next_of,
+void scan_leaf_collect(const Paged<LeafBlock, 11>& blocks, const Paged<std::uint32_t, 19>& next_of,
                        std::uint32_t ref, std::uint32_t full, const float* q, Collect& col) {
   std::uint32_t count = ref_count(ref);
   for (std::uint32_t b = ref_block(ref); b != kNil; count = full) {
@@ -654,7 +672,7 @@ void scan_leaf_collect(const Paged<LeafBlock, 12>& blocks, const Paged<std::uint
 // only when its box is within the current bound. Iterates down the near side,
 // recurses for the far side only when both are in reach.
 template <typename Collect>
-void search_tree(const Paged<TreeNode, 15>& nodes, const Paged<LeafBlock, 12>& blocks,
+void search_tree(const Paged<TreeNode, 15>& nodes, const Paged<LeafBlock, 11>& blocks,
                  const Paged<std::uint32_t, 19>& next_of, std::uint32_t full, std::uint32_t ref, const float* q,
                  Collect& col) {
   if (ref == kNil) return;  // an empty half

@@ -144,7 +144,7 @@ TEST(IncrementalIndex, ExactForAnyCellSizeAndDistance) {
     for (std::size_t i = 0; i < queries.size(); ++i) truth.back()[i] = brute.nearest(queries[i], md);
   }
   for (const double cell : {0.013, 0.1, 0.37, 5.0}) {
-    for (const int leaf : {1, 200}) {  // leaf blocks hold 32: 200 acts as 32, 1 as 2 (the deepest trees)
+    for (const int leaf : {1, 200}) {  // leaf blocks hold 64: 200 acts as 64, 1 as 2 (the deepest trees)
       IncrementalIndexParams p;
       p.cell_size = cell;
       p.leaf_size = leaf;

@@ -7,15 +7,16 @@
 // splits (the bucket kd-tree of ikd-tree, Cai et al. 2021, without its
 // rebalancing; the leaf blocks of i-Octree, Zhu et al. 2024). Space is cut into
 // cubic cells of edge cell_size; an open-addressing hash table maps a cell's
-// integer coordinates to its slot. A cell's points sit in leaf blocks of 32
-// slots (SoA x[32] y[32] z[32], unused slots at +inf so the 1-NN scan is
+// integer coordinates to its slot. A cell's points sit in leaf blocks of 64
+// slots (chunks of x[16] y[16] z[16], unused slots at +inf so the 1-NN scan is
 // branch-free vector code, as src/search/kdtree.cpp's leaves). A full leaf
-// splits at its median along the widest side of its tight box into two leaves;
-// every inner node keeps the tight boxes of both children. So the structure is
+// splits at the midpoint of its region (the cell halved on the way down) along
+// the widest side of its points' box; every inner node keeps the tight boxes of
+// both children. So the structure is
 // density-adaptive: a revisited cell with thousands of points is a deeper tree
 // of small leaves, not one long scan.
 // add() is one hash probe and one descent per point (O(batch * depth)); a leaf
-// split touches at most 33 points; nothing else moves: no re-sorting of the
+// split touches at most 65 points; nothing else moves: no re-sorting of the
 // touched cells, no rebalancing, and storage is paged (nodes, blocks, cells in
 // fixed pages: growth never copies them). The points() array (contiguous by
 // contract) grows with mremap, which moves page tables, not bytes; the hash
@@ -50,12 +51,12 @@ namespace rescuemap {
 
 struct IncrementalIndexParams {
   double cell_size = 0.2;   // m, edge of a hash cell, [1e-4, 1e4] (sweep: src/search/incremental_index.cpp)
-  int leaf_size = 32;       // points in a leaf before it splits, [1, 256]; leaf blocks hold 32, so min(leaf_size, 32)
+  int leaf_size = 64;       // points in a leaf before it splits, [1, 256]; leaf blocks hold 64: min(leaf_size, 64)
   bool chain_hints = true;  // nearest_batch: bound from the previous query's answer
   // Kept for source compatibility with earlier versions (the 2x2x2 sub-cell
   // hash, the kd-tree version); validated but not used.
   int sub_cells = 2;    // [1, 16]
-  int max_leaf = 48;    // [leaf_size, 4096]
+  int max_leaf = 256;   // [leaf_size, 4096]
   void validate() const;
 };
 
