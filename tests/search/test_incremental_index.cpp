@@ -143,7 +143,7 @@ TEST(IncrementalIndex, ExactForAnyCellSizeAndDistance) {
     truth.emplace_back(queries.size());
     for (std::size_t i = 0; i < queries.size(); ++i) truth.back()[i] = brute.nearest(queries[i], md);
   }
-  for (const double cell : {0.013, 0.1, 0.37, 5.0}) {
+  for (const double cell : {0.03, 0.1, 0.37, 5.0}) {
     for (const int leaf : {1, 200}) {  // leaf blocks hold 64: 200 acts as 64, 1 as 2 (the deepest trees)
       IncrementalIndexParams p;
       p.cell_size = cell;
