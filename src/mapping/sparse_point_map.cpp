@@ -102,6 +102,22 @@ std::size_t hash_of(std::uint64_t key) {
   return static_cast<std::size_t>(key);
 }
 
+// Occupancy filter: 4 bits per table slot, indexed by the hash's high half (the
+// slot index uses the low bits), one bit set per cell. A clear bit proves the
+// cell empty without touching the table.
+constexpr std::size_t kFilterBitsPerSlot = 4;
+std::size_t filter_bit(std::size_t h, std::size_t n_bits) { return ((h >> 32) | (h << 32)) & (n_bits - 1); }
+template <typename Words>
+bool filter_test(const Words& w, std::size_t h) {
+  const std::size_t b = filter_bit(h, w.size() * 64);
+  return (w[b >> 6] >> (b & 63)) & 1u;
+}
+template <typename Words>
+void filter_set(Words& w, std::size_t h) {
+  const std::size_t b = filter_bit(h, w.size() * 64);
+  w[b >> 6] |= std::uint64_t{1} << (b & 63);
+}
+
 // Cell coordinate of v; v is widened by a relative 1e-6 of the cell at the caller,
 // so a rounding step in float never hides a cell holding a neighbour.
 std::int64_t cell_coord(double v, double inv_cell) { return static_cast<std::int64_t>(std::floor(v * inv_cell)); }
@@ -129,6 +145,8 @@ void SparsePointMap::clear() {
   buckets_.release();
   old_slots_.release();
   slots_.assign_zeroed(1024);
+  filter_.assign_zeroed(1024 * kFilterBitsPerSlot / 64);
+  new_filter_.release();
   cursor_ = credit_ = cells_ = 0;
   scratch_ = Scratch();
 }
@@ -142,6 +160,7 @@ SparsePointMap::Key SparsePointMap::key_of(const Point3f& p) const {
 // time goes to the old table when its free slot there lies at or after the
 // cursor, so the new table is only written behind the cursor (pages touched in order).
 const SparsePointMap::Slot* SparsePointMap::find(Key key) const {
+  if (!filter_test(filter_, hash_of(key))) return nullptr;
   const std::uint64_t tag = key + 1;
   if (!old_slots_.empty()) {
     const std::size_t mask = old_slots_.size() - 1;
@@ -169,6 +188,7 @@ const SparsePointMap::Slot* SparsePointMap::find(Key key) const {
 
 void SparsePointMap::prefetch(Key key) const {
   const std::size_t h = hash_of(key);
+  if (!filter_test(filter_, h)) return;
   if (!old_slots_.empty() && (h & (old_slots_.size() - 1)) >= cursor_)
     __builtin_prefetch(&old_slots_[h & (old_slots_.size() - 1)]);
   else
@@ -191,10 +211,13 @@ void SparsePointMap::migrate(std::size_t n_slots) {
     const Slot& o = old_slots_[s];
     if (o.tag == 0) continue;
     *probe(slots_, o.tag) = o;
+    filter_set(new_filter_, hash_of(o.tag - 1));
   }
   cursor_ = end;
   if (cursor_ == cap) {
     old_slots_.release();
+    filter_ = std::move(new_filter_);
+    new_filter_.release();
     cursor_ = 0;
     credit_ = 0;
   }
@@ -206,6 +229,7 @@ SparsePointMap::Slot& SparsePointMap::find_or_insert(Key key) {
     // memset); it is filled by migrate(), a few slots per new cell.
     old_slots_ = std::move(slots_);
     slots_.assign_zeroed(old_slots_.size() * 2);
+    new_filter_.assign_zeroed(slots_.size() * kFilterBitsPerSlot / 64);
     cursor_ = credit_ = 0;
   }
   if (!old_slots_.empty()) {
@@ -226,6 +250,7 @@ SparsePointMap::Slot& SparsePointMap::find_or_insert(Key key) {
       o = Slot{tag, kEmpty, 0};
       ++cells_;
       credit_ += kMigratePerCell;
+      filter_set(filter_, hash_of(key));  // new_filter_ gets it when the slot is copied
       return o;
     }
     // Copied already, or its free slot lies behind the cursor: the new table.
@@ -234,7 +259,11 @@ SparsePointMap::Slot& SparsePointMap::find_or_insert(Key key) {
   if (s->tag == 0) {
     *s = Slot{tag, kEmpty, 0};
     ++cells_;
-    if (!old_slots_.empty()) credit_ += kMigratePerCell;
+    filter_set(filter_, hash_of(key));
+    if (!old_slots_.empty()) {
+      credit_ += kMigratePerCell;
+      filter_set(new_filter_, hash_of(key));
+    }
   }
   return *s;
 }

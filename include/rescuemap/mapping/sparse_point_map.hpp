@@ -14,8 +14,8 @@
 // Data structure: a hash grid with cell edge 2·d_min. The ball of radius d_min
 // around a query then overlaps at most 2 cells per axis, so one test reads 8
 // cells (instead of 27 with edge d_min). Cells are kept in an open-addressing
-// table (linear probing, power-of-two capacity, load <= 1/2) mapping a packed
-// cell key to the cell's points, stored contiguously in 64-byte buckets of five
+// table (linear probing, power-of-two capacity, load <= 1/2, behind a small
+// occupancy filter) mapping a packed cell key to the cell's points, stored contiguously in 64-byte buckets of five
 // (points() keeps a second copy in insertion order). The thesis's version
 // (radius search + removal in a static ANN tree) was "far too slow"; this one is
 // O(1) per point and never rebuilds.
@@ -41,6 +41,10 @@
 //    42-50 ms per 100k points.
 //  - a mixing hash: the old index (bits 20+ of a Fibonacci product) ignored z in
 //    tables below 2^22 slots, so a wall's cells piled onto one probe run.
+//  - an occupancy filter (4 bits per table slot, one set per cell; 4 MB for the
+//    bench's map, so it stays in cache) in front of the table: a new-surface
+//    point's 8 empty cells are mostly proven empty without a DRAM miss. CPU per
+//    insert 127-138 -> 81-108 ms in the same minutes (load 5.7).
 //  - software prefetch of the next queries' slots and buckets: within the noise
 //    of the loaded machine (kept: it never cost).
 //  - the serial phase's scratch is kept between inserts (a copy starts without).
@@ -248,6 +252,12 @@ class SparsePointMap {
   detail::MappedArray<Bucket> buckets_;      // the same points, by cell
   detail::MappedArray<Slot> slots_;          // the table (the new one while migrating)
   detail::MappedArray<Slot> old_slots_;      // the half-size table being drained; empty if none
+  // Occupancy filter in front of the table (a few MB, cache-resident): one bit
+  // per cell, so a probe of an empty cell (8 per point on new surface) rarely
+  // reaches the table. While the table doubles, filter_ covers every cell and
+  // new_filter_ (sized for the new table) is filled alongside.
+  detail::MappedArray<std::uint64_t> filter_;
+  detail::MappedArray<std::uint64_t> new_filter_;
   std::size_t cursor_ = 0;                   // old_slots_[0, cursor_) are copied to slots_
   std::size_t credit_ = 0;                   // slots the migration owes (4 per new cell)
   std::size_t cells_ = 0;
