@@ -832,8 +832,8 @@ void IncrementalIndex::radius(const Point3f& query, float r, std::size_t max_res
   knn(query, max_results == 0 ? size_ : max_results, r, out);
 }
 
-void IncrementalIndex::nearest_batch(std::span<const Point3f> queries, float max_dist, std::span<Neighbor> out,
-                                     int threads) const {
+void IncrementalIndex::run_batch(std::span<const Point3f> queries, const std::uint32_t* hints, float max_dist,
+                                 std::span<Neighbor> out, int threads) const {
   detail::check_batch(queries.size(), out.size(), threads);
   detail::check_distance("incremental", "max_dist", max_dist);
   if (st_->cells.size() == 0) throw std::logic_error("incremental: query before build()");
@@ -848,14 +848,18 @@ void IncrementalIndex::nearest_batch(std::span<const Point3f> queries, float max
     for (std::size_t i = begin; i < end; ++i) {
       const float q[3] = {queries[i].x(), queries[i].y(), queries[i].z()};
       NearestCollector col{limit};
-      if (params_.chain_hints && prev != Neighbor::kNone) {
-        // The previous answer's distance is an exact starting bound (the cached kd-tree idea).
-        const float d = squared_distance(queries[i], points_[prev]);
+      // A candidate's distance is an exact starting bound (the cached kd-tree
+      // idea, Nuechter et al. 2007): the hint, then the previous answer.
+      auto offer = [&](std::uint32_t cand) {
+        if (cand == Neighbor::kNone || cand >= size_) return;
+        const float d = squared_distance(queries[i], points_[cand]);
         if (d <= col.best) {
           col.best = d;
-          col.index = prev;
+          col.index = cand;
         }
-      }
+      };
+      if (hints != nullptr) offer(hints[i]);
+      if (params_.chain_hints) offer(prev);
       search(q, col);
       out[i] = col.index == Neighbor::kNone ? Neighbor{} : Neighbor{col.index, col.best};
       if (out[i].found()) prev = out[i].index;
@@ -872,6 +876,19 @@ void IncrementalIndex::nearest_batch(std::span<const Point3f> queries, float max
       for (std::size_t b = r.begin(); b != r.end(); ++b) run_block(b);
     });
   });
+}
+
+void IncrementalIndex::nearest_batch(std::span<const Point3f> queries, float max_dist, std::span<Neighbor> out,
+                                     int threads) const {
+  run_batch(queries, nullptr, max_dist, out, threads);
+}
+
+void IncrementalIndex::nearest_batch_hinted(std::span<const Point3f> queries, std::span<const std::uint32_t> hints,
+                                            float max_dist, std::span<Neighbor> out, int threads) const {
+  if (hints.size() != queries.size())
+    throw InvalidArgument("incremental: hints size " + std::to_string(hints.size()) + " != " +
+                          std::to_string(queries.size()) + " queries");
+  run_batch(queries, hints.data(), max_dist, out, threads);
 }
 
 }  // namespace rescuemap

@@ -303,6 +303,39 @@ TEST(IncrementalIndex, MovedIndexKeepsItsPoints) {
   EXPECT_THROW(c.nearest(pts[0], 1.0F), std::logic_error);
 }
 
+TEST(IncrementalIndex, HintedBatchIsExactWithGoodAndBadHints) {
+  const auto pts = uniform_points(20000, 121);
+  IncrementalIndex index;
+  index.add(std::span<const Point3f>(pts.data(), 12000));
+  index.add(std::span<const Point3f>(pts.data() + 12000, 8000));
+  BruteForceIndex brute;
+  brute.build(pts);
+  const auto queries = uniform_points(2000, 122);
+  std::vector<Neighbor> truth(queries.size());
+  for (std::size_t i = 0; i < queries.size(); ++i) truth[i] = brute.nearest(queries[i], 0.08F);
+  std::mt19937 rng(123);
+  std::vector<std::uint32_t> good(queries.size()), bad(queries.size()), none(queries.size(), Neighbor::kNone);
+  for (std::size_t i = 0; i < queries.size(); ++i) {
+    good[i] = truth[i].found() ? truth[i].index : static_cast<std::uint32_t>(rng() % pts.size());
+    bad[i] = i % 3 == 0 ? Neighbor::kNone : static_cast<std::uint32_t>(rng() % pts.size());
+  }
+  bad[5] = 4000000000U;  // out of range hints are ignored
+  for (const auto* hints : {&good, &bad, &none}) {
+    for (const int threads : {1, 2}) {
+      std::vector<Neighbor> out(queries.size());
+      index.nearest_batch_hinted(queries, *hints, 0.08F, out, threads);
+      for (std::size_t i = 0; i < queries.size(); ++i) {
+        ASSERT_EQ(out[i].found(), truth[i].found()) << i;
+        if (truth[i].found()) {
+          ASSERT_EQ(out[i].sq_dist, truth[i].sq_dist) << i;
+        }
+      }
+    }
+  }
+  std::vector<Neighbor> out(queries.size());
+  EXPECT_THROW(index.nearest_batch_hinted(queries, std::vector<std::uint32_t>(3), 0.08F, out, 1), InvalidArgument);
+}
+
 TEST(KdTree, HintedBatchIsExactWithGoodAndBadHints) {
   const auto pts = uniform_points(20000, 31);
   KdTree tree;

@@ -83,6 +83,12 @@ class IncrementalIndex final : public NearestNeighborIndex {  // name() == "incr
               std::vector<Neighbor>& out) const override;
   void nearest_batch(std::span<const Point3f> queries, float max_dist, std::span<Neighbor> out,
                      int threads) const override;
+  // Warm-started batch, as KdTree::nearest_batch_hinted: hints[i] is an index
+  // (e.g. the last ICP iteration's correspondence of query i) or
+  // Neighbor::kNone; the hint's distance is the starting bound, so the answer
+  // stays exact. Out-of-range hints are ignored.
+  void nearest_batch_hinted(std::span<const Point3f> queries, std::span<const std::uint32_t> hints,
+                            float max_dist, std::span<Neighbor> out, int threads) const;
 
   const IncrementalIndexParams& params() const { return params_; }
   // Statistics (tests, benchmark): occupied cells, the most points in one cell,
@@ -96,6 +102,8 @@ class IncrementalIndex final : public NearestNeighborIndex {  // name() == "incr
   struct Storage;  // paged nodes, leaf blocks, cells and the hash table (incremental_index.cpp)
   template <typename Collect>
   void search(const float* q, Collect& c) const;
+  void run_batch(std::span<const Point3f> queries, const std::uint32_t* hints, float max_dist,
+                 std::span<Neighbor> out, int threads) const;
   void check(const Point3f& q) const;
 
   IncrementalIndexParams params_;
