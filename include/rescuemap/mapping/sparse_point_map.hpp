@@ -46,7 +46,8 @@
 //    point's 8 empty cells are mostly proven empty without a DRAM miss. CPU per
 //    insert 127-138 -> 81-108 ms in the same minutes (load 5.7).
 //  - software prefetch of the next queries' slots and buckets: within the noise
-//    of the loaded machine (kept: it never cost).
+//    of the loaded machine (kept: it never cost). Sorting phase 1 by table slot
+//    was tried and cost more than it saved (CPU 75-80 -> 86-91 ms; not kept).
 //  - the serial phase's scratch is kept between inserts (a copy starts without).
 
 #include <cstddef>
