@@ -12,27 +12,29 @@
 // branch-free vector code, as src/search/kdtree.cpp's leaves). A full leaf
 // splits at the midpoint of its region (the cell halved on the way down) along
 // the widest side of its points' box; every inner node keeps the tight boxes of
-// both children. So the structure is
-// density-adaptive: a revisited cell with thousands of points is a deeper tree
-// of small leaves, not one long scan.
+// both children. So the structure is density-adaptive: a revisited cell with
+// thousands of points is a deeper tree of small leaves, not one long scan.
 // add() is one hash probe and one descent per point (O(batch * depth)); a leaf
 // split touches at most 65 points; nothing else moves: no re-sorting of the
 // touched cells, no rebalancing, and storage is paged (nodes, blocks, cells in
 // fixed pages: growth never copies them). The points() array (contiguous by
 // contract) grows with mremap, which moves page tables, not bytes; the hash
 // table doubles when half full, rehashing the cells only (tens of thousands,
-// not the points). All of it
-// sits in memory mapped with MADV_HUGEPAGE (2 MB pages): on the development VM
-// a 4 KB page fault costs ~17 us, so fresh memory, not computation, was most of
-// the cost of an add (see src/search/incremental_index.cpp).
+// not the points). All of it sits in memory mapped with MADV_HUGEPAGE (2 MB
+// pages): on the development VM a 4 KB page fault costs ~17 us, so fresh
+// memory, not computation, was most of the cost of an add (see
+// src/search/incremental_index.cpp). An index holds at least ~12 MB of such
+// pages (one page per pool), so it suits maps, not many tiny point sets.
 //
-// Search (exact for every max_dist, also +inf): the cells are visited in rings
-// of growing Chebyshev distance around the query's cell; ring k can only hold
-// points at least the distance from q to the faces of the (2k-1)^3 block inside
-// it, so the walk stops as soon as that bound exceeds the best distance found
-// (or the ring leaves the occupied cells' box). Inside a cell, the tree is
-// searched nearer child first, a child only if its tight box is within the
-// current bound. The cell size couples to the query distance only through speed.
+// Search (exact for every max_dist, also +inf): the query's own cell first;
+// then, for a bounded query whose bound's box meets at most 64 cells, those
+// cells; otherwise the cells are visited in rings of growing Chebyshev distance
+// around the query's cell; ring k can only hold points at least the distance
+// from q to the faces of the (2k-1)^3 block inside it, so the walk stops as
+// soon as that bound exceeds the best distance found (or the ring leaves the
+// occupied cells' box). Inside a cell, the tree is searched nearer child first,
+// a child only if its tight box is within the current bound. The cell size
+// couples to the query distance only through speed.
 //
 // Coordinates must satisfy |x| / cell_size < 2^20 (+-104 km at 0.1 m cells);
 // add() refuses points beyond that.
