@@ -59,6 +59,7 @@
 #include <type_traits>
 #include <vector>
 
+#include "rescuemap/core/mapped_array.hpp"
 #include "rescuemap/core/point_cloud.hpp"
 
 namespace rescuemap {
@@ -74,104 +75,6 @@ struct SparseInsertResult {
   std::size_t added = 0;     // points that joined the map
   std::size_t first_index = 0;  // index of the first added point in points()
 };
-
-namespace detail {
-// Anonymous private mappings (Linux): zero-filled, 2 MiB pages advised. Throw std::bad_alloc.
-void* map_pages(std::size_t bytes);
-void* remap_pages(void* p, std::size_t old_bytes, std::size_t new_bytes);
-void unmap_pages(void* p, std::size_t bytes) noexcept;
-std::size_t round_to_pages(std::size_t bytes);
-
-// A growable array in its own memory mapping. Growth is mremap (no element is
-// copied); new storage reads as zero bytes, so for trivial T (the hash tables)
-// resize_zeroed() is free until a page is written. T must be trivially
-// destructible and relocatable by moving its bytes (true for Eigen's fixed-size
-// float vectors, which are a plain float[3]).
-template <typename T>
-class MappedArray {
-  static_assert(std::is_trivially_destructible_v<T>);
-
- public:
-  using value_type = T;
-  MappedArray() = default;
-  MappedArray(const MappedArray& o) { copy_from(o); }
-  MappedArray& operator=(const MappedArray& o) {
-    if (this != &o) {
-      release();
-      copy_from(o);
-    }
-    return *this;
-  }
-  MappedArray(MappedArray&& o) noexcept : data_(o.data_), size_(o.size_), cap_(o.cap_), bytes_(o.bytes_) {
-    o.data_ = nullptr;
-    o.size_ = o.cap_ = o.bytes_ = 0;
-  }
-  MappedArray& operator=(MappedArray&& o) noexcept {
-    if (this != &o) {
-      release();
-      data_ = o.data_;
-      size_ = o.size_;
-      cap_ = o.cap_;
-      bytes_ = o.bytes_;
-      o.data_ = nullptr;
-      o.size_ = o.cap_ = o.bytes_ = 0;
-    }
-    return *this;
-  }
-  ~MappedArray() { release(); }
-
-  T* data() { return data_; }
-  const T* data() const { return data_; }
-  std::size_t size() const { return size_; }
-  bool empty() const { return size_ == 0; }
-  T& operator[](std::size_t i) { return data_[i]; }
-  const T& operator[](std::size_t i) const { return data_[i]; }
-
-  void reserve(std::size_t n) {
-    if (n <= cap_) return;
-    const std::size_t bytes = round_to_pages(n * sizeof(T));
-    data_ = static_cast<T*>(data_ ? remap_pages(data_, bytes_, bytes) : map_pages(bytes));
-    bytes_ = bytes;
-    cap_ = bytes / sizeof(T);
-  }
-  void push_back(const T& v) {
-    if (size_ == cap_) reserve(cap_ < 1024 ? 1024 : cap_ * 2);
-    ::new (static_cast<void*>(data_ + size_)) T(v);
-    ++size_;
-  }
-  // n elements of zero bytes (trivial T only), in fresh pages.
-  void assign_zeroed(std::size_t n) {
-    static_assert(std::is_trivially_copyable_v<T>);
-    release();
-    reserve(n);
-    size_ = n;
-  }
-  // The first n elements set to zero bytes in the pages already mapped (trivial T only).
-  void reset_zeroed(std::size_t n) {
-    static_assert(std::is_trivially_copyable_v<T>);
-    reserve(n);
-    if (n > 0) std::memset(static_cast<void*>(data_), 0, n * sizeof(T));
-    size_ = n;
-  }
-  void clear() { size_ = 0; }
-  void release() noexcept {
-    if (data_) unmap_pages(data_, bytes_);
-    data_ = nullptr;
-    size_ = cap_ = bytes_ = 0;
-  }
-
- private:
-  void copy_from(const MappedArray& o) {
-    reserve(o.size_);
-    for (std::size_t i = 0; i < o.size_; ++i) ::new (static_cast<void*>(data_ + i)) T(o.data_[i]);
-    size_ = o.size_;
-  }
-  T* data_ = nullptr;
-  std::size_t size_ = 0;
-  std::size_t cap_ = 0;    // elements that fit in the mapping
-  std::size_t bytes_ = 0;  // length of the mapping
-};
-}  // namespace detail
 
 class SparsePointMap {
  public:
@@ -228,8 +131,8 @@ class SparsePointMap {
     Scratch(Scratch&&) noexcept = default;
     Scratch& operator=(Scratch&&) noexcept = default;
     std::vector<std::uint8_t> keep;
-    detail::MappedArray<Slot> slots;      // the grid of this scan's joined points
-    detail::MappedArray<Bucket> buckets;
+    MappedArray<Slot> slots;      // the grid of this scan's joined points
+    MappedArray<Bucket> buckets;
   };
 
   Key key_of(const Point3f& p) const;
@@ -241,7 +144,7 @@ class SparsePointMap {
   // True if one of the (at most 8) cells a ball of radius d_min around p touches
   // holds a point closer than d_min; slot_of(key) gives the cell's slot or nullptr.
   template <typename SlotOf>
-  bool any_within(const Point3f& p, SlotOf&& slot_of, const detail::MappedArray<Bucket>& buckets) const;
+  bool any_within(const Point3f& p, SlotOf&& slot_of, const MappedArray<Bucket>& buckets) const;
   void prefetch_ball(const Point3f& p) const;
   void prefetch_own_bucket(const Point3f& p) const;
   bool near_map_point(const Point3f& p) const;
@@ -249,16 +152,16 @@ class SparsePointMap {
   double min_dist_;
   float min_dist_sq_;
   double inv_cell_;  // 1 / (2·d_min)
-  detail::MappedArray<Point3f> points_;      // insertion order (points())
-  detail::MappedArray<Bucket> buckets_;      // the same points, by cell
-  detail::MappedArray<Slot> slots_;          // the table (the new one while migrating)
-  detail::MappedArray<Slot> old_slots_;      // the half-size table being drained; empty if none
+  MappedArray<Point3f> points_;      // insertion order (points())
+  MappedArray<Bucket> buckets_;      // the same points, by cell
+  MappedArray<Slot> slots_;          // the table (the new one while migrating)
+  MappedArray<Slot> old_slots_;      // the half-size table being drained; empty if none
   // Occupancy filter in front of the table (a few MB, cache-resident): one bit
   // per cell, so a probe of an empty cell (8 per point on new surface) rarely
   // reaches the table. While the table doubles, filter_ covers every cell and
   // new_filter_ (sized for the new table) is filled alongside.
-  detail::MappedArray<std::uint64_t> filter_;
-  detail::MappedArray<std::uint64_t> new_filter_;
+  MappedArray<std::uint64_t> filter_;
+  MappedArray<std::uint64_t> new_filter_;
   std::size_t cursor_ = 0;                   // old_slots_[0, cursor_) are copied to slots_
   std::size_t credit_ = 0;                   // slots the migration owes (4 per new cell)
   std::size_t cells_ = 0;
