@@ -118,14 +118,14 @@ void* map_huge(std::size_t bytes) {  // bytes: a multiple of kHuge; the result i
 // mremap (page tables move, bytes do not), so no copy and no new faults for
 // what exists.
 template <typename T>
-class MappedArray {
+class HugeArray {
   static_assert(std::is_trivially_destructible_v<T>);
 
  public:
-  MappedArray() = default;
-  MappedArray(const MappedArray&) = delete;
-  MappedArray& operator=(const MappedArray&) = delete;
-  ~MappedArray() {
+  HugeArray() = default;
+  HugeArray(const HugeArray&) = delete;
+  HugeArray& operator=(const HugeArray&) = delete;
+  ~HugeArray() {
     if (data_ != nullptr) munmap(data_, bytes_);
   }
   T* data() { return data_; }
@@ -168,14 +168,14 @@ class MappedArray {
 // Fixed-size pages: elements never move when the pool grows (references into
 // it stay valid, and growth copies nothing).
 template <typename T, unsigned kLog>
-class Paged {
+class HugePool {
   static_assert(std::is_trivially_destructible_v<T>);
 
  public:
-  Paged() = default;
-  Paged(const Paged&) = delete;
-  Paged& operator=(const Paged&) = delete;
-  ~Paged() {
+  HugePool() = default;
+  HugePool(const HugePool&) = delete;
+  HugePool& operator=(const HugePool&) = delete;
+  ~HugePool() {
     for (T* p : pages_) munmap(p, kPageBytes);
   }
   T& operator[](std::uint32_t i) { return pages_[i >> kLog][i & kMask]; }
@@ -240,12 +240,12 @@ struct HashEntry {
 };
 
 struct IncrementalIndex::Storage {
-  Paged<TreeNode, 15> nodes;
-  Paged<LeafBlock, 11> blocks;
-  Paged<std::uint32_t, 19> next_of;  // per block: the next block of its leaf (kNil at the end)
-  Paged<CellRec, 15> cells;
-  MappedArray<HashEntry> table;
-  MappedArray<Point3f> points;  // insertion order (points())
+  HugePool<TreeNode, 15> nodes;
+  HugePool<LeafBlock, 11> blocks;
+  HugePool<std::uint32_t, 19> next_of;  // per block: the next block of its leaf (kNil at the end)
+  HugePool<CellRec, 15> cells;
+  HugeArray<HashEntry> table;
+  HugeArray<Point3f> points;  // insertion order (points())
   std::vector<std::uint32_t> free_blocks;
   std::int32_t occ_lo[3] = {0, 0, 0}, occ_hi[3] = {0, 0, 0};  // box of the occupied cells
   float margin = 0;  // m, slack on cell faces for the rounding of floor(p / cell_size)
@@ -626,7 +626,7 @@ void IncrementalIndex::check(const Point3f& q) const {
 namespace {
 // Branch-free 1-NN scan of a leaf chain: whole chunks of kLane slots (the
 // unused slots are +inf), the branch only when a chunk improves the bound.
-void scan_leaf_nn(const Paged<LeafBlock, 11>& blocks, const Paged<std::uint32_t, 19>& next_of, std::uint32_t ref,
+void scan_leaf_nn(const HugePool<LeafBlock, 11>& blocks, const HugePool<std::uint32_t, 19>& next_of, std::uint32_t ref,
                   std::uint32_t full, const float* q, float& best, std::uint32_t& best_id) {
   std::uint32_t count = ref_count(ref);
   for (std::uint32_t b = ref_block(ref);;) {
@@ -655,7 +655,7 @@ void scan_leaf_nn(const Paged<LeafBlock, 11>& blocks, const Paged<std::uint32_t,
 }
 
 template <typename Collect>
-void scan_leaf_collect(const Paged<LeafBlock, 11>& blocks, const Paged<std::uint32_t, 19>& next_of,
+void scan_leaf_collect(const HugePool<LeafBlock, 11>& blocks, const HugePool<std::uint32_t, 19>& next_of,
                        std::uint32_t ref, std::uint32_t full, const float* q, Collect& col) {
   std::uint32_t count = ref_count(ref);
   for (std::uint32_t b = ref_block(ref); b != kNil; count = full) {
@@ -672,8 +672,8 @@ void scan_leaf_collect(const Paged<LeafBlock, 11>& blocks, const Paged<std::uint
 // only when its box is within the current bound. Iterates down the near side,
 // recurses for the far side only when both are in reach.
 template <typename Collect>
-void search_tree(const Paged<TreeNode, 15>& nodes, const Paged<LeafBlock, 11>& blocks,
-                 const Paged<std::uint32_t, 19>& next_of, std::uint32_t full, std::uint32_t ref, const float* q,
+void search_tree(const HugePool<TreeNode, 15>& nodes, const HugePool<LeafBlock, 11>& blocks,
+                 const HugePool<std::uint32_t, 19>& next_of, std::uint32_t full, std::uint32_t ref, const float* q,
                  Collect& col) {
   if (ref == kNil) return;  // an empty half
   while ((ref & kLeafBit) == 0) {
