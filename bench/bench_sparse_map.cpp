@@ -28,6 +28,7 @@
 #include "rescuemap/mapping/sparse_point_map.hpp"
 #include "rescuemap/search/incremental_index.hpp"
 #include "rescuemap/search/kdtree.hpp"
+#include "bench_args.hpp"
 #include "bench_stats.hpp"
 
 using namespace rescuemap;
@@ -38,29 +39,6 @@ using rescuemap::bench::thread_cpu_ms;
 double now_ms() {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
-// argv[i] as a whole number in [lo, hi], or the default when absent; anything
-// else is refused with the allowed range (exit 2).
-bool parse_arg(int argc, char** argv, int i, const char* name, unsigned long long lo, unsigned long long hi,
-               unsigned long long& value) {
-  if (argc <= i) return true;
-  const std::string text = argv[i];
-  std::size_t used = 0;
-  unsigned long long v = 0;
-  bool ok = !text.empty() && text[0] != '-' && text[0] != '+';
-  if (ok) {
-    try {
-      v = std::stoull(text, &used, 10);
-    } catch (const std::exception&) {
-      ok = false;
-    }
-  }
-  if (!ok || used != text.size() || v < lo || v > hi) {
-    std::fprintf(stderr, "error: %s must be a whole number in [%llu, %llu], got '%s'\n", name, lo, hi, text.c_str());
-    return false;
-  }
-  value = v;
-  return true;
-}
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -70,14 +48,10 @@ int main(int argc, char** argv) {
                  "[scan_points=100000 (1-10000000)]\n");
     return argc > 4 ? 2 : 0;
   }
-  unsigned long long runs_arg = 7, map_arg = 5'000'000, scan_arg = 100'000;
-  if (!parse_arg(argc, argv, 1, "runs", 1, 1000, runs_arg) ||
-      !parse_arg(argc, argv, 2, "map_points", 1000, 50'000'000, map_arg) ||
-      !parse_arg(argc, argv, 3, "scan_points", 1, 10'000'000, scan_arg))
-    return 2;
-  const int runs = static_cast<int>(runs_arg);
-  const auto map_n = static_cast<std::size_t>(map_arg);
-  const auto scan_n = static_cast<std::size_t>(scan_arg);
+  using rescuemap::bench::positional;
+  const int runs = positional(argc, argv, 1, "runs", 7, 1, 1000);
+  const std::size_t map_n = positional<std::size_t>(argc, argv, 2, "map_points", 5'000'000, 1000, 50'000'000);
+  const std::size_t scan_n = positional<std::size_t>(argc, argv, 3, "scan_points", 100'000, 1, 10'000'000);
   std::setvbuf(stdout, nullptr, _IOLBF, 0);
   const float d_min = 0.01f, spacing = 0.012f;
   std::mt19937 rng(1);
