@@ -16,7 +16,6 @@
 #include "rescuemap/icp/minimizers/minimizer.hpp"
 #include "rescuemap/icp/minimizers/point_to_plane.hpp"
 #include "rescuemap/icp/robust_kernel.hpp"
-#include "rescuemap/search/kdtree.hpp"
 
 namespace rescuemap {
 
@@ -90,9 +89,6 @@ IcpResult icp(const RegistrationTarget& target, std::span<const Point3f> source,
   std::vector<Neighbor> nn(n);
   std::vector<std::uint32_t> hints(n, Neighbor::kNone);
   std::vector<BlockSums> blocks(n_blocks);
-  // The kd-tree can warm-start each query from the last iteration's
-  // correspondence (Nüchter et al. 2007, cached kd-tree); exact either way.
-  const auto* kdtree = dynamic_cast<const KdTree*>(target.index);
   std::unique_ptr<tbb::task_arena> arena;
   if (params.threads > 1) arena = std::make_unique<tbb::task_arena>(params.threads);
 
@@ -110,11 +106,9 @@ IcpResult icp(const RegistrationTarget& target, std::span<const Point3f> source,
       for (std::size_t i = b * kBlock; i < end; ++i) moved[i] = (R * source[i].cast<double>() + t).cast<float>();
     });
     // (2) Closest target point within the current distance.
-    if (kdtree != nullptr) {
-      kdtree->nearest_batch_hinted(moved, hints, static_cast<float>(dist), nn, params.threads);
-    } else {
-      target.index->nearest_batch(moved, static_cast<float>(dist), nn, params.threads);
-    }
+    // Warm-started from the last iteration's correspondences (Nüchter et al.
+    // 2007, cached kd-tree) where the backend uses hints; exact either way.
+    target.index->nearest_batch_hinted(moved, hints, static_cast<float>(dist), nn, params.threads);
     // (3) Reduce the pairs to sufficient statistics, block by block. The data
     // point is recomputed in double from the source (the float buffer only
     // serves the search).

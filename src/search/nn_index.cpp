@@ -32,4 +32,13 @@ void NearestNeighborIndex::nearest_batch(std::span<const Point3f> queries, float
   });
 }
 
+void NearestNeighborIndex::nearest_batch_hinted(std::span<const Point3f> queries,
+                                                std::span<const std::uint32_t> hints, float max_dist,
+                                                std::span<Neighbor> out, int threads) const {
+  if (hints.size() != queries.size())
+    throw InvalidArgument("nearest_batch_hinted: " + std::to_string(hints.size()) + " hints != " +
+                          std::to_string(queries.size()) + " queries");
+  nearest_batch(queries, max_dist, out, threads);
+}
+
 }  // namespace rescuemap

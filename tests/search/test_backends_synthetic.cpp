@@ -142,6 +142,39 @@ TEST_P(ExactBackend, BatchIsIndependentOfThreads) {
   EXPECT_LT(found, queries.size());
 }
 
+TEST_P(ExactBackend, HintedBatchEqualsThePlainBatch) {
+  // Hints of every quality (the true neighbour, a wrong point, a far point, none,
+  // out of range) may only change the speed, never the answer. Backends without
+  // a warm start take the interface's default, which ignores them.
+  const auto pts = uniform_points(6000, 21);
+  auto index = make_nn_index(GetParam());
+  index->build(pts);
+  const auto queries = uniform_points(1500, 22);
+  std::vector<Neighbor> plain(queries.size()), hinted(queries.size());
+  index->nearest_batch(queries, 0.06F, plain, 1);
+  std::vector<std::uint32_t> hints(queries.size());
+  for (std::size_t i = 0; i < queries.size(); ++i) {
+    switch (i % 5) {
+      case 0: hints[i] = plain[i].index; break;                                  // the answer (or kNone)
+      case 1: hints[i] = static_cast<std::uint32_t>((i * 7919) % pts.size()); break;  // some point
+      case 2: hints[i] = 0; break;
+      case 3: hints[i] = Neighbor::kNone; break;
+      default: hints[i] = static_cast<std::uint32_t>(pts.size() + i); break;     // out of range
+    }
+  }
+  for (const int threads : {1, 2}) {
+    index->nearest_batch_hinted(queries, hints, 0.06F, hinted, threads);
+    for (std::size_t i = 0; i < queries.size(); ++i) {
+      ASSERT_EQ(hinted[i].found(), plain[i].found()) << GetParam() << " query " << i;
+      if (plain[i].found()) {
+        ASSERT_TRUE(testing::same_sq_dist(hinted[i].sq_dist, plain[i].sq_dist)) << GetParam() << " " << i;
+      }
+    }
+  }
+  std::vector<std::uint32_t> short_hints(queries.size() - 1, Neighbor::kNone);
+  EXPECT_THROW(index->nearest_batch_hinted(queries, short_hints, 0.06F, hinted, 1), InvalidArgument);
+}
+
 TEST_P(ExactBackend, RejectsBadInput) {
   auto index = make_nn_index(GetParam());
   EXPECT_THROW(index->nearest(Point3f(0, 0, 0), 1.0F), std::logic_error);  // before build()

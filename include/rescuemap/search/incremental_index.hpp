@@ -90,7 +90,7 @@ class IncrementalIndex final : public NearestNeighborIndex {  // name() == "incr
   // Neighbor::kNone; the hint's distance is the starting bound, so the answer
   // stays exact. Out-of-range hints are ignored.
   void nearest_batch_hinted(std::span<const Point3f> queries, std::span<const std::uint32_t> hints,
-                            float max_dist, std::span<Neighbor> out, int threads) const;
+                            float max_dist, std::span<Neighbor> out, int threads) const override;
 
   const IncrementalIndexParams& params() const { return params_; }
   // Statistics (tests, benchmark): occupied cells, the most points in one cell,

@@ -57,7 +57,7 @@ class KdTree final : public NearestNeighborIndex {
   // correspondence of query i) or Neighbor::kNone. The hint's distance becomes the
   // initial bound, so the answer stays exact; a good hint only prunes more.
   void nearest_batch_hinted(std::span<const Point3f> queries, std::span<const std::uint32_t> hints,
-                            float max_dist, std::span<Neighbor> out, int threads) const;
+                            float max_dist, std::span<Neighbor> out, int threads) const override;
 
   // Exact 1-NN with an initial bound: the best point p with d²(q, p) <= bound_sq;
   // `seed` (an index with d² == bound_sq, or kNone) is returned if nothing closer

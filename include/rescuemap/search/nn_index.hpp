@@ -24,6 +24,7 @@
 // interface at the edge).
 
 #include <cstddef>
+#include <cstdint>
 #include <span>
 #include <string>
 #include <vector>
@@ -57,6 +58,13 @@ class NearestNeighborIndex {
   // backends override it with a faster loop. The result does not depend on threads.
   virtual void nearest_batch(std::span<const Point3f> queries, float max_dist, std::span<Neighbor> out,
                              int threads) const;
+  // Warm-started batch (the "cached kd-tree" of Nüchter et al. 2007): hints[i] is
+  // a point index (e.g. query i's correspondence in the previous ICP iteration)
+  // or Neighbor::kNone; hints.size() must equal queries.size(). The answer is
+  // exactly nearest_batch's: a good hint only prunes more. The default ignores
+  // the hints; KdTree and IncrementalIndex use them.
+  virtual void nearest_batch_hinted(std::span<const Point3f> queries, std::span<const std::uint32_t> hints,
+                                    float max_dist, std::span<Neighbor> out, int threads) const;
 };
 
 }  // namespace rescuemap
