@@ -17,6 +17,9 @@ option(RESCUEMAP_WERROR "Treat warnings as errors on our own targets" ON)
 option(RESCUEMAP_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(RESCUEMAP_BUILD_BENCH "Build the benchmarks" ON)
 option(RESCUEMAP_BUILD_FUZZ "Build libFuzzer targets (needs clang)" OFF)
+# Unity builds of the targets whose speed nobody measures (tests, the CLI, file
+# formats): see rescuemap_unity() in cmake/RescuemapTargets.cmake.
+option(RESCUEMAP_UNITY "Unity-build the tests, the CLI and the io layer (faster full builds)" OFF)
 
 include(cmake/RescuemapTargets.cmake)
 

@@ -11,10 +11,10 @@ function(rescuemap_setup_target tgt)
     # GCC 12 -Wrestrict false positives in libstdc++'s std::string inlined at -O3
     # (GCC bug 105329).
     $<$<CXX_COMPILER_ID:GNU>:-Wno-restrict>)
-  if(CMAKE_UNITY_BUILD)
-    # A unity build (scripts/build.sh turns it on: it halves the CI build) makes
-    # every .cpp an included file, and GCC then reports a class using a type
-    # from that file's anonymous namespace as if it were declared in a header.
+  if(RESCUEMAP_UNITY)
+    # A unity build makes every .cpp an included file, and GCC then reports a
+    # class using a type from that file's anonymous namespace as if it were
+    # declared in a header.
     target_compile_options(${tgt} PRIVATE $<$<CXX_COMPILER_ID:GNU>:-Wno-subobject-linkage>)
   endif()
   if(RESCUEMAP_WERROR)
@@ -51,4 +51,18 @@ function(rescuemap_layer name)
   target_link_libraries(rescuemap_${name}_impl PUBLIC ${L_DEPS} PRIVATE ${L_PRIVATE_DEPS})
   rescuemap_setup_target(rescuemap_${name}_impl)
   add_library(rescuemap::${name} ALIAS rescuemap_${name}_impl)
+endfunction()
+
+# rescuemap_unity(<target>): with RESCUEMAP_UNITY, compile the target as a unity
+# build (CMake batches of 8 sources per translation unit), so Eigen, gtest, CLI11
+# and json are parsed once per batch instead of once per file. Measured here: 18 s
+# instead of 65 s CPU for five CLI test files. Only for targets whose speed is not
+# measured: merging sources changes GCC's per-unit inlining decisions, and a
+# unity build of the search layer made nanoflann 20 % slower against our kdtree
+# in bench-nns (ratio 1.68x instead of 1.40x in interleaved runs on the idle
+# machine), which would skew the peer comparison.
+function(rescuemap_unity tgt)
+  if(RESCUEMAP_UNITY)
+    set_target_properties(${tgt} PROPERTIES UNITY_BUILD ON)
+  endif()
 endfunction()

@@ -17,3 +17,4 @@ target_link_libraries(rescuemap_all_core_layers INTERFACE rescuemap::core rescue
 # The I/O edge: file formats, trajectories, dumps, images. Depends on the core,
 # never the other way round.
 rescuemap_layer(io DEPS rescuemap::rescuemap PRIVATE_DEPS PkgConfig::LZF PNG::PNG nlohmann_json::nlohmann_json)
+rescuemap_unity(rescuemap_io_impl)

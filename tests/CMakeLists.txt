@@ -16,6 +16,7 @@ function(rescuemap_test layer)
     RESCUEMAP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     RESCUEMAP_BINARY_DIR="${PROJECT_BINARY_DIR}")
   rescuemap_setup_target(test_${layer})
+  rescuemap_unity(test_${layer})
   gtest_discover_tests(test_${layer} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${layer})
 endfunction()
 
