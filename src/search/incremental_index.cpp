@@ -8,13 +8,13 @@
 #include <string>
 #include <type_traits>
 
-#include <sys/mman.h>
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
 #include "rescuemap/core/error.hpp"
+#include "rescuemap/core/mapped_array.hpp"
 #include "rescuemap/search/detail/checks.hpp"
 #include "rescuemap/search/detail/collectors.hpp"
 #include "rescuemap/search/distance.hpp"
@@ -97,73 +97,9 @@ float box_d2(const float* q, const float* lo, const float* hi) {
 // the Debian default). Why: every fresh 4 KB page costs a fault, measured at
 // 17 us on the development VM (100 MB touched: 440 ms with 4 KB pages, 12 ms
 // with huge pages), which made page faults most of an add's time.
+// The storage is core's MappedArray (growth by mremap) and the paged pools below,
+// both in such mappings (detail::map_pages aligns 2 MB requests to 2 MB).
 constexpr std::size_t kHuge = std::size_t{2} << 20;
-std::size_t round_huge(std::size_t bytes) { return (bytes + kHuge - 1) / kHuge * kHuge; }
-
-void* map_huge(std::size_t bytes) {  // bytes: a multiple of kHuge; the result is kHuge-aligned
-  // Over-map by one huge page and trim, so the region starts on a 2 MB boundary
-  // (only aligned 2 MB ranges can become huge pages).
-  void* raw = mmap(nullptr, bytes + kHuge, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
-  if (raw == MAP_FAILED) throw std::bad_alloc();
-  const auto a = reinterpret_cast<std::uintptr_t>(raw);
-  const std::uintptr_t aligned = (a + kHuge - 1) / kHuge * kHuge;
-  if (aligned > a) munmap(raw, aligned - a);
-  if (aligned + bytes < a + bytes + kHuge) munmap(reinterpret_cast<void*>(aligned + bytes), a + kHuge - aligned);
-  void* p = reinterpret_cast<void*>(aligned);
-  madvise(p, bytes, MADV_HUGEPAGE);  // advice only: without THP it is 4 KB pages, still correct
-  return p;
-}
-
-// A growable array of trivially relocatable T in mapped memory: growth is
-// mremap (page tables move, bytes do not), so no copy and no new faults for
-// what exists.
-template <typename T>
-class HugeArray {
-  static_assert(std::is_trivially_destructible_v<T>);
-
- public:
-  HugeArray() = default;
-  HugeArray(const HugeArray&) = delete;
-  HugeArray& operator=(const HugeArray&) = delete;
-  ~HugeArray() {
-    if (data_ != nullptr) munmap(data_, bytes_);
-  }
-  T* data() { return data_; }
-  const T* data() const { return data_; }
-  std::size_t size() const { return size_; }
-  T& operator[](std::size_t i) { return data_[i]; }
-  const T& operator[](std::size_t i) const { return data_[i]; }
-  void reserve(std::size_t n) {
-    if (n * sizeof(T) <= bytes_) return;
-    const std::size_t want = round_huge(std::max(n * sizeof(T), 2 * bytes_));
-    if (data_ == nullptr) {
-      data_ = static_cast<T*>(map_huge(want));
-    } else {
-      void* p = mremap(data_, bytes_, want, MREMAP_MAYMOVE);
-      if (p == MAP_FAILED) throw std::bad_alloc();
-      madvise(p, want, MADV_HUGEPAGE);
-      data_ = static_cast<T*>(p);
-    }
-    bytes_ = want;
-  }
-  void append(const T* first, std::size_t n) {
-    reserve(size_ + n);
-    std::uninitialized_copy(first, first + n, data_ + size_);
-    size_ += n;
-  }
-  // n copies of v, replacing the contents (the hash table's rehash).
-  void assign(std::size_t n, const T& v) {
-    size_ = 0;
-    reserve(n);
-    std::uninitialized_fill(data_, data_ + n, v);
-    size_ = n;
-  }
-
- private:
-  T* data_ = nullptr;
-  std::size_t size_ = 0;
-  std::size_t bytes_ = 0;
-};
 
 // Fixed-size pages: elements never move when the pool grows (references into
 // it stay valid, and growth copies nothing).
@@ -176,13 +112,13 @@ class HugePool {
   HugePool(const HugePool&) = delete;
   HugePool& operator=(const HugePool&) = delete;
   ~HugePool() {
-    for (T* p : pages_) munmap(p, kPageBytes);
+    for (T* p : pages_) detail::unmap_pages(p, kPageBytes);
   }
   T& operator[](std::uint32_t i) { return pages_[i >> kLog][i & kMask]; }
   const T& operator[](std::uint32_t i) const { return pages_[i >> kLog][i & kMask]; }
   std::uint32_t size() const { return size_; }
   std::uint32_t push(const T& v) {
-    if ((size_ >> kLog) == pages_.size()) pages_.push_back(static_cast<T*>(map_huge(kPageBytes)));
+    if ((size_ >> kLog) == pages_.size()) pages_.push_back(static_cast<T*>(detail::map_pages(kPageBytes)));
     new (&(*this)[size_]) T(v);
     return size_++;
   }
@@ -244,8 +180,8 @@ struct IncrementalIndex::Storage {
   HugePool<LeafBlock, 11> blocks;
   HugePool<std::uint32_t, 19> next_of;  // per block: the next block of its leaf (kNil at the end)
   HugePool<CellRec, 15> cells;
-  HugeArray<HashEntry> table;
-  HugeArray<Point3f> points;  // insertion order (points())
+  MappedArray<HashEntry> table;
+  MappedArray<Point3f> points;  // insertion order (points())
   std::vector<std::uint32_t> free_blocks;
   std::int32_t occ_lo[3] = {0, 0, 0}, occ_hi[3] = {0, 0, 0};  // box of the occupied cells
   float margin = 0;  // m, slack on cell faces for the rounding of floor(p / cell_size)

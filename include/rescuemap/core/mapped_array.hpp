@@ -77,6 +77,20 @@ class MappedArray {
     ::new (static_cast<void*>(data_ + size_)) T(v);
     ++size_;
   }
+  // Appends n elements; the mapping grows at least geometrically, so a run of
+  // appends costs amortised O(1) page-table work per element and copies nothing.
+  void append(const T* first, std::size_t n) {
+    if (size_ + n > cap_) reserve(size_ + n > 2 * cap_ ? size_ + n : 2 * cap_);
+    for (std::size_t i = 0; i < n; ++i) ::new (static_cast<void*>(data_ + size_ + i)) T(first[i]);
+    size_ += n;
+  }
+  // n copies of v, replacing the contents (in the pages already mapped where they suffice).
+  void assign(std::size_t n, const T& v) {
+    size_ = 0;
+    reserve(n);
+    for (std::size_t i = 0; i < n; ++i) ::new (static_cast<void*>(data_ + i)) T(v);
+    size_ = n;
+  }
   // n elements of zero bytes (trivial T only), in fresh pages.
   void assign_zeroed(std::size_t n) {
     static_assert(std::is_trivially_copyable_v<T>);
