@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <initializer_list>
 #include <random>
 #include <span>
 #include <string>
@@ -303,17 +304,17 @@ TEST(IncrementalIndex, MovedIndexKeepsItsPoints) {
   EXPECT_THROW(c.nearest(pts[0], 1.0F), std::logic_error);
 }
 
-TEST(IncrementalIndex, HintedBatchIsExactWithGoodAndBadHints) {
-  const auto pts = uniform_points(20000, 121);
-  IncrementalIndex index;
-  index.add(std::span<const Point3f>(pts.data(), 12000));
-  index.add(std::span<const Point3f>(pts.data() + 12000, 8000));
+// nearest_batch_hinted against brute force with every hint quality: the answer
+// (or a random point where there is none), random points with some kNone, all
+// kNone, and one out-of-range index; a hint may only prune, never change a result.
+void expect_hinted_batch_exact(const NearestNeighborIndex& index, const std::vector<Point3f>& pts,
+                               std::uint32_t seed, std::initializer_list<int> thread_counts) {
   BruteForceIndex brute;
   brute.build(pts);
-  const auto queries = uniform_points(2000, 122);
+  const auto queries = uniform_points(2000, seed);
   std::vector<Neighbor> truth(queries.size());
   for (std::size_t i = 0; i < queries.size(); ++i) truth[i] = brute.nearest(queries[i], 0.08F);
-  std::mt19937 rng(123);
+  std::mt19937 rng(seed + 1);
   std::vector<std::uint32_t> good(queries.size()), bad(queries.size()), none(queries.size(), Neighbor::kNone);
   for (std::size_t i = 0; i < queries.size(); ++i) {
     good[i] = truth[i].found() ? truth[i].index : static_cast<std::uint32_t>(rng() % pts.size());
@@ -321,13 +322,13 @@ TEST(IncrementalIndex, HintedBatchIsExactWithGoodAndBadHints) {
   }
   bad[5] = 4000000000U;  // out of range hints are ignored
   for (const auto* hints : {&good, &bad, &none}) {
-    for (const int threads : {1, 2}) {
+    for (const int threads : thread_counts) {
       std::vector<Neighbor> out(queries.size());
       index.nearest_batch_hinted(queries, *hints, 0.08F, out, threads);
       for (std::size_t i = 0; i < queries.size(); ++i) {
-        ASSERT_EQ(out[i].found(), truth[i].found()) << i;
+        ASSERT_EQ(out[i].found(), truth[i].found()) << index.name() << " query " << i;
         if (truth[i].found()) {
-          ASSERT_EQ(out[i].sq_dist, truth[i].sq_dist) << i;
+          ASSERT_EQ(out[i].sq_dist, truth[i].sq_dist) << index.name() << " query " << i;
         }
       }
     }
@@ -336,41 +337,25 @@ TEST(IncrementalIndex, HintedBatchIsExactWithGoodAndBadHints) {
   EXPECT_THROW(index.nearest_batch_hinted(queries, std::vector<std::uint32_t>(3), 0.08F, out, 1), InvalidArgument);
 }
 
+TEST(IncrementalIndex, HintedBatchIsExactWithGoodAndBadHints) {
+  const auto pts = uniform_points(20000, 121);
+  IncrementalIndex index;
+  index.add(std::span<const Point3f>(pts.data(), 12000));
+  index.add(std::span<const Point3f>(pts.data() + 12000, 8000));
+  expect_hinted_batch_exact(index, pts, 122, {1, 2});
+}
+
 TEST(KdTree, HintedBatchIsExactWithGoodAndBadHints) {
   const auto pts = uniform_points(20000, 31);
   KdTree tree;
   tree.build(pts);
-  BruteForceIndex brute;
-  brute.build(pts);
-  KdTreeParams climb_params;
+  expect_hinted_batch_exact(tree, pts, 32, {2});
+  KdTreeParams climb_params;  // the cached kd-tree's climb from the hint's leaf
   climb_params.start_at_hint_leaf = true;
   climb_params.leaf_size = 5;
   KdTree climb(climb_params);
   climb.build(pts);
-  const auto queries = uniform_points(2000, 32);
-  std::vector<Neighbor> truth(queries.size());
-  for (std::size_t i = 0; i < queries.size(); ++i) truth[i] = brute.nearest(queries[i], 0.08F);
-  std::mt19937 rng(33);
-  std::vector<std::uint32_t> good(queries.size()), bad(queries.size()), none(queries.size(), Neighbor::kNone);
-  for (std::size_t i = 0; i < queries.size(); ++i) {
-    good[i] = truth[i].found() ? truth[i].index : static_cast<std::uint32_t>(rng() % pts.size());
-    bad[i] = i % 3 == 0 ? Neighbor::kNone : static_cast<std::uint32_t>(rng() % pts.size());
-  }
-  bad[5] = 4000000000U;  // out of range hints are ignored
-  for (const auto* hints : {&good, &bad, &none}) {
-    for (const KdTree* t : {&tree, &climb}) {
-      std::vector<Neighbor> out(queries.size());
-      t->nearest_batch_hinted(queries, *hints, 0.08F, out, 2);
-      for (std::size_t i = 0; i < queries.size(); ++i) {
-        ASSERT_EQ(out[i].found(), truth[i].found()) << i;
-        if (truth[i].found()) {
-          ASSERT_EQ(out[i].sq_dist, truth[i].sq_dist) << i;
-        }
-      }
-    }
-  }
-  std::vector<Neighbor> out(queries.size());
-  EXPECT_THROW(tree.nearest_batch_hinted(queries, std::vector<std::uint32_t>(3), 0.08F, out, 1), InvalidArgument);
+  expect_hinted_batch_exact(climb, pts, 32, {2});
 }
 
 TEST(KdTree, MortonOrderAndNoChainGiveTheSameDistances) {
