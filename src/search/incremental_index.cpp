@@ -821,9 +821,7 @@ void IncrementalIndex::nearest_batch(std::span<const Point3f> queries, float max
 
 void IncrementalIndex::nearest_batch_hinted(std::span<const Point3f> queries, std::span<const std::uint32_t> hints,
                                             float max_dist, std::span<Neighbor> out, int threads) const {
-  if (hints.size() != queries.size())
-    throw InvalidArgument("incremental: hints size " + std::to_string(hints.size()) + " != " +
-                          std::to_string(queries.size()) + " queries");
+  detail::check_hints("incremental", hints.size(), queries.size());
   run_batch(queries, hints.data(), max_dist, out, threads);
 }
 

@@ -496,9 +496,7 @@ void KdTree::nearest_batch(std::span<const Point3f> queries, float max_dist, std
 
 void KdTree::nearest_batch_hinted(std::span<const Point3f> queries, std::span<const std::uint32_t> hints,
                                   float max_dist, std::span<Neighbor> out, int threads) const {
-  if (hints.size() != queries.size())
-    throw InvalidArgument("kdtree: hints size " + std::to_string(hints.size()) + " != " +
-                          std::to_string(queries.size()) + " queries");
+  detail::check_hints("kdtree", hints.size(), queries.size());
   run_batch(queries, hints.data(), max_dist, out, threads);
 }
 

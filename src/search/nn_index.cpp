@@ -9,6 +9,7 @@
 #include <tbb/task_arena.h>
 
 #include "rescuemap/core/error.hpp"
+#include "rescuemap/search/detail/checks.hpp"
 
 namespace rescuemap {
 
@@ -35,9 +36,7 @@ void NearestNeighborIndex::nearest_batch(std::span<const Point3f> queries, float
 void NearestNeighborIndex::nearest_batch_hinted(std::span<const Point3f> queries,
                                                 std::span<const std::uint32_t> hints, float max_dist,
                                                 std::span<Neighbor> out, int threads) const {
-  if (hints.size() != queries.size())
-    throw InvalidArgument("nearest_batch_hinted: " + std::to_string(hints.size()) + " hints != " +
-                          std::to_string(queries.size()) + " queries");
+  detail::check_hints(name().c_str(), hints.size(), queries.size());
   nearest_batch(queries, max_dist, out, threads);
 }
 

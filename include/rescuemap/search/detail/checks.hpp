@@ -41,6 +41,12 @@ T inclusive_bound(float limit) {
   return std::nextafter(static_cast<T>(limit), std::numeric_limits<T>::infinity());
 }
 
+inline void check_hints(const char* backend, std::size_t hints, std::size_t queries) {
+  if (hints != queries)
+    throw InvalidArgument(std::string(backend) + ": " + std::to_string(hints) + " hints for " +
+                          std::to_string(queries) + " queries");
+}
+
 inline void check_batch(std::size_t queries, std::size_t out, int threads) {
   if (out != queries)
     throw InvalidArgument("nearest_batch: output size " + std::to_string(out) + " != " + std::to_string(queries) +
