@@ -9,6 +9,7 @@
 
 #include "common/test_data.hpp"
 #include "rescuemap/core/rotation.hpp"
+#include "rescuemap/eval/map_quality.hpp"
 #include "rescuemap/io/cloud_io.hpp"
 #include "rescuemap/io/pose_io.hpp"
 #include "rescuemap/io/trajectory_io.hpp"
@@ -118,11 +119,13 @@ TEST(MapperData, ThreeDtkDatAllStrategiesRun) {
   for (Strategy s : {Strategy::kOdometry, Strategy::kPairwise, Strategy::kPairwiseIterated, Strategy::kMetascan}) {
     MapperParams p;
     p.strategy = s;
-    p.voxel.size = 0.08;
-    p.sparse_map.min_dist = 0.04;
+    // profiles/map-3dtk-dat.yaml
+    p.voxel.size = 0.05;
+    p.sparse_map.min_dist = 0.03;
     p.icp.max_dist = 0.25;
     p.icp.shrink = 0.9;
-    p.icp.min_dist = 0.05;
+    p.icp.min_dist = 0.03;
+    p.rejection.min_inlier_ratio = 0.15;
     Mapper m(p);
     for (const auto& in : scans) m.add_scan(in);
     m.finish();
@@ -139,6 +142,25 @@ TEST(MapperData, ThreeDtkDatAllStrategiesRun) {
         EXPECT_LT(translation_norm(d), 0.05) << i;
         EXPECT_LT(rotation_angle(d) * 180.0 / M_PI, 1.0) << i;
       }
+      // "No worse" in the map itself: the median point-to-plane residual of each
+      // scan against the other two (eval/map_quality.hpp), our poses against the
+      // 2009 frames, on the same points.
+      std::vector<PointCloud> clouds;
+      std::vector<Transform> ours, ref;
+      for (int i = 0; i < 3; ++i) {
+        clouds.push_back(scans[static_cast<std::size_t>(i)].cloud);
+        ours.push_back(m.pose(i));
+        ref.push_back(read_pose(dir / "reference_frames_2009" / ("scan00" + std::to_string(i) + ".frames")));
+      }
+      MapQualityParams q;
+      q.entropy = false;
+      q.sample_step = 7;
+      q.threads = 2;
+      const double ours_res = map_quality(clouds, ours, q).plane_residual_median;
+      const double ref_res = map_quality(clouds, ref, q).plane_residual_median;
+      std::printf("3dtk_dat 000-002 median point-to-plane residual: metascan %.2f mm, 2009 frames %.2f mm\n",
+                  ours_res * 1e3, ref_res * 1e3);
+      EXPECT_LE(ours_res, ref_res);
     }
   }
 }
