@@ -79,7 +79,10 @@ for run in 1 2; do
       nice -n 19 python3 tests/server/viewers.py "$port" 10 120 > "$tmp/viewers.out" 2>&1 & vp=$!
     fi
     wait "$sp" || fail "serve (throughput run) failed: $(cat "$tmp/2.log")"
-    [[ $mode == viewers ]] && { kill "$vp" 2>/dev/null; wait "$vp" 2>/dev/null || true; }
+    # The viewers end by themselves when the server closes their event streams, so
+    # they may be gone already: a failed kill is expected (under set -e it ended the
+    # script silently once in CI).
+    if [[ $mode == viewers ]]; then kill "$vp" 2>/dev/null || true; wait "$vp" 2>/dev/null || true; fi
     s=$(mapper_seconds "$tmp/2.log")
     [[ -n $s ]] || fail "no mapper time in $(cat "$tmp/2.log")"
     if [[ $mode == none ]]; then t_none+=("$s"); else t_view+=("$s"); fi
