@@ -3,6 +3,8 @@
 
 #include <cmath>
 #include <filesystem>
+#include <fstream>
+#include <sstream>
 #include <map>
 #include <string>
 #include <vector>
@@ -14,6 +16,7 @@
 #include "command.hpp"
 #include "rescuemap/core/error.hpp"
 #include "rescuemap/eval/map_quality.hpp"
+#include "rescuemap/eval/revisits.hpp"
 #include "rescuemap/eval/trajectory_error.hpp"
 #include "rescuemap/io/atomic_file.hpp"
 #include "rescuemap/io/cloud_io.hpp"
@@ -49,6 +52,15 @@ struct EvalOptions {
   int sample_step = 1;
   std::string metric = "both";
   int threads = 1;
+
+  // --revisits: pair consistency (revisits.hpp) of the scans under --trajectory.
+  std::string revisits;            // pair list file ("i j [d]" per line, scan numbers) or "auto"
+  std::vector<std::string> more_scans;  // --scans may be given several times: directories joined by scan number
+  std::string pairs_from;          // reference trajectory to find the pairs in (with --revisits auto)
+  int revisit_gap = 30;
+  double revisit_radius = 4.0;
+  int segment = 0;                 // > 0: per-segment drift against --pairs-from (or --reference)
+  RevisitParams rv;
 };
 
 // A 3DTK directory's poses: scanNNN.frames (last line) where there is one, else
@@ -272,6 +284,153 @@ int run_map_quality(const EvalOptions& o) {
   return kExitOk;
 }
 
+
+// "i j [d]" per line (scan numbers), '#' comments and blank lines skipped.
+std::vector<std::pair<int, int>> read_pair_list(const fs::path& path) {
+  std::ifstream in(path);
+  if (!in) throw ParseError(path.string(), ParseError::Where::kNone, 0, "cannot open the pair list");
+  std::vector<std::pair<int, int>> pairs;
+  std::string line;
+  for (std::size_t no = 1; std::getline(in, line); ++no) {
+    const auto hash = line.find('#');
+    if (hash != std::string::npos) line.resize(hash);
+    std::istringstream ls(line);
+    long long i = 0, j = 0;
+    if (!(ls >> i)) {
+      std::string rest;
+      if (std::istringstream(line) >> rest)
+        throw ParseError(path.string(), ParseError::Where::kLine, no, "expected two scan numbers 'i j [d]'");
+      continue;
+    }
+    if (!(ls >> j) || i < 0 || j < 0 || i > 1'000'000'000 || j > 1'000'000'000)
+      throw ParseError(path.string(), ParseError::Where::kLine, no, "expected two scan numbers 'i j [d]' >= 0");
+    pairs.emplace_back(static_cast<int>(i), static_cast<int>(j));
+  }
+  if (pairs.empty()) throw ParseError(path.string(), ParseError::Where::kNone, 0, "no pairs in the file");
+  return pairs;
+}
+
+int run_revisits(const EvalOptions& o) {
+  std::vector<std::string> dirs;
+  if (!o.scans.empty()) dirs.push_back(o.scans);
+  dirs.insert(dirs.end(), o.more_scans.begin(), o.more_scans.end());
+  if (dirs.empty()) throw InvalidArgument("eval --revisits: --scans DIR is required (may be given several times)");
+  if (o.trajectory.empty()) throw InvalidArgument("eval --revisits: --trajectory FILE (the poses to judge) is required");
+  o.rv.validate();
+  // Scans of every directory by number; a number in two directories is an error.
+  std::map<int, fs::path> by_number;
+  for (const std::string& d : dirs)
+    for (const ScanEntry& e : list_scan_directory(d, o.start, o.end))
+      if (!by_number.emplace(e.number, e.cloud).second)
+        throw InvalidArgument("eval --revisits: scan " + std::to_string(e.number) + " is in two directories (" +
+                              by_number[e.number].string() + ", " + e.cloud.string() + ")");
+  const Trajectory traj = load_trajectory(o.trajectory);
+  auto pose_of = [](const Trajectory& t, int number, const std::string& what) -> const Transform& {
+    for (std::size_t k = 0; k < t.size(); ++k)
+      if (std::abs(t.stamps[k] - number) < 1e-6) return t.poses[k];
+    throw InvalidArgument("eval --revisits: " + what + " has no pose stamped " + std::to_string(number) +
+                          " (stamps must be the scan numbers)");
+  };
+  std::vector<std::pair<int, int>> pairs_numbers;
+  Trajectory ref;
+  const std::string ref_path = !o.pairs_from.empty() ? o.pairs_from : o.reference;
+  if (!ref_path.empty()) ref = load_trajectory(ref_path);
+  if (o.revisits == "auto") {
+    if (ref_path.empty()) throw InvalidArgument("eval --revisits auto: --pairs-from REFERENCE is required");
+    std::vector<Transform> rp;
+    std::vector<int> rn;
+    for (const auto& [n, path] : by_number) {
+      rp.push_back(pose_of(ref, n, ref_path));
+      rn.push_back(n);
+    }
+    for (const auto& [a, b] : revisit_pairs_from_trajectory(rp, o.revisit_gap, o.revisit_radius))
+      pairs_numbers.emplace_back(rn[static_cast<std::size_t>(a)], rn[static_cast<std::size_t>(b)]);
+  } else {
+    pairs_numbers = read_pair_list(o.revisits);
+  }
+  // Load each scan once, in number order; index = position.
+  std::map<int, int> index_of;
+  std::vector<PointCloud> clouds;
+  std::vector<Transform> poses;
+  std::vector<int> numbers;
+  ReadOptions read;
+  read.drop_non_finite = true;
+  for (const auto& [n, path] : by_number) {
+    index_of[n] = static_cast<int>(clouds.size());
+    clouds.push_back(read_cloud(path, read));
+    poses.push_back(pose_of(traj, n, o.trajectory));
+    numbers.push_back(n);
+  }
+  std::vector<std::pair<int, int>> pairs;
+  for (const auto& [a, b] : pairs_numbers) {
+    if (!index_of.count(a) || !index_of.count(b))
+      throw InvalidArgument("eval --revisits: pair (" + std::to_string(a) + ", " + std::to_string(b) +
+                            ") names a scan that is not in --scans");
+    pairs.emplace_back(index_of[a], index_of[b]);
+  }
+  const ConsistencyResult rev = pair_consistency(clouds, poses, pairs, o.rv);
+  const ConsistencyResult seq = pair_consistency(clouds, poses, consecutive_pairs(clouds.size()), o.rv);
+  fmt::print("scans {}, trajectory {}\n", clouds.size(), o.trajectory);
+  fmt::print("{:<14}{:>7}{:>16}{:>12}{:>8}\n", "pairs", "count", "mean median [m]", "mean share", "broken");
+  fmt::print("{:<14}{:>7}{:>16.4f}{:>12.3f}{:>8}\n", "revisits", rev.pairs.size(), rev.mean_median, rev.mean_share,
+             rev.broken);
+  fmt::print("{:<14}{:>7}{:>16.4f}{:>12.3f}{:>8}\n", "consecutive", seq.pairs.size(), seq.mean_median,
+             seq.mean_share, seq.broken);
+  std::vector<SegmentDrift> drift;
+  if (o.segment > 0) {
+    if (ref_path.empty()) throw InvalidArgument("eval --revisits --segment: --reference or --pairs-from is required");
+    std::vector<Transform> rp;
+    for (int n : numbers) rp.push_back(pose_of(ref, n, ref_path));
+    drift = segment_drift(poses, rp, o.segment);
+    fmt::print("\ndrift per {}-scan segment against {}\n{:>6}{:>6}{:>10}{:>10}{:>10}{:>8}\n", o.segment, ref_path,
+               "from", "to", "path [m]", "err [m]", "err [deg]", "%");
+    for (const SegmentDrift& s : drift)
+      fmt::print("{:>6}{:>6}{:>10.2f}{:>10.3f}{:>10.2f}{:>8.2f}\n", numbers[static_cast<std::size_t>(s.from)],
+                 numbers[static_cast<std::size_t>(s.to)], s.path_m, s.translation_m, s.rotation_deg, s.percent);
+  }
+  if (!o.report.empty()) {
+    auto pairs_json = [&](const ConsistencyResult& r) {
+      json a = json::array();
+      for (const PairConsistency& p : r.pairs)
+        a.push_back({{"i", numbers[static_cast<std::size_t>(p.i)]},
+                     {"j", numbers[static_cast<std::size_t>(p.j)]},
+                     {"median_m", number_or_null(p.median)},
+                     {"share", p.share},
+                     {"queries", p.queries},
+                     {"broken", p.broken}});
+      return a;
+    };
+    json j;
+    j["mode"] = "revisits";
+    j["trajectory"] = o.trajectory;
+    j["scans"] = clouds.size();
+    j["revisit_pairs"] = rev.pairs.size();
+    j["revisit_mean_median_m"] = number_or_null(rev.mean_median);
+    j["revisit_mean_share"] = rev.mean_share;
+    j["revisit_broken"] = rev.broken;
+    j["consecutive_mean_median_m"] = number_or_null(seq.mean_median);
+    j["consecutive_mean_share"] = seq.mean_share;
+    j["consecutive_broken"] = seq.broken;
+    j["params"] = {{"min_range_m", o.rv.min_range}, {"max_range_m", o.rv.max_range},
+                   {"sample_step", o.rv.sample_step}, {"max_dist_m", o.rv.max_dist},
+                   {"good_dist_m", o.rv.good_dist},   {"broken_median_m", o.rv.broken_median},
+                   {"broken_share", o.rv.broken_share}};
+    j["revisits"] = pairs_json(rev);
+    if (o.per_pose) j["consecutive"] = pairs_json(seq);
+    json d = json::array();
+    for (const SegmentDrift& s : drift)
+      d.push_back({{"from", numbers[static_cast<std::size_t>(s.from)]},
+                   {"to", numbers[static_cast<std::size_t>(s.to)]},
+                   {"path_m", s.path_m},
+                   {"translation_m", s.translation_m},
+                   {"rotation_deg", s.rotation_deg},
+                   {"percent", s.percent}});
+    if (!drift.empty()) j["segment_drift"] = d;
+    write_file_atomic(o.report, j.dump(2) + "\n");
+  }
+  return kExitOk;
+}
+
 }  // namespace
 
 Action add_eval_command(CLI::App& app) {
@@ -283,7 +442,12 @@ Action add_eval_command(CLI::App& app) {
       "  rpe_trans_rmse_m rpe_rot_rmse_deg (and more).\n"
       "Map-quality mode (--map-quality --scans DIR [--trajectory FILE]): mean map entropy and the\n"
       "  point-to-plane residual of each scan against the others; lower is better. Without --trajectory\n"
-      "  the directory's own .frames/.pose are used. Exit codes: 0 ok, 2 bad input or usage.");
+      "  the directory's own .frames/.pose are used.\n"
+      "Revisit mode (--revisits FILE|auto --scans DIR [--also-scans DIR2] --trajectory T): per pair the median NN\n"
+      "  distance (m, under --pair-max-dist) from scan j to scan i and the share within --pair-good-dist; mean\n"
+      "  over pairs and the broken count (median > 0.3 m or share < 20 %), for the pairs and for consecutive\n"
+      "  scans; --segment N adds the drift per N-scan segment against the reference.\n"
+      "Exit codes: 0 ok, 2 bad input or usage.");
   app.add_option("--reference", o->reference, "Reference trajectory: TUM, KITTI, bun.conf file or 3DTK directory");
   app.add_option("--estimate", o->estimate, "Estimated trajectory, same formats as --reference");
   app.add_option("--align", o->align, "Alignment of the estimate before ATE: none | se3 (Umeyama, positions)")
@@ -321,7 +485,31 @@ Action add_eval_command(CLI::App& app) {
   app.add_option("--threads", o->threads, "Map-quality mode: worker threads, [1, 1024]")->capture_default_str();
   app.add_option("--top-view", o->top_view, "Map-quality mode: also write a top-view PNG of the map and poses");
 
-  return [o]() { return o->map_quality ? run_map_quality(*o) : run_trajectory(*o); };
+  app.add_option("--revisits", o->revisits,
+                 "Revisit mode: pair list FILE ('i j [d]' per line, scan numbers) or 'auto' (found in --pairs-from); "
+                 "judges --trajectory on the pairs and on consecutive scans");
+  app.add_option("--also-scans", o->more_scans, "Revisit mode: more scan directories, joined by scan number");
+  app.add_option("--pairs-from", o->pairs_from, "Revisit mode: reference trajectory for --revisits auto / --segment");
+  app.add_option("--revisit-gap", o->revisit_gap, "Revisit mode, auto: j - i at least, scans [1, 1e9]")
+      ->capture_default_str();
+  app.add_option("--revisit-radius", o->revisit_radius, "Revisit mode, auto: reference positions within, m")
+      ->capture_default_str();
+  app.add_option("--segment", o->segment, "Revisit mode: drift per segment of N scans against the reference (0 = off)")
+      ->capture_default_str();
+  app.add_option("--pair-min-range", o->rv.min_range, "Revisit mode: scan-frame range filter, m")->capture_default_str();
+  app.add_option("--pair-max-range", o->rv.max_range, "Revisit mode: scan-frame range filter, m")->capture_default_str();
+  app.add_option("--pair-sample-step", o->rv.sample_step, "Revisit mode: every k-th point of scan j is a query")
+      ->capture_default_str();
+  app.add_option("--pair-max-dist", o->rv.max_dist, "Revisit mode: NN distances beyond are left out of the median, m")
+      ->capture_default_str();
+  app.add_option("--pair-good-dist", o->rv.good_dist, "Revisit mode: a query within this counts for the share, m")
+      ->capture_default_str();
+
+  return [o]() {
+    o->rv.threads = o->threads;
+    if (!o->revisits.empty()) return run_revisits(*o);
+    return o->map_quality ? run_map_quality(*o) : run_trajectory(*o);
+  };
 }
 
 }  // namespace rescuemap::app

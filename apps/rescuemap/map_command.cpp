@@ -230,7 +230,8 @@ struct MapCli {
   std::string minimizer;
   bool relax = false;
   std::string metascan_backend;
-  double loop_closure_dist = 0.0;
+  double link_dist = 0.0;
+  bool loop = true;
   std::vector<double> max_jump;
   std::string trajectory, kitti, report, csv, map, top_view, dump, out_dir = ".";
   double map_sparse = 0.0;
@@ -267,10 +268,8 @@ MapConfig effective_config(const MapCli& cli, const std::optional<DumpContents>&
   if (cli.given("--min-inlier-ratio")) m.rejection.min_inlier_ratio = cli.min_inlier;
   if (cli.given("--relax")) m.relax.enabled = cli.relax;
   if (cli.given("--metascan-backend")) m.metascan_backend = cli.metascan_backend;
-  if (cli.given("--loop-closure-dist")) {
-    m.relax.loop_closure_dist = cli.loop_closure_dist;
-    if (cli.loop_closure_dist > 0.0) m.relax.enabled = true;  // a loop search only makes sense with the relaxation
-  }
+  if (cli.given("--link-dist")) m.relax.link_dist = cli.link_dist;
+  if (cli.given("--loop")) m.loop.enabled = cli.loop;
   if (cli.given("--max-jump")) {
     m.rejection.max_jump_translation = cli.max_jump.at(0);
     m.rejection.max_jump_rotation_deg = cli.max_jump.at(1);
@@ -436,6 +435,10 @@ int run_map(const MapCli& cli) {
                             {"reduce_ms", r.reduce_ms},
                             {"register_ms", r.register_ms},
                             {"merge_ms", r.merge_ms},
+                            {"loop_ms", r.loop_ms},
+                            {"loop_edges", r.loop_edges},
+                            {"loop_closed", r.loop_closed},
+                            {"start", r.start},
                             {"points", r.points},
                             {"reduced_points", r.reduced_points},
                             {"stamp", r.stamp},
@@ -452,9 +455,24 @@ int run_map(const MapCli& cli) {
                     {"loop_edges", rs.loop_edges}, {"outlier_edges", rs.outlier_edges}, {"iterations", rs.iterations},
                     {"converged", rs.converged}, {"initial_error", rs.initial_error},
                     {"final_error", rs.final_error}, {"time_ms", rs.time_ms}};
+    rep["relax"]["rounds"] = rs.rounds;
     if (rs.ran && !cli.quiet)
-      std::printf("relaxation: %d loop edges of %d candidates, error %.4g -> %.4g in %d iterations, %.0f ms\n",
-                  rs.loop_edges, rs.loop_candidates, rs.initial_error, rs.final_error, rs.iterations, rs.time_ms);
+      std::printf("relaxation: %d rounds, %d links of %d candidates, %d outlier edges, error %.4g -> %.4g in %d "
+                  "iterations, %.0f ms\n",
+                  rs.rounds, rs.loop_edges, rs.loop_candidates, rs.outlier_edges, rs.initial_error, rs.final_error,
+                  rs.iterations, rs.time_ms);
+    json events = json::array();
+    int accepted_edges = 0;
+    for (const LoopEvent& e : mapper.loop_events()) {
+      events.push_back({{"i", e.i}, {"j", e.j}, {"source", e.source}, {"outcome", e.outcome},
+                        {"inlier_ratio", e.inlier_ratio}, {"rmse", e.rmse}, {"correction_m", e.correction_m},
+                        {"correction_deg", e.correction_deg}});
+      accepted_edges += e.outcome.rfind("accepted", 0) == 0;
+    }
+    rep["loop"] = {{"closures", mapper.loop_closures()}, {"candidates", events.size()}, {"events", events}};
+    if (!cli.quiet && config.mapper.loop.enabled)
+      std::printf("loop closing: %d corrections, %d loop edges accepted of %zu candidates\n", mapper.loop_closures(),
+                  accepted_edges, events.size());
   }
   rep["metascan_points"] = mapper.map_points().size();
   rep["map_points"] = map_points;
@@ -557,14 +575,19 @@ Action add_map_command(CLI::App& sub) {
                                                        "search backend rebuilt over it per scan: kdtree, "
                                                        "nanoflann, ... (default {})",
                                                        dm.metascan_backend));
-  o["--relax"] = sub.add_flag("--relax", c.relax,
-                              "global relaxation at the end: pose-graph optimisation over every scan-graph edge "
-                              "(LM on SE(3), first scan fixed; default " + std::string(dm.relax.enabled ? "on" : "off") + ")");
-  o["--loop-closure-dist"] = sub.add_option("--loop-closure-dist", c.loop_closure_dist,
-                                            "M: before relaxing, register each scan against the nearest earlier "
-                                            "scan within M metres and >= relax.loop_min_gap scans back, adding loop "
-                                            "edges; implies --relax; 0 = no loop search (default " + fmt::format("{}", dm.relax.loop_closure_dist) +
-                                                ")");
+  o["--relax"] = sub.add_flag("--relax,!--no-relax", c.relax,
+                              "global relaxation at the end (LUM-style: links between overlapping scans, registered "
+                              "anew each round, pose-graph LM on SE(3), first scan fixed; default " +
+                                  std::string(dm.relax.enabled ? "on" : "off") + ")");
+  o["--link-dist"] = sub.add_option("--link-dist", c.link_dist,
+                                    "M: the relaxation links scans whose scanner positions are within M metres; 0 = "
+                                    "only the graph's own edges (default " + fmt::format("{}", dm.relax.link_dist) +
+                                        ")");
+  o["--loop"] = sub.add_flag("--loop,!--no-loop", c.loop,
+                             "online loop closing while mapping (metascan, pairwise): candidates by position within "
+                             "a radius that grows with the drift, and by Scan Context; verified, checked for "
+                             "consistency, then the error is distributed and the graph relaxed (default " +
+                                 std::string(dm.loop.enabled ? "on" : "off") + ")");
   o["--max-jump"] = sub.add_option("--max-jump", c.max_jump,
                                    fmt::format("M DEG: reject a scan whose odometry step exceeds M metres or DEG "
                                                "degrees (default {} {})",

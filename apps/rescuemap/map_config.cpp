@@ -92,6 +92,53 @@ void get_enum(Section& s, const char* key, Enum& value, Enum (*from_name)(const 
 
 }  // namespace
 
+// The relax: and loop: sections, spelled once for reading and writing: fn(key, member).
+template <class P, class F>
+void relax_fields(P& r, F&& fn) {
+  fn("enabled", r.enabled);
+  fn("link_dist", r.link_dist);
+  fn("link_min_gap", r.link_min_gap);
+  fn("link_max_per_scan", r.link_max_per_scan);
+  fn("link_min_overlap", r.link_min_overlap);
+  fn("link_iterations", r.link_iterations);
+  fn("rounds", r.rounds);
+  fn("round_tolerance_m", r.round_tolerance_m);
+  fn("round_tolerance_deg", r.round_tolerance_deg);
+  fn("max_iterations", r.max_iterations);
+  fn("outlier_m", r.outlier_m);
+  fn("outlier_deg", r.outlier_deg);
+}
+
+template <class P, class F>
+void loop_fields(P& l, F&& fn) {
+  fn("enabled", l.enabled);
+  fn("min_gap", l.min_gap);
+  fn("min_radius", l.min_radius);
+  fn("max_radius", l.max_radius);
+  fn("sigma_factor", l.sigma_factor);
+  fn("max_candidates", l.max_candidates);
+  fn("descriptor", l.descriptor);
+  fn("descriptor_max_distance", l.descriptor_max_distance);
+  fn("submap_half_width", l.submap_half_width);
+  fn("verify_max_dist", l.verify_max_dist);
+  fn("verify_min_dist", l.verify_min_dist);
+  fn("verify_iterations", l.verify_iterations);
+  fn("min_overlap", l.min_overlap);
+  fn("agree_m", l.agree_m);
+  fn("agree_deg", l.agree_deg);
+  fn("consistency_m", l.consistency_m);
+  fn("consistency_deg", l.consistency_deg);
+  fn("confirm_window", l.confirm_window);
+  fn("drift_translation", l.drift.drift_translation);
+  fn("floor_translation", l.drift.floor_translation);
+  fn("drift_rotation_deg", l.drift.drift_rotation_deg);
+  fn("floor_rotation_deg", l.drift.floor_rotation_deg);
+  fn("scan_context_rings", l.scan_context.num_rings);
+  fn("scan_context_sectors", l.scan_context.num_sectors);
+  fn("scan_context_max_radius", l.scan_context.max_radius);
+  fn("scan_context_height_offset", l.scan_context.height_offset);
+}
+
 void apply_map_yaml(const YAML::Node& root, MapConfig& c, const std::string& source) {
   if (!root || root.IsNull()) return;
   Section top(root, "", source);
@@ -141,14 +188,12 @@ void apply_map_yaml(const YAML::Node& root, MapConfig& c, const std::string& sou
   }
   {
     Section s(top.child("relax"), "relax", source);
-    s.get("enabled", m.relax.enabled);
-    s.get("loop_closure_dist", m.relax.loop_closure_dist);
-    s.get("loop_min_gap", m.relax.loop_min_gap);
-    s.get("loop_max_per_scan", m.relax.loop_max_per_scan);
-    s.get("loop_min_inlier_ratio", m.relax.loop_min_inlier_ratio);
-    s.get("max_iterations", m.relax.max_iterations);
-    s.get("outlier_m", m.relax.outlier_m);
-    s.get("outlier_deg", m.relax.outlier_deg);
+    relax_fields(m.relax, [&](const char* key, auto& v) { s.get(key, v); });
+    s.check_unknown();
+  }
+  {
+    Section s(top.child("loop"), "loop", source);
+    loop_fields(m.loop, [&](const char* key, auto& v) { s.get(key, v); });
     s.check_unknown();
   }
   {
@@ -220,15 +265,12 @@ std::string map_config_yaml(const MapConfig& c) {
   e << YAML::Key << "tolerance_m" << YAML::Value << m.iterate.tolerance_m;
   e << YAML::Key << "tolerance_deg" << YAML::Value << m.iterate.tolerance_deg;
   e << YAML::EndMap;
+  auto emit = [&e](const char* key, const auto& v) { e << YAML::Key << key << YAML::Value << v; };
   e << YAML::Key << "relax" << YAML::Value << YAML::BeginMap;
-  e << YAML::Key << "enabled" << YAML::Value << m.relax.enabled;
-  e << YAML::Key << "loop_closure_dist" << YAML::Value << m.relax.loop_closure_dist;
-  e << YAML::Key << "loop_min_gap" << YAML::Value << m.relax.loop_min_gap;
-  e << YAML::Key << "loop_max_per_scan" << YAML::Value << m.relax.loop_max_per_scan;
-  e << YAML::Key << "loop_min_inlier_ratio" << YAML::Value << m.relax.loop_min_inlier_ratio;
-  e << YAML::Key << "max_iterations" << YAML::Value << m.relax.max_iterations;
-  e << YAML::Key << "outlier_m" << YAML::Value << m.relax.outlier_m;
-  e << YAML::Key << "outlier_deg" << YAML::Value << m.relax.outlier_deg;
+  relax_fields(m.relax, emit);
+  e << YAML::EndMap;
+  e << YAML::Key << "loop" << YAML::Value << YAML::BeginMap;
+  loop_fields(m.loop, emit);
   e << YAML::EndMap;
   e << YAML::Key << "input" << YAML::Value << YAML::BeginMap;
   e << YAML::Key << "min_range" << YAML::Value << c.input.min_range;

@@ -3,10 +3,14 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <iterator>
 #include <optional>
 #include <utility>
 
 #include "rescuemap/core/error.hpp"
+#include "rescuemap/core/units.hpp"
+#include "rescuemap/core/rotation.hpp"
+#include "rescuemap/mapping/elch.hpp"
 #include "rescuemap/icp/icp.hpp"
 #include "rescuemap/mapping/pose_graph.hpp"
 #include "rescuemap/mapping/rejection.hpp"
@@ -49,6 +53,11 @@ struct Mapper::Impl {
   int passes = 0;
   int last_accepted = -1;
   RelaxSummary relax_summary;
+  std::vector<char> accepted;        // per scan: merged into the map
+  std::optional<LoopCloser> loop;    // online loop closing (metascan, pairwise)
+  int closures = 0;
+  // Per-edge factor for the relaxations (0 = switched off as an outlier), one per graph edge.
+  std::vector<double> edge_scale;
 
   // The map: sparse (density-bounded) or every merged point; the metascan's
   // incremental index holds the same points for the ICP correspondence search.
@@ -69,6 +78,114 @@ struct Mapper::Impl {
     params.validate();
     params.icp.threads = params.threads;
     reset_map();
+    if (params.loop.enabled &&
+        (params.strategy == Strategy::kMetascan || params.strategy == Strategy::kPairwise))
+      loop.emplace(params.loop, params.icp);
+  }
+
+  std::vector<Transform> current_poses() const {
+    std::vector<Transform> p;
+    p.reserve(graph.num_nodes());
+    for (std::size_t i = 0; i < graph.num_nodes(); ++i) p.push_back(graph.node(static_cast<int>(i)).T_map_scan);
+    return p;
+  }
+
+  // From the current poses; `accepted` (not `reports`) so that a closure inside
+  // add_scan includes the scan being added.
+  void rebuild_map() {
+    reset_map();
+    for (std::size_t i = 0; i < accepted.size(); ++i)
+      if (accepted[i]) merge(static_cast<int>(i), graph.node(static_cast<int>(i)).T_map_scan);
+  }
+
+  // Relaxes the pose graph from the current poses (pose_graph.hpp) and writes the
+  // poses back. Outliers: an ICP result caught in a wrong minimum is as stiff as a
+  // good one, so the optimum would bend every pose towards it. After each round,
+  // edges of the given types that the relaxed poses contradict by more than the
+  // bounds are switched off and the graph is relaxed again (a hard version of
+  // switchable constraints, Sünderhauf & Protzel 2012). Odometry edges are weak
+  // already and stay.
+  RelaxResult optimise(const std::vector<EdgeType>& may_switch_off, int* dropped_total) {
+    edge_scale.resize(graph.num_edges(), 1.0);
+    RelaxParams rp;
+    rp.max_iterations = params.relax.max_iterations;
+    rp.fixed = 0;  // the first scan defines the map frame
+    rp.edge_scale = edge_scale;
+    RelaxResult r = relax_pose_graph(graph, rp);
+    const double initial = r.initial_error;
+    for (int round = 0; round < 3; ++round) {
+      int dropped = 0;
+      for (std::size_t k = 0; k < graph.num_edges(); ++k) {
+        const ScanEdge& e = graph.edges()[k];
+        if (rp.edge_scale[k] == 0.0 ||
+            std::find(may_switch_off.begin(), may_switch_off.end(), e.type) == may_switch_off.end())
+          continue;
+        const Transform d = e.T_to_from * r.poses[static_cast<std::size_t>(e.from)].inverse() *
+                            r.poses[static_cast<std::size_t>(e.to)];
+        if (translation_norm(d) > params.relax.outlier_m || rotation_angle(d) / kDeg > params.relax.outlier_deg) {
+          rp.edge_scale[k] = 0.0;
+          ++dropped;
+        }
+      }
+      if (dropped == 0) break;
+      if (dropped_total) *dropped_total += dropped;
+      r = relax_pose_graph(graph, rp);
+    }
+    r.initial_error = initial;
+    edge_scale = rp.edge_scale;
+    for (std::size_t i = 0; i < r.poses.size(); ++i) graph.set_pose(static_cast<int>(i), r.poses[i]);
+    return r;
+  }
+
+  // A loop closed with edge e (scan e.j, the newest, belongs at T_map_i · T_i_j): the
+  // error is distributed over the scans of the loop first (ELCH, elch.hpp), so the
+  // relaxation starts inside its basin, then the whole graph is relaxed and the map
+  // rebuilt from the corrected poses.
+  void close_loop(const LoopEdge& e) {
+    std::vector<Transform> poses = current_poses();
+    std::vector<int> seq;
+    std::vector<double> weights;
+    for (int k = e.i; k <= e.j; ++k) {
+      seq.push_back(k);
+      double w = 0.0;
+      if (k > e.i) {
+        const Transform step = poses[static_cast<std::size_t>(k - 1)].inverse() * poses[static_cast<std::size_t>(k)];
+        w = std::max(step_covariance(step, params.loop.drift).trace(), 1e-12);
+      }
+      weights.push_back(w);
+    }
+    const std::vector<Transform> before = poses;
+    std::vector<int> after;
+    for (int k = e.j + 1; k < static_cast<int>(poses.size()); ++k) after.push_back(k);
+    distribute_loop_error(poses, seq, weights, poses[static_cast<std::size_t>(e.i)] * e.T_i_j, after);
+    for (std::size_t k = 0; k < poses.size(); ++k) graph.set_pose(static_cast<int>(k), poses[k]);
+    // Loop edges that the relaxed poses still contradict are switched off (a wrong
+    // match can pass the pairwise consistency check in a symmetric place).
+    optimise({EdgeType::kLoopClosure}, nullptr);
+    ++pose_version;
+    ++closures;
+    loop->loop_closed(e.i, e.j);
+    // The map is rebuilt only when a merged scan moved by more than half the map's
+    // point spacing (or 0.1°): smaller corrections are below what the map resolves,
+    // and the rebuild is most of a closure's time.
+    const double tol_m = 0.5 * (params.sparse_map.enabled ? params.sparse_map.min_dist : 0.02);
+    bool moved = false;
+    for (std::size_t k = 0; k < before.size() && !moved; ++k) {
+      if (!accepted[k]) continue;
+      const Transform d = before[k].inverse() * graph.node(static_cast<int>(k)).T_map_scan;
+      moved = translation_norm(d) > tol_m || rotation_angle(d) / kDeg > 0.1;
+    }
+    if (moved) rebuild_map();
+  }
+
+  // Registers reduced scan i from the guess T_map_i⁰ with the strategy's target
+  // (metascan, or the partner scan for pairwise); the result is T_map_i.
+  IcpResult register_scan(int i, int partner, const Transform& guess) {
+    if (params.strategy == Strategy::kMetascan) return register_metascan(i, guess);
+    const Transform T_map_j = graph.node(partner).T_map_scan;
+    IcpResult res = register_pair(i, partner, T_map_j.inverse() * guess);
+    res.T_target_source = T_map_j * res.T_target_source;  // now T_map_i
+    return res;
   }
 
   void reset_map() {
@@ -189,22 +306,40 @@ struct Mapper::Impl {
       const Transform guess =
           graph.node(ref).T_map_scan * odom[static_cast<std::size_t>(ref)].inverse() * scan.T_odom_scan;
       T = guess;
+      // An odometry jump alone does not reject a scan: the robot may have turned on the
+      // spot. The scan is registered from the odometry guess and, if that fails its
+      // overlap test, from yaw hypotheses about its own z axis; it is rejected only
+      // when none passes.
+      const std::optional<std::string> jump = reject;
+      if (jump && params.strategy != Strategy::kOdometry) reject.reset();
+      rep.start = "odometry";
       if (!reject && params.strategy != Strategy::kOdometry) {
         if (rep.reduced_points < static_cast<std::size_t>(params.min_points)) {
           reject = "too few points (" + std::to_string(rep.reduced_points) + " < " +
                    std::to_string(params.min_points) + ")";
-        } else if (params.strategy == Strategy::kMetascan) {
-          if (metascan_size() == 0) {
-            reject = std::string("empty metascan (no earlier scan was merged)");
-          } else {
-            res = register_metascan(i, guess);
-            icp_partner = last_accepted;
-          }
+        } else if (params.strategy == Strategy::kMetascan && metascan_size() == 0) {
+          reject = std::string("empty metascan (no earlier scan was merged)");
         } else {
-          icp_partner = last_accepted >= 0 ? last_accepted : i - 1;
-          const Transform T_map_j = graph.node(icp_partner).T_map_scan;
-          res = register_pair(i, icp_partner, T_map_j.inverse() * guess);
-          res->T_target_source = T_map_j * res->T_target_source;  // now T_map_i
+          icp_partner = params.strategy == Strategy::kMetascan ? last_accepted
+                                                               : (last_accepted >= 0 ? last_accepted : i - 1);
+          // Yaw hypotheses (deg) about the scan's own z axis after a jump: every one is
+          // registered and the one with the largest correspondence share wins (a wrong
+          // minimum can still pass the share bound, so the first that passes is not enough).
+          static constexpr double kYaw[] = {0.0, 20.0, -20.0, 40.0, -40.0, 60.0, -60.0};
+          const int tries = jump ? static_cast<int>(std::size(kYaw)) : 1;
+          double best_share = -1.0;
+          for (int h = 0; h < tries; ++h) {
+            const Transform g =
+                guess * make_transform(rotation_from_rotation_vector(Eigen::Vector3d(0, 0, kYaw[h] * kDeg)),
+                                       Eigen::Vector3d::Zero());
+            IcpResult r = register_scan(i, icp_partner, g);
+            const bool usable = r.failure.empty() && r.T_target_source.matrix().allFinite();
+            if (!res || (usable && r.inlier_ratio > best_share)) {
+              best_share = usable ? r.inlier_ratio : -1.0;
+              res = std::move(r);
+              if (jump) rep.start = "yaw " + std::to_string(static_cast<int>(kYaw[h])) + " deg after an odometry jump";
+            }
+          }
         }
         if (res) {
           rep.iterations = res->iterations;
@@ -216,9 +351,11 @@ struct Mapper::Impl {
           if (auto r = check_inlier_ratio(res->inlier_ratio, params.rejection)) reject = r;
           else if (!res->failure.empty()) reject = "registration failed: " + res->failure;
           else if (!res->T_target_source.matrix().allFinite()) reject = std::string("registration gave a non-finite pose");
+          if (reject && jump) reject = *jump + ", and no registration passed (" + *reject + ")";
           if (!reject) T = res->T_target_source;
         }
       }
+      if (jump && params.strategy == Strategy::kOdometry) reject = jump;
     }
     rep.register_ms = ms_since(t_reg);
     graph.add_node(std::move(scan.cloud), T);
@@ -238,6 +375,32 @@ struct Mapper::Impl {
       merge(i, T);
       rep.merge_ms = ms_since(t_merge);
       last_accepted = i;
+    }
+    accepted.push_back(rep.accepted ? 1 : 0);
+    if (loop) {
+      const auto t_loop = std::chrono::steady_clock::now();
+      // The uncertainty grows along the step this scan's pose came from: its
+      // registration partner, else (rejected) the previous scan by odometry.
+      const int prev = i == 0 ? -1 : (rep.accepted && icp_partner >= 0 ? icp_partner : i - 1);
+      const Transform T_prev_i =
+          prev < 0 ? Transform::Identity() : graph.node(prev).T_map_scan.inverse() * T;
+      loop->add_scan(i, reduced.back(), T, prev, T_prev_i);
+      if (rep.accepted) {
+        const std::vector<Transform> poses = current_poses();
+        const LoopContext ctx{reduced, poses, accepted};
+        bool correct = false;
+        const std::vector<LoopEdge> edges = loop->detect(i, ctx, &correct);
+        for (const LoopEdge& e : edges)
+          graph.add_edge(e.i, e.j, EdgeType::kLoopClosure, e.T_i_j, kIcpEdgeCost, e.information);
+        rep.loop_edges = static_cast<int>(edges.size());
+        if (correct) {
+          // The newest edge (this scan's) carries the correction.
+          close_loop(edges.back());
+          rep.loop_closed = true;
+          rep.T_map_scan = graph.node(i).T_map_scan;
+        }
+      }
+      rep.loop_ms = ms_since(t_loop);
     }
     rep.time_ms = ms_since(t0);
     reports.push_back(std::move(rep));
@@ -293,76 +456,74 @@ struct Mapper::Impl {
     }
   }
 
-  // Loop closing (RelaxMapperParams): for every accepted scan j, the nearest earlier
-  // accepted scans i (j − i >= loop_min_gap, scanner distance <= loop_closure_dist)
-  // are registered pairwise from the current relative pose; a registration with
-  // enough correspondences becomes a kLoopClosure edge.
-  void close_loops() {
+  // One round of LUM-style links (RelaxMapperParams): every accepted scan j is
+  // registered pairwise from the current relative pose against the nearest earlier
+  // accepted scans i in reach; a registration with enough overlap becomes a
+  // kLumLink edge. The previous round's links are switched off first.
+  void add_links() {
     const RelaxMapperParams& rp = params.relax;
-    if (rp.loop_closure_dist <= 0.0) return;
+    edge_scale.resize(graph.num_edges(), 1.0);
+    for (std::size_t k = 0; k < graph.num_edges(); ++k)
+      if (graph.edges()[k].type == EdgeType::kLumLink) edge_scale[k] = 0.0;
+    relax_summary.loop_edges = 0;
+    if (rp.link_dist <= 0.0) return;
+    IcpParams link_icp = params.icp;
+    if (rp.link_iterations > 0) link_icp.max_iterations = rp.link_iterations;
+    std::swap(params.icp, link_icp);
     const int n = static_cast<int>(reports.size());
     for (int j = 0; j < n; ++j) {
       if (!reports[static_cast<std::size_t>(j)].accepted) continue;
       const Transform T_map_j = graph.node(j).T_map_scan;
       std::vector<std::pair<double, int>> cand;
-      for (int i = 0; i + rp.loop_min_gap <= j; ++i) {
+      for (int i = 0; i + rp.link_min_gap <= j; ++i) {
         if (!reports[static_cast<std::size_t>(i)].accepted) continue;
         const double d = (graph.node(i).T_map_scan.translation() - T_map_j.translation()).norm();
-        if (d <= rp.loop_closure_dist) cand.emplace_back(d, i);
+        if (d <= rp.link_dist) cand.emplace_back(d, i);
       }
       std::sort(cand.begin(), cand.end());
-      if (cand.size() > static_cast<std::size_t>(rp.loop_max_per_scan))
-        cand.resize(static_cast<std::size_t>(rp.loop_max_per_scan));
+      if (cand.size() > static_cast<std::size_t>(rp.link_max_per_scan))
+        cand.resize(static_cast<std::size_t>(rp.link_max_per_scan));
       for (const auto& [d, i] : cand) {
         ++relax_summary.loop_candidates;
         const Transform guess = graph.node(i).T_map_scan.inverse() * T_map_j;
         const IcpResult r = register_pair(j, i, guess);
-        if (!r.failure.empty() || !r.T_target_source.matrix().allFinite() ||
-            r.inlier_ratio < rp.loop_min_inlier_ratio)
+        if (!r.failure.empty() || !r.T_target_source.matrix().allFinite() || r.inlier_ratio < rp.link_min_overlap)
           continue;
-        graph.add_edge(i, j, EdgeType::kLoopClosure, r.T_target_source, kIcpEdgeCost,
+        graph.add_edge(i, j, EdgeType::kLumLink, r.T_target_source, kIcpEdgeCost,
                        icp_information(reduced[static_cast<std::size_t>(j)], r.rmse, r.inlier_ratio));
         ++relax_summary.loop_edges;
       }
     }
+    std::swap(params.icp, link_icp);
+    edge_scale.resize(graph.num_edges(), 1.0);
   }
 
+  // The global relaxation: rounds of links and pose-graph relaxation until the
+  // poses settle (LUM re-finds its point pairs between iterations the same way).
   void relax() {
     const auto t0 = std::chrono::steady_clock::now();
-    close_loops();
-    RelaxParams rp;
-    rp.max_iterations = params.relax.max_iterations;
-    rp.fixed = 0;  // the first scan defines the map frame
-    rp.edge_scale.assign(graph.num_edges(), 1.0);
-    RelaxResult r = relax_pose_graph(graph, rp);
-    relax_summary.initial_error = r.initial_error;
-    // Outlier edges: an ICP result caught in a wrong minimum is as stiff as a good one,
-    // so the optimum would bend every pose towards it. After each round, registration
-    // edges that the relaxed poses contradict by more than the bounds are switched off
-    // and the graph is relaxed again (a hard version of switchable constraints,
-    // Sünderhauf & Protzel 2012). Odometry edges are weak already and stay.
-    for (int round = 0; round < 3; ++round) {
-      int dropped = 0;
-      for (std::size_t k = 0; k < graph.num_edges(); ++k) {
-        const ScanEdge& e = graph.edges()[k];
-        if (e.type == EdgeType::kOdometry || rp.edge_scale[k] == 0.0) continue;
-        const Transform d = e.T_to_from * r.poses[static_cast<std::size_t>(e.from)].inverse() *
-                            r.poses[static_cast<std::size_t>(e.to)];
-        if (translation_norm(d) > params.relax.outlier_m ||
-            rotation_angle(d) * 180.0 / M_PI > params.relax.outlier_deg) {
-          rp.edge_scale[k] = 0.0;
-          ++dropped;
-        }
+    const RelaxMapperParams& rp = params.relax;
+    bool first = true;
+    for (int round = 0; round < rp.rounds; ++round) {
+      const std::vector<Transform> before = current_poses();
+      add_links();
+      const RelaxResult r = optimise({EdgeType::kPairwiseIcp, EdgeType::kMetascanIcp, EdgeType::kLoopClosure,
+                                      EdgeType::kLumLink},
+                                     &relax_summary.outlier_edges);
+      if (first) relax_summary.initial_error = r.initial_error;
+      first = false;
+      relax_summary.rounds = round + 1;
+      relax_summary.iterations += r.iterations;
+      relax_summary.converged = r.converged;
+      relax_summary.final_error = r.final_error;
+      bool moved = false;
+      for (std::size_t i = 0; i < before.size() && !moved; ++i) {
+        const Transform d = before[i].inverse() * graph.node(static_cast<int>(i)).T_map_scan;
+        moved = translation_norm(d) > rp.round_tolerance_m || rotation_angle(d) / kDeg > rp.round_tolerance_deg;
       }
-      if (dropped == 0) break;
-      relax_summary.outlier_edges += dropped;
-      r = relax_pose_graph(graph, rp);
+      if (!moved || rp.link_dist <= 0.0) break;
     }
-    for (std::size_t i = 0; i < r.poses.size(); ++i) graph.set_pose(static_cast<int>(i), r.poses[i]);
     relax_summary.ran = true;
-    relax_summary.iterations = r.iterations;
-    relax_summary.converged = r.converged;
-    relax_summary.final_error = r.final_error;
     relax_summary.time_ms = ms_since(t0);
   }
 
@@ -370,20 +531,17 @@ struct Mapper::Impl {
     if (finished) return;
     finished = true;
     const bool iterate = params.strategy == Strategy::kPairwiseIterated;
-    if ((!iterate && !params.relax.enabled) || reports.size() < 2) return;
-    std::vector<Transform> old;
-    for (std::size_t i = 0; i < reports.size(); ++i) old.push_back(graph.node(static_cast<int>(i)).T_map_scan);
+    const bool relax_on = params.relax.enabled && params.strategy != Strategy::kOdometry;
+    if ((!iterate && !relax_on) || reports.size() < 2) return;
+    const std::vector<Transform> old = current_poses();
     if (iterate) iterate_chain();
-    if (params.relax.enabled) relax();
+    if (relax_on) relax();
     bool changed = false;
     for (std::size_t i = 0; i < reports.size(); ++i)
       changed = changed || !(graph.node(static_cast<int>(i)).T_map_scan.matrix() == old[i].matrix());
     if (!changed) return;
     ++pose_version;
-    // Rebuild the map from the refined poses.
-    reset_map();
-    for (std::size_t i = 0; i < reports.size(); ++i)
-      if (reports[i].accepted) merge(static_cast<int>(i), graph.node(static_cast<int>(i)).T_map_scan);
+    rebuild_map();  // from the refined poses
   }
 };
 
@@ -412,5 +570,10 @@ const Transform& Mapper::odometry(int index) const {
 }
 int Mapper::passes() const { return impl_->passes; }
 const RelaxSummary& Mapper::relax_summary() const { return impl_->relax_summary; }
+const std::vector<LoopEvent>& Mapper::loop_events() const {
+  static const std::vector<LoopEvent> kNone;
+  return impl_->loop ? impl_->loop->events() : kNone;
+}
+int Mapper::loop_closures() const { return impl_->closures; }
 
 }  // namespace rescuemap

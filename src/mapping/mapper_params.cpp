@@ -29,10 +29,14 @@ void IterateParams::validate() const {
 }
 
 void RelaxMapperParams::validate() const {
-  require_in_range("relax.loop_closure_dist", loop_closure_dist, 0.0, 1e4);
-  require_in_range("relax.loop_min_gap", loop_min_gap, 1, 1000000);
-  require_in_range("relax.loop_max_per_scan", loop_max_per_scan, 1, 1000);
-  require_in_range("relax.loop_min_inlier_ratio", loop_min_inlier_ratio, 0.0, 1.0);
+  require_in_range("relax.link_dist", link_dist, 0.0, 1e4);
+  require_in_range("relax.link_min_gap", link_min_gap, 1, 1000000);
+  require_in_range("relax.link_max_per_scan", link_max_per_scan, 1, 1000);
+  require_in_range("relax.link_min_overlap", link_min_overlap, 0.0, 1.0);
+  require_in_range("relax.link_iterations", link_iterations, 0, 100000);
+  require_in_range("relax.rounds", rounds, 1, 100);
+  require_in_range("relax.round_tolerance_m", round_tolerance_m, 0.0, 1e4);
+  require_in_range("relax.round_tolerance_deg", round_tolerance_deg, 0.0, 180.0);
   require_in_range("relax.max_iterations", max_iterations, 1, 10000);
   require_in_range("relax.outlier_m", outlier_m, 1e-6, 1e4);
   require_in_range("relax.outlier_deg", outlier_deg, 1e-6, 180.0);
@@ -49,6 +53,7 @@ void MapperParams::validate() const {
   rejection.validate();
   iterate.validate();
   relax.validate();
+  loop.validate();
   require_in_range("min_points", min_points, 3, 1e9);
   require_in_range("threads", threads, 1, 256);
   if (metascan_backend.empty())

@@ -20,6 +20,7 @@ std::string edge_type_name(EdgeType type) {
     case EdgeType::kPairwiseIcp: return "pairwise";
     case EdgeType::kMetascanIcp: return "metascan";
     case EdgeType::kLoopClosure: return "loop";
+    case EdgeType::kLumLink: return "link";
   }
   return "unknown";
 }

@@ -213,3 +213,48 @@ TEST(EvalCommand, MapQualityOnRealScansIsBetterWithThePoseFiles) {
 
 }  // namespace
 }  // namespace rescuemap
+
+namespace rescuemap {
+namespace {
+
+// Issue 12's figures on hannover1 000–214 (two folders joined as one run): the
+// shipped outdoor profile maps it with online loop closing, every scan accepted,
+// and the map no longer doubles where the robot comes back. 3DTK's LUM gets
+// 0.129 m / 2 broken on the same 51 pairs, its sequential ICP 0.777 m / 47.
+// Release pass only (about a minute; left out under the sanitizers).
+TEST(EvalCommand, Hannover214LoopsCloseOnTheRevisits) {
+  REQUIRE_DATA("hannover1_scans066-214/scan214.asc");
+  REQUIRE_DATA("hannover1_3dtk_lum/revisits_000-214.txt");
+  TempDir dir;
+  const fs::path scans = dir.path() / "h215";
+  fs::create_directories(scans);
+  for (const char* sub : {"hannover1_scans000-065", "hannover1_scans066-214"})
+    for (const auto& e : fs::directory_iterator(testing::data_dir() / sub))
+      if (e.path().extension() == ".asc" || e.path().extension() == ".pose")
+        fs::create_symlink(e.path(), scans / e.path().filename());
+  const std::string profile = std::string(RESCUEMAP_SOURCE_DIR) + "/profiles/map-hannover1.yaml";
+  const CliRun m = testing::run_rescuemap(dir, "map " + scans.string() + " --profile " + profile + " --trajectory " +
+                                                   (dir.path() / "h.tum").string() + " --report " +
+                                                   (dir.path() / "h.json").string() + " --quiet");
+  ASSERT_EQ(m.code, 0) << m.out;
+  const json rep = read_json(dir.path() / "h.json");
+  EXPECT_EQ(rep["rejected"].get<int>(), 0);  // incl. 154 and 155 after on-the-spot turns
+  EXPECT_GE(rep["loop"]["closures"].get<int>(), 1);
+  const std::string pairs = (testing::data_dir() / "hannover1_3dtk_lum" / "revisits_000-214.txt").string();
+  const CliRun e = run_eval(dir, "--revisits " + pairs + " --scans " + scans.string() + " --trajectory " +
+                                     (dir.path() / "h.tum").string() + " --threads 2 --report " +
+                                     (dir.path() / "e.json").string());
+  ASSERT_EQ(e.code, 0) << e.out;
+  const json ev = read_json(dir.path() / "e.json");
+  std::printf("  hannover1 000-214: revisits %.4f m (%d broken), consecutive %.4f m\n",
+              ev["revisit_mean_median_m"].get<double>(), ev["revisit_broken"].get<int>(),
+              ev["consecutive_mean_median_m"].get<double>());
+  EXPECT_EQ(ev["revisit_pairs"].get<int>(), 51);
+  EXPECT_LE(ev["revisit_mean_median_m"].get<double>(), 0.14);
+  EXPECT_LE(ev["revisit_broken"].get<int>(), 3);
+  EXPECT_LE(ev["consecutive_mean_median_m"].get<double>(), 0.11);
+  EXPECT_EQ(ev["consecutive_broken"].get<int>(), 0);
+}
+
+}  // namespace
+}  // namespace rescuemap

@@ -64,14 +64,19 @@ TEST(MapCommand, PrintConfigAndOutOfRange) {
 
 TEST(MapCommand, RelaxFlagsAndMetascanBackend) {
   std::string out;
-  EXPECT_EQ(run("map --print-config --loop-closure-dist 7.5 --metascan-backend kdtree", &out), 0);
-  EXPECT_NE(out.find("loop_closure_dist: 7.5"), std::string::npos) << out;
+  EXPECT_EQ(run("map --print-config --link-dist 7.5 --no-loop --metascan-backend kdtree", &out), 0);
+  EXPECT_NE(out.find("link_dist: 7.5"), std::string::npos) << out;
   EXPECT_NE(out.find("metascan_backend: kdtree"), std::string::npos) << out;
   const auto relax = out.find("relax:");
   ASSERT_NE(relax, std::string::npos) << out;
-  EXPECT_NE(out.find("enabled: true", relax), std::string::npos) << out;  // --loop-closure-dist implies --relax
-  EXPECT_EQ(run("map --print-config --loop-closure-dist -1", &out), 2);
-  EXPECT_NE(out.find("relax.loop_closure_dist = -1 is out of range"), std::string::npos) << out;
+  EXPECT_NE(out.find("enabled: false", relax), std::string::npos) << out;  // the relaxation is off by default
+  const auto loop = out.find("loop:");
+  ASSERT_NE(loop, std::string::npos) << out;
+  EXPECT_NE(out.find("enabled: false", loop), std::string::npos) << out;  // --no-loop
+  EXPECT_EQ(run("map --print-config --relax", &out), 0);
+  EXPECT_NE(out.find("enabled: true", out.find("relax:")), std::string::npos) << out;
+  EXPECT_EQ(run("map --print-config --link-dist -1", &out), 2);
+  EXPECT_NE(out.find("relax.link_dist = -1 is out of range"), std::string::npos) << out;
 }
 
 TEST(MapCommand, HannoverSubsetOutputsAndDumpPlaybackIsBitIdentical) {

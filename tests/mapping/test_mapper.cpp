@@ -87,6 +87,9 @@ MapperParams fast_params(Strategy s) {
   p.icp.min_dist = 0.05;
   p.icp.max_iterations = 60;
   p.icp.epsilon = 1e-10;
+  // The strategies alone: the global relaxation and online loop closing are tested on their own.
+  p.relax.enabled = false;
+  p.loop.enabled = false;
   return p;
 }
 
@@ -193,8 +196,20 @@ TEST(Mapper, OdometryJumpIsRejectedKeepsOdometryPoseAndTheRunGoesOn) {
                               make_transform(rotation_from_rpy(0, 0, 20.0 * M_PI / 180.0), Eigen::Vector3d::Zero());
   Mapper m2(p);
   for (auto& s : turn.scans) m2.add_scan(s);
-  EXPECT_FALSE(m2.reports()[2].accepted);
-  EXPECT_NE(m2.reports()[2].reason.find("deg"), std::string::npos) << m2.reports()[2].reason;
+  // The 20° glitch alone no longer rejects: the scan registers from the yaw
+  // hypotheses (-20° undoes the glitch) and lands on the truth.
+  EXPECT_TRUE(m2.reports()[2].accepted) << m2.reports()[2].reason;
+  EXPECT_NE(m2.reports()[2].start.find("after an odometry jump"), std::string::npos);
+  pose_error(m2.pose(2), turn.truth[2], t, r);
+  EXPECT_LT(t, 0.02);
+  EXPECT_LT(r, 0.3);
+  // A rotation jump whose scan does not register either is rejected, naming the bound.
+  for (auto& q : turn.scans[2].cloud.points) q += Point3f(40, 0, 0);
+  Mapper m3(p);
+  for (auto& s : turn.scans) m3.add_scan(s);
+  EXPECT_FALSE(m3.reports()[2].accepted);
+  EXPECT_NE(m3.reports()[2].reason.find("deg"), std::string::npos) << m3.reports()[2].reason;
+  EXPECT_NE(m3.reports()[2].reason.find("no registration passed"), std::string::npos) << m3.reports()[2].reason;
 }
 
 TEST(Mapper, LowCorrespondenceShareIsRejected) {
@@ -276,9 +291,11 @@ TEST(Mapper, RelaxationWithLoopClosingKeepsTheFirstScanAndImprovesTheGraph) {
   MapperParams p = fast_params(Strategy::kPairwise);
   Mapper plain(p);
   p.relax.enabled = true;
-  p.relax.loop_closure_dist = 4.0;
-  p.relax.loop_min_gap = 3;
-  p.relax.loop_max_per_scan = 2;
+  p.relax.link_dist = 4.0;
+  p.relax.link_min_gap = 3;
+  p.relax.link_max_per_scan = 2;
+  p.relax.link_iterations = 0;  // the mapper's own ICP schedule
+  p.relax.rounds = 1;
   Mapper relaxed(p);
   for (auto& s : seq.scans) {
     plain.add_scan(s);
@@ -297,7 +314,7 @@ TEST(Mapper, RelaxationWithLoopClosingKeepsTheFirstScanAndImprovesTheGraph) {
   EXPECT_EQ(relaxed.pose(0).matrix(), first.matrix());
   EXPECT_GT(relaxed.pose_version(), version);
   int loops = 0;
-  for (const ScanEdge& e : relaxed.graph().edges()) loops += e.type == EdgeType::kLoopClosure ? 1 : 0;
+  for (const ScanEdge& e : relaxed.graph().edges()) loops += e.type == EdgeType::kLumLink ? 1 : 0;
   EXPECT_EQ(loops, rs.loop_edges);
   double worst_plain = 0, worst_relaxed = 0;
   for (int i = 0; i < 6; ++i) {
@@ -325,14 +342,144 @@ TEST(Mapper, RelaxationWithLoopClosingKeepsTheFirstScanAndImprovesTheGraph) {
 
 TEST(Mapper, RelaxParametersAreRefusedWithTheirRange) {
   MapperParams p;
-  p.relax.loop_closure_dist = -1.0;
+  p.relax.link_dist = -1.0;
   EXPECT_THROW(Mapper{p}, InvalidArgument);
   p = MapperParams{};
-  p.relax.loop_min_gap = 0;
+  p.relax.link_min_gap = 0;
   EXPECT_THROW(Mapper{p}, InvalidArgument);
   p = MapperParams{};
-  p.relax.loop_min_inlier_ratio = 1.5;
+  p.relax.link_min_overlap = 1.5;
   EXPECT_THROW(Mapper{p}, InvalidArgument);
+  p = MapperParams{};
+  p.relax.rounds = 0;
+  EXPECT_THROW(Mapper{p}, InvalidArgument);
+  p = MapperParams{};
+  p.loop.max_radius = 1.0;  // below min_radius
+  EXPECT_THROW(Mapper{p}, InvalidArgument);
+  p = MapperParams{};
+  p.loop.min_overlap = -0.1;
+  EXPECT_THROW(Mapper{p}, InvalidArgument);
+}
+
+}  // namespace
+}  // namespace rescuemap
+
+namespace rescuemap {
+namespace {
+
+// Online loop closing on a drifted loop: the scanner circles the room twice
+// (radius 2.5 m, 40 scans), pairwise with ICP cut short so that the heading error
+// of each step is only partly corrected and the chain drifts. With loop closing the
+// revisits of the first lap are found while mapping, the error is distributed and
+// the graph relaxed, and the poses of the second lap land on the truth.
+TEST(Mapper, OnlineLoopClosingCorrectsADriftedLoop) {
+  const std::vector<Point3f> scene = make_scene(7);
+  std::mt19937 rng(8);
+  std::normal_distribution<float> noise(0.0f, 0.005f);
+  Sequence seq;
+  Transform odom_drift = Transform::Identity();
+  const int n = 40;
+  for (int i = 0; i < n; ++i) {
+    const double a = 2.0 * M_PI * i / 20.0;
+    const Transform T = make_transform(rotation_from_rpy(0, 0, a + M_PI / 2),
+                                       Eigen::Vector3d(6.0 + 2.5 * std::cos(a), 4.5 + 2.5 * std::sin(a), 1.0));
+    seq.truth.push_back(T);
+    // Odometry: 1.5° of heading error per step, always the same way (a biased gyro).
+    if (i > 0)
+      odom_drift = odom_drift * make_transform(rotation_from_rpy(0, 0, 1.5 * M_PI / 180.0), Eigen::Vector3d(0.03, 0, 0));
+    ScanInput in;
+    in.T_odom_scan = i == 0 ? T : T * odom_drift;
+    in.stamp = i;
+    const Transform inv = T.inverse();
+    for (std::size_t k = 0; k < scene.size(); k += 6) {
+      const Eigen::Vector3d p = inv * scene[k].cast<double>();
+      if (p.norm() < 6.0) in.cloud.points.push_back(p.cast<float>() + Point3f(noise(rng), noise(rng), noise(rng)));
+    }
+    seq.scans.push_back(std::move(in));
+  }
+  MapperParams p = fast_params(Strategy::kPairwise);
+  p.icp.max_iterations = 2;  // each step keeps part of its odometry error: the chain drifts
+  p.icp.shrink = 1.0;
+  p.icp.max_dist = 0.5;
+  p.rejection.max_jump_rotation_deg = 90.0;
+  Mapper drifted(p);
+  p.loop.enabled = true;
+  p.loop.min_gap = 15;
+  // The relaxation at the end re-registers the overlapping pairs with a full ICP, so
+  // it can also undo the bias the sequential edges carry (online closing cannot).
+  p.relax.enabled = true;
+  p.relax.link_dist = 3.0;
+  p.relax.link_min_gap = 1;
+  p.relax.link_iterations = 40;
+  Mapper closed(p);
+  std::uint64_t version_during = 0;
+  int closed_at = -1;
+  for (auto& s : seq.scans) {
+    drifted.add_scan(s);
+    const ScanReport& r = closed.add_scan(s);
+    if (r.loop_closed && closed_at < 0) {
+      closed_at = r.index;
+      version_during = closed.pose_version();
+    }
+  }
+  ASSERT_GE(closed_at, 15) << "no loop closed while mapping";
+  EXPECT_GE(version_during, 1u);  // online: the poses moved before the end of the run
+  EXPECT_GE(closed.loop_closures(), 1);
+  // The map's consistency where the run comes back: scan i + 20 stands where scan i
+  // stood, so their relative pose must match the truth's (the map doubles otherwise).
+  auto worst_revisit = [&](const Mapper& m) {
+    double worst = 0;
+    for (int i = 0; i + 20 < n; ++i) {
+      const auto k = static_cast<std::size_t>(i);
+      double t, r;
+      pose_error(m.pose(i).inverse() * m.pose(i + 20), seq.truth[k].inverse() * seq.truth[k + 20], t, r);
+      worst = std::max(worst, t);
+    }
+    return worst;
+  };
+  const double worst_drifted = worst_revisit(drifted), worst_online = worst_revisit(closed);
+  closed.finish();
+  const double worst_final = worst_revisit(closed);
+  std::printf("  revisit (i, i+20) worst relative error: drifted %.3f m, loop closing online %.3f m, after the "
+              "relaxation %.3f m (first closure at scan %d, %d closures)\n",
+              worst_drifted, worst_online, worst_final, closed_at, closed.loop_closures());
+  // The sequential edges keep their bias (ICP cut short), so the online result cannot be
+  // exact, but it must be clearly tighter; the relaxation's full re-registration fixes it.
+  EXPECT_GT(worst_drifted, 0.2);
+  EXPECT_LT(worst_online, 0.75 * worst_drifted);
+  EXPECT_LT(worst_final, 0.05);
+  // Every refusal and acceptance is logged with its reason.
+  int accepted = 0;
+  for (const LoopEvent& e : closed.loop_events()) {
+    EXPECT_FALSE(e.outcome.empty());
+    accepted += e.outcome.rfind("accepted", 0) == 0;
+  }
+  EXPECT_GE(accepted, 2);
+}
+
+// A scan after an on-the-spot turn larger than the jump bound is registered from
+// the odometry guess (and yaw hypotheses) and kept, not rejected unseen.
+TEST(Mapper, OdometryJumpAloneDoesNotRejectAScanThatRegisters) {
+  Sequence seq = make_sequence(4, 31, 0.02, 0.5);
+  const Transform turn = make_transform(rotation_from_rpy(0, 0, 70.0 * M_PI / 180.0), Eigen::Vector3d::Zero());
+  for (int i = 2; i < 4; ++i) {
+    // Scans 2 and 3 are taken after the robot turned 70° on the spot at scan 1's place.
+    const Transform T = seq.truth[1] * turn * (seq.truth[1].inverse() * seq.truth[static_cast<std::size_t>(i)]);
+    const Transform T_old = seq.truth[static_cast<std::size_t>(i)];
+    transform_in_place(T.inverse() * T_old, seq.scans[static_cast<std::size_t>(i)].cloud.points);
+    seq.scans[static_cast<std::size_t>(i)].T_odom_scan = T;
+    seq.truth[static_cast<std::size_t>(i)] = T;
+  }
+  MapperParams p = fast_params(Strategy::kMetascan);
+  p.rejection.max_jump_rotation_deg = 60.0;
+  Mapper m(p);
+  for (auto& s : seq.scans) m.add_scan(s);
+  EXPECT_TRUE(m.reports()[2].accepted) << m.reports()[2].reason;
+  EXPECT_NE(m.reports()[2].start.find("odometry jump"), std::string::npos) << m.reports()[2].start;
+  double t, r;
+  pose_error(m.pose(2), seq.truth[2], t, r);
+  EXPECT_LT(t, 0.02);
+  EXPECT_LT(r, 0.3);
 }
 
 }  // namespace

@@ -42,14 +42,17 @@ void bunny_sequence(bool relax, double bound_deg) {
   p.rejection.max_jump_rotation_deg = 180.0;  // the scanner turns 45-180° between scans
   p.rejection.min_inlier_ratio = 0.2;         // chin/ear_back/top overlap the rest only partly
   p.threads = 2;
+  p.loop.enabled = false;  // ten scans: no revisit 30 scans apart to search for
+  p.relax.enabled = relax;
   if (relax) {
-    // Every earlier scan is a loop candidate (the scanner moves a few cm): pairwise edges between
-    // all overlapping scans, then the relaxation spreads bun180's error instead of passing it on.
-    p.relax.enabled = true;
-    p.relax.loop_closure_dist = 1.0;
-    p.relax.loop_min_gap = 1;
-    p.relax.loop_max_per_scan = 9;
-    p.relax.loop_min_inlier_ratio = 0.2;
+    // Every earlier scan is linked (the scanner moves a few cm): pairwise edges between all
+    // overlapping scans, then the relaxation spreads bun180's error instead of passing it on.
+    p.relax.link_dist = 1.0;
+    p.relax.link_min_gap = 1;
+    p.relax.link_max_per_scan = 9;
+    p.relax.link_min_overlap = 0.2;
+    p.relax.link_iterations = 0;
+    p.relax.rounds = 1;
     p.relax.outlier_m = 0.003;
     p.relax.outlier_deg = 1.0;
   }

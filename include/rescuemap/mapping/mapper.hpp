@@ -17,6 +17,7 @@
 
 #include "rescuemap/core/point_cloud.hpp"
 #include "rescuemap/core/transform.hpp"
+#include "rescuemap/mapping/loop_closure.hpp"
 #include "rescuemap/mapping/mapper_params.hpp"
 #include "rescuemap/mapping/scan_graph.hpp"
 
@@ -47,13 +48,21 @@ struct ScanReport {
   double reduce_ms = 0.0;
   double register_ms = 0.0;
   double merge_ms = 0.0;
+  // Online loop closing after this scan (loop_closure.hpp): the search, the
+  // verifications, and when a loop closed, the correction (error distribution,
+  // relaxation, map rebuild). Included in time_ms.
+  double loop_ms = 0.0;
+  int loop_edges = 0;              // loop edges this scan added to the graph
+  bool loop_closed = false;        // a correction ran after this scan (pose_version bumped)
+  std::string start;               // how the registration started: "odometry", or the yaw hypothesis that won after an odometry jump
 };
 
 // What the global relaxation in finish() did (RelaxMapperParams).
 struct RelaxSummary {
   bool ran = false;
-  int loop_candidates = 0;     // loop registrations tried
-  int loop_edges = 0;          // accepted as kLoopClosure edges
+  int rounds = 0;              // relaxation rounds run
+  int loop_candidates = 0;     // link registrations tried (all rounds)
+  int loop_edges = 0;          // links accepted in the last round
   int outlier_edges = 0;       // registration edges switched off as contradicted by the relaxed poses
   int iterations = 0;          // Levenberg-Marquardt iterations
   bool converged = false;
@@ -89,6 +98,8 @@ class Mapper {
   const Transform& odometry(int index) const;     // T_odom_scan as given
   int passes() const;                             // pairwise-iterated passes run in finish()
   const RelaxSummary& relax_summary() const;      // the global relaxation in finish()
+  const std::vector<LoopEvent>& loop_events() const;  // every loop candidate and what became of it
+  int loop_closures() const;                      // corrections run while mapping
 
  private:
   struct Impl;

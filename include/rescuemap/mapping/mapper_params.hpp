@@ -5,6 +5,7 @@
 #include <string>
 
 #include "rescuemap/icp/icp_params.hpp"
+#include "rescuemap/mapping/loop_closure.hpp"
 #include "rescuemap/mapping/rejection.hpp"
 #include "rescuemap/mapping/sparse_point_map.hpp"
 #include "rescuemap/mapping/voxel_reduce.hpp"
@@ -31,22 +32,31 @@ struct IterateParams {
   void validate() const;
 };
 
-// Global relaxation after the sequence (finish()): loop closing, then a
-// pose-graph optimisation over every edge of the scan graph (pose_graph.hpp).
-// Loop closing: a scan j is registered (pairwise ICP, both scans' own frames,
-// from the relative pose of the sequential pass) against the nearest earlier
-// accepted scan i with ‖t_i − t_j‖ <= loop_closure_dist and j − i >= loop_min_gap;
-// if its correspondence share reaches loop_min_inlier_ratio the result becomes a
-// loop edge. Off by default (see docs/mapping.md for what it changes on hannover1).
+// Global relaxation after the sequence (finish()), LUM-style (Borrmann,
+// Elseberg, Lingemann, Nüchter, Hertzberg 2008, "Globally consistent 3D mapping
+// with scan matching", RAS 56(2)): besides the graph's own edges (sequential
+// registrations, odometry, the loop edges found while mapping), every pair of
+// accepted scans that overlaps under the current poses is linked: scan j is
+// registered pairwise (own frames, ICP from the current relative pose) against the
+// link_max_per_scan nearest earlier scans i with ‖t_i − t_j‖ <= link_dist and
+// j − i >= link_min_gap; a registration with an inlier share >= link_min_overlap
+// becomes a link with the point-pair information (icp_information). The pose graph
+// is relaxed (pose_graph.hpp), the links are registered again from the new poses,
+// and so on for up to `rounds` rounds until no pose moves more than the tolerance
+// (LUM recomputes its point pairs between iterations the same way).
 struct RelaxMapperParams {
-  bool enabled = false;              // run the relaxation in finish()
-  double loop_closure_dist = 0.0;    // m, largest scanner distance for a loop candidate; 0 = no loop search [0, 1e4]
-  int loop_min_gap = 10;             // scans apart in the sequence at least [1, 1e6]
-  int loop_max_per_scan = 1;         // loop candidates tried per scan (nearest first) [1, 1000]
-  double loop_min_inlier_ratio = 0.5;  // correspondence share a loop registration needs [0, 1]
-  int max_iterations = 50;           // Levenberg-Marquardt iterations [1, 10000]
+  bool enabled = false;              // run the relaxation in finish() (off by default: docs/mapping.md, what it costs and gives)
+  double link_dist = 10.0;           // m, largest scanner distance of a link; 0 = only the graph's edges [0, 1e4]
+  int link_min_gap = 2;              // scans apart in the sequence at least (1 = consecutive too) [1, 1e6]
+  int link_max_per_scan = 4;         // links per scan, nearest first [1, 1000]
+  double link_min_overlap = 0.5;     // inlier share a link registration needs [0, 1]
+  int link_iterations = 20;          // ICP iterations of a link registration (0 = icp.max_iterations) [0, 100000]
+  int rounds = 3;                    // relaxation rounds, links registered anew before each [1, 100]
+  double round_tolerance_m = 0.01;   // m: stop when no pose moved more than this in a round [0, 1e4]
+  double round_tolerance_deg = 0.1;  // deg [0, 180]
+  int max_iterations = 50;           // Levenberg-Marquardt iterations per relaxation [1, 10000]
   // A registration edge that the relaxed poses contradict by more than this is an outlier:
-  // switched off, and the graph relaxed again (at most 3 rounds).
+  // switched off, and the graph relaxed again (at most 3 times per relaxation).
   double outlier_m = 0.1;            // m [1e-6, 1e4]
   double outlier_deg = 1.0;          // deg [1e-6, 180]
   void validate() const;
@@ -60,6 +70,7 @@ struct MapperParams {
   RejectionParams rejection;
   IterateParams iterate;
   RelaxMapperParams relax;
+  LoopClosureParams loop;          // online loop closing (loop_closure.hpp); not for odometry / pairwise-iterated
   std::string search_backend = "kdtree";  // index over the previous scan for pairwise (search factory names)
   // The metascan's index: "incremental" (the search layer's IncrementalIndex, points
   // added per scan), or a search factory name (kdtree, nanoflann, ...) rebuilt over the

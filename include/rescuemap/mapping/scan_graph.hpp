@@ -17,8 +17,10 @@
 
 namespace rescuemap {
 
-enum class EdgeType { kOdometry, kPairwiseIcp, kMetascanIcp, kLoopClosure };
-std::string edge_type_name(EdgeType type);  // "odometry", "pairwise", "metascan", "loop"
+// kLumLink: a pairwise registration of two overlapping scans made by the global
+// relaxation (mapper_params.hpp, RelaxMapperParams), renewed every round.
+enum class EdgeType { kOdometry, kPairwiseIcp, kMetascanIcp, kLoopClosure, kLumLink };
+std::string edge_type_name(EdgeType type);  // "odometry", "pairwise", "metascan", "loop", "link"
 
 struct ScanNode {
   int index = 0;

@@ -1,0 +1,133 @@
+#pragma once
+// Online loop closing for the mapper (issue: globally consistent maps of long
+// runs). After each scan j is registered, the LoopCloser
+//
+//  1. propagates the pose uncertainty along the sequential edge
+//     (pose_uncertainty.hpp), so the search radius grows with the drift since the
+//     last closed loop: r_j = clamp(sigma_factor · √trace Σ_pos, min_radius, max_radius);
+//  2. proposes candidates: earlier scans i (j − i >= min_gap) whose position lies
+//     within r_j, nearest first, and the best Scan Context match (scan_context.hpp,
+//     Kim & Kim 2018) among all earlier scans, which also finds revisits beyond r_j;
+//  3. verifies each by coarse-to-fine ICP of scan j against a submap of scans
+//     i − w … i + w (in i's frame, current poses), from the relative pose of the
+//     current poses (position candidates) or from the descriptor's yaw at i's
+//     position (descriptor candidates); accepted only with an inlier share of
+//     at least min_overlap at the final distance. While the run follows an old
+//     path whose loop edges agree (the previous scan got one), only the nearest
+//     position candidate is verified;
+//  4. checks consistency: a verified edge that agrees with the current poses
+//     (within agree_m / agree_deg) is taken at once (it refines, it does not
+//     correct); one that implies a correction stays pending until a second
+//     verified edge from a scan within confirm_window agrees with it around the
+//     cycle  T_i1_j1 · T_j1_j2 · T_i2_j2⁻¹ · T_i2_i1 ≈ I  (the short chains
+//     j1 → j2 and i2 → i1 from the current poses; the pairwise-consistency idea
+//     of Olson 2009, "Recognizing places using spectrally clustered local matches",
+//     reduced to pairs). Unconfirmed edges expire; every refusal is logged.
+//
+// The mapper then distributes the error (elch.hpp), relaxes the pose graph
+// (pose_graph.hpp) and rebuilds the map from the corrected poses.
+
+#include <cstddef>
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "rescuemap/core/point_cloud.hpp"
+#include "rescuemap/core/transform.hpp"
+#include "rescuemap/icp/icp_params.hpp"
+#include "rescuemap/mapping/pose_uncertainty.hpp"
+#include "rescuemap/mapping/scan_context.hpp"
+
+namespace rescuemap {
+
+struct LoopClosureParams {
+  bool enabled = true;             // search for loops while mapping
+  int min_gap = 30;                // scans between i and j at least [1, 1e6]
+  double min_radius = 4.0;         // m, search radius right after a closed loop [0, 1e4]
+  double max_radius = 30.0;        // m, largest search radius [min_radius, 1e4]
+  double sigma_factor = 3.0;       // radius = factor · position σ [0, 100]
+  int max_candidates = 2;          // position candidates verified per scan, nearest first [0, 100]
+  bool descriptor = true;          // also verify the best Scan Context match
+  double descriptor_max_distance = 0.3;  // Scan Context distance a descriptor candidate needs [0, 1]
+  int submap_half_width = 2;       // verification target: scans i − w … i + w [0, 100]
+  double verify_max_dist = 2.0;    // m, first correspondence distance of the verification ICP (0, 1e4]
+  double verify_min_dist = 0.3;    // m, final one (0, verify_max_dist]
+  int verify_iterations = 40;      // [1, 10000]
+  double min_overlap = 0.5;        // inlier share at the final distance a loop edge needs [0, 1]
+  double agree_m = 0.3;            // an edge within this of the current poses is taken at once (m) [0, 1e4]
+  double agree_deg = 1.5;          // deg [0, 180]
+  double consistency_m = 0.5;      // cycle check of two pending edges (m) [0, 1e4]
+  double consistency_deg = 2.0;    // deg [0, 180]
+  int confirm_window = 8;          // scans within which a pending edge must be confirmed [1, 1e6]
+  DriftModel drift;
+  ScanContextParams scan_context;
+  void validate() const;           // names the field and its range
+};
+
+// One candidate and what became of it (the mapper's report lists them).
+struct LoopEvent {
+  int i = 0, j = 0;
+  std::string source;              // "position" | "descriptor"
+  std::string outcome;             // "accepted", "pending", "confirmed", or why it was refused
+  double inlier_ratio = 0.0;
+  double rmse = 0.0;               // m
+  double correction_m = 0.0;       // ‖t‖ of the correction the edge implies for scan j
+  double correction_deg = 0.0;
+};
+
+// A verified loop edge: p_i = T_i_j · p_j, with the LUM-style information.
+struct LoopEdge {
+  int i = 0, j = 0;
+  Transform T_i_j = Transform::Identity();
+  Eigen::Matrix<double, 6, 6> information = Eigen::Matrix<double, 6, 6>::Identity();
+  double inlier_ratio = 0.0;
+  double rmse = 0.0;
+};
+
+// What the mapper hands the loop closer about the run so far (views, not owned).
+struct LoopContext {
+  std::span<const std::vector<Point3f>> reduced;  // per scan, own frame
+  std::span<const Transform> poses;               // current T_map_scan per scan
+  std::span<const char> accepted;                 // per scan: merged into the map
+};
+
+class LoopCloser {
+ public:
+  explicit LoopCloser(LoopClosureParams params, IcpParams icp_base);  // validates
+
+  // Scan j was added with pose T_map_j; `prev` is the scan it was registered from
+  // (-1 for the first scan), T_prev_j the relative pose of that step.
+  void add_scan(int j, std::span<const Point3f> reduced, const Transform& T_map_j, int prev,
+                const Transform& T_prev_j);
+
+  // Candidates for scan j, verification and the consistency check. Returns the
+  // edges to add to the graph now (empty: nothing); `correct` is set when they
+  // imply a correction of the poses (a loop closes), unset when they only refine.
+  std::vector<LoopEdge> detect(int j, const LoopContext& ctx, bool* correct);
+
+  // After the mapper corrected the poses (a loop closed at j with scan i): the
+  // uncertainty at j falls back to i's plus one step.
+  void loop_closed(int i, int j);
+
+  double search_radius(int j) const;
+  const std::vector<LoopEvent>& events() const { return events_; }
+  const LoopClosureParams& params() const { return params_; }
+
+ private:
+  std::optional<LoopEdge> verify(int i, int j, const LoopContext& ctx, const Transform& T_i_j_guess,
+                                 const std::string& source);
+  bool consistent(const LoopEdge& a, const LoopEdge& b, const LoopContext& ctx) const;
+
+  LoopClosureParams params_;
+  IcpParams icp_;
+  std::vector<Matrix6d> sigma_;          // per scan, pose covariance since the last loop
+  std::vector<ScanContext> contexts_;    // per scan
+  std::vector<LoopEdge> pending_;
+  std::vector<LoopEvent> events_;
+  int last_agreeing_ = -2;               // last scan that got a loop edge agreeing with its pose
+};
+
+}  // namespace rescuemap
