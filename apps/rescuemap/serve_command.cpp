@@ -45,7 +45,7 @@ using namespace rescuemap::server;
 struct ServeOptions {
   std::string profile = "mapping3DServer";
   std::string input, pace, strategy, listen, token, web_root, dump, map_out;
-  int port = -1, threads = 0, http_threads = 96;
+  int port = -1, threads = 0, http_threads = 2, max_connections = 1024;
   long long seed = -1, max_scans = -1;
   bool exit_when_done = false, open_viewer = false, no_resume = false;
 };
@@ -131,7 +131,8 @@ int run_serve(const ServeOptions& o) {
   HttpServerParams hp;
   hp.listen = p.listen;
   hp.port = p.port;
-  hp.threads = o.http_threads;
+  hp.io_threads = o.http_threads;
+  hp.max_connections = o.max_connections;
   hp.token = o.token;
   if (!is_loopback_address(hp.listen) && hp.token.empty()) {
     hp.token = generate_token();
@@ -245,8 +246,11 @@ Action add_serve_command(CLI::App& app) {
   app.add_option("--strategy", o->strategy, "Mapping strategy: odometry, pairwise, pairwise-iterated, metascan");
   app.add_option("--threads", o->threads, "Mapper threads (default from the profile, 1)")->check(CLI::Range(1, 256));
   app.add_option("--http-threads", o->http_threads,
-                 "HTTP connection threads: each keep-alive or event-stream client holds one; default 96")
-      ->check(CLI::Range(4, 1024));
+                 "Threads of the HTTP event loop (connections do not hold a thread); default 2")
+      ->check(CLI::Range(1, 64));
+  app.add_option("--max-connections", o->max_connections,
+                 "Open HTTP connections at once (SSE streams included); more are answered 503; default 1024")
+      ->check(CLI::Range(8, 100000));
   app.add_option("--seed", o->seed, "Simulation seed (default from the profile, 1)")->check(CLI::NonNegativeNumber);
   app.add_option("--max-scans", o->max_scans, "Map at most this many scans (0 = all)")->check(CLI::NonNegativeNumber);
   app.add_option("--dump", o->dump,
@@ -261,7 +265,7 @@ Action add_serve_command(CLI::App& app) {
 
 }  // namespace rescuemap::app
 
-#else  // built without cpp-httplib
+#else  // built without Boost.Beast
 
 #include <fmt/core.h>
 
@@ -269,7 +273,7 @@ namespace rescuemap::app {
 Action add_serve_command(CLI::App& app) {
   app.allow_extras();
   return [] {
-    fmt::print(stderr, "error: rescuemap was built without cpp-httplib (apt-get install libcpp-httplib-dev)\n");
+    fmt::print(stderr, "error: rescuemap was built without Boost.Beast (apt-get install libboost-dev)\n");
     return kExitBadInput;
   };
 }

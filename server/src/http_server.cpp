@@ -1,25 +1,52 @@
+// The event-driven HTTP/1.1 server of `rescuemap serve` (docs/server.md, "Why
+// Boost.Beast"; the contract: docs/api.md). One Session per connection, run on a
+// strand of a small io_context pool. A Session reads one request head at a
+// time with Beast's parser under a *total* deadline (not a per-read timeout),
+// answers it, and reads the next one from the same buffer (pipelining). An SSE
+// stream polls the LiveMap's event log and keeps a read pending on its socket,
+// so a client that closes is noticed at once, not at the next heartbeat.
 #include "rescuemap/server/http_server.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <charconv>
 #include <chrono>
+#include <fstream>
+#include <mutex>
+#include <optional>
 #include <random>
+#include <sstream>
 #include <stdexcept>
 #include <thread>
+#include <unordered_map>
 
+#include <boost/asio.hpp>
+#include <boost/beast/core.hpp>
+#include <boost/beast/http.hpp>
 #include <fmt/core.h>
-#include <httplib.h>
 
 #include "rescuemap/core/error.hpp"
+#include "rescuemap/server/http_target.hpp"
 
 namespace rescuemap::server {
 
+namespace net = boost::asio;
+namespace beast = boost::beast;
+namespace http = beast::http;
+using tcp = net::ip::tcp;
+using Clock = std::chrono::steady_clock;
+
 void HttpServerParams::validate() const {
   require_in_range("port", port, 0, 65535);
-  require_in_range("threads", threads, 4, 1024);
-  require_in_range("read_timeout_s", read_timeout_s, 0.1, 300.0);
+  require_in_range("io_threads", io_threads, 1, 64);
+  require_in_range("max_connections", max_connections, 8, 100000);
+  require_in_range("request_timeout_s", request_timeout_s, 0.1, 300.0);
   require_in_range("write_timeout_s", write_timeout_s, 0.1, 300.0);
+  require_in_range("max_header_bytes", static_cast<double>(max_header_bytes), 1024, 1 << 20);
+  require_in_range("max_header_count", static_cast<double>(max_header_count), 8, 10000);
+  require_in_range("max_requests_per_connection", static_cast<double>(max_requests_per_connection), 1, 1e6);
   require_in_range("heartbeat_s", heartbeat_s, 0.1, 300.0);
+  require_in_range("sse_poll_s", sse_poll_s, 0.005, 1.0);
   require_in_range("sse_batch", static_cast<double>(sse_batch), 1, 100000);
   if (listen.empty()) throw InvalidArgument("listen address is empty");
   if (!is_loopback_address(listen) && token.empty())
@@ -39,10 +66,20 @@ std::string generate_token() {
   return t;
 }
 
+std::vector<HttpRoute> HttpServer::routes() {
+  // The order and spelling of docs/api.md's route table (tests/server/test_api_doc.cpp).
+  return {{"GET", "/api/status"},
+          {"GET", "/api/scans"},
+          {"GET", "/api/scans/{index}/points"},
+          {"GET", "/api/trajectory"},
+          {"GET", "/api/events"},
+          {"GET", "/{file}"}};
+}
+
 namespace {
 
 // Compares in time independent of where the strings differ (the token is a secret).
-bool constant_time_equal(const std::string& a, const std::string& b) {
+bool constant_time_equal(std::string_view a, std::string_view b) {
   if (a.size() != b.size()) return false;
   unsigned char diff = 0;
   for (std::size_t i = 0; i < a.size(); ++i) diff |= static_cast<unsigned char>(a[i] ^ b[i]);
@@ -50,32 +87,12 @@ bool constant_time_equal(const std::string& a, const std::string& b) {
 }
 
 // Parses a non-negative decimal integer, the whole string, without overflow.
-std::optional<std::uint64_t> parse_u64(const std::string& s) {
+std::optional<std::uint64_t> parse_u64(std::string_view s) {
   if (s.empty() || s.size() > 19) return std::nullopt;
   std::uint64_t v = 0;
   const auto [ptr, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
   if (ec != std::errc() || ptr != s.data() + s.size()) return std::nullopt;
   return v;
-}
-
-// Rejects "..", NUL and backslashes anywhere in the (decoded) path: the static
-// file handler must never leave the web root.
-bool is_safe_path(const std::string& path) {
-  if (path.empty() || path.front() != '/') return false;
-  if (path.find('\0') != std::string::npos || path.find('\\') != std::string::npos) return false;
-  std::size_t start = 1;
-  while (start <= path.size()) {
-    std::size_t end = path.find('/', start);
-    if (end == std::string::npos) end = path.size();
-    if (path.compare(start, end - start, "..") == 0) return false;
-    start = end + 1;
-  }
-  return true;
-}
-
-void set_text(httplib::Response& res, int status, const std::string& message) {
-  res.status = status;
-  res.set_content(fmt::format("{{\"error\":\"{}\"}}\n", message), "application/json");
 }
 
 constexpr const char* kBuiltinPage = R"(<!doctype html>
@@ -86,8 +103,43 @@ The live map API is up: <a href="api/status">api/status</a>, <a href="api/scans"
 <a href="api/trajectory">api/trajectory</a>, api/events (Server-Sent Events).</p></body></html>
 )";
 
+const char* mime_type(const std::filesystem::path& p) {
+  const std::string e = p.extension().string();
+  if (e == ".html" || e == ".htm") return "text/html";
+  if (e == ".js" || e == ".mjs") return "text/javascript";
+  if (e == ".css") return "text/css";
+  if (e == ".json" || e == ".map") return "application/json";
+  if (e == ".svg") return "image/svg+xml";
+  if (e == ".png") return "image/png";
+  if (e == ".jpg" || e == ".jpeg") return "image/jpeg";
+  if (e == ".ico") return "image/x-icon";
+  if (e == ".wasm") return "application/wasm";
+  if (e == ".txt") return "text/plain";
+  return "application/octet-stream";
+}
+
 std::string sse_frame(const MapEvent& e) {
   return fmt::format("id: {}\nevent: {}\ndata: {}\n\n", e.seq, event_name(e.type), *e.data);
+}
+
+// One HTTP/1.1 chunk of the event stream's chunked body.
+std::string chunk(const std::string& payload) { return fmt::format("{:x}\r\n{}\r\n", payload.size(), payload); }
+
+// What a handler answers: a complete response, or "start an event stream".
+struct Reply {
+  http::status status = http::status::ok;
+  std::string content_type = "application/json";
+  std::string body;
+  std::vector<std::pair<std::string, std::string>> headers;
+  bool stream = false;            // GET /api/events: the Session switches to SSE
+  std::uint64_t stream_since = 0;
+};
+
+Reply error_reply(http::status status, std::string_view message) {
+  Reply r;
+  r.status = status;
+  r.body = fmt::format("{{\"error\":\"{}\"}}\n", message);
+  return r;
 }
 
 }  // namespace
@@ -95,173 +147,414 @@ std::string sse_frame(const MapEvent& e) {
 struct HttpServer::Impl {
   LiveMap& map;
   HttpServerParams params;
-  httplib::Server svr;
-  std::thread thread;
+  // Declared before the io_context: sessions whose handlers are still queued
+  // when it is destroyed (after stop()) update these in their destructors.
+  struct Session;
+  std::mutex sessions_mutex;
+  std::unordered_map<Session*, std::weak_ptr<Session>> sessions;  // every open session, for stop()
+  std::atomic<std::size_t> open_connections{0}, open_streams{0};
+  std::atomic<std::uint64_t> accepted{0}, refused{0}, requests{0}, timed_out{0}, header_too_large{0};
+  std::atomic<bool> stopping{false};
+  net::io_context ioc;
+  tcp::acceptor acceptor{ioc};
+  net::steady_timer accept_retry{ioc};
+  std::vector<std::thread> threads;
   int bound_port = -1;
   bool running = false;
 
   Impl(LiveMap& m, HttpServerParams p) : map(m), params(std::move(p)) {}
 
-  bool authorised(const httplib::Request& req) const {
+  bool authorised(const http::request_header<>& req, const HttpTarget& t) const {
     if (params.token.empty()) return true;
-    const std::string auth = req.get_header_value("Authorization");
-    const std::string prefix = "Bearer ";
-    if (auth.size() > prefix.size() && auth.compare(0, prefix.size(), prefix) == 0 &&
-        constant_time_equal(auth.substr(prefix.size()), params.token))
+    const auto auth = req[http::field::authorization];
+    constexpr std::string_view prefix = "Bearer ";
+    if (auth.size() > prefix.size() && auth.substr(0, prefix.size()) == prefix &&
+        constant_time_equal(std::string_view(auth.data() + prefix.size(), auth.size() - prefix.size()), params.token))
       return true;
-    return req.has_param("token") && constant_time_equal(req.get_param_value("token"), params.token);
+    const auto q = t.get("token");
+    return q && constant_time_equal(*q, params.token);
   }
 
-  void events(const httplib::Request& req, httplib::Response& res) {
+  Reply static_file(const std::string& path) const {
+    if (params.web_root.empty()) {
+      if (path != "/") return error_reply(http::status::not_found, "not found");
+      Reply r;
+      r.content_type = "text/html";
+      r.body = kBuiltinPage;
+      return r;
+    }
+    // The path is decoded and free of "..", NUL and backslashes (is_safe_path).
+    std::filesystem::path f = params.web_root / std::filesystem::path(path).relative_path();
+    std::error_code ec;
+    if (std::filesystem::is_directory(f, ec)) f /= "index.html";
+    if (!std::filesystem::is_regular_file(f, ec)) return error_reply(http::status::not_found, "not found");
+    std::ifstream in(f, std::ios::binary);
+    std::ostringstream ss;
+    ss << in.rdbuf();
+    if (!in && !in.eof()) return error_reply(http::status::internal_server_error, "cannot read file");
+    Reply r;
+    r.content_type = mime_type(f);
+    r.body = ss.str();
+    return r;
+  }
+
+  // Routes one request head (docs/api.md). Runs on the connection's strand.
+  Reply handle(const http::request_header<>& req) {
+    if (req.method() != http::verb::get && req.method() != http::verb::head) {
+      Reply r = error_reply(http::status::method_not_allowed, "only GET and HEAD are served");
+      r.headers.emplace_back("Allow", "GET, HEAD");
+      return r;
+    }
+    const auto target = parse_target(std::string_view(req.target().data(), req.target().size()));
+    if (!target || !is_safe_path(target->path)) return error_reply(http::status::bad_request, "bad path");
+    if (!authorised(req, *target)) {
+      Reply r = error_reply(http::status::unauthorized,
+                            "missing or wrong access token (Authorization: Bearer TOKEN or ?token=TOKEN)");
+      r.headers.emplace_back("WWW-Authenticate", "Bearer realm=\"rescuemap\"");
+      return r;
+    }
+    const std::string& path = target->path;
+    const auto json = [](std::string body) {
+      Reply r;
+      r.body = std::move(body);
+      r.headers.emplace_back("Cache-Control", "no-store");
+      return r;
+    };
+    if (path == "/api/status") return json(map.status_json());
+    if (path == "/api/scans") return json(map.scans_json());
+    if (path == "/api/trajectory") return json(map.trajectory_json());
+    if (path == "/api/events") return events(req, *target);
+    constexpr std::string_view scans_prefix = "/api/scans/", points_suffix = "/points";
+    if (path.size() > scans_prefix.size() + points_suffix.size() && path.rfind(scans_prefix, 0) == 0 &&
+        path.compare(path.size() - points_suffix.size(), points_suffix.size(), points_suffix) == 0) {
+      const std::string_view digits(path.data() + scans_prefix.size(),
+                                    path.size() - scans_prefix.size() - points_suffix.size());
+      if (std::all_of(digits.begin(), digits.end(), [](char c) { return c >= '0' && c <= '9'; }))
+        return points(digits, *target);
+    }
+    if (path.rfind("/api/", 0) == 0 || path == "/api") return error_reply(http::status::not_found, "not found");
+    return static_file(path);
+  }
+
+  Reply points(std::string_view digits, const HttpTarget& t) const {
+    std::uint64_t stride = 1;
+    if (const auto s_text = t.get("stride")) {
+      const auto s = parse_u64(*s_text);
+      if (!s || *s < 1 || *s > 1000000) return error_reply(http::status::bad_request, "stride must be an integer in [1, 1000000]");
+      stride = *s;
+    }
+    const auto index = parse_u64(digits);
+    std::optional<PointBuffer> buf;
+    if (index) buf = map.points(static_cast<std::size_t>(*index), static_cast<std::size_t>(stride));
+    if (!buf) return error_reply(http::status::not_found, "no such scan");
+    Reply r;
+    r.content_type = "application/octet-stream";
+    r.headers.emplace_back("X-Point-Count", std::to_string(buf->count));
+    r.headers.emplace_back("Cache-Control", "no-store");
+    r.body = std::move(buf->bytes);
+    return r;
+  }
+
+  Reply events(const http::request_header<>& req, const HttpTarget& t) const {
     std::string since_text;
-    if (req.has_param("since"))
-      since_text = req.get_param_value("since");
-    else if (req.has_header("Last-Event-ID"))
-      since_text = req.get_header_value("Last-Event-ID");
+    if (const auto s = t.get("since"))
+      since_text = *s;
+    else if (req.count("Last-Event-ID"))
+      since_text = std::string(req["Last-Event-ID"]);
     std::uint64_t since = 0;
     if (!since_text.empty()) {
       const auto v = parse_u64(since_text);
-      if (!v) return set_text(res, 400, "since / Last-Event-ID must be a non-negative integer");
+      if (!v) return error_reply(http::status::bad_request, "since / Last-Event-ID must be a non-negative integer");
       since = *v;
     }
     // A client that saw ids from another server run (higher than ours) starts over.
     if (since > map.seq()) since = 0;
-
-    struct State {
-      std::uint64_t cursor;
-      std::chrono::steady_clock::time_point last_write;
-      bool greeted = false;
-    };
-    auto state = std::make_shared<State>(State{since, std::chrono::steady_clock::now()});
-    res.set_header("Cache-Control", "no-cache");
-    res.set_header("X-Accel-Buffering", "no");
-    const auto heartbeat = std::chrono::duration<double>(params.heartbeat_s);
-    const auto wait = std::chrono::milliseconds(
-        std::clamp<long>(static_cast<long>(params.heartbeat_s * 1000.0), 50, 500));
-    const std::size_t batch_max = params.sse_batch;
-    LiveMap* live = &map;
-    res.set_chunked_content_provider(
-        "text/event-stream", [state, heartbeat, wait, batch_max, live](std::size_t, httplib::DataSink& sink) {
-          const auto now = std::chrono::steady_clock::now();
-          if (!state->greeted) {
-            // Reconnect delay for EventSource, and an early first byte so
-            // proxies and the browser see the stream open.
-            state->greeted = true;
-            state->last_write = now;
-            return sink.write("retry: 2000\n\n", 13);
-          }
-          // The only per-client buffer: one bounded batch. A client that does
-          // not read blocks this write until the write timeout, then is dropped.
-          EventBatch batch = live->events_after(state->cursor, batch_max, wait);
-          if (batch.closed) {
-            sink.done();
-            return true;
-          }
-          if (!batch.events.empty()) {
-            std::string out;
-            for (const MapEvent& e : batch.events) out += sse_frame(e);
-            if (!sink.write(out.data(), out.size())) return false;
-            state->cursor = batch.events.back().seq;
-            state->last_write = std::chrono::steady_clock::now();
-          } else {
-            // Superseded events between cursor and last_seq need not be sent.
-            state->cursor = std::max(state->cursor, batch.last_seq);
-            if (std::chrono::steady_clock::now() - state->last_write >= heartbeat) {
-              if (!sink.write(": ping\n\n", 8)) return false;
-              state->last_write = std::chrono::steady_clock::now();
-            }
-          }
-          return true;
-        });
+    Reply r;
+    r.stream = true;
+    r.stream_since = since;
+    return r;
   }
 
-  void install_routes() {
-    svr.new_task_queue = [n = static_cast<std::size_t>(params.threads)] { return new httplib::ThreadPool(n); };
-    const auto to_us = [](double s) { return static_cast<time_t>(s * 1e6); };
-    svr.set_read_timeout(to_us(params.read_timeout_s) / 1000000, to_us(params.read_timeout_s) % 1000000);
-    svr.set_write_timeout(to_us(params.write_timeout_s) / 1000000, to_us(params.write_timeout_s) % 1000000);
-    // httplib checks writability with select() and then calls a blocking send():
-    // a client that stops reading mid-response would block that send forever.
-    // SO_SNDTIMEO on the listening socket (accepted sockets inherit it on Linux)
-    // bounds every send by the write timeout, so such a client is dropped.
-    svr.set_socket_options([wt = params.write_timeout_s](socket_t sock) {
-      int yes = 1;
-      ::setsockopt(sock, SOL_SOCKET, SO_REUSEADDR, &yes, sizeof yes);
-      timeval tv{};
-      tv.tv_sec = static_cast<time_t>(wt);
-      tv.tv_usec = static_cast<suseconds_t>((wt - static_cast<double>(tv.tv_sec)) * 1e6);
-      ::setsockopt(sock, SOL_SOCKET, SO_SNDTIMEO, &tv, sizeof tv);
-    });
-    svr.set_keep_alive_timeout(5);
-    svr.set_keep_alive_max_count(1000);
-    svr.set_payload_max_length(64 * 1024);  // the API takes no request bodies
+  void accept();
+  void stop_all();
+};
 
-    svr.set_pre_routing_handler([this](const httplib::Request& req, httplib::Response& res) {
-      if (!is_safe_path(req.path)) {
-        set_text(res, 400, "bad path");
-        return httplib::Server::HandlerResponse::Handled;
-      }
-      if (!authorised(req)) {
-        res.set_header("WWW-Authenticate", "Bearer realm=\"rescuemap\"");
-        set_text(res, 401, "missing or wrong access token (Authorization: Bearer TOKEN or ?token=TOKEN)");
-        return httplib::Server::HandlerResponse::Handled;
-      }
-      return httplib::Server::HandlerResponse::Unhandled;
-    });
-    svr.set_error_handler([](const httplib::Request&, httplib::Response& res) {
-      if (!res.body.empty()) return;
-      const char* what = res.status == 404 ? "not found" : res.status == 400 ? "bad request" : "error";
-      set_text(res, res.status, what);
-    });
-    svr.set_exception_handler([](const httplib::Request&, httplib::Response& res, std::exception_ptr ep) {
-      std::string what = "internal error";
-      try {
-        if (ep) std::rethrow_exception(ep);
-      } catch (const std::exception& e) {
-        what = e.what();
-      } catch (...) {
-      }
-      set_text(res, 500, what);
-    });
+// One connection. Owns itself through the shared_ptrs its pending handlers hold.
+struct HttpServer::Impl::Session : std::enable_shared_from_this<HttpServer::Impl::Session> {
+  Impl* server;  // outlives every session (its io_context owns their handlers)
+  tcp::socket socket;
+  net::steady_timer deadline;  // request or write deadline; closes the socket when it passes
+  net::steady_timer poll;      // SSE: next look at the event log
+  beast::flat_buffer buffer;
+  std::optional<http::request_parser<http::empty_body>> parser;
+  std::size_t served = 0;
+  bool closed = false;
+  // SSE state
+  bool streaming = false;
+  bool chunked = true;
+  std::uint64_t cursor = 0;
+  Clock::time_point last_write{};
+  std::array<char, 512> discard{};
 
-    const auto json_route = [this](const char* path, std::string (LiveMap::*get)() const) {
-      svr.Get(path, [this, get](const httplib::Request&, httplib::Response& res) {
-        res.set_header("Cache-Control", "no-store");
-        res.set_content((map.*get)(), "application/json");
-      });
-    };
-    json_route("/api/status", &LiveMap::status_json);
-    json_route("/api/scans", &LiveMap::scans_json);
-    json_route("/api/trajectory", &LiveMap::trajectory_json);
-    svr.Get(R"(/api/scans/(\d{1,19})/points)", [this](const httplib::Request& req, httplib::Response& res) {
-      const auto index = parse_u64(req.matches[1]);
-      std::uint64_t stride = 1;
-      if (req.has_param("stride")) {
-        const auto s = parse_u64(req.get_param_value("stride"));
-        if (!s || *s < 1 || *s > 1000000) return set_text(res, 400, "stride must be an integer in [1, 1000000]");
-        stride = *s;
-      }
-      std::optional<PointBuffer> buf;
-      if (index) buf = map.points(static_cast<std::size_t>(*index), static_cast<std::size_t>(stride));
-      if (!buf) return set_text(res, 404, "no such scan");
-      res.set_header("X-Point-Count", std::to_string(buf->count));
-      res.set_header("Cache-Control", "no-store");
-      res.set_content(std::move(buf->bytes), "application/octet-stream");
-    });
-    svr.Get("/api/events", [this](const httplib::Request& req, httplib::Response& res) { events(req, res); });
+  Session(Impl* s, tcp::socket sock)
+      : server(s),
+        socket(std::move(sock)),
+        deadline(socket.get_executor()),
+        poll(socket.get_executor()),
+        // Room for a full header plus what a pipelining client sent after it.
+        buffer(server->params.max_header_bytes + 16384) {}
 
-    if (!params.web_root.empty()) {
-      svr.set_mount_point("/", params.web_root.string());
-    } else {
-      svr.Get("/", [](const httplib::Request&, httplib::Response& res) { res.set_content(kBuiltinPage, "text/html"); });
+  ~Session() {
+    {
+      std::lock_guard lock(server->sessions_mutex);
+      server->sessions.erase(this);
     }
+    if (streaming) --server->open_streams;
+    --server->open_connections;
+  }
+
+  void start() {
+    {
+      std::lock_guard lock(server->sessions_mutex);
+      server->sessions.emplace(this, weak_from_this());
+    }
+    beast::error_code ec;
+    socket.set_option(tcp::no_delay(true), ec);
+    read_request();
+  }
+
+  // Arms the deadline: when it passes, the socket is closed, which fails every
+  // pending operation. A handler of an older wait that was already queued sees
+  // a later expiry and does nothing.
+  void arm(double seconds) {
+    deadline.expires_after(std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(seconds)));
+    deadline.async_wait([self = shared_from_this()](beast::error_code ec) {
+      if (ec || self->closed || self->deadline.expiry() > Clock::now()) return;
+      ++self->server->timed_out;
+      self->close();
+    });
+  }
+
+  void close() {
+    if (closed) return;
+    closed = true;
+    beast::error_code ec;
+    socket.shutdown(tcp::socket::shutdown_both, ec);
+    socket.close(ec);
+    deadline.cancel();
+    poll.cancel();
+  }
+
+  void read_request() {
+    if (closed || server->stopping) return close();
+    parser.emplace();
+    parser->header_limit(static_cast<std::uint32_t>(server->params.max_header_bytes));
+    arm(server->params.request_timeout_s);
+    http::async_read(socket, buffer, *parser,
+                     [self = shared_from_this()](beast::error_code ec, std::size_t) { self->on_read(ec); });
+  }
+
+  void on_read(beast::error_code ec) {
+    if (closed) return;
+    if (ec == http::error::header_limit || ec == http::error::buffer_overflow) {
+      ++server->header_too_large;
+      // A request line that alone fills the limit is a long URI (RFC 9110 15.5.15).
+      const auto data = buffer.cdata();
+      const std::string_view seen(static_cast<const char*>(data.data()), data.size());
+      const bool uri = seen.find("\r\n") == std::string_view::npos;
+      return reply_and_close(uri ? http::status::uri_too_long : http::status::request_header_fields_too_large,
+                             uri ? "request line too long" : "request headers too large");
+    }
+    if (ec == http::error::unexpected_body)
+      return reply_and_close(http::status::payload_too_large, "request bodies are not accepted");
+    if (ec == http::error::end_of_stream || ec == net::error::eof || ec == net::error::operation_aborted ||
+        ec == net::error::connection_reset || ec == net::error::bad_descriptor)
+      return close();
+    if (ec) return reply_and_close(http::status::bad_request, "bad request");
+    const auto& req = parser->get();
+    const std::size_t fields = static_cast<std::size_t>(std::distance(req.begin(), req.end()));
+    if (fields > server->params.max_header_count) {
+      ++server->header_too_large;
+      return reply_and_close(http::status::request_header_fields_too_large,
+                             fmt::format("more than {} header fields", server->params.max_header_count));
+    }
+    Reply r;
+    try {
+      r = server->handle(req.base());
+    } catch (const std::exception& e) {
+      r = error_reply(http::status::internal_server_error, e.what());
+    }
+    ++served;
+    if (r.stream) return start_stream(r.stream_since, req.version());
+    const bool keep = req.keep_alive() && served < server->params.max_requests_per_connection &&
+                      !server->stopping;
+    write_reply(std::move(r), req.method() == http::verb::head, req.version(), keep);
+  }
+
+  void write_reply(Reply r, bool head, unsigned version, bool keep) {
+    auto res = std::make_shared<http::response<http::string_body>>(r.status, version);
+    res->set(http::field::server, "rescuemap");
+    res->set(http::field::content_type, r.content_type);
+    for (const auto& [k, v] : r.headers) res->set(k, v);
+    res->keep_alive(keep);
+    res->body() = std::move(r.body);
+    res->prepare_payload();
+    if (head) res->body().clear();  // Content-Length stays that of the GET answer
+    ++server->requests;
+    arm(server->params.write_timeout_s);
+    http::async_write(socket, *res, [self = shared_from_this(), res, keep](beast::error_code ec, std::size_t) {
+      if (ec || self->closed) return self->close();
+      if (keep)
+        self->read_request();
+      else
+        self->linger_close();
+    });
+  }
+
+  // Answers a request that cannot be read on (its head is too large or
+  // malformed), then closes; the rest of its bytes are not parsed.
+  void reply_and_close(http::status status, std::string_view message) {
+    write_reply(error_reply(status, message), false, 11, false);
+  }
+
+  // Half-closes and reads what the client still sends for a short while before
+  // closing: closing with unread data makes the kernel send RST, which can make
+  // the client lose the answer it has not read yet (RFC 9112 9.6).
+  void linger_close() {
+    beast::error_code ec;
+    socket.shutdown(tcp::socket::shutdown_send, ec);
+    arm(std::min(1.0, server->params.write_timeout_s));
+    drain(0);
+  }
+
+  void drain(std::size_t total) {
+    if (closed) return;
+    constexpr std::size_t kMaxDrain = 1 << 20;
+    if (total > kMaxDrain) return close();
+    socket.async_read_some(net::buffer(discard), [self = shared_from_this(), total](beast::error_code ec, std::size_t n) {
+      if (ec || self->closed) return self->close();
+      self->drain(total + n);
+    });
+  }
+
+  // --- Server-Sent Events -------------------------------------------------------
+  void start_stream(std::uint64_t since, unsigned version) {
+    streaming = true;
+    ++server->open_streams;
+    ++server->requests;
+    cursor = since;
+    chunked = version >= 11;
+    // The response is the rest of the connection: pipelined requests after it are not answered.
+    std::string head = fmt::format(
+        "HTTP/1.{} 200 OK\r\nServer: rescuemap\r\nContent-Type: text/event-stream\r\nCache-Control: no-cache\r\n"
+        "X-Accel-Buffering: no\r\nConnection: close\r\n{}\r\n",
+        version >= 11 ? 1 : 0, chunked ? "Transfer-Encoding: chunked\r\n" : "");
+    // Reconnect delay for EventSource, and an early first byte so proxies and
+    // the browser see the stream open.
+    head += frame("retry: 2000\n\n");
+    watch_peer();
+    write_stream(std::move(head));
+  }
+
+  std::string frame(const std::string& payload) const { return chunked ? chunk(payload) : payload; }
+
+  // A pending read on the stream's socket: it completes when the client closes
+  // (or resets), and the stream is freed at once instead of at the next write.
+  void watch_peer() {
+    socket.async_read_some(net::buffer(discard), [self = shared_from_this()](beast::error_code ec, std::size_t) {
+      if (ec || self->closed) return self->close();
+      self->watch_peer();  // bytes after the request are ignored
+    });
+  }
+
+  void write_stream(std::string bytes) {
+    if (closed) return;
+    auto out = std::make_shared<std::string>(std::move(bytes));
+    arm(server->params.write_timeout_s);
+    net::async_write(socket, net::buffer(*out), [self = shared_from_this(), out](beast::error_code ec, std::size_t) {
+      if (ec || self->closed) return self->close();
+      self->deadline.cancel();
+      self->last_write = Clock::now();
+      self->next_batch();
+    });
+  }
+
+  void next_batch() {
+    if (closed) return;
+    const EventBatch batch = server->map.events_after(cursor, server->params.sse_batch, std::chrono::milliseconds(0));
+    if (batch.closed || server->stopping) {
+      // Server shutdown: end the stream cleanly (the browser reconnects to the next run).
+      auto out = std::make_shared<std::string>(chunked ? "0\r\n\r\n" : "");
+      arm(std::min(1.0, server->params.write_timeout_s));
+      net::async_write(socket, net::buffer(*out),
+                       [self = shared_from_this(), out](beast::error_code, std::size_t) { self->close(); });
+      return;
+    }
+    if (!batch.events.empty()) {
+      std::string payload;
+      for (const MapEvent& e : batch.events) payload += sse_frame(e);
+      cursor = batch.events.back().seq;
+      return write_stream(frame(payload));
+    }
+    // Superseded events between cursor and last_seq need not be sent.
+    cursor = std::max(cursor, batch.last_seq);
+    if (Clock::now() - last_write >= std::chrono::duration<double>(server->params.heartbeat_s))
+      return write_stream(frame(": ping\n\n"));
+    poll.expires_after(std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(server->params.sse_poll_s)));
+    poll.async_wait([self = shared_from_this()](beast::error_code ec) {
+      if (ec || self->closed) return;
+      self->next_batch();
+    });
   }
 };
+
+void HttpServer::Impl::accept() {
+  acceptor.async_accept(net::make_strand(ioc), [self = this](beast::error_code ec, tcp::socket sock) {
+    if (self->stopping || !self->acceptor.is_open()) return;
+    if (ec) {
+      // Out of file descriptors (EMFILE) or similar: try again shortly instead of spinning.
+      self->accept_retry.expires_after(std::chrono::milliseconds(50));
+      self->accept_retry.async_wait([self](beast::error_code e) {
+        if (!e) self->accept();
+      });
+      return;
+    }
+    ++self->accepted;
+    if (self->open_connections.load() >= static_cast<std::size_t>(self->params.max_connections)) {
+      ++self->refused;
+      // Best effort, without blocking the acceptor: a short 503, then close.
+      static constexpr char k503[] =
+          "HTTP/1.1 503 Service Unavailable\r\nContent-Type: application/json\r\nContent-Length: 29\r\n"
+          "Connection: close\r\nRetry-After: 1\r\n\r\n{\"error\":\"too many clients\"}\n";
+      beast::error_code e;
+      sock.non_blocking(true, e);
+      sock.send(net::buffer(k503, sizeof k503 - 1), 0, e);
+      sock.close(e);
+    } else {
+      ++self->open_connections;
+      std::make_shared<Session>(self, std::move(sock))->start();
+    }
+    self->accept();
+  });
+}
+
+void HttpServer::Impl::stop_all() {
+  beast::error_code ec;
+  acceptor.close(ec);
+  accept_retry.cancel();
+  std::vector<std::shared_ptr<Session>> open;
+  {
+    std::lock_guard lock(sessions_mutex);
+    for (auto& [ptr, weak] : sessions)
+      if (auto s = weak.lock()) open.push_back(std::move(s));  // null: being destroyed
+  }
+  // Each session is closed on its own strand.
+  for (auto& s : open) net::post(s->socket.get_executor(), [s] { s->close(); });
+}
 
 HttpServer::HttpServer(LiveMap& map, HttpServerParams params) {
   params.validate();
   impl_ = std::make_unique<Impl>(map, std::move(params));
-  impl_->install_routes();
 }
 
 HttpServer::~HttpServer() { stop(); }
@@ -269,25 +562,43 @@ HttpServer::~HttpServer() { stop(); }
 int HttpServer::start() {
   if (impl_->running) return impl_->bound_port;
   const auto& p = impl_->params;
-  std::string host = p.listen == "[::1]" ? "::1" : p.listen;
-  if (p.port == 0) {
-    impl_->bound_port = impl_->svr.bind_to_any_port(host);
-    if (impl_->bound_port < 0) throw std::runtime_error(fmt::format("cannot bind {} (any port)", p.listen));
-  } else {
-    if (!impl_->svr.bind_to_port(host, p.port))
-      throw std::runtime_error(fmt::format("cannot bind {}:{} (in use, or not an address of this machine)",
-                                           p.listen, p.port));
-    impl_->bound_port = p.port;
+  std::string host = p.listen == "[::1]" ? "::1" : p.listen == "localhost" ? "127.0.0.1" : p.listen;
+  beast::error_code ec;
+  const auto address = net::ip::make_address(host, ec);
+  if (ec) throw std::runtime_error(fmt::format("cannot bind {}: not an IP address", p.listen));
+  const tcp::endpoint ep(address, static_cast<unsigned short>(p.port));
+  auto& a = impl_->acceptor;
+  a.open(ep.protocol(), ec);
+  if (!ec) a.set_option(net::socket_base::reuse_address(true), ec);
+  if (!ec) a.bind(ep, ec);
+  if (!ec) a.listen(net::socket_base::max_listen_connections, ec);
+  if (ec) {
+    beast::error_code ignored;
+    a.close(ignored);
+    if (p.port == 0) throw std::runtime_error(fmt::format("cannot bind {} (any port): {}", p.listen, ec.message()));
+    throw std::runtime_error(fmt::format("cannot bind {}:{} ({}; in use, or not an address of this machine)", p.listen,
+                                         p.port, ec.message()));
   }
+  impl_->bound_port = a.local_endpoint().port();
   impl_->running = true;
-  impl_->thread = std::thread([this] { impl_->svr.listen_after_bind(); });
+  impl_->accept();
+  for (int i = 0; i < p.io_threads; ++i) impl_->threads.emplace_back([impl = impl_.get()] { impl->ioc.run(); });
   return impl_->bound_port;
 }
 
 void HttpServer::stop() {
   if (!impl_ || !impl_->running) return;
-  impl_->svr.stop();
-  if (impl_->thread.joinable()) impl_->thread.join();
+  impl_->stopping = true;
+  net::post(impl_->ioc, [impl = impl_.get()] { impl->stop_all(); });
+  // Closed sessions finish their handlers and the loop runs out of work; a
+  // session stuck in a handler for longer than this is cut by ioc.stop().
+  const auto until = Clock::now() + std::chrono::seconds(2);
+  while (impl_->open_connections.load() > 0 && Clock::now() < until)
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  impl_->ioc.stop();
+  for (auto& t : impl_->threads)
+    if (t.joinable()) t.join();
+  impl_->threads.clear();
   impl_->running = false;
 }
 
@@ -299,6 +610,18 @@ std::string HttpServer::url() const {
   std::string u = fmt::format("http://{}:{}/", v6 ? fmt::format("[{}]", p.listen) : p.listen, impl_->bound_port);
   if (!p.token.empty()) u += fmt::format("?token={}", p.token);
   return u;
+}
+
+HttpServerStats HttpServer::stats() const {
+  HttpServerStats s;
+  s.open_connections = impl_->open_connections.load();
+  s.open_streams = impl_->open_streams.load();
+  s.accepted = impl_->accepted.load();
+  s.refused = impl_->refused.load();
+  s.requests = impl_->requests.load();
+  s.timed_out = impl_->timed_out.load();
+  s.header_too_large = impl_->header_too_large.load();
+  return s;
 }
 
 }  // namespace rescuemap::server

@@ -1,4 +1,4 @@
-// The HTTP API of /work/prompts/api.md against a real server on a free loopback
+// The HTTP API of docs/api.md against a real server on a free loopback
 // port: JSON endpoints, point buffers, static files, SSE replay after a cut,
 // tokens, and clean 4xx answers to hostile requests (raw sockets).
 #include <gtest/gtest.h>
@@ -104,7 +104,7 @@ class HttpServerTest : public ::testing::Test {
     p.port = 0;
     if (p.web_root.empty()) p.web_root = root_ / "web";
     p.write_timeout_s = std::min(p.write_timeout_s, 1.0);
-    p.read_timeout_s = std::min(p.read_timeout_s, 1.0);
+    p.request_timeout_s = std::min(p.request_timeout_s, 1.0);
     p.heartbeat_s = std::min(p.heartbeat_s, 0.3);
     server_ = std::make_unique<HttpServer>(map_, p);
     port_ = server_->start();

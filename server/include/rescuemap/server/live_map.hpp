@@ -8,7 +8,7 @@
 // client: readers copy shared pointers out under the lock and format/send them
 // afterwards (docs/server.md, "Mapping never waits on a client").
 //
-// Event log (the SSE channel of /work/prompts/api.md): every event gets the next
+// Event log (the SSE channel of docs/api.md): every event gets the next
 // sequence number, strictly increasing from 1. A reconnecting client replays
 // every event after the last id it saw. To keep the log O(scans) instead of
 // O(scans^2) (a loop closure may move every earlier scan), an event whose whole
