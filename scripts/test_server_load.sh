@@ -9,6 +9,9 @@
 #   5. kill -9 mid-run, restart with the same dump: no completed scan lost
 #   6. SIGTERM: clean exit, dump and map complete
 #   7. --listen 0.0.0.0 needs the token (401 without)
+#   8. attacks (issue 15, tests/server/attack.py): 200-socket slowloris, 300-client
+#      SSE churn, header bomb: /api/status p99 < 200 ms and no errors during each,
+#      RSS growth < 20 MB and back near the baseline after, mapper pace vs unloaded
 # Usage: scripts/test_server_load.sh [BUILD_DIR]   (default build/release)
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -24,6 +27,11 @@ WRK_SECONDS="${WRK_SECONDS:-30}"
 MAX_SLOWDOWN="${MAX_SLOWDOWN:-1.5}"
 TARGET_SLOWDOWN=1.10
 SCANS="${SCANS:-6}"
+ATTACK_SECONDS="${ATTACK_SECONDS:-12}"
+# Mapper time under an attack / unloaded (best of 2 each): the issue's bound is 1.10;
+# the run fails above ATTACK_MAX_SLOWDOWN (two unloaded runs differ by up to ~20 %
+# on this shared machine, see docs/server.md) and reports against 1.10.
+ATTACK_MAX_SLOWDOWN="${ATTACK_MAX_SLOWDOWN:-1.35}"
 [[ -x "$EXE" ]] || { echo "test_server_load: $EXE not built" >&2; exit 1; }
 tmp="$(mktemp -d)"
 pids=()
@@ -179,5 +187,66 @@ for _ in $(seq 1 100); do curl -s -o /dev/null "http://127.0.0.1:$port/" && brea
 [[ $(curl -s -o /dev/null -w '%{http_code}' -H "Authorization: Bearer $token" "http://127.0.0.1:$port/api/status") == 200 ]] || fail "token refused"
 [[ $(curl -s -o /dev/null -w '%{http_code}' "http://127.0.0.1:$port/api/status?token=$token") == 200 ]] || fail "?token= refused"
 kill "$sp"; wait "$sp" || true
+
+echo "== 8. attacks: slowloris (200 sockets), SSE churn (300 clients), header bomb (8 x 1 M headers)"
+rss_of() { awk '/VmRSS/ {print $2}' "/proc/$1/status"; }
+attack() {  # name port seconds: the attack process, niced (it stands for other machines)
+  case $1 in
+    slowloris) nice -n 19 python3 tests/server/attack.py slowloris "$2" "$3" 200 3 ;;
+    sse-churn) nice -n 19 python3 tests/server/attack.py sse-churn "$2" "$3" 300 ;;
+    header-bomb) nice -n 19 python3 tests/server/attack.py header-bomb "$2" "$3" 8 1000000 ;;
+  esac
+}
+for a in slowloris sse-churn header-bomb; do
+  # (a) latency and memory against a finished map
+  port=$(free_port)
+  "$EXE" serve --profile mapping3DDumpPlayback --input "$tmp/run" --port "$port" > "$tmp/8.log" 2>&1 & sp=$!; pids+=($sp)
+  wait_up "$port" 30
+  for _ in $(seq 1 300); do [[ $(status "$port" | json 'd["state"]') == done ]] && break; sleep 0.2; done
+  sleep 0.5; rss0=$(rss_of "$sp"); peak=$rss0
+  attack "$a" "$port" "$ATTACK_SECONDS" > "$tmp/attack.out" 2>&1 & ap=$!
+  sleep 1
+  python3 tests/server/attack.py probe "$port" $(( ATTACK_SECONDS - 2 )) 0.05 > "$tmp/probe.out" 2>&1 & pp=$!
+  while kill -0 "$ap" 2>/dev/null; do r=$(rss_of "$sp"); (( r > peak )) && peak=$r; sleep 0.2; done
+  arc=0; wait "$ap" || arc=$?
+  prc=0; wait "$pp" || prc=$?
+  sleep 1; rss1=$(rss_of "$sp")
+  echo "$a: $(cat "$tmp/attack.out")"
+  echo "$a: $(cat "$tmp/probe.out")"
+  echo "$a: RSS before ${rss0} kB, peak ${peak} kB (+$(( peak - rss0 ))), 1 s after ${rss1} kB (+$(( rss1 - rss0 )))"
+  (( arc == 0 )) || fail "$a: the attack did not get the expected answers"
+  (( prc == 0 )) || fail "$a: /api/status failed during the attack"
+  p99=$(sed -n 's/.*p99_ms=\([0-9.]*\).*/\1/p' "$tmp/probe.out")
+  python3 -c "import sys; sys.exit(0 if float('$p99') < 200 else 1)" || fail "$a: /api/status p99 $p99 ms >= 200 ms"
+  (( peak - rss0 < 20480 )) || fail "$a: RSS grew by $(( peak - rss0 )) kB (bound 20 MB)"
+  (( rss1 - rss0 < 4096 )) || fail "$a: RSS stayed $(( rss1 - rss0 )) kB above the baseline after the attack"
+  kill "$sp"; wait "$sp" || true
+done
+# (b) the mapper's pace during each attack vs unloaded: dump playback at max pace,
+# the attack starting as soon as the server listens (before the first scan is done).
+declare -A t_att
+for run in 1 2; do
+  for a in none slowloris sse-churn header-bomb; do
+    port=$(free_port)
+    "$EXE" serve --profile mapping3DDumpPlayback --input "$tmp/run" --port "$port" --exit-when-done \
+      > "$tmp/8b.log" 2>&1 & sp=$!; pids+=($sp)
+    [[ $a != none ]] && { attack "$a" "$port" 60 > /dev/null 2>&1 & ap=$!; }
+    wait "$sp" || fail "serve (attack pace run) failed: $(cat "$tmp/8b.log")"
+    [[ $a != none ]] && { kill "$ap" 2>/dev/null || true; wait "$ap" 2>/dev/null || true; }
+    s=$(mapper_seconds "$tmp/8b.log"); [[ -n $s ]] || fail "no mapper time in $(cat "$tmp/8b.log")"
+    t_att[$a]="${t_att[$a]:-} $s"
+  done
+done
+python3 - "$ATTACK_MAX_SLOWDOWN" "${t_att[none]}" "${t_att[slowloris]}" "${t_att[sse-churn]}" "${t_att[header-bomb]}" <<'PY' || fail "an attack slowed the mapper beyond $ATTACK_MAX_SLOWDOWN"
+import sys
+lim = float(sys.argv[1]); runs = [list(map(float, a.split())) for a in sys.argv[2:]]
+base = min(runs[0]); ok = True
+print(f"mapper time unloaded {runs[0]} s")
+for name, t in zip(["slowloris", "sse-churn", "header-bomb"], runs[1:]):
+    r = min(t) / base; ok &= r <= lim
+    print(f"mapper time during {name}: {t} s; ratio of the best runs {r:.3f} "
+          f"(bound 1.10: {'met' if r <= 1.10 else 'MISSED'}; fails above {lim})")
+sys.exit(0 if ok else 1)
+PY
 
 echo "test_server_load: all steps passed"
