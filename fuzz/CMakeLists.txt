@@ -41,3 +41,9 @@ rescuemap_fuzzer(fuzz_kitti_bin fuzz_cloud.cpp -DRESCUEMAP_FUZZ_FORMAT=kKittiBin
 rescuemap_fuzzer(fuzz_pose      fuzz_pose.cpp)
 rescuemap_fuzzer(fuzz_frames    fuzz_frames.cpp)
 rescuemap_fuzzer(fuzz_trajectory fuzz_trajectory.cpp)
+
+# The server's request-target decoder (issue 15); Beast's own parser is Boost's to fuzz.
+add_executable(fuzz_http_target fuzz_http_target.cpp ${PROJECT_SOURCE_DIR}/server/src/http_target.cpp)
+target_include_directories(fuzz_http_target PRIVATE ${PROJECT_SOURCE_DIR}/server/include)
+target_compile_options(fuzz_http_target PRIVATE ${fuzz_flags} -fsanitize=fuzzer)
+target_link_options(fuzz_http_target PRIVATE -fsanitize=fuzzer,address,undefined)

@@ -16,6 +16,7 @@ data=../shared/data
 cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_COMPILER=clang++ \
   -DRESCUEMAP_BUILD_FUZZ=ON -DRESCUEMAP_BUILD_TESTS=OFF -DRESCUEMAP_BUILD_BENCH=OFF -DRESCUEMAP_WERROR=OFF >/dev/null
 targets=(fuzz_uos fuzz_xyz fuzz_ply fuzz_pcd fuzz_kitti_bin fuzz_pose fuzz_frames fuzz_trajectory)
+targets+=(fuzz_http_target)  # the server's request-target decoder (issue 15)
 cmake --build "$build" -j "$jobs" --target "${targets[@]}"
 
 # Seeds: small, so that the fuzzer mutates structure rather than churning through data.
@@ -35,6 +36,9 @@ printf '1 0 0 0 0 1 0 0 0 0 1 0 0 0 0 1 2\n1 0 0 0 0 1 0 0 0 0 1 0 10 20 30 1 1\
 printf '# t x y z qx qy qz qw\n1.0 1 2 3 0 0 0 1\n' > "$seeds/fuzz_trajectory/tum.txt"
 printf '1 0 0 1 0 1 0 2 0 0 1 3\n' > "$seeds/fuzz_trajectory/kitti.txt"
 printf 'camera 0 0 0 0 0 0 1\nbmesh a.ply 0 0 0 0 0 0 1\n' > "$seeds/fuzz_trajectory/bun.conf"
+# Request targets from the attacks of issue 15: percent escapes, traversal, query.
+printf '/api/scans/0/points?stride=4&token=ab%%2Bc' > "$seeds/fuzz_http_target/points.txt"
+printf '/assets/%%2e%%2E/..%%2fsecret.txt?since=1+2&x' > "$seeds/fuzz_http_target/traversal.txt"
 if [[ -d "$data" ]]; then
   head -n 40 "$data/3dtk_dat/scan000.3d" > "$seeds/fuzz_uos/scan000_head.3d"
   head -n 30 "$data/hannover1_scans000-065/scan000.asc" > "$seeds/fuzz_uos/hannover_head.asc"
