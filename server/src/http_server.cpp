@@ -575,9 +575,9 @@ int HttpServer::start() {
   if (ec) {
     beast::error_code ignored;
     a.close(ignored);
+    // ec names the cause: "Address already in use", "Cannot assign requested address" (not ours), ...
     if (p.port == 0) throw std::runtime_error(fmt::format("cannot bind {} (any port): {}", p.listen, ec.message()));
-    throw std::runtime_error(fmt::format("cannot bind {}:{} ({}; in use, or not an address of this machine)", p.listen,
-                                         p.port, ec.message()));
+    throw std::runtime_error(fmt::format("cannot bind {}:{}: {}", p.listen, p.port, ec.message()));
   }
   impl_->bound_port = a.local_endpoint().port();
   impl_->running = true;
