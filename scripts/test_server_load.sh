@@ -210,7 +210,7 @@ for a in slowloris sse-churn header-bomb; do
   while kill -0 "$ap" 2>/dev/null; do r=$(rss_of "$sp"); (( r > peak )) && peak=$r; sleep 0.2; done
   arc=0; wait "$ap" || arc=$?
   prc=0; wait "$pp" || prc=$?
-  sleep 1; rss1=$(rss_of "$sp")
+  sleep 1; rss1=$(rss_of "$sp"); (( rss1 > peak )) && peak=$rss1  # sampled every 0.2 s: a peak may fall between
   echo "$a: $(cat "$tmp/attack.out")"
   echo "$a: $(cat "$tmp/probe.out")"
   echo "$a: RSS before ${rss0} kB, peak ${peak} kB (+$(( peak - rss0 ))), 1 s after ${rss1} kB (+$(( rss1 - rss0 )))"
