@@ -35,6 +35,17 @@ printf '1 0 0 0 0 1 0 0 0 0 1 0 0 0 0 1 2\n1 0 0 0 0 1 0 0 0 0 1 0 10 20 30 1 1\
 printf '# t x y z qx qy qz qw\n1.0 1 2 3 0 0 0 1\n' > "$seeds/fuzz_trajectory/tum.txt"
 printf '1 0 0 1 0 1 0 2 0 0 1 3\n' > "$seeds/fuzz_trajectory/kitti.txt"
 printf 'camera 0 0 0 0 0 0 1\nbmesh a.ply 0 0 0 0 0 0 1\n' > "$seeds/fuzz_trajectory/bun.conf"
+# Hostile and real-world inputs (issue 15, docs/io.md): a PCD whose LZF header claims 1 GB, double
+# coordinates, lenient PLY headers, .xyz column layouts, float-range values, a nuScenes-like .bin.
+printf 'VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 89478485\nHEIGHT 1\nPOINTS 89478485\nDATA binary_compressed\n\4\0\0\0\374\377\377\77\1\0\0\0' > "$seeds/fuzz_pcd/lzf_lie.pcd"
+printf 'VERSION 0.7\nFIELDS x y z\nSIZE 8 8 8\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 2\nHEIGHT 1\nPOINTS 2\nDATA ascii\n500123.456 5400321.123 312.5\n500124.5 5400322.25 313.125\n' > "$seeds/fuzz_pcd/utm_f8.pcd"
+printf 'ply \nformat ascii 1.0\nwuson 1\nelement vertex 2\nproperty double x\nproperty double y\nproperty double z\nend_header\n500123.456 5400321.123 312.5\n1 2 3\n' > "$seeds/fuzz_ply/lenient_double.ply"
+printf 'x y z nx ny nz\n1 2 3 0 0 1\n4 5 6 1 0 0\n' > "$seeds/fuzz_xyz/normals_header.xyz"
+printf '//X,Y,Z,R,G,B\n1,2,3,255,0,10\n4,5,6,0,128,255\n' > "$seeds/fuzz_xyz/cloudcompare_rgb.xyz"
+printf '1 2 3 0 0 1\n4 5 6 0.6 0.8 0\n' > "$seeds/fuzz_xyz/normals_guess.xyz"
+printf '1e39 2 3\n4 5 6\n7 8 9\n' > "$seeds/fuzz_xyz/float_range.xyz"
+printf '500123.456 5400321.123 312.5\n500124.5 5400322.25 313.125\n' > "$seeds/fuzz_xyz/utm.xyz"
+printf '\0\0\200?\0\0\0@\0\0@@\0\0\0?\0\0\200?\0\0\200?\0\0\0@\0\0@@\0\0\0?\0\0\0@' > "$seeds/fuzz_kitti_bin/nuscenes_like.bin"
 if [[ -d "$data" ]]; then
   head -n 40 "$data/3dtk_dat/scan000.3d" > "$seeds/fuzz_uos/scan000_head.3d"
   head -n 30 "$data/hannover1_scans000-065/scan000.asc" > "$seeds/fuzz_uos/hannover_head.asc"

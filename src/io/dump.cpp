@@ -2,11 +2,13 @@
 
 #include <array>
 #include <bit>
+#include <cerrno>
 #include <cstring>
 #include <fstream>
 #include <iterator>
 
 #include "rescuemap/core/error.hpp"
+#include "rescuemap/io/input_file.hpp"
 #include "rescuemap/io/io_error.hpp"
 
 static_assert(std::endian::native == std::endian::little, "the dump format is little-endian; add byte swapping");
@@ -104,12 +106,12 @@ DumpWriter::DumpWriter(const std::filesystem::path& dir, const std::string& conf
   path_ = dir / kPartName;
   std::filesystem::remove(dir / kFinalName, ec);  // a new run replaces an old dump
   file_ = std::fopen(path_.c_str(), "wb");
-  if (!file_) throw IoError("cannot create " + path_.string());
+  if (!file_) throw IoError("cannot create " + path_.string() + ": " + std::strerror(errno));
   std::vector<unsigned char> header(kMagic, kMagic + 8);
   put(header, kVersion);
   put(header, std::uint32_t{0});
   if (std::fwrite(header.data(), 1, header.size(), file_) != header.size() || std::fflush(file_) != 0)
-    throw IoError("cannot write " + path_.string());
+    throw IoError("cannot write " + path_.string() + ": " + std::strerror(errno));
   if (!config_yaml.empty()) write_record(kConfig, std::vector<unsigned char>(config_yaml.begin(), config_yaml.end()));
 }
 
@@ -132,8 +134,9 @@ void DumpWriter::write_record(std::uint32_t type, const std::vector<unsigned cha
   const std::uint32_t crc = crc32(rec.data() + 4, rec.size() - 4);
   put(rec, crc);
   // One write + flush per record: a killed run loses at most the record in flight.
+  // errno says why (ENOSPC "No space left on device", EIO, EDQUOT): the operator needs that.
   if (std::fwrite(rec.data(), 1, rec.size(), file_) != rec.size() || std::fflush(file_) != 0)
-    throw IoError("cannot write " + path_.string());
+    throw IoError("cannot write " + path_.string() + ": " + std::strerror(errno));
 }
 
 void DumpWriter::write_scan(const DumpScan& scan) {
@@ -170,7 +173,7 @@ void DumpWriter::close() {
   write_record(kEnd, {});
   std::FILE* f = file_;
   file_ = nullptr;
-  if (std::fclose(f) != 0) throw IoError("cannot close " + path_.string());
+  if (std::fclose(f) != 0) throw IoError("cannot close " + path_.string() + ": " + std::strerror(errno));
   std::error_code ec;
   std::filesystem::rename(path_, dir_ / kFinalName, ec);
   if (ec) throw IoError("cannot rename " + path_.string() + ": " + ec.message());
@@ -200,6 +203,7 @@ DumpContents read_dump(const std::filesystem::path& dir_or_file) {
   DumpContents out;
   out.file = dump_file(dir_or_file);
   const std::string name = out.file.string();
+  require_regular_file(out.file);  // a FIFO named dump.rmd would block, a device never end
   std::ifstream in(out.file, std::ios::binary);
   if (!in) throw ParseError(name, ParseError::Where::kNone, 0, "cannot open");
   const std::vector<unsigned char> data((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());

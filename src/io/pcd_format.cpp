@@ -75,9 +75,9 @@ Layout map_fields(const std::vector<Field>& fields) {
   return m;
 }
 
-void store_point(PointCloud& cloud, const Layout& m, const double* v) {
-  cloud.points.emplace_back(narrow_to_float(v[m.xyz[0]]), narrow_to_float(v[m.xyz[1]]),
-                            narrow_to_float(v[m.xyz[2]]));
+void store_point(ParseResult& r, const Layout& m, const double* v) {
+  PointCloud& cloud = r.cloud;
+  r.add_xyz(v[m.xyz[0]], v[m.xyz[1]], v[m.xyz[2]]);
   if (m.normal[0] >= 0)
     cloud.normals.emplace_back(narrow_to_float(v[m.normal[0]]), narrow_to_float(v[m.normal[1]]),
                                narrow_to_float(v[m.normal[2]]));
@@ -86,7 +86,7 @@ void store_point(PointCloud& cloud, const Layout& m, const double* v) {
 
 }  // namespace
 
-PointCloud parse_pcd(std::span<const char> bytes, const std::string& name) {
+void parse_pcd(std::span<const char> bytes, const std::string& name, ParseResult& out) {
   if (bytes.empty()) throw ParseError(name, ParseError::Where::kByte, 0, "empty file");
   LineCursor cur(std::string_view(bytes.data(), bytes.size()), name);
   std::vector<Field> fields;
@@ -101,10 +101,10 @@ PointCloud parse_pcd(std::span<const char> bytes, const std::string& name) {
     if (!next_token(line, kw) || kw.front() == '#') continue;
     std::vector<std::string_view> args;
     while (next_token(line, tok)) args.push_back(tok);
-    auto one_count = [&](std::optional<std::size_t>& out) {
+    auto one_count = [&](std::optional<std::size_t>& count) {
       std::size_t v = 0;
       if (args.size() != 1 || !parse_number(args[0], v)) cur.fail(std::string(kw) + " needs one non-negative integer");
-      out = v;
+      count = v;
     };
     if (kw == "VERSION") {
       if (args.size() != 1 || (args[0] != ".5" && args[0] != "0.5" && args[0] != ".7" && args[0] != "0.7"))
@@ -186,8 +186,16 @@ PointCloud parse_pcd(std::span<const char> bytes, const std::string& name) {
     values_per_point += fields[i].count;
   }
   const std::size_t n = *points;
-  PointCloud cloud;
-  cloud.reserve(std::min(n, bytes.size()));
+  // Double coordinates (TYPE F SIZE 8, georeferenced clouds) are kept exactly (docs/io.md).
+  for (int a = 0; a < 3; ++a)
+    out.keep64 = out.keep64 || (fields[m.xyz[a]].type == 'F' && fields[m.xyz[a]].size == 8);
+  PointCloud& cloud = out.cloud;
+  // Reserve only what the bytes present can hold (an ASCII value is at least "0 "), so a
+  // header that lies about POINTS cannot make us allocate.
+  const std::size_t min_point_bytes = data_kind == "ascii" ? 2 * values_per_point : std::max<std::size_t>(record, 1);
+  const std::size_t fit = data_kind == "binary_compressed" ? 0 : (bytes.size() - cur.rest_offset()) / min_point_bytes;
+  cloud.reserve(std::min(n, fit));
+  if (out.keep64) out.xyz64.reserve(std::min(n, fit));
   std::vector<double> v(fields.size());
 
   if (data_kind == "ascii") {
@@ -216,9 +224,9 @@ PointCloud parse_pcd(std::span<const char> bytes, const std::string& name) {
           if (c == 0) v[i] = x;
         }
       if (next_token(line, tok)) cur.fail("extra value " + quote(tok) + " after " + std::to_string(values_per_point));
-      store_point(cloud, m, v.data());
+      store_point(out, m, v.data());
     }
-    return cloud;
+    return;
   }
 
   const std::size_t offset = cur.rest_offset();
@@ -231,9 +239,9 @@ PointCloud parse_pcd(std::span<const char> bytes, const std::string& name) {
     const char* base = bytes.data() + offset;
     for (std::size_t k = 0; k < n; ++k) {
       for (std::size_t i = 0; i < fields.size(); ++i) v[i] = load_field(base + k * record + fields[i].offset, fields[i]);
-      store_point(cloud, m, v.data());
+      store_point(out, m, v.data());
     }
-    return cloud;
+    return;
   }
 
   // binary_compressed
@@ -248,6 +256,16 @@ PointCloud parse_pcd(std::span<const char> bytes, const std::string& name) {
     throw ParseError(name, ParseError::Where::kByte, offset + 4,
                      "uncompressed size " + std::to_string(usize) + " != points x record size " +
                          std::to_string(n * record));
+  // LZF (liblzf lzf_d.c) cannot expand without bound: a literal run costs one control byte
+  // per 1..32 bytes, a back reference 2 or 3 bytes for at most 264 output bytes. So csize bytes
+  // decode to at most 88 x csize + 32 bytes; a header claiming more is a lie, refused before
+  // anything is allocated (a 158-byte file claiming 1 GB used to cost 1 GB of zeroed memory).
+  // A genuine stream of zeros expands ~88x and stays legal.
+  const std::uint64_t max_out = 88ull * csize + 32ull;
+  if (usize > max_out)
+    throw ParseError(name, ParseError::Where::kByte, offset + 4,
+                     "uncompressed size " + std::to_string(usize) + " cannot come from " + std::to_string(csize) +
+                         " bytes of LZF data (at most " + std::to_string(max_out) + ")");
   std::vector<char> raw(usize);
   if (usize > 0) {
     const unsigned got = lzf_decompress(bytes.data() + offset + 8, csize, raw.data(), usize);
@@ -260,24 +278,26 @@ PointCloud parse_pcd(std::span<const char> bytes, const std::string& name) {
   for (std::size_t k = 0; k < n; ++k) {
     for (std::size_t i = 0; i < fields.size(); ++i)
       v[i] = load_field(raw.data() + n * fields[i].offset + k * fields[i].size * fields[i].count, fields[i]);
-    store_point(cloud, m, v.data());
+    store_point(out, m, v.data());
   }
-  return cloud;
 }
 
-std::string serialize_pcd(const PointCloud& cloud, WriteOptions::Encoding encoding) {
+std::string serialize_pcd(const PointCloud& cloud, WriteOptions::Encoding encoding,
+                          const std::vector<Eigen::Vector3d>* xyz64) {
   using E = WriteOptions::Encoding;
   if (encoding == E::kBinaryBigEndian)
     throw InvalidArgument("encoding binary_be is PLY only; PCD allows ascii, binary, compressed");
   const std::size_t n = cloud.size();
+  const bool f64 = xyz64 != nullptr;  // x y z as TYPE F SIZE 8 (exact double coordinates)
   std::vector<std::string> names = {"x", "y", "z"};
   if (cloud.has_normals()) names.insert(names.end(), {"normal_x", "normal_y", "normal_z"});
   if (cloud.has_intensity()) names.push_back("intensity");
   const std::size_t nf = names.size();
+  auto fsize = [&](std::size_t f) -> std::size_t { return f64 && f < 3 ? 8 : 4; };
   std::string out = "# .PCD v0.7 - Point Cloud Data file format (written by rescuemap, metres)\nVERSION 0.7\nFIELDS";
   for (const auto& s : names) out += " " + s;
   out += "\nSIZE";
-  for (std::size_t i = 0; i < nf; ++i) out += " 4";
+  for (std::size_t i = 0; i < nf; ++i) out += " " + std::to_string(fsize(i));
   out += "\nTYPE";
   for (std::size_t i = 0; i < nf; ++i) out += " F";
   out += "\nCOUNT";
@@ -290,23 +310,30 @@ std::string serialize_pcd(const PointCloud& cloud, WriteOptions::Encoding encodi
     if (cloud.has_normals() && f < 6) return cloud.normals[i][static_cast<int>(f - 3)];
     return cloud.intensity[i];
   };
+  auto put = [&](std::string& o, std::size_t i, std::size_t f) {
+    if (f64 && f < 3) store(o, (*xyz64)[i][static_cast<int>(f)], false);
+    else store(o, value(i, f), false);
+  };
+  std::size_t record = 0;
+  for (std::size_t f = 0; f < nf; ++f) record += fsize(f);
   if (encoding == E::kAscii) {
     for (std::size_t i = 0; i < n; ++i) {
       for (std::size_t f = 0; f < nf; ++f) {
         if (f > 0) out += ' ';
-        append_number(out, value(i, f));
+        if (f64 && f < 3) append_number(out, (*xyz64)[i][static_cast<int>(f)]);
+        else append_number(out, value(i, f));
       }
       out += '\n';
     }
   } else if (encoding == E::kBinary) {
-    out.reserve(out.size() + n * nf * 4);
+    out.reserve(out.size() + n * record);
     for (std::size_t i = 0; i < n; ++i)
-      for (std::size_t f = 0; f < nf; ++f) store(out, value(i, f), false);
+      for (std::size_t f = 0; f < nf; ++f) put(out, i, f);
   } else {
     std::string raw;
-    raw.reserve(n * nf * 4);
+    raw.reserve(n * record);
     for (std::size_t f = 0; f < nf; ++f)
-      for (std::size_t i = 0; i < n; ++i) store(raw, value(i, f), false);
+      for (std::size_t i = 0; i < n; ++i) put(raw, i, f);
     // LZF can expand incompressible data slightly; this bound is from lzf.h (len + len/16 + 64 is ample).
     std::string packed(raw.size() + raw.size() / 16 + 64, '\0');
     unsigned csize = 0;

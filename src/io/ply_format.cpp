@@ -112,9 +112,9 @@ VertexMap map_vertex(const Element& v, const std::string& name, std::size_t head
   return m;
 }
 
-void store_vertex(PointCloud& cloud, const VertexMap& m, const double* vals) {
-  cloud.points.emplace_back(narrow_to_float(vals[m.xyz[0]]), narrow_to_float(vals[m.xyz[1]]),
-                            narrow_to_float(vals[m.xyz[2]]));
+void store_vertex(ParseResult& r, const VertexMap& m, const double* vals) {
+  PointCloud& cloud = r.cloud;
+  r.add_xyz(vals[m.xyz[0]], vals[m.xyz[1]], vals[m.xyz[2]]);
   if (m.normal[0] >= 0)
     cloud.normals.emplace_back(narrow_to_float(vals[m.normal[0]]), narrow_to_float(vals[m.normal[1]]),
                                narrow_to_float(vals[m.normal[2]]));
@@ -123,7 +123,7 @@ void store_vertex(PointCloud& cloud, const VertexMap& m, const double* vals) {
 
 // ASCII: one element instance per line, as every PLY writer does.
 void read_ascii(LineCursor& cur, const std::vector<Element>& elements, std::size_t vertex_el,
-                const VertexMap& m, PointCloud& cloud) {
+                const VertexMap& m, ParseResult& cloud) {
   const Element& vertex = elements[vertex_el];
   std::vector<double> vals(vertex.props.size());
   for (std::size_t e = 0; e <= vertex_el; ++e) {
@@ -168,7 +168,7 @@ void read_ascii(LineCursor& cur, const std::vector<Element>& elements, std::size
 }
 
 void read_binary(std::span<const char> bytes, std::size_t offset, bool be, const std::vector<Element>& elements,
-                 std::size_t vertex_el, const VertexMap& m, PointCloud& cloud, const std::string& name) {
+                 std::size_t vertex_el, const VertexMap& m, ParseResult& cloud, const std::string& name) {
   const Element& vertex = elements[vertex_el];
   std::vector<double> vals(vertex.props.size());
   auto need = [&](std::size_t n, const std::string& what) {
@@ -223,10 +223,16 @@ void read_binary(std::span<const char> bytes, std::size_t offset, bool be, const
 
 }  // namespace
 
-PointCloud parse_ply(std::span<const char> bytes, const std::string& name) {
+void parse_ply(std::span<const char> bytes, const std::string& name, ParseResult& out) {
   LineCursor cur(std::string_view(bytes.data(), bytes.size()), name);
   if (bytes.empty()) throw ParseError(name, ParseError::Where::kByte, 0, "empty file");
-  if (!cur.next() || cur.line() != "ply") cur.fail("not a PLY file (first line must be 'ply')");
+  if (!cur.next()) cur.fail("not a PLY file (first line must be 'ply')");
+  // PDAL's simple_text.ply starts "ply " (a trailing space); PCL and Open3D accept it, so do we.
+  std::string_view magic = cur.line();
+  while (!magic.empty() && is_space(magic.back())) magic.remove_suffix(1);
+  if (magic != "ply") cur.fail("not a PLY file (first line must be 'ply')");
+  if (magic.size() != cur.line().size())
+    out.warnings.push_back(name + ":1: trailing whitespace after 'ply' accepted");
   std::optional<Encoding> enc;
   std::vector<Element> elements;
   bool ended = false;
@@ -274,7 +280,10 @@ PointCloud parse_ply(std::span<const char> bytes, const std::string& name) {
     } else if (kw == "end_header") {
       ended = true;
     } else {
-      cur.fail("unknown header keyword " + quote(kw));
+      // Blender 2.47's Wuson.ply has a header line without a keyword; pcl_ply2pcd warns and
+      // reads on. A line we do not know cannot describe data we must skip: ignoring it is safe.
+      out.warnings.push_back(name + ":" + std::to_string(cur.line_number()) + ": unknown header keyword " +
+                             quote(kw) + " ignored");
     }
   }
   if (!ended) cur.fail("unexpected end of file in header (no end_header)");
@@ -288,18 +297,25 @@ PointCloud parse_ply(std::span<const char> bytes, const std::string& name) {
   if (vertex_el == elements.size()) cur.fail("no element vertex in header");
   const VertexMap m = map_vertex(elements[vertex_el], name, vertex_line);
 
-  PointCloud cloud;
   const std::size_t n = elements[vertex_el].count;
-  // Cap the reservation by what the file can hold, so a lying header cannot exhaust memory.
-  cloud.reserve(std::min(n, bytes.size()));
+  // Double coordinates (georeferenced clouds: "property double x") are kept exactly (docs/io.md).
+  for (int a = 0; a < 3; ++a)
+    out.keep64 = out.keep64 || elements[vertex_el].props[static_cast<std::size_t>(m.xyz[a])].type == PlyType::kFloat64;
+  // Cap the reservation by what the bytes present can hold (an ASCII value is at least "0 ",
+  // a binary vertex at least its scalar properties), so a lying header cannot exhaust memory.
+  std::size_t min_vertex = 0;
+  for (const Property& p : elements[vertex_el].props) min_vertex += *enc == Encoding::kAscii ? 2 : type_size(p.type);
+  const std::size_t fit = (bytes.size() - cur.rest_offset()) / std::max<std::size_t>(min_vertex, 1);
+  out.cloud.reserve(std::min(n, fit));
+  if (out.keep64) out.xyz64.reserve(std::min(n, fit));
   if (*enc == Encoding::kAscii)
-    read_ascii(cur, elements, vertex_el, m, cloud);
+    read_ascii(cur, elements, vertex_el, m, out);
   else
-    read_binary(bytes, cur.rest_offset(), *enc == Encoding::kBig, elements, vertex_el, m, cloud, name);
-  return cloud;
+    read_binary(bytes, cur.rest_offset(), *enc == Encoding::kBig, elements, vertex_el, m, out, name);
 }
 
-std::string serialize_ply(const PointCloud& cloud, WriteOptions::Encoding encoding) {
+std::string serialize_ply(const PointCloud& cloud, WriteOptions::Encoding encoding,
+                          const std::vector<Eigen::Vector3d>* xyz64) {
   using E = WriteOptions::Encoding;
   if (encoding == E::kBinaryCompressed)
     throw InvalidArgument("encoding binary_compressed is PCD only; PLY allows ascii, binary, binary_be");
@@ -307,7 +323,9 @@ std::string serialize_ply(const PointCloud& cloud, WriteOptions::Encoding encodi
   out += encoding == E::kAscii ? "ascii" : encoding == E::kBinary ? "binary_little_endian" : "binary_big_endian";
   out += " 1.0\ncomment written by rescuemap (metres, right-handed, z up)\nelement vertex ";
   out += std::to_string(cloud.size());
-  out += "\nproperty float x\nproperty float y\nproperty float z\n";
+  const bool f64 = xyz64 != nullptr;  // exact double coordinates
+  out += f64 ? "\nproperty double x\nproperty double y\nproperty double z\n"
+             : "\nproperty float x\nproperty float y\nproperty float z\n";
   if (cloud.has_normals()) out += "property float nx\nproperty float ny\nproperty float nz\n";
   if (cloud.has_intensity()) out += "property float intensity\n";
   out += "end_header\n";
@@ -322,6 +340,16 @@ std::string serialize_ply(const PointCloud& cloud, WriteOptions::Encoding encodi
       for (int a = 0; a < 3; ++a) f[k++] = cloud.normals[i][a];
     if (cloud.has_intensity()) f[k++] = cloud.intensity[i];
     for (std::size_t j = 0; j < fields; ++j) {
+      if (f64 && j < 3) {
+        const double d = (*xyz64)[i][static_cast<int>(j)];
+        if (encoding == E::kAscii) {
+          if (j > 0) out += ' ';
+          append_number(out, d);
+        } else {
+          store(out, d, be);
+        }
+        continue;
+      }
       if (encoding == E::kAscii) {
         if (j > 0) out += ' ';
         append_number(out, f[j]);

@@ -188,6 +188,8 @@ std::vector<RawStop> read_raw_log(const std::filesystem::path& path) {
 }
 
 bool is_raw_log(const std::filesystem::path& path) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) return false;  // never open a FIFO or a device to peek
   std::ifstream in(path, std::ios::binary);
   char magic[8] = {};
   in.read(magic, 8);

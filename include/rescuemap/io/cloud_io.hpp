@@ -13,6 +13,10 @@
 #include <filesystem>
 #include <span>
 #include <string>
+#include <string_view>
+#include <vector>
+
+#include <Eigen/Core>
 
 #include "rescuemap/core/point_cloud.hpp"
 
@@ -25,6 +29,26 @@ enum class CloudFormat { kUos, kPly, kPcd, kXyz, kKittiBin };
 CloudFormat cloud_format_from_path(const std::filesystem::path&);
 const char* to_string(CloudFormat);  // "uos", "ply", "pcd", "xyz", "kitti_bin"
 
+// The record layout of a headerless .bin cloud: little-endian float32 fields in record order.
+// x, y, z are required; "intensity" (or "i", "reflectance") is kept; any other name (ring, r,
+// g, b, time, _) is read past. KITTI is x,y,z,intensity (16 bytes); nuScenes x,y,z,intensity,ring
+// (20); ScanNet-style x,y,z,r,g,b (24).
+struct BinLayout {
+  std::vector<std::string> fields = {"x", "y", "z", "intensity"};
+  std::size_t stride = 0;  // bytes per record; 0 = 4 x fields.size(), else >= that (padding at the end)
+
+  // "x,y,z,intensity,ring" or with an explicit stride "x,y,z,intensity@32". Throws InvalidArgument.
+  static BinLayout parse(std::string_view spec);
+  std::size_t record_bytes() const { return stride != 0 ? stride : 4 * fields.size(); }
+  std::string to_string() const;  // the spec parse() reads back
+  void validate() const;          // InvalidArgument unless x, y, z are there once each and stride fits
+};
+
+// Coordinate bound for callers that feed a mapper (map, serve): |coordinate| beyond it is not a
+// laser return (1e30 from a broken driver), and the mapper's hash index covers +-209 km only at
+// its default 0.2 m cells (search/incremental_index.hpp).
+inline constexpr double kDefaultCoordinateBound = 1e5;  // m
+
 struct ReadOptions {
   // 3DTK files (.3d/.asc) are left-handed centimetres: converted to our metres/right-handed frame unless false.
   bool convert_3dtk_frame = true;
@@ -32,6 +56,19 @@ struct ReadOptions {
   bool drop_non_finite = false;    // drop NaN/Inf points
   double min_range = 0.0;          // m (after conversion), keep r >= min_range; 0 = no lower bound
   double max_range = 0.0;          // m, keep r <= max_range; 0 = no upper bound
+  // Drop points with |x|, |y| or |z| > max_abs_coordinate (m, after conversion and shift); 0 = no bound.
+  double max_abs_coordinate = 0.0;
+  // .xyz/.txt columns, e.g. {"x","y","z","nx","ny","nz"}; empty = from a header line naming them,
+  // else by count (docs/io.md). Names: x y z, nx ny nz (normal_x ...), intensity (i, reflectance),
+  // anything else (r g b, _) is read past.
+  std::vector<std::string> columns;
+  BinLayout bin_layout;  // .bin only
+  // Double coordinates (docs/io.md, "Double precision"): with kAuto a cloud whose coordinates
+  // are large (|c| > 1024 m, where float spacing is 0.12 mm and grows) is stored relative to a
+  // per-cloud origin (whole metres, double; CloudCompare's "global shift"), reported in
+  // ReadStats::origin; kFixed subtracts `origin`; kNone keeps float(file value).
+  enum class Shift { kNone, kAuto, kFixed } shift = Shift::kNone;
+  Eigen::Vector3d origin = Eigen::Vector3d::Zero();  // m, for kFixed
 
   // Throws InvalidArgument unless 0 <= min_range, 0 <= max_range and (max_range == 0 or min_range <= max_range).
   void validate() const;
@@ -41,12 +78,28 @@ struct ReadOptions {
 // it fails, in the order non-finite, zero, range.
 struct ReadStats {
   std::size_t read = 0;  // points in the file
-  std::size_t dropped_zero = 0, dropped_non_finite = 0, dropped_range = 0;
-  std::size_t dropped() const { return dropped_zero + dropped_non_finite + dropped_range; }
+  std::size_t dropped_zero = 0, dropped_non_finite = 0, dropped_range = 0, dropped_out_of_bound = 0;
+  std::size_t dropped() const { return dropped_zero + dropped_non_finite + dropped_range + dropped_out_of_bound; }
   CloudFormat format = CloudFormat::kUos;
+  bool double_coordinates = false;  // the file held coordinates a float cannot hold exactly
+  Eigen::Vector3d origin = Eigen::Vector3d::Zero();  // m, subtracted from every point (Shift)
+  double max_float_error = 0.0;  // m, largest |file value - (origin + float point)| over all coordinates
+  std::vector<std::string> warnings;  // what was accepted leniently or guessed (print them)
 };
 
 PointCloud read_cloud(const std::filesystem::path&, const ReadOptions& = {}, ReadStats* stats = nullptr);
+
+// A cloud with its exact coordinates: `cloud` holds float points relative to `origin`;
+// `xyz` the file's coordinates in double (absolute) when the file stored more than float holds,
+// else empty. Writing it (write_cloud below) gives back exactly what was read.
+struct PreciseCloud {
+  PointCloud cloud;
+  Eigen::Vector3d origin = Eigen::Vector3d::Zero();  // m
+  std::vector<Eigen::Vector3d> xyz;                  // m, empty or one per point
+};
+
+// read_cloud() keeping doubles; Shift::kNone in `options` is taken as kAuto.
+PreciseCloud read_cloud_precise(const std::filesystem::path&, const ReadOptions& = {}, ReadStats* stats = nullptr);
 
 // The same parser on bytes already in memory (used by the fuzzers and by tests);
 // `name` is used in error messages only.
@@ -57,6 +110,8 @@ PointCloud parse_cloud(std::span<const char> bytes, CloudFormat format, const st
 // memory, adding to `stats`; read_cloud() calls this after the 3DTK frame conversion. Use it
 // when a frame conversion of your own must come first (e.g. `rescuemap convert --from-3dtk-frame`).
 void apply_read_filters(PointCloud& cloud, const ReadOptions& options, ReadStats& stats);
+// The same on a precise cloud (xyz kept alongside; ranges measured from the true coordinates).
+void apply_read_filters(PreciseCloud& cloud, const ReadOptions& options, ReadStats& stats);
 
 struct WriteOptions {
   // kAscii / kBinary (little endian) apply to PLY and PCD; kBinaryBigEndian to PLY only;
@@ -70,5 +125,9 @@ struct WriteOptions {
 // Format by extension, temp file + rename. Throws InvalidArgument for an encoding
 // the format cannot hold or an inconsistent cloud, IoError if the file system fails.
 void write_cloud(const std::filesystem::path&, const PointCloud&, const WriteOptions& = {});
+// Writes the exact coordinates: `xyz` if present, else origin + points, as double (PCD TYPE F
+// SIZE 8, PLY double, shortest-round-trip text) when origin is not zero; .bin and a zero origin
+// without `xyz` are written as write_cloud(cloud). .bin refuses a cloud that needs doubles.
+void write_cloud(const std::filesystem::path&, const PreciseCloud&, const WriteOptions& = {});
 
 }  // namespace rescuemap

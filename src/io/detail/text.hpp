@@ -15,7 +15,7 @@
 
 namespace rescuemap::io_detail {
 
-// Whole file into memory. Throws ParseError (no position) if it cannot be read.
+// Whole file into memory (rescuemap::read_input_file: non-regular files are refused).
 std::string read_file_bytes(const std::filesystem::path& path);
 
 // The public atomic writer, under its old internal name for the format writers.
