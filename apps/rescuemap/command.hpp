@@ -13,6 +13,7 @@ using Action = std::function<int()>;  // returns the process exit code
 
 // Exit codes shared by all subcommands (a stable contract for scripts).
 inline constexpr int kExitOk = 0;
+inline constexpr int kExitIoFailure = 1;    // the file system failed (cannot create, write, rename)
 inline constexpr int kExitBadInput = 2;     // bad input data, bad usage, out-of-range parameter
 inline constexpr int kExitNotConverged = 3; // register: ICP did not converge
 

@@ -8,6 +8,7 @@
 #include <fmt/core.h>
 
 #include "command.hpp"
+#include "input_flags.hpp"
 #include "rescuemap/core/error.hpp"
 #include "rescuemap/core/frame_3dtk.hpp"
 #include "rescuemap/io/cloud_io.hpp"
@@ -29,6 +30,7 @@ struct ConvertOptions {
   bool drop_zero = false, drop_non_finite = false;
   std::string encoding = "binary";
   std::string trajectory_format = "auto";
+  InputFormatFlags format;
 };
 
 std::string ext_of(const std::string& p) {
@@ -53,6 +55,7 @@ bool is_trajectory_input(const ConvertOptions& o) {
 
 int convert_trajectory(const ConvertOptions& o) {
   Trajectory t;
+  std::vector<int> frame_types;  // 3DTK AlgoType per pose, when the input was .frames
   const std::string e = ext_of(o.input);
   if (e == ".pose") {
     t.poses.push_back(read_pose(o.input));
@@ -61,6 +64,7 @@ int convert_trajectory(const ConvertOptions& o) {
     for (const FramesEntry& f : read_frames(o.input)) {
       t.stamps.push_back(static_cast<double>(t.poses.size()));
       t.poses.push_back(f.T_ours);
+      frame_types.push_back(f.type);
     }
   } else {
     t = read_trajectory(o.input);
@@ -69,11 +73,27 @@ int convert_trajectory(const ConvertOptions& o) {
   if (o.from_3dtk)
     for (Transform& T : t.poses) T = frame3dtk::pose_to_ours(T.matrix());
   std::string fmt_name = o.trajectory_format;
-  if (fmt_name == "auto") {
-    const std::string oe = ext_of(o.output);
-    fmt_name = oe == ".kitti" ? "kitti" : oe == ".conf" ? "bun_conf" : "tum";
-  }
-  if (fmt_name == "kitti") write_kitti(o.output, t);
+  const std::string oe = ext_of(o.output);
+  if (fmt_name == "auto")
+    fmt_name = oe == ".kitti" ? "kitti" : oe == ".conf" ? "bun_conf" : oe == ".pose" ? "pose" : oe == ".frames" ? "frames" : "tum";
+  // A .pose/.frames name with another format would be a file that 3DTK cannot read.
+  if ((oe == ".pose" && fmt_name != "pose") || (oe == ".frames" && fmt_name != "frames"))
+    throw InvalidArgument(o.output + ": --trajectory-format " + fmt_name + " cannot be written to a " + oe +
+                          " file (it is 3DTK's own format)");
+  if (fmt_name == "pose") {
+    // 3DTK's .pose holds one pose (the scan's initial pose, cm and degrees).
+    if (t.size() != 1)
+      throw InvalidArgument(o.output + ": a .pose file holds one pose, the trajectory has " +
+                            std::to_string(t.size()) + " (write .frames for a sequence)");
+    write_pose_3dtk(o.output, t.poses.front());
+  } else if (fmt_name == "frames") {
+    // 3DTK's .frames: one line per registration step of one scan; a trajectory written there
+    // is read back by show/our reader as that scan's history, the last line its final pose.
+    std::vector<FramesEntry> frames;
+    for (std::size_t k = 0; k < t.size(); ++k)
+      frames.push_back(FramesEntry{t.poses[k], frame_types.empty() ? 1 : frame_types[k]});
+    write_frames(o.output, frames);
+  } else if (fmt_name == "kitti") write_kitti(o.output, t);
   else if (fmt_name == "bun_conf") write_bun_conf(o.output, t);
   else write_tum(o.output, t);
   fmt::print("wrote {} poses to {} ({})\n", t.size(), o.output, fmt_name);
@@ -93,9 +113,16 @@ int convert_cloud(const ConvertOptions& o) {
   ReadOptions load = ro;  // filters run after any frame conversion
   load.drop_zero = load.drop_non_finite = false;
   load.min_range = load.max_range = 0.0;
+  o.format.apply(load);
   ReadStats st;
-  PointCloud c = read_cloud(o.input, load, &st);
-  if (o.from_3dtk) frame3dtk::points_to_ours(c.points);
+  // Exact: double coordinates (georeferenced clouds) are written back as they were read.
+  PreciseCloud c = read_cloud_precise(o.input, load, &st);
+  print_read_warnings(st);
+  if (o.from_3dtk) {
+    frame3dtk::points_to_ours(c.cloud.points);
+    c.origin = frame3dtk::point_to_ours(c.origin);
+    for (Eigen::Vector3d& q : c.xyz) q = frame3dtk::point_to_ours(q);
+  }
   apply_read_filters(c, ro, st);
   WriteOptions wo;
   wo.convert_3dtk_frame = !o.raw;
@@ -106,8 +133,9 @@ int convert_cloud(const ConvertOptions& o) {
   // A PCD has no big-endian and a PLY no compressed form: fall back to the nearest one only if
   // the user did not ask for it explicitly (the default is "binary", valid everywhere).
   write_cloud(o.output, c, wo);
-  fmt::print("wrote {} points to {} ({}; read {}, dropped {})\n", c.size(), o.output,
-             to_string(cloud_format_from_path(o.output)), st.read, st.dropped());
+  fmt::print("wrote {} points to {} ({}{}; read {}, dropped {})\n", c.cloud.size(), o.output,
+             to_string(cloud_format_from_path(o.output)), c.xyz.empty() && c.origin.isZero() ? "" : ", double coordinates",
+             st.read, st.dropped());
   return kExitOk;
 }
 
@@ -122,7 +150,7 @@ Action add_convert_command(CLI::App& app) {
       ->check(CLI::ExistingFile);
   app.add_option("output", o->output,
                  "Output; format by extension: clouds .3d .asc .ply .pcd .xyz .txt .bin; trajectories .tum/.txt "
-                 "(TUM), .kitti (KITTI), .conf (bun.conf)")
+                 "(TUM), .kitti (KITTI), .conf (bun.conf), .pose (3DTK, one pose), .frames (3DTK)")
       ->required();
   app.add_option("--kind", o->kind,
                  "What the input is: auto (trajectory for .conf .tum .kitti .pose .frames and for .txt files that "
@@ -147,15 +175,17 @@ Action add_convert_command(CLI::App& app) {
       ->default_val("binary")
       ->check(CLI::IsMember({"ascii", "binary", "binary_be", "compressed"}));
   app.add_option("--trajectory-format", o->trajectory_format,
-                 "Trajectory output: auto (by extension: .kitti KITTI, .conf bun.conf, else TUM), tum, kitti, bun_conf")
+                 "Trajectory output: auto (by extension: .kitti KITTI, .conf bun.conf, .pose/.frames 3DTK, else TUM), "
+                 "tum, kitti, bun_conf, pose, frames")
       ->default_val("auto")
-      ->check(CLI::IsMember({"auto", "tum", "kitti", "bun_conf"}));
+      ->check(CLI::IsMember({"auto", "tum", "kitti", "bun_conf", "pose", "frames"}));
+  o->format.add_to(app);
   return [o]() {
     try {
       return is_trajectory_input(*o) ? convert_trajectory(*o) : convert_cloud(*o);
     } catch (const IoError& e) {
       fmt::print(stderr, "error: {}\n", e.what());
-      return kExitBadInput;
+      return kExitIoFailure;  // the input was fine, the file system was not (README: exit 1)
     }
   };
 }

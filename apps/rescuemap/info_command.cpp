@@ -14,6 +14,7 @@
 #include <nlohmann/json.hpp>
 
 #include "command.hpp"
+#include "input_flags.hpp"
 #include "rescuemap/core/error.hpp"
 #include "rescuemap/core/transform.hpp"
 #include "rescuemap/io/cloud_io.hpp"
@@ -33,6 +34,7 @@ struct InfoOptions {
   double min_range = 0.0, max_range = 0.0;
   bool drop_zero = false, drop_non_finite = false, raw = false;
   int start = -1, end = -1;
+  InputFormatFlags format;
 };
 
 json vec(const Eigen::Vector3d& v) { return json::array({v.x(), v.y(), v.z()}); }
@@ -54,7 +56,10 @@ void add_ranges(const PointCloud& c, std::vector<float>& r) {
 }
 
 json dropped_json(const ReadStats& s) {
-  return json{{"zero", s.dropped_zero}, {"non_finite", s.dropped_non_finite}, {"range", s.dropped_range}};
+  return json{{"zero", s.dropped_zero},
+              {"non_finite", s.dropped_non_finite},
+              {"range", s.dropped_range},
+              {"out_of_bound", s.dropped_out_of_bound}};
 }
 
 void extend(BoundingBox& bb, bool& any, const PointCloud& c) {
@@ -67,11 +72,28 @@ void extend(BoundingBox& bb, bool& any, const PointCloud& c) {
 
 json info_file(const InfoOptions& o, const ReadOptions& ro) {
   ReadStats st;
-  const PointCloud c = read_cloud(o.input, ro, &st);
+  // Exact: a georeferenced cloud's box and ranges come from its double coordinates.
+  const PreciseCloud pc = read_cloud_precise(o.input, ro, &st);
+  print_read_warnings(st);
+  const PointCloud& c = pc.cloud;
   std::vector<float> r;
-  add_ranges(c, r);
-  const BoundingBox bb = bounding_box(c);
+  BoundingBox bb;
+  bool any = false;
+  for (std::size_t i = 0; i < c.size(); ++i) {
+    const Eigen::Vector3d q = pc.xyz.empty() ? pc.origin + c.points[i].cast<double>() : pc.xyz[i];
+    if (!q.allFinite()) continue;
+    r.push_back(static_cast<float>(q.norm()));
+    bb.min = any ? bb.min.cwiseMin(q) : q;
+    bb.max = any ? bb.max.cwiseMax(q) : q;
+    any = true;
+  }
+  // How the coordinates are held (docs/io.md, "Double precision").
+  const json coords{{"storage", st.double_coordinates ? "double" : "float"},
+                    {"origin", vec(st.origin)},
+                    {"shifted", !st.origin.isZero()},
+                    {"max_float_error", st.max_float_error}};
   return json{{"path", o.input},
+              {"coordinates", coords},
               {"format", to_string(st.format)},
               {"points", c.size()},
               {"read", st.read},
@@ -95,12 +117,14 @@ json info_directory(const InfoOptions& o, const ReadOptions& ro) {
   for (const ScanEntry& e : scans) {
     ReadStats st;
     PointCloud c = read_cloud(e.cloud, ro, &st);
+    print_read_warnings(st);
     add_ranges(c, r);
     points += c.size();
     read += st.read;
     total.dropped_zero += st.dropped_zero;
     total.dropped_non_finite += st.dropped_non_finite;
     total.dropped_range += st.dropped_range;
+    total.dropped_out_of_bound += st.dropped_out_of_bound;
     json j{{"number", e.number}, {"cloud", e.cloud.filename().string()}, {"format", to_string(st.format)},
            {"points", c.size()}, {"dropped", st.dropped()}};
     // The map extent: each scan placed by its final pose (.frames last line, else .pose).
@@ -140,9 +164,18 @@ void print_text(const json& j) {
                    s["rotation_deg"].get<double>());
     }
   }
-  fmt::print("  points: {} (read {}, dropped {}: {} zero, {} non-finite, {} range)\n", j["points"].get<std::size_t>(),
-             j["read"].get<std::size_t>(), j["dropped"].get<std::size_t>(), j["dropped_by"]["zero"].get<std::size_t>(),
-             j["dropped_by"]["non_finite"].get<std::size_t>(), j["dropped_by"]["range"].get<std::size_t>());
+  fmt::print("  points: {} (read {}, dropped {}: {} zero, {} non-finite, {} range, {} out of bound)\n",
+             j["points"].get<std::size_t>(), j["read"].get<std::size_t>(), j["dropped"].get<std::size_t>(),
+             j["dropped_by"]["zero"].get<std::size_t>(), j["dropped_by"]["non_finite"].get<std::size_t>(),
+             j["dropped_by"]["range"].get<std::size_t>(), j["dropped_by"]["out_of_bound"].get<std::size_t>());
+  if (j.contains("coordinates")) {
+    const json& k = j["coordinates"];
+    fmt::print("  coordinates: {}{}\n", k["storage"].get<std::string>() == "double" ? "double, kept exactly" : "float",
+               k["shifted"].get<bool>() ? fmt::format(", stored relative to origin {} m (global shift; max float "
+                                                      "rounding {:.3g} m, restored on write)",
+                                                      v3(k["origin"]), k["max_float_error"].get<double>())
+                                        : std::string());
+  }
   fmt::print("  bounding box: min {} max {} m{}\n", v3(j["bbox_min"]), v3(j["bbox_max"]),
              j.contains("scans") ? " (scans placed by their poses)" : "");
   if (!j["range"].is_null())
@@ -175,6 +208,7 @@ Action add_info_command(CLI::App& app) {
   app.add_flag("--raw", o->raw,
                "Do not convert 3DTK files (.3d .asc) from their left-handed centimetre frame to ours (metres, "
                "right-handed, z up); default: convert");
+  o->format.add_to(app);
   app.add_option("-s,--start", o->start, "Directory: first scan number, inclusive (-1 = from the first)")->default_val(-1);
   app.add_option("-e,--end", o->end, "Directory: last scan number, inclusive (-1 = to the last)")->default_val(-1);
   return [o]() {
@@ -184,6 +218,7 @@ Action add_info_command(CLI::App& app) {
     ro.drop_non_finite = o->drop_non_finite;
     ro.min_range = o->min_range;
     ro.max_range = o->max_range;
+    o->format.apply(ro);
     ro.validate();
     std::error_code ec;
     const json j = fs::is_directory(o->input, ec) ? info_directory(*o, ro) : info_file(*o, ro);

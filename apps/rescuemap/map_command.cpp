@@ -25,9 +25,11 @@
 #include <nlohmann/json.hpp>
 
 #include "command.hpp"
+#include "input_flags.hpp"
 #include "map_config.hpp"
 #include "rescuemap/core/error.hpp"
 #include "rescuemap/io/cloud_io.hpp"
+#include "rescuemap/io/atomic_file.hpp"
 #include "rescuemap/io/dump.hpp"
 #include "rescuemap/io/io_error.hpp"
 #include "rescuemap/io/pose_io.hpp"
@@ -56,12 +58,28 @@ struct InputSequence {
 
 std::string scan_name(int number) { return fmt::format("scan{:03d}", number); }
 
-ReadOptions read_options(const MapInputParams& in) {
+ReadOptions read_options(const MapInputParams& in, const InputFormatFlags& format) {
   ReadOptions o;
   o.min_range = in.min_range;
   o.max_range = in.max_range;
   o.drop_non_finite = true;
+  // A point at 1e30 from a broken driver would stop the mapper's index mid-run: dropped and
+  // counted here, with the file named (docs/io.md).
+  o.max_abs_coordinate = kDefaultCoordinateBound;
+  format.apply(o);
+  o.validate();
   return o;
+}
+
+// One scan's cloud, with the reader's warnings and what the coordinate bound dropped on stderr.
+PointCloud load_scan_cloud(const fs::path& file, const ReadOptions& ro) {
+  ReadStats st;
+  PointCloud c = read_cloud(file, ro, &st);
+  print_read_warnings(st);
+  if (st.dropped_out_of_bound > 0)
+    fmt::print(stderr, "warning: {}: {} of {} points beyond |coordinate| {} m (or non-finite) dropped\n",
+               file.string(), st.dropped_out_of_bound, st.read, ro.max_abs_coordinate);
+  return c;
 }
 
 // Poses from a trajectory file for a directory of clouds: by name (bun.conf),
@@ -86,7 +104,7 @@ std::optional<Transform> pose_from_trajectory(const Trajectory& traj, const Scan
 }
 
 InputSequence open_input(const fs::path& input, int start, int end, const std::string& poses_file,
-                         bool ignore_poses, const MapInputParams& in) {
+                         bool ignore_poses, const MapInputParams& in, const InputFormatFlags& format) {
   InputSequence seq;
   if (is_dump(input)) {
     seq.kind = "dump";
@@ -127,7 +145,7 @@ InputSequence open_input(const fs::path& input, int start, int end, const std::s
   if (!fs::is_directory(input))
     throw ParseError(input.string(), ParseError::Where::kNone, 0,
                      "not a scan directory or a dump (expected scanNNN.3d/.asc/.ply/.pcd/.bin files or dump.rmd)");
-  const ReadOptions ro = read_options(in);
+  const ReadOptions ro = read_options(in, format);
   std::optional<Trajectory> traj;
   if (!poses_file.empty()) traj = read_trajectory(poses_file);
 
@@ -147,7 +165,7 @@ InputSequence open_input(const fs::path& input, int start, int end, const std::s
       seq.names.push_back(fs::path(traj->names[k]).stem().string());
     }
     seq.get = [files, poses, ro](std::size_t k) {
-      return ScanInput{read_cloud(files[k], ro), poses[k], static_cast<double>(k)};
+      return ScanInput{load_scan_cloud(files[k], ro), poses[k], static_cast<double>(k)};
     };
     return seq;
   }
@@ -176,7 +194,7 @@ InputSequence open_input(const fs::path& input, int start, int end, const std::s
     seq.names.push_back(scan_name(e.number));
   }
   seq.get = [entries, poses, stamps, ro](std::size_t k) {
-    return ScanInput{read_cloud(entries[k].cloud, ro), poses[k], stamps[k]};
+    return ScanInput{load_scan_cloud(entries[k].cloud, ro), poses[k], stamps[k]};
   };
   return seq;
 }
@@ -188,23 +206,8 @@ json pose_json(const Transform& T) {
   return a;
 }
 
-void write_text_atomic(const fs::path& path, const std::string& text) {
-  fs::path tmp = path;
-  tmp += ".tmp" + std::to_string(::getpid());
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw IoError("cannot write " + path.string());
-    out << text;
-    out.flush();
-    if (!out) throw IoError("cannot write " + path.string());
-  }
-  std::error_code ec;
-  fs::rename(tmp, path, ec);
-  if (ec) {
-    fs::remove(tmp, ec);
-    throw IoError("cannot rename onto " + path.string());
-  }
-}
+// Temp file + fsync + rename, with the errno text on failure (rescuemap/io/atomic_file.hpp).
+void write_text_atomic(const fs::path& path, const std::string& text) { write_file_atomic(path, text); }
 
 std::string csv_field(const std::string& s) {
   if (s.find_first_of(",\"\n") == std::string::npos) return s;
@@ -237,6 +240,7 @@ struct MapCli {
   bool frames = false, progress = false, quiet = false, map_rejected = false;
   std::vector<int> relative;
   std::vector<int> top_view_size;
+  InputFormatFlags format;
   // Which flags were given (CLI flags override the profile).
   std::map<std::string, CLI::Option*> opt;
   bool given(const std::string& name) const {
@@ -248,7 +252,7 @@ struct MapCli {
 MapConfig effective_config(const MapCli& cli, const std::optional<DumpContents>& dump) {
   MapConfig c;
   // Precedence: struct defaults < the dump's recorded profile < --profile < flags.
-  if (dump && !dump->config_yaml.empty()) apply_map_yaml_text(dump->config_yaml, c, dump->file.string() + " (config)");
+  if (dump && !dump->config_yaml.empty()) apply_dump_config_text(dump->config_yaml, c, dump->file.string() + " (config)");
   if (!cli.profile.empty()) load_map_profile(cli.profile, c);
   MapperParams& m = c.mapper;
   if (cli.given("--strategy")) m.strategy = strategy_from_name(cli.strategy);
@@ -296,7 +300,7 @@ int run_map(const MapCli& cli) {
   }
   if (cli.input.empty()) throw InvalidArgument("map: INPUT is required (a scan directory or a dump)");
 
-  InputSequence seq = open_input(cli.input, cli.start, cli.end, cli.poses, cli.no_poses, config.input);
+  InputSequence seq = open_input(cli.input, cli.start, cli.end, cli.poses, cli.no_poses, config.input, cli.format);
   if (seq.size() == 0) throw ParseError(cli.input, ParseError::Where::kNone, 0, "no scans in the selected range");
   std::optional<DumpWriter> dump;
   if (!cli.dump.empty()) dump.emplace(cli.dump, config_yaml);
@@ -307,7 +311,14 @@ int run_map(const MapCli& cli) {
   for (std::size_t k = 0; k < seq.size(); ++k) {
     ScanInput scan = seq.get(k);
     if (dump) dump->write_scan(DumpScan{static_cast<int>(k), scan.stamp, scan.T_odom_scan, scan.cloud});
-    const ScanReport& r = mapper.add_scan(std::move(scan));
+    // The mapper names neither file nor scan in its errors; the sequence does.
+    const ScanReport& r = [&]() -> const ScanReport& {
+      try {
+        return mapper.add_scan(std::move(scan));
+      } catch (const InvalidArgument& e) {
+        throw InvalidArgument(cli.input + ": scan " + std::to_string(k) + " (" + seq.names[k] + "): " + e.what());
+      }
+    }();
     if (dump) {
       DumpPoses p{mapper.pose_version(), {{r.index, mapper.pose(r.index)}}};
       if (mapper.pose_version() != version)
@@ -593,6 +604,7 @@ Action add_map_command(CLI::App& sub) {
       ->expected(2);
   sub.add_flag("--progress", c.progress, "progress line on stderr even when it is not a terminal");
   sub.add_flag("--quiet", c.quiet, "no summary or progress output");
+  c.format.add_to(sub);
   return [cli] { return run_map(*cli); };
 }
 

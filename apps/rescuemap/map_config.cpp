@@ -5,6 +5,7 @@
 #include <utility>
 
 #include "rescuemap/core/error.hpp"
+#include "rescuemap/io/input_file.hpp"
 
 namespace rescuemap::app {
 
@@ -162,6 +163,7 @@ void apply_map_yaml(const YAML::Node& root, MapConfig& c, const std::string& sou
 
 void load_map_profile(const std::filesystem::path& file, MapConfig& config) {
   YAML::Node root;
+  require_regular_file(file);  // YAML::LoadFile would block on a FIFO
   try {
     root = YAML::LoadFile(file.string());
   } catch (const YAML::BadFile&) {
@@ -179,6 +181,39 @@ void apply_map_yaml_text(const std::string& text, MapConfig& config, const std::
   } catch (const YAML::ParserException& e) {
     throw ParseError(source, ParseError::Where::kLine, static_cast<std::size_t>(e.mark.line) + 1, e.msg);
   }
+  apply_map_yaml(root, config, source);
+}
+
+void apply_dump_config_text(const std::string& text, MapConfig& config, const std::string& source) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(text);
+  } catch (const YAML::ParserException& e) {
+    throw ParseError(source, ParseError::Where::kLine, static_cast<std::size_t>(e.mark.line) + 1, e.msg);
+  }
+  if (!root.IsMap()) return apply_map_yaml(root, config, source);
+  if (root["profile"] || root["sinks"] || root["server"] || root["source"]) {
+    // A dump from an older `serve`, which recorded its whole serve profile: only its mapper
+    // section (server/src/profile.cpp: strategy threads max_dist max_iterations min_points
+    // voxel) says how the scans were mapped; the rest (source, sinks, server) does not apply.
+    MapperParams& m = config.mapper;
+    if (const YAML::Node s = root["mapper"]) {
+      try {
+        if (s["strategy"]) m.strategy = strategy_from_name(s["strategy"].as<std::string>());
+        if (s["threads"]) m.threads = m.icp.threads = s["threads"].as<int>();
+        if (s["max_dist"]) m.icp.max_dist = s["max_dist"].as<double>();
+        if (s["max_iterations"]) m.icp.max_iterations = s["max_iterations"].as<int>();
+        if (s["min_points"]) m.min_points = s["min_points"].as<int>();
+        if (s["voxel"]) m.voxel.size = s["voxel"].as<double>();
+      } catch (const YAML::Exception& e) {
+        throw ParseError(source, ParseError::Where::kLine, static_cast<std::size_t>(e.mark.line) + 1, e.msg);
+      }
+    }
+    return;
+  }
+  // `serve` records the map profile plus a "recording" section (source, seed, ...): the
+  // settings of the run that are not the mapper's; map plays the recorded scans instead.
+  root.remove("recording");
   apply_map_yaml(root, config, source);
 }
 

@@ -30,6 +30,9 @@ struct MapConfig {
 void apply_map_yaml(const YAML::Node& node, MapConfig& config, const std::string& source);
 void load_map_profile(const std::filesystem::path& file, MapConfig& config);
 void apply_map_yaml_text(const std::string& text, MapConfig& config, const std::string& source);
+// A dump's config record: a map profile (map --dump), the same plus a "recording" section
+// (serve), or an older serve's whole serve profile (its mapper section is applied).
+void apply_dump_config_text(const std::string& text, MapConfig& config, const std::string& source);
 // The effective configuration as YAML (every key, with a comment line on top).
 std::string map_config_yaml(const MapConfig& config);
 

@@ -22,7 +22,9 @@
 #include <fmt/core.h>
 
 #include "rescuemap/core/error.hpp"
+#include "map_config.hpp"
 #include "rescuemap/io/dump.hpp"
+#include "rescuemap/io/input_file.hpp"
 #include "rescuemap/io/raw_log.hpp"
 #include "rescuemap/mapping/mapper_params.hpp"
 #include "rescuemap/server/http_server.hpp"
@@ -102,11 +104,50 @@ std::unique_ptr<ScanSource> make_source(const ServeProfile& p) {
   throw InvalidArgument("unknown source");
 }
 
-std::string read_text(const fs::path& f) {
-  std::ifstream in(f, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
+// Every setting that changes what the run maps, as the dump's config record: the mapper's
+// parameters in the map profile format (so `rescuemap map DUMP` plays the dump back) and a
+// "recording" section with the source's (docs/io.md, "Dumps"). Pace, max_scans, sinks and the
+// server do not change the poses of the scans that are mapped, so they are not recorded.
+std::string recorded_config(const ServeProfile& p) {
+  MapConfig c;
+  c.mapper = p.mapper;
+  YAML::Emitter e;
+  e << YAML::BeginMap << YAML::Key << "recording" << YAML::Value << YAML::BeginMap;
+  e << YAML::Key << "source" << YAML::Value << source_kind_name(p.source);
+  e << YAML::Key << "input" << YAML::Value << p.input;
+  e << YAML::Key << "seed" << YAML::Value << p.seed;
+  e << YAML::EndMap << YAML::EndMap;
+  return map_config_yaml(c) + e.c_str() + "\n";
+}
+
+// A resumed run must be the same run: refuse a dump recorded with other settings (a seed-1
+// dump resumed with --seed 2 would mix two runs' scans into one map).
+void check_resume_settings(const fs::path& dir, const std::string& config) {
+  for (const char* name : {"dump.rmd", "dump.rmd.part", "dump.rmd.resume"}) {
+    const fs::path f = dir / name;
+    std::error_code ec;
+    if (!fs::is_regular_file(f, ec)) continue;
+    std::string recorded;
+    try {
+      recorded = read_dump(f).config_yaml;
+    } catch (const std::exception&) {
+      continue;  // unreadable: the pipeline reports it and does not resume from it
+    }
+    if (recorded.empty() || recorded == config) continue;
+    std::istringstream a(recorded), b(config);
+    std::string la, lb;
+    std::size_t line = 0;
+    while (true) {
+      const bool ha = static_cast<bool>(std::getline(a, la)), hb = static_cast<bool>(std::getline(b, lb));
+      ++line;
+      if (!ha && !hb) break;
+      if (!ha || !hb || la != lb) break;
+    }
+    throw InvalidArgument(fmt::format(
+        "serve: {} was recorded with other settings than this run (config line {}: recorded '{}', now '{}'); "
+        "resuming would mix two runs. Use the same settings, another --dump directory, or --no-resume",
+        f.string(), line, la, lb));
+  }
 }
 
 int run_serve(const ServeOptions& o) {
@@ -156,7 +197,8 @@ int run_serve(const ServeOptions& o) {
   pp.dump_dir = p.dump;
   pp.resume = p.resume;
   pp.map_dir = p.map_out;
-  pp.config_yaml = read_text(profile_file);
+  pp.config_yaml = recorded_config(p);
+  if (pp.resume && !pp.dump_dir.empty()) check_resume_settings(pp.dump_dir, pp.config_yaml);
   std::unique_ptr<ScanSource> source = make_source(p);
   if (!source->live()) pp.scan_period_s = p.pace == "real" ? 0.0 : pp.scan_period_s;  // recordings: as fast as possible unless paced explicitly
   Pipeline pipeline(std::move(source), make_mapper(p.mapper), p.publish ? &live : nullptr, pp);

@@ -9,6 +9,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "rescuemap/core/error.hpp"
+#include "rescuemap/io/input_file.hpp"
 #include "rescuemap/io/io_error.hpp"
 #include "rescuemap/core/units.hpp"
 
@@ -152,11 +153,7 @@ void parse_simulation_profile(const std::string& text, const std::string& name, 
 }
 
 void load_simulation_profile(const std::filesystem::path& path, SimulationParams& params) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw ParseError(path.string(), ParseError::Where::kNone, 0, "cannot open the profile");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  parse_simulation_profile(ss.str(), path.string(), params);
+  parse_simulation_profile(read_input_file(path), path.string(), params);
 }
 
 std::string simulation_profile_yaml(const SimulationParams& params_in) {

@@ -99,7 +99,13 @@ class DirectorySource final : public ScanSource {
     ReadOptions opt;
     opt.drop_zero = true;
     opt.drop_non_finite = true;
-    s.input.cloud = read_cloud(e.cloud, opt);
+    // A point at 1e30 would stop the mapper mid-run: dropped and counted at load (docs/io.md).
+    opt.max_abs_coordinate = kDefaultCoordinateBound;
+    ReadStats st;
+    s.input.cloud = read_cloud(e.cloud, opt, &st);
+    if (st.dropped_out_of_bound > 0)
+      fmt::print(stderr, "serve: warning: {}: {} of {} points beyond |coordinate| {} m dropped\n", e.cloud.string(),
+                 st.dropped_out_of_bound, st.read, opt.max_abs_coordinate);
     s.input.T_odom_scan = e.pose.empty() ? Transform::Identity() : read_pose(e.pose);
     s.input.stamp = static_cast<double>(e.number);
     ++next_;

@@ -142,7 +142,8 @@ TEST(ConvertCommand, FilterRangeAndEncodingsAndFrom3dtk) {
   EXPECT_EQ(run_cli("convert " + (t / "in.xyz").string() + " " + (t / "x.las").string(), t).code, 2);
   EXPECT_EQ(run_cli("convert " + (t / "in.xyz").string() + " " + (t / "x.ply").string() + " --filter-range 5 1", t).code, 2);
   EXPECT_EQ(run_cli("convert " + (t / "nope.xyz").string() + " " + (t / "x.ply").string(), t).code, 2);
-  EXPECT_EQ(run_cli("convert " + (t / "in.xyz").string() + " " + (t / "no_dir" / "x.ply").string(), t).code, 2);
+  // A directory that does not exist is the file system failing, not bad input: exit 1 (README).
+  EXPECT_EQ(run_cli("convert " + (t / "in.xyz").string() + " " + (t / "no_dir" / "x.ply").string(), t).code, 1);
   EXPECT_FALSE(fs::exists(t / "x.pcd"));
   EXPECT_FALSE(fs::exists(t / "x.ply"));
 }

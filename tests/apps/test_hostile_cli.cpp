@@ -1,0 +1,185 @@
+// The command line on hostile and real-world input (issue 15, docs/io.md): exit codes
+// (2 bad input/usage, 1 I/O failure), FIFOs refused, trajectories to .pose/.frames,
+// double coordinates through convert/info, a 1e30 point in a mapped directory,
+// serve dumps played back by map, and a resume with other settings refused.
+
+#include <gtest/gtest.h>
+
+#include <sys/stat.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <cstring>
+#include <random>
+#include <string>
+
+#include "cli_test_util.hpp"
+#include "rescuemap/core/transform.hpp"
+#include "rescuemap/io/cloud_io.hpp"
+#include "rescuemap/io/dump.hpp"
+#include "rescuemap/io/pose_io.hpp"
+#include "rescuemap/io/trajectory_io.hpp"
+
+using namespace rescuemap;
+using rescuemap::testing::CliRun;
+using rescuemap::testing::CliTempDir;
+using rescuemap::testing::run_rescuemap;
+using rescuemap::testing::write_text;
+
+namespace {
+
+std::string hq(const std::filesystem::path& p) { return "'" + p.string() + "'"; }
+
+// A small scene the mapper can register: three walls and a floor, seen from near the origin.
+PointCloud hroom(unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<float> u(-2.0f, 2.0f);
+  PointCloud c;
+  for (int i = 0; i < 600; ++i) {
+    const float a = u(rng), b = u(rng);
+    switch (i % 4) {
+      case 0: c.points.emplace_back(a, b, -1.0f); break;
+      case 1: c.points.emplace_back(3.0f, a, b); break;
+      case 2: c.points.emplace_back(a, 3.0f, b); break;
+      default: c.points.emplace_back(a, -3.0f, b + 0.5f * a); break;
+    }
+  }
+  return c;
+}
+
+}  // namespace
+
+TEST(HostileCli, FifoAndDeviceInputsExit2) {
+  CliTempDir d;
+  ASSERT_EQ(::mkfifo((d / "x.xyz").c_str(), 0600), 0);
+  CliRun r = run_rescuemap(d, "info " + hq(d / "x.xyz"));
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_NE(r.err.find("FIFO"), std::string::npos) << r.err;
+  std::filesystem::create_symlink("/dev/zero", d / "z.xyz");
+  r = run_rescuemap(d, "convert " + hq(d / "z.xyz") + " " + hq(d / "o.ply"));
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_NE(r.err.find("character device"), std::string::npos) << r.err;
+}
+
+TEST(HostileCli, IoFailureExits1BadInputExits2) {
+  CliTempDir d;
+  write_text(d / "a.xyz", "1 2 3\n4 5 6\n");
+  CliRun r = run_rescuemap(d, "convert " + hq(d / "a.xyz") + " " + hq(d / "no" / "such" / "dir" / "o.ply"));
+  EXPECT_EQ(r.code, 1) << r.err;  // README: 1 = I/O failure
+  EXPECT_NE(r.err.find("No such file or directory"), std::string::npos) << r.err;
+  write_text(d / "bad.xyz", "1 2 3\n4 x 6\n");
+  r = run_rescuemap(d, "convert " + hq(d / "bad.xyz") + " " + hq(d / "o.ply"));
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_NE(r.err.find("bad.xyz:2"), std::string::npos) << r.err;
+}
+
+TEST(HostileCli, ConvertTumWritesRealPoseAndFrames) {
+  CliTempDir d;
+  write_text(d / "one.tum", "0 1.5 -2 0.25 0 0 0.38268343236508978 0.92387953251128674\n");
+  CliRun r = run_rescuemap(d, "convert " + hq(d / "one.tum") + " " + hq(d / "out.pose"));
+  ASSERT_EQ(r.code, 0) << r.err;
+  const Transform T = read_pose(d / "out.pose");  // a real 3DTK .pose (cm, degrees), not TUM text
+  EXPECT_NEAR(T.translation().x(), 1.5, 1e-9);
+  EXPECT_NEAR(T.translation().y(), -2.0, 1e-9);
+  EXPECT_NEAR(rotation_angle(T), std::numbers::pi / 4, 1e-9);
+  const std::string pose_text = rescuemap::testing::slurp(d / "out.pose");
+  EXPECT_EQ(std::count(pose_text.begin(), pose_text.end(), '\n'), 2) << pose_text;
+
+  write_text(d / "three.tum", "0 0 0 0 0 0 0 1\n1 1 0 0 0 0 0 1\n2 2 0 0 0 0 0 1\n");
+  r = run_rescuemap(d, "convert " + hq(d / "three.tum") + " " + hq(d / "out3.pose"));
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_NE(r.err.find("holds one pose"), std::string::npos) << r.err;
+  r = run_rescuemap(d, "convert " + hq(d / "three.tum") + " " + hq(d / "out.frames"));
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto frames = read_frames(d / "out.frames");
+  ASSERT_EQ(frames.size(), 3u);
+  EXPECT_NEAR(frames[2].T_ours.translation().x(), 2.0, 1e-9);
+}
+
+TEST(HostileCli, ConvertAndInfoKeepDoubleCoordinates) {
+  CliTempDir d;
+  write_text(d / "utm.xyz", "500123.456 5400321.123 312.5\n500124.789 5400322.001 313.125\n");
+  CliRun r = run_rescuemap(d, "convert " + hq(d / "utm.xyz") + " " + hq(d / "utm.pcd"));
+  ASSERT_EQ(r.code, 0) << r.err;
+  r = run_rescuemap(d, "convert " + hq(d / "utm.pcd") + " " + hq(d / "back.xyz"));
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(rescuemap::testing::slurp(d / "back.xyz"), "500123.456 5400321.123 312.5\n500124.789 5400322.001 313.125\n");
+  r = run_rescuemap(d, "info --json " + hq(d / "utm.pcd"));
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("\"storage\":\"double\""), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("\"shifted\":true"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("500123.456"), std::string::npos) << r.out;  // bbox from the doubles
+}
+
+TEST(HostileCli, ColumnsAndBinLayoutFlags) {
+  CliTempDir d;
+  write_text(d / "n.xyz", "1 2 3 0 0 1\n4 5 6 1 0 0\n7 8 9 0 1 0\n");
+  CliRun r = run_rescuemap(d, "info --json --columns x,y,z,nx,ny,nz " + hq(d / "n.xyz"));
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("\"has_normals\":true"), std::string::npos) << r.out;
+  EXPECT_TRUE(r.err.empty()) << r.err;  // no guess, no warning
+  r = run_rescuemap(d, "info --json " + hq(d / "n.xyz"));
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.err.find("warning:"), std::string::npos) << r.err;
+  r = run_rescuemap(d, "info --bin-layout x,y " + hq(d / "n.xyz"));
+  EXPECT_EQ(r.code, 2) << r.err;
+}
+
+TEST(HostileCli, MapDropsAPointAt1e30AndNamesTheFile) {
+  CliTempDir d;
+  const auto dir = d / "scans";
+  std::filesystem::create_directories(dir);
+  for (int i = 0; i < 3; ++i) {
+    PointCloud c = hroom(static_cast<unsigned>(i));
+    if (i == 1) c.points[7] = Point3f(1e30f, 0.0f, 0.0f);
+    write_cloud(dir / ("scan00" + std::to_string(i) + ".ply"), c);
+  }
+  const CliRun r = run_rescuemap(d, "map --quiet --trajectory " + hq(d / "t.tum") + " " + hq(dir));
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.err.find("scan001.ply"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("dropped"), std::string::npos) << r.err;
+  EXPECT_EQ(read_trajectory(d / "t.tum").size(), 3u);
+}
+
+TEST(HostileCli, MapPlaysBackADumpWithAServeConfig) {
+  CliTempDir d;
+  // Both config records serve has written: the whole serve profile (before issue 15) and the
+  // map profile plus a "recording" section (now).
+  const std::string legacy =
+      "profile: mapping3DDump\nsource:\n  type: simulation\n  pace: real\n  seed: 1\nmapper:\n  strategy: metascan\n"
+      "  threads: 1\n  voxel: 0.05\nsinks:\n  publish: true\n  dump: rescuemap_dump\n  resume: true\n"
+      "server:\n  listen: 127.0.0.1\n  port: 8080\n";
+  const std::string now = "strategy: metascan\nvoxel:\n  size: 0.05\nrecording:\n  source: simulation\n  input: \"\"\n"
+                          "  seed: 1\n";
+  for (const auto& [name, config] : {std::pair<std::string, std::string>{"legacy", legacy}, {"now", now}}) {
+    SCOPED_TRACE(name);
+    const auto dir = d / name;
+    {
+      DumpWriter w(dir, config);
+      for (int i = 0; i < 3; ++i) w.write_scan(DumpScan{i, static_cast<double>(i), Transform::Identity(), hroom(7)});
+      w.close();
+    }
+    const CliRun r = run_rescuemap(d, "map --quiet " + hq(dir));
+    EXPECT_EQ(r.code, 0) << r.err;
+    const CliRun pc = run_rescuemap(d, "map --print-config " + hq(dir));
+    EXPECT_NE(pc.out.find("size: 0.05"), std::string::npos) << pc.out;
+  }
+}
+
+TEST(HostileCli, ServeDumpPlaysBackInMapAndAResumeWithOtherSettingsIsRefused) {
+  CliTempDir d;
+  const auto dump = d / "run";
+  const std::string common = "serve --profile mapping3DDump --pace max --max-scans 2 --port 0 --exit-when-done "
+                             "--dump " + hq(dump) + " --map-out " + hq(d / "map");
+  CliRun r = run_rescuemap(d, common + " --seed 1");
+  if (r.code != 0 && r.err.find("unknown") != std::string::npos && r.err.find("serve") != std::string::npos)
+    GTEST_SKIP() << "built without the server";
+  ASSERT_EQ(r.code, 0) << r.out << r.err;
+  r = run_rescuemap(d, "map --quiet " + hq(dump));
+  EXPECT_EQ(r.code, 0) << r.err;  // was: unknown key 'profile', exit 2
+  r = run_rescuemap(d, common + " --seed 2");
+  EXPECT_EQ(r.code, 2) << r.out << r.err;
+  EXPECT_NE(r.err.find("other settings"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("seed"), std::string::npos) << r.err;
+}
