@@ -12,6 +12,7 @@ BUILD_PKGS=(
   libeigen3-dev libnanoflann-dev libann-dev libflann-dev libtbb-dev
   libcli11-dev libyaml-cpp-dev nlohmann-json3-dev libspdlog-dev libfmt-dev
   libcpp-httplib-dev liblzf-dev libpng-dev
+  libbz2-dev liblz4-dev libzstd-dev libsqlite3-dev zlib1g-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   nodejs npm
 )
@@ -20,6 +21,7 @@ TEST_PKGS=(
   pcl-tools
   chromium
   wrk
+  python3-rosbag python3-roslz4 python3-sensor-msgs python3-nav-msgs python3-tf2-msgs
 )
 
 want=("${BUILD_PKGS[@]}")

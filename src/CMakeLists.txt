@@ -16,5 +16,10 @@ target_link_libraries(rescuemap_all_core_layers INTERFACE rescuemap::core rescue
 
 # The I/O edge: file formats, trajectories, dumps, images. Depends on the core,
 # never the other way round.
-rescuemap_layer(io DEPS rescuemap::rescuemap PRIVATE_DEPS PkgConfig::LZF PNG::PNG nlohmann_json::nlohmann_json)
+# ROS bags (src/io/bag): the chunk codecs, rosbag2's sqlite3 storage and its metadata.yaml.
+find_package(BZip2 REQUIRED)
+find_package(ZLIB REQUIRED)
+pkg_check_modules(BAG_CODECS REQUIRED IMPORTED_TARGET liblz4 libzstd sqlite3)
+rescuemap_layer(io DEPS rescuemap::rescuemap PRIVATE_DEPS PkgConfig::LZF PNG::PNG nlohmann_json::nlohmann_json
+  BZip2::BZip2 ZLIB::ZLIB PkgConfig::BAG_CODECS yaml-cpp)
 rescuemap_unity(rescuemap_io_impl)

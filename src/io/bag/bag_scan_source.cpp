@@ -1,0 +1,344 @@
+// From a bag's messages to the mapper's scan sequence (bag_scan_source.hpp).
+
+#include "rescuemap/io/bag/bag_scan_source.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <optional>
+
+#include "rescuemap/core/error.hpp"
+#include "rescuemap/io/bag/ros_messages.hpp"
+#include "rescuemap/io/bag/tf_tree.hpp"
+
+namespace rescuemap {
+
+namespace {
+
+constexpr double kRadPerDeg = 3.14159265358979323846 / 180.0;
+
+std::int64_t to_ns(double s) { return static_cast<std::int64_t>(std::llround(s * 1e9)); }
+
+[[noreturn]] void bag_fail(const std::string& file, const std::string& what) {
+  throw ParseError(file, ParseError::Where::kNone, 0, what);
+}
+
+// The one topic of `type`, or the named one (checked to exist and have that type).
+std::string pick_topic(const std::string& file, const std::vector<const BagConnection*>& conns, const std::string& want,
+                       const char* type, const char* flag, bool required) {
+  std::vector<std::string> found;
+  for (const BagConnection* c : conns) {
+    if (!want.empty() && c->topic == want) {
+      if (c->type != type) bag_fail(file, "topic " + want + " has type " + c->type + ", " + flag + " needs " + type);
+      return want;
+    }
+    if (c->type == type && std::find(found.begin(), found.end(), c->topic) == found.end()) found.push_back(c->topic);
+  }
+  if (!want.empty()) bag_fail(file, std::string("has no topic ") + want + " (" + flag + ")");
+  if (found.size() == 1) return found[0];
+  if (found.empty()) {
+    if (required) bag_fail(file, std::string("has no ") + type + " topic");
+    return {};
+  }
+  std::string list;
+  for (const auto& t : found) list += " " + t;
+  if (!required) return {};
+  bag_fail(file, std::string("has several ") + type + " topics (" + list.substr(1) + "): choose one with " + flag);
+}
+
+struct TiltSample {
+  std::int64_t stamp_ns;
+  double angle;
+};
+
+// Monotonic runs of the tilt angle: [first, last] sample indices of each nod. A
+// run turns when the angle has come back more than nod_hysteresis_deg from the
+// run's extreme (reading noise does not split a sweep). A run starts at its first
+// reading (after a gap, the first of the stop; 2D scans at rest before the sweep
+// become lines at one tilt) and ends at its extreme.
+std::vector<std::pair<std::size_t, std::size_t>> find_nods(const std::vector<TiltSample>& tilt,
+                                                           const BagScanSourceParams& p) {
+  std::vector<std::pair<std::size_t, std::size_t>> nods;
+  if (tilt.size() < 2) return nods;
+  const double h = p.nod_hysteresis_deg * kRadPerDeg;
+  const std::int64_t max_gap = to_ns(p.max_tilt_gap_s);
+  std::size_t s = 0, e = 0;
+  int dir = 0;
+  auto close = [&]() {
+    if (dir == 0 || e <= s) return;
+    if (std::abs(tilt[e].angle - tilt[s].angle) >= p.min_nod_deg * kRadPerDeg) nods.emplace_back(s, e);
+  };
+  for (std::size_t i = 1; i < tilt.size(); ++i) {
+    const double a = tilt[i].angle;
+    if (tilt[i].stamp_ns - tilt[i - 1].stamp_ns > max_gap) {
+      close();
+      s = e = i;
+      dir = 0;
+      continue;
+    }
+    if (dir == 0) {
+      if (std::abs(a - tilt[s].angle) > h) {
+        dir = a > tilt[s].angle ? 1 : -1;
+        e = i;
+      }
+      continue;
+    }
+    if ((a - tilt[e].angle) * dir >= 0) {
+      e = i;
+    } else if ((tilt[e].angle - a) * dir > h) {
+      close();
+      s = e;
+      e = i;
+      dir = -dir;
+    }
+  }
+  close();
+  return nods;
+}
+
+}  // namespace
+
+void BagScanSourceParams::validate() const {
+  require_in_range("max_pose_gap_s", max_pose_gap_s, 0.0, 60.0);
+  require_in_range("min_nod_deg", min_nod_deg, 0.1, 360.0);
+  require_in_range("max_tilt_gap_s", max_tilt_gap_s, 0.001, 60.0);
+  require_in_range("nod_hysteresis_deg", nod_hysteresis_deg, 0.01, 45.0);
+  if (start_s >= 0 && end_s >= 0 && end_s < start_s) throw InvalidArgument("end_s < start_s");
+  mount.validate();
+  assembly.validate();
+}
+
+BagScanSet read_bag_scans(BagReader& bag, const BagScanSourceParams& p) {
+  p.validate();
+  const std::string& file = bag.file();
+  BagScanSet out;
+  out.file = file;
+
+  // Pass 1: connections, poses, tf, tilt; the bag's first stamp for --start/--end.
+  TfTree tf;
+  PoseSeries odom;
+  std::vector<TiltSample> tilt;
+  std::int64_t first_ns = INT64_MAX;
+  std::string odom_topic, cloud_topic, scan_topic, joint_name;
+  std::string odom_child;
+  std::int64_t last_odom_ns = INT64_MIN;
+  bool chose = false;
+  auto choose = [&]() {
+    const auto conns = bag.connections();
+    if (!p.scan_topic.empty() || (p.cloud_topic.empty() && pick_topic(file, conns, "", kPointCloud2Type, "", false).empty() &&
+                                  !pick_topic(file, conns, "", kLaserScanType, "", false).empty())) {
+      scan_topic = pick_topic(file, conns, p.scan_topic, kLaserScanType, "--scan-topic", true);
+    } else {
+      cloud_topic = pick_topic(file, conns, p.cloud_topic, kPointCloud2Type, "--cloud-topic", true);
+    }
+    if (p.odom_frame.empty()) odom_topic = pick_topic(file, conns, p.odom_topic, kOdometryType, "--odom-topic", !p.odom_topic.empty());
+    chose = true;
+  };
+  // ROS 1 bags carry their connections inside the chunks: learn them in a cheap first sweep.
+  bag.read([&](const BagMessageView& m) {
+    first_ns = std::min(first_ns, m.stamp_ns);
+    return true;
+  });
+  if (first_ns == INT64_MAX) bag_fail(file, "has no messages");
+  choose();
+  const std::string joint_topic_type = kJointStateType;
+  bag.read([&](const BagMessageView& m) {
+    const BagConnection& c = *m.connection;
+    if (c.topic == odom_topic) {
+      const std::string where = describe_message(file, m);
+      DecodedOdometry o = decode_odometry(m, where);
+      if (o.header.stamp_ns < last_odom_ns)
+        throw ParseError(where, ParseError::Where::kNone, 0, "odometry clock goes backwards (" +
+                                                                 std::to_string(o.header.stamp_ns) + " ns after " +
+                                                                 std::to_string(last_odom_ns) + " ns)");
+      last_odom_ns = o.header.stamp_ns;
+      if (out.odom_frame.empty()) {
+        out.odom_frame = o.header.frame_id;
+        odom_child = o.child_frame_id;
+      }
+      odom.add(o.header.stamp_ns, o.T_frame_child);
+    } else if (c.type == kTfMessageType && (c.topic == "/tf" || c.topic == "/tf_static" || c.topic == "tf" ||
+                                            c.topic == "tf_static")) {
+      const bool is_static = c.topic.find("static") != std::string::npos;
+      for (const DecodedTransform& t : decode_tf_message(m, describe_message(file, m)))
+        tf.add(t.header.frame_id, t.child_frame_id, t.header.stamp_ns, t.T_parent_child, is_static);
+    } else if (!scan_topic.empty() && c.type == joint_topic_type) {
+      const std::string where = describe_message(file, m);
+      DecodedJointState j = decode_joint_state(m, where);
+      for (std::size_t k = 0; k < j.name.size() && k < j.position.size(); ++k) {
+        if (p.tilt_joint.empty()) {
+          if (joint_name.empty()) joint_name = j.name[k];
+          else if (j.name[k] != joint_name)
+            throw ParseError(where, ParseError::Where::kNone, 0,
+                             "several joints (" + joint_name + ", " + j.name[k] + "): choose the tilt with --tilt-joint");
+        }
+        if (j.name[k] == (p.tilt_joint.empty() ? joint_name : p.tilt_joint)) {
+          if (!tilt.empty() && j.header.stamp_ns <= tilt.back().stamp_ns)
+            throw ParseError(where, ParseError::Where::kNone, 0, "joint state clock goes backwards or repeats (" +
+                                                                     std::to_string(j.header.stamp_ns) + " ns)");
+          tilt.push_back({j.header.stamp_ns, j.position[k]});
+        }
+      }
+    }
+    return true;
+  });
+  tf.sort();
+  if (!p.tilt_joint.empty()) joint_name = p.tilt_joint;
+  if (!scan_topic.empty() && tilt.size() < 2)
+    bag_fail(file, "has " + std::to_string(tilt.size()) + " readings of the tilt joint " +
+                       (joint_name.empty() ? std::string("(none found)") : joint_name) + ": a nodding scanner needs its tilt");
+
+  // Where the pose guesses come from.
+  std::string base = p.base_frame;
+  if (!p.odom_frame.empty()) {
+    if (base.empty()) bag_fail(file, "--odom-frame needs --base-frame");
+    out.odom_frame = p.odom_frame;
+    out.pose_source = "tf " + p.odom_frame + " -> " + base;
+  } else if (!odom_topic.empty()) {
+    if (odom.empty()) bag_fail(file, "odometry topic " + odom_topic + " has no messages");
+    if (base.empty()) base = odom_child;
+    out.pose_source = "odometry " + odom_topic;
+  } else {
+    out.pose_source = "none";
+  }
+  out.base_frame = base;
+  const std::int64_t max_gap = to_ns(p.max_pose_gap_s);
+  // T_odom_base at t, or an error naming the scan.
+  auto base_pose = [&](std::int64_t t, const std::string& where) -> Transform {
+    if (out.pose_source == "none") return Transform::Identity();
+    std::optional<Transform> T;
+    std::string why;
+    if (!p.odom_frame.empty()) {
+      T = tf.lookup(p.odom_frame, base, t, max_gap, &why);
+    } else {
+      T = odom.at(t, max_gap);
+      if (!T) why = "no odometry on " + odom_topic + " within " + std::to_string(p.max_pose_gap_s) + " s of the scan";
+      else if (!base.empty() && base != odom_child) {
+        // Odometry of another child frame: chain to the base frame through tf.
+        auto T_child_base = tf.lookup(odom_child, base, t, max_gap, &why);
+        if (!T_child_base) T.reset();
+        else T = (*T) * (*T_child_base);
+      }
+    }
+    if (!T) throw ParseError(where, ParseError::Where::kNone, 0, "no pose guess: " + why);
+    return *T;
+  };
+  auto in_window = [&](std::int64_t t) {
+    const double rel = static_cast<double>(t - first_ns) * 1e-9;
+    return !((p.start_s >= 0 && rel < p.start_s) || (p.end_s >= 0 && rel > p.end_s));
+  };
+
+  if (!cloud_topic.empty()) {
+    out.kind = "pointcloud2";
+    out.scan_topic = cloud_topic;
+    PointCloud2Params pc;
+    pc.keep_intensity = p.keep_intensity;
+    std::int64_t last = INT64_MIN;
+    bag.read([&](const BagMessageView& m) {
+      if (m.connection->topic != cloud_topic) return true;
+      const std::string where = describe_message(file, m);
+      DecodedPointCloud2 d = decode_point_cloud2(m, where, pc);
+      std::int64_t t = d.header.stamp_ns != 0 ? d.header.stamp_ns : m.stamp_ns;
+      if (t < last)
+        throw ParseError(where, ParseError::Where::kNone, 0, "clock goes backwards (stamp " + std::to_string(t) +
+                                                                 " ns after " + std::to_string(last) + " ns)");
+      last = t;
+      if (!in_window(t)) return true;
+      const std::string frame = d.header.frame_id;
+      if (out.sensor_frame.empty()) out.sensor_frame = frame;
+      Transform T = base_pose(t, where);
+      if (out.pose_source != "none" && !frame.empty() && !base.empty() && frame != base) {
+        std::string why;
+        auto T_base_sensor = tf.lookup(base, frame, t, max_gap, &why);
+        if (!T_base_sensor)
+          throw ParseError(where, ParseError::Where::kNone, 0, "cloud frame " + frame + " is not linked to " + base + ": " + why);
+        T = T * (*T_base_sensor);
+      }
+      out.dropped_points += d.dropped;
+      out.payload_bytes += d.payload_bytes;
+      out.scans.push_back(BagScan{std::move(d.cloud), T, static_cast<double>(t) * 1e-9, frame, m.index});
+      return true;
+    });
+    if (out.scans.empty()) bag_fail(file, "topic " + cloud_topic + " has no scans in the chosen time window");
+    return out;
+  }
+
+  // The nodding scanner: the 2D scans of each nod, assembled in the robot frame.
+  out.kind = "nodding";
+  out.scan_topic = scan_topic;
+  const auto nods = find_nods(tilt, p);
+  if (nods.empty())
+    bag_fail(file, "tilt joint " + joint_name + " never sweeps " + std::to_string(p.min_nod_deg) + " deg: no nods found");
+  struct Pending {
+    std::vector<Scan2D> scans;
+    std::size_t first_index = 0;
+    std::int64_t first_ns = 0;
+    std::string first_where;
+  };
+  std::vector<Pending> pending(nods.size());
+  std::optional<ScanGeometry> geom;
+  std::int64_t last = INT64_MIN;
+  std::string frame;
+  bag.read([&](const BagMessageView& m) {
+    if (m.connection->topic != scan_topic) return true;
+    const std::string where = describe_message(file, m);
+    DecodedLaserScan s = decode_laser_scan(m, where);
+    const std::int64_t t = s.header.stamp_ns;
+    if (t <= last)
+      throw ParseError(where, ParseError::Where::kNone, 0, "clock goes backwards or repeats (stamp " + std::to_string(t) +
+                                                               " ns after " + std::to_string(last) + " ns)");
+    last = t;
+    ScanGeometry g;
+    g.angle_min = s.angle_min;
+    g.angle_increment = s.angle_increment;
+    g.time_increment = s.time_increment;
+    g.range_min = s.range_min;
+    g.range_max = s.range_max;
+    g.num_beams = s.ranges.size();
+    if (!geom) {
+      geom = g;
+      frame = s.header.frame_id;
+    } else if (g.num_beams != geom->num_beams || g.angle_min != geom->angle_min ||
+               g.angle_increment != geom->angle_increment) {
+      throw ParseError(where, ParseError::Where::kNone, 0, "scan geometry changes within the bag (beams " +
+                                                               std::to_string(g.num_beams) + " vs " +
+                                                               std::to_string(geom->num_beams) + ")");
+    }
+    // The nod whose tilt span holds the scan's beam 0 (its last beams may lie a little
+    // beyond the extreme reading; the assembly interpolates them from the readings after it).
+    for (std::size_t k = 0; k < nods.size(); ++k) {
+      if (t >= tilt[nods[k].first].stamp_ns && t <= tilt[nods[k].second].stamp_ns) {
+        if (!in_window(t)) break;
+        if (pending[k].scans.empty()) {
+          pending[k].first_index = m.index;
+          pending[k].first_ns = t;
+          pending[k].first_where = where;
+        }
+        pending[k].scans.push_back(Scan2D{static_cast<double>(t - first_ns) * 1e-9, std::move(s.ranges)});
+        break;
+      }
+    }
+    return true;
+  });
+  if (!geom) bag_fail(file, "topic " + scan_topic + " has no messages");
+  out.sensor_frame = frame;
+  for (std::size_t k = 0; k < nods.size(); ++k) {
+    Pending& pn = pending[k];
+    if (pn.scans.size() < p.min_scans_per_nod) continue;
+    // Tilt readings from 1 s before to 1 s after the nod (interpolation is local; beams
+    // just past the extreme need the readings after it), stamps relative to the bag's
+    // start (seconds since the epoch would lose the beam times' microseconds in the sum).
+    std::vector<ActuatorSample> ts;
+    const std::int64_t lo = tilt[nods[k].first].stamp_ns - 1000000000, hi = tilt[nods[k].second].stamp_ns + 1000000000;
+    for (const TiltSample& r : tilt)
+      if (r.stamp_ns >= lo && r.stamp_ns <= hi) ts.push_back({static_cast<double>(r.stamp_ns - first_ns) * 1e-9, r.angle});
+    AssemblyResult a = assemble_scan(pn.scans, *geom, ts, p.mount, p.assembly);
+    const std::int64_t t0 = pn.first_ns;
+    out.scans.push_back(BagScan{std::move(a.cloud), base_pose(t0, pn.first_where), static_cast<double>(t0) * 1e-9,
+                                base.empty() ? std::string("base_link") : base, pn.first_index});
+  }
+  if (out.scans.empty()) bag_fail(file, "no nod of the tilt joint holds " + std::to_string(p.min_scans_per_nod) + " scans of " + scan_topic);
+  return out;
+}
+
+}  // namespace rescuemap
