@@ -7,7 +7,9 @@
 #include <CLI/CLI.hpp>
 #include <fmt/core.h>
 
+#include "bag_input.hpp"
 #include "command.hpp"
+#include "rescuemap/io/bag/bag_reader.hpp"
 #include "rescuemap/core/error.hpp"
 #include "rescuemap/core/frame_3dtk.hpp"
 #include "rescuemap/io/cloud_io.hpp"
@@ -29,6 +31,7 @@ struct ConvertOptions {
   bool drop_zero = false, drop_non_finite = false;
   std::string encoding = "binary";
   std::string trajectory_format = "auto";
+  std::string scan_ext = ".pcd";  // bag input: the written scans' format
 };
 
 std::string ext_of(const std::string& p) {
@@ -117,9 +120,9 @@ Action add_convert_command(CLI::App& app) {
   auto o = std::make_shared<ConvertOptions>();
   app.add_option("input", o->input,
                  "Input: a point cloud (.3d .asc .ply .pcd .xyz .txt .bin) or a trajectory (TUM, KITTI, bun.conf, "
-                 "3DTK .pose/.frames)")
+                 "3DTK .pose/.frames), or a ROS bag (.bag .db3 .mcap, rosbag2 directory): scans + poses into a directory")
       ->required()
-      ->check(CLI::ExistingFile);
+      ->check(CLI::ExistingPath);
   app.add_option("output", o->output,
                  "Output; format by extension: clouds .3d .asc .ply .pcd .xyz .txt .bin; trajectories .tum/.txt "
                  "(TUM), .kitti (KITTI), .conf (bun.conf)")
@@ -150,8 +153,13 @@ Action add_convert_command(CLI::App& app) {
                  "Trajectory output: auto (by extension: .kitti KITTI, .conf bun.conf, else TUM), tum, kitti, bun_conf")
       ->default_val("auto")
       ->check(CLI::IsMember({"auto", "tum", "kitti", "bun_conf"}));
-  return [o]() {
+  auto bag = std::make_shared<BagCli>();
+  add_bag_flags(app, *bag);
+  app.add_option("--scan-ext", o->scan_ext, "bag: extension of the written scans (.pcd .ply .3d .xyz .bin)")
+      ->default_val(".pcd");
+  return [o, bag]() {
     try {
+      if (is_bag_path(o->input)) return convert_bag(o->input, o->output, *bag, o->scan_ext);
       return is_trajectory_input(*o) ? convert_trajectory(*o) : convert_cloud(*o);
     } catch (const IoError& e) {
       fmt::print(stderr, "error: {}\n", e.what());

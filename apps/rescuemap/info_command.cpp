@@ -13,7 +13,9 @@
 #include <fmt/core.h>
 #include <nlohmann/json.hpp>
 
+#include "bag_input.hpp"
 #include "command.hpp"
+#include "rescuemap/io/bag/bag_reader.hpp"
 #include "rescuemap/core/error.hpp"
 #include "rescuemap/core/transform.hpp"
 #include "rescuemap/io/cloud_io.hpp"
@@ -159,7 +161,8 @@ Action add_info_command(CLI::App& app) {
   auto o = std::make_shared<InfoOptions>();
   app.add_option("input", o->input,
                  "Point cloud file (.3d .asc .ply .pcd .xyz .txt .bin) or a scan directory (scanNNN.3d/.asc + .pose, "
-                 "or numbered .ply/.pcd/.bin)")
+                 "or numbered .ply/.pcd/.bin), or a ROS bag (.bag .db3 .mcap, rosbag2 directory): topics, types, counts, "
+                 "duration")
       ->required();
   app.add_flag("--json", o->json_out,
                "Print one JSON object: format, points, read, dropped, dropped_by, bbox_min, bbox_max (m), range "
@@ -178,6 +181,12 @@ Action add_info_command(CLI::App& app) {
   app.add_option("-s,--start", o->start, "Directory: first scan number, inclusive (-1 = from the first)")->default_val(-1);
   app.add_option("-e,--end", o->end, "Directory: last scan number, inclusive (-1 = to the last)")->default_val(-1);
   return [o]() {
+    if (is_bag_path(o->input)) {
+      const json b = bag_info_json(o->input);
+      if (o->json_out) fmt::print("{}\n", b.dump());
+      else print_bag_info(b);
+      return kExitOk;
+    }
     ReadOptions ro;
     ro.convert_3dtk_frame = !o->raw;
     ro.drop_zero = o->drop_zero;

@@ -24,9 +24,11 @@
 #include <fmt/core.h>
 #include <nlohmann/json.hpp>
 
+#include "bag_input.hpp"
 #include "command.hpp"
 #include "map_config.hpp"
 #include "rescuemap/core/error.hpp"
+#include "rescuemap/io/bag/bag_reader.hpp"
 #include "rescuemap/io/cloud_io.hpp"
 #include "rescuemap/io/dump.hpp"
 #include "rescuemap/io/io_error.hpp"
@@ -51,6 +53,7 @@ struct InputSequence {
   std::vector<std::string> names;        // one per scan, for .frames files and reports
   std::function<ScanInput(std::size_t)> get;
   std::optional<DumpContents> dump;      // playback: the recorded run
+  json bag;                              // ROS bag input: topics, frames, pose source (report)
   std::size_t size() const { return names.size(); }
 };
 
@@ -181,6 +184,37 @@ InputSequence open_input(const fs::path& input, int start, int end, const std::s
   return seq;
 }
 
+// A ROS bag (bag_input.hpp): its scans decoded up front (one pass for poses and
+// tf, one for the scans), with the bag's stamps; --start/--end select by scan index.
+InputSequence open_bag_input(const fs::path& input, int start, int end, const BagCli& bag_cli, const MapInputParams& in) {
+  auto bag = open_bag(input);
+  auto set = std::make_shared<BagScanSet>(read_bag_scans(*bag, bag_cli.params()));
+  InputSequence seq;
+  seq.kind = "bag-" + set->kind;
+  seq.bag = bag_scan_set_json(*set);
+  std::vector<std::size_t> keep;
+  for (std::size_t k = 0; k < set->scans.size(); ++k)
+    if (!((start >= 0 && static_cast<int>(k) < start) || (end >= 0 && static_cast<int>(k) > end))) {
+      keep.push_back(k);
+      seq.names.push_back(scan_name(static_cast<int>(k)));
+    }
+  const double lo = in.min_range, hi = in.max_range;
+  seq.get = [set, keep, lo, hi](std::size_t i) {
+    BagScan& s = set->scans.at(keep.at(i));
+    ScanInput out{std::move(s.cloud), s.T_odom_scan, s.stamp};
+    if (lo > 0.0 || hi > 0.0) {
+      std::vector<bool> k(out.cloud.size());
+      for (std::size_t j = 0; j < k.size(); ++j) {
+        const float r = out.cloud.points[j].norm();
+        k[j] = r >= lo && (hi <= 0.0 || r <= hi);
+      }
+      out.cloud.filter(k);
+    }
+    return out;
+  };
+  return seq;
+}
+
 json pose_json(const Transform& T) {
   json a = json::array();
   for (int r = 0; r < 4; ++r)
@@ -220,6 +254,7 @@ struct MapCli {
   std::string strategy;
   int threads = 1;
   int start = -1, end = -1;
+  BagCli bag;
   std::string poses;
   bool no_poses = false;
   std::vector<double> filter_range;
@@ -296,7 +331,9 @@ int run_map(const MapCli& cli) {
   }
   if (cli.input.empty()) throw InvalidArgument("map: INPUT is required (a scan directory or a dump)");
 
-  InputSequence seq = open_input(cli.input, cli.start, cli.end, cli.poses, cli.no_poses, config.input);
+  InputSequence seq = is_bag_path(cli.input)
+                          ? open_bag_input(cli.input, cli.start, cli.end, cli.bag, config.input)
+                          : open_input(cli.input, cli.start, cli.end, cli.poses, cli.no_poses, config.input);
   if (seq.size() == 0) throw ParseError(cli.input, ParseError::Where::kNone, 0, "no scans in the selected range");
   std::optional<DumpWriter> dump;
   if (!cli.dump.empty()) dump.emplace(cli.dump, config_yaml);
@@ -416,6 +453,7 @@ int run_map(const MapCli& cli) {
   rep["strategy"] = strategy_name(config.mapper.strategy);
   rep["input"] = cli.input;
   rep["input_kind"] = seq.kind;
+  if (!seq.bag.is_null()) rep["bag"] = seq.bag;
   rep["threads"] = config.mapper.threads;
   rep["total_time_ms"] = total_ms;
   rep["mapping_time_ms"] = 0.0;
@@ -502,8 +540,9 @@ Action add_map_command(CLI::App& sub) {
       "Example: rescuemap map ../shared/data/hannover1_scans000-065 --strategy metascan --trajectory h.tum "
       "--report h.json --map h.ply");
   sub.add_option("INPUT", c.input,
-                 "scan directory (3DTK scanNNN.3d/.asc + .pose/.frames, numbered .ply/.pcd/.bin) or a dump "
-                 "directory written by --dump");
+                 "scan directory (3DTK scanNNN.3d/.asc + .pose/.frames, numbered .ply/.pcd/.bin), a dump "
+                 "directory written by --dump, or a ROS bag (.bag .db3 .mcap, rosbag2 directory; see docs/ros.md)");
+  add_bag_flags(sub, c.bag);
   sub.add_option("--profile", c.profile, "YAML profile (see profiles/map-default.yaml); flags override it")
       ->check(CLI::ExistingFile);
   sub.add_flag("--print-config", c.print_config, "print the effective configuration as YAML and exit");

@@ -1,0 +1,152 @@
+// info, map and convert on ROS bags made from a simulator run by Debian's
+// python3-rosbag (tests/bag/fixtures/write_ros1_bag.py): the bag must map like
+// the files it was made from, with the bag's stamps in the trajectory.
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <sstream>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "apps/cli_test_util.hpp"
+#include "rescuemap/io/trajectory_io.hpp"
+
+namespace rescuemap {
+namespace {
+
+namespace fs = std::filesystem;
+using testing::CliTempDir;
+using testing::run_rescuemap;
+
+const fs::path kWriter = fs::path(RESCUEMAP_SOURCE_DIR) / "tests/bag/fixtures/write_ros1_bag.py";
+
+int python_writer(const std::string& args) {
+  return std::system(("/usr/bin/python3 '" + kWriter.string() + "' " + args + " >/dev/null 2>&1").c_str());
+}
+
+double max_pose_diff(const Trajectory& a, const Trajectory& b) {
+  double m = 0;
+  for (std::size_t k = 0; k < a.size(); ++k)
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 4; ++c) m = std::max(m, std::abs(a.poses[k].matrix()(r, c) - b.poses[k].matrix()(r, c)));
+  return m;
+}
+
+// One simulated run of 3 stops (about 2 s), shared by the tests below.
+class BagCommand : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new CliTempDir("bagcmd");
+    const auto r = run_rescuemap(*dir_, "simulate --out '" + (*dir_ / "sim").string() + "' --stops 3 --ply --threads 2");
+    ASSERT_EQ(r.code, 0) << r.err;
+    // The PLY scans alone (the .3d files would win in a directory with both).
+    fs::create_directories(*dir_ / "ply");
+    for (int k = 0; k < 3; ++k) {
+      const std::string n = "scan00" + std::to_string(k) + ".ply";
+      fs::copy_file(*dir_ / "sim" / n, *dir_ / "ply" / n);
+    }
+    // The odometry on a robot-like clock (1000 s on): `map DIR --poses` would match the
+    // simulator's stamp 1 to scan 1 by number, and the bag's /tf_static is stamped 1000.
+    Trajectory odo = read_trajectory(*dir_ / "sim/odometry.tum");
+    for (double& t : odo.stamps) t += 1000.0;
+    write_tum(*dir_ / "ply/odometry.tum", odo);
+  }
+  static void TearDownTestSuite() {
+    delete dir_;
+    dir_ = nullptr;
+  }
+  static CliTempDir* dir_;
+};
+CliTempDir* BagCommand::dir_ = nullptr;
+
+TEST_F(BagCommand, SpinningStyleBagMapsLikeTheFilesWithRealStamps) {
+  const CliTempDir& d = *dir_;
+  ASSERT_EQ(python_writer("sim '" + (d / "ply").string() + "' '" + (d / "sim.bag").string() + "' --compression lz4"), 0)
+      << "needs python3-rosbag (scripts/install-deps.sh --test)";
+  auto files = run_rescuemap(d, "map '" + (d / "ply").string() + "' --poses '" + (d / "ply/odometry.tum").string() +
+                                    "' --strategy metascan --trajectory '" + (d / "files.tum").string() + "' --quiet");
+  ASSERT_EQ(files.code, 0) << files.err;
+  auto bag = run_rescuemap(d, "map '" + (d / "sim.bag").string() + "' --strategy metascan --trajectory '" +
+                                  (d / "bag.tum").string() + "' --report '" + (d / "bag.json").string() + "' --quiet");
+  ASSERT_EQ(bag.code, 0) << bag.err;
+  const Trajectory a = read_trajectory(d / "files.tum"), b = read_trajectory(d / "bag.tum");
+  ASSERT_EQ(a.size(), 3u);
+  ASSERT_EQ(b.size(), 3u);
+  // Same floats, same pose guesses (the identity mount composes exactly): the same map.
+  EXPECT_EQ(max_pose_diff(a, b), 0.0);
+  for (std::size_t k = 0; k < 3; ++k) EXPECT_NEAR(a.stamps[k], b.stamps[k], 1e-9);  // the sim's clock, via ns
+  EXPECT_GT(b.stamps[2], 10.0);  // real times, not scan numbers
+  const auto rep = nlohmann::json::parse(testing::slurp(d / "bag.json"));
+  EXPECT_EQ(rep["input_kind"], "bag-pointcloud2");
+  EXPECT_EQ(rep["bag"]["sensor_frame"], "lidar");
+  EXPECT_EQ(rep["bag"]["base_frame"], "base_link");
+  EXPECT_EQ(rep["bag"]["odom_frame"], "odom");
+  EXPECT_EQ(rep["bag"]["pose_source"], "odometry /odom");
+
+  // info lists the topics; convert writes scans + poses that map the same way again.
+  auto info = run_rescuemap(d, "info '" + (d / "sim.bag").string() + "' --json");
+  ASSERT_EQ(info.code, 0) << info.err;
+  const auto j = nlohmann::json::parse(info.out);
+  EXPECT_EQ(j["format"], "ros1");
+  ASSERT_EQ(j["topics"].size(), 4u);
+  EXPECT_EQ(j["topics"][1]["topic"], "/points");
+  EXPECT_EQ(j["topics"][1]["count"], 3);
+  EXPECT_NEAR(j["duration_s"].get<double>(), a.stamps[2] - 1000.0, 1e-6);  // /tf_static at 1000 s
+  auto conv = run_rescuemap(d, "convert '" + (d / "sim.bag").string() + "' '" + (d / "conv").string() + "' --scan-ext .ply");
+  ASSERT_EQ(conv.code, 0) << conv.err;
+  EXPECT_EQ(testing::slurp(d / "conv/scan001.ply").size(), testing::slurp(d / "ply/scan001.ply").size());
+  const Trajectory c = read_trajectory(d / "conv/poses.tum");
+  ASSERT_EQ(c.size(), 3u);
+  EXPECT_NEAR(c.stamps[1], a.stamps[1], 1e-6);
+}
+
+TEST_F(BagCommand, NoddingScannerBagMapsLikeTheRawLog) {
+  const CliTempDir& d = *dir_;
+  ASSERT_EQ(python_writer("rawlog '" + (d / "sim/raw.rmlog").string() + "' '" + (d / "nod.bag").string() + "' --compression bz2"), 0);
+  auto raw = run_rescuemap(d, "map '" + (d / "sim/raw.rmlog").string() + "' --strategy metascan --trajectory '" +
+                                  (d / "raw.tum").string() + "' --quiet");
+  ASSERT_EQ(raw.code, 0) << raw.err;
+  auto bag = run_rescuemap(d, "map '" + (d / "nod.bag").string() + "' --scan-topic /scan --tilt-joint tilt_joint "
+                                  "--tilt-latency 0.01 --strategy metascan --trajectory '" + (d / "nod.tum").string() +
+                                  "' --report '" + (d / "nod.json").string() + "' --quiet");
+  ASSERT_EQ(bag.code, 0) << bag.err;
+  const Trajectory a = read_trajectory(d / "raw.tum"), b = read_trajectory(d / "nod.tum");
+  ASSERT_EQ(a.size(), 3u);
+  ASSERT_EQ(b.size(), 3u);
+  // LaserScan carries float32 angles and the stamps go through ns: the same map to well under a millimetre.
+  EXPECT_LT(max_pose_diff(a, b), 1e-4);
+  EXPECT_NEAR(b.stamps[0], 1000.0 + a.stamps[0], 1e-6);  // the bag's clock starts at 1000 s
+  const auto rep = nlohmann::json::parse(testing::slurp(d / "nod.json"));
+  EXPECT_EQ(rep["input_kind"], "bag-nodding");
+  EXPECT_EQ(rep["bag"]["sensor_frame"], "laser");
+}
+
+TEST_F(BagCommand, BadBagsExitTwoNamingFileAndPlace) {
+  const CliTempDir& d = *dir_;
+  ASSERT_EQ(python_writer("synthetic '" + (d / "syn.bag").string() + "' --compression lz4 --chunk-threshold 3000"), 0);
+  const std::string bytes = testing::slurp(d / "syn.bag");
+  testing::write_text(d / "cut.bag", bytes.substr(0, bytes.size() / 2));
+  auto r = run_rescuemap(d, "map '" + (d / "cut.bag").string() + "' --quiet");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("cut.bag"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("byte"), std::string::npos) << r.err;
+  r = run_rescuemap(d, "info '" + (d / "cut.bag").string() + "'");
+  EXPECT_EQ(r.code, 2);
+  r = run_rescuemap(d, "map '" + (d / "syn.bag").string() + "' --cloud-topic /nope --quiet");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("has no topic /nope"), std::string::npos) << r.err;
+  r = run_rescuemap(d, "map '" + (d / "syn.bag").string() + "' --scan-topic /points --quiet");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("sensor_msgs/LaserScan"), std::string::npos) << r.err;
+  // Pose guesses from a tf chain that does not exist.
+  r = run_rescuemap(d, "map '" + (d / "syn.bag").string() + "' --odom-frame map --base-frame base_link --quiet");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("topic /points, message"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("no path between map and base_link"), std::string::npos) << r.err;
+}
+
+}  // namespace
+}  // namespace rescuemap
