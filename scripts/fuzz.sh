@@ -15,7 +15,8 @@ data=../shared/data
 
 cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_COMPILER=clang++ \
   -DRESCUEMAP_BUILD_FUZZ=ON -DRESCUEMAP_BUILD_TESTS=OFF -DRESCUEMAP_BUILD_BENCH=OFF -DRESCUEMAP_WERROR=OFF >/dev/null
-targets=(fuzz_uos fuzz_xyz fuzz_ply fuzz_pcd fuzz_kitti_bin fuzz_pose fuzz_frames fuzz_trajectory)
+targets=(fuzz_uos fuzz_xyz fuzz_ply fuzz_pcd fuzz_kitti_bin fuzz_pose fuzz_frames fuzz_trajectory
+         fuzz_ros1_bag fuzz_mcap fuzz_ros_msg)
 cmake --build "$build" -j "$jobs" --target "${targets[@]}"
 
 # Seeds: small, so that the fuzzer mutates structure rather than churning through data.
@@ -35,6 +36,13 @@ printf '1 0 0 0 0 1 0 0 0 0 1 0 0 0 0 1 2\n1 0 0 0 0 1 0 0 0 0 1 0 10 20 30 1 1\
 printf '# t x y z qx qy qz qw\n1.0 1 2 3 0 0 0 1\n' > "$seeds/fuzz_trajectory/tum.txt"
 printf '1 0 0 1 0 1 0 2 0 0 1 3\n' > "$seeds/fuzz_trajectory/kitti.txt"
 printf 'camera 0 0 0 0 0 0 1\nbmesh a.ply 0 0 0 0 0 0 1\n' > "$seeds/fuzz_trajectory/bun.conf"
+# Bags: the committed MCAP fixtures, and a small ROS 1 bag from python3-rosbag when it is installed.
+cp tests/bag/fixtures/*.mcap "$seeds/fuzz_mcap/"
+if /usr/bin/python3 -c 'import rosbag' 2>/dev/null; then
+  /usr/bin/python3 tests/bag/fixtures/write_ros1_bag.py synthetic "$seeds/fuzz_ros1_bag/lz4.bag" --compression lz4 --chunk-threshold 3000
+  /usr/bin/python3 tests/bag/fixtures/write_ros1_bag.py synthetic "$seeds/fuzz_ros1_bag/bz2.bag" --compression bz2
+fi
+printf '\x01\x00\x01\x00\x00\x01\x00\x00\x00\x02\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00' > "$seeds/fuzz_ros_msg/cdr_header.bin"
 if [[ -d "$data" ]]; then
   head -n 40 "$data/3dtk_dat/scan000.3d" > "$seeds/fuzz_uos/scan000_head.3d"
   head -n 30 "$data/hannover1_scans000-065/scan000.asc" > "$seeds/fuzz_uos/hannover_head.asc"
