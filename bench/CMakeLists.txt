@@ -19,6 +19,10 @@ foreach(tgt bench_map_throughput bench_map_hannover)
   target_compile_definitions(${tgt} PRIVATE RESCUEMAP_PROFILES_DIR="${PROJECT_SOURCE_DIR}/profiles")
 endforeach()
 
+# bench_bag_read writes its MCAP input with zstd chunks itself.
+pkg_check_modules(BENCH_ZSTD REQUIRED IMPORTED_TARGET libzstd)
+target_link_libraries(bench_bag_read PRIVATE PkgConfig::BENCH_ZSTD)
+
 # --- ICP (bench_icp.cpp above; peers below) ---
 foreach(tgt bench_icp bench_icp_basin bench_map_throughput bench_map_hannover)
   if(TARGET ${tgt})
