@@ -124,8 +124,8 @@ TEST_F(BagCommand, NoddingScannerBagMapsLikeTheRawLog) {
   EXPECT_EQ(rep["bag"]["sensor_frame"], "laser");
 }
 
-TEST_F(BagCommand, BadBagsExitTwoNamingFileAndPlace) {
-  const CliTempDir& d = *dir_;
+TEST(BagCommandErrors, BadBagsExitTwoNamingFileAndPlace) {
+  const CliTempDir d("bagerr");
   ASSERT_EQ(python_writer("synthetic '" + (d / "syn.bag").string() + "' --compression lz4 --chunk-threshold 3000"), 0);
   const std::string bytes = testing::slurp(d / "syn.bag");
   testing::write_text(d / "cut.bag", bytes.substr(0, bytes.size() / 2));

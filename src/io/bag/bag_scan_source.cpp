@@ -23,7 +23,8 @@ std::int64_t to_ns(double s) { return static_cast<std::int64_t>(std::llround(s *
   throw ParseError(file, ParseError::Where::kNone, 0, what);
 }
 
-// The one topic of `type`, or the named one (checked to exist and have that type).
+// The one topic of `type`, or the named one (checked to exist and have that type);
+// "" when there is none and it is not required; several candidates are an error.
 std::string pick_topic(const std::string& file, const std::vector<const BagConnection*>& conns, const std::string& want,
                        const char* type, const char* flag, bool required) {
   std::vector<std::string> found;
@@ -42,7 +43,6 @@ std::string pick_topic(const std::string& file, const std::vector<const BagConne
   }
   std::string list;
   for (const auto& t : found) list += " " + t;
-  if (!required) return {};
   bag_fail(file, std::string("has several ") + type + " topics (" + list.substr(1) + "): choose one with " + flag);
 }
 
@@ -114,79 +114,90 @@ BagScanSet read_bag_scans(BagReader& bag, const BagScanSourceParams& p) {
   BagScanSet out;
   out.file = file;
 
-  // Pass 1: connections, poses, tf, tilt; the bag's first stamp for --start/--end.
+  // Pass 1: the bag's first stamp (for --start/--end), tf, every Odometry topic and
+  // every joint (ROS 1 bags name their connections only inside the chunks, so the
+  // topics are chosen after this pass, not before it).
   TfTree tf;
-  PoseSeries odom;
-  std::vector<TiltSample> tilt;
-  std::int64_t first_ns = INT64_MAX;
-  std::string odom_topic, cloud_topic, scan_topic, joint_name;
-  std::string odom_child;
-  std::int64_t last_odom_ns = INT64_MIN;
-  bool chose = false;
-  auto choose = [&]() {
-    const auto conns = bag.connections();
-    if (!p.scan_topic.empty() || (p.cloud_topic.empty() && pick_topic(file, conns, "", kPointCloud2Type, "", false).empty() &&
-                                  !pick_topic(file, conns, "", kLaserScanType, "", false).empty())) {
-      scan_topic = pick_topic(file, conns, p.scan_topic, kLaserScanType, "--scan-topic", true);
-    } else {
-      cloud_topic = pick_topic(file, conns, p.cloud_topic, kPointCloud2Type, "--cloud-topic", true);
-    }
-    if (p.odom_frame.empty()) odom_topic = pick_topic(file, conns, p.odom_topic, kOdometryType, "--odom-topic", !p.odom_topic.empty());
-    chose = true;
+  struct OdomTrack {
+    PoseSeries series;
+    std::string frame, child;
+    std::int64_t last_ns = INT64_MIN;
   };
-  // ROS 1 bags carry their connections inside the chunks: learn them in a cheap first sweep.
+  std::map<std::string, OdomTrack> odoms;           // by topic
+  std::map<std::string, std::vector<TiltSample>> joints;  // by joint name
+  std::int64_t first_ns = INT64_MAX;
   bag.read([&](const BagMessageView& m) {
     first_ns = std::min(first_ns, m.stamp_ns);
-    return true;
-  });
-  if (first_ns == INT64_MAX) bag_fail(file, "has no messages");
-  choose();
-  const std::string joint_topic_type = kJointStateType;
-  bag.read([&](const BagMessageView& m) {
     const BagConnection& c = *m.connection;
-    if (c.topic == odom_topic) {
+    if (c.type == kOdometryType && p.odom_frame.empty() && (p.odom_topic.empty() || c.topic == p.odom_topic)) {
       const std::string where = describe_message(file, m);
       DecodedOdometry o = decode_odometry(m, where);
-      if (o.header.stamp_ns < last_odom_ns)
+      OdomTrack& tr = odoms[c.topic];
+      if (o.header.stamp_ns < tr.last_ns)
         throw ParseError(where, ParseError::Where::kNone, 0, "odometry clock goes backwards (" +
                                                                  std::to_string(o.header.stamp_ns) + " ns after " +
-                                                                 std::to_string(last_odom_ns) + " ns)");
-      last_odom_ns = o.header.stamp_ns;
-      if (out.odom_frame.empty()) {
-        out.odom_frame = o.header.frame_id;
-        odom_child = o.child_frame_id;
+                                                                 std::to_string(tr.last_ns) + " ns)");
+      tr.last_ns = o.header.stamp_ns;
+      if (tr.series.empty()) {
+        tr.frame = o.header.frame_id;
+        tr.child = o.child_frame_id;
       }
-      odom.add(o.header.stamp_ns, o.T_frame_child);
+      tr.series.add(o.header.stamp_ns, o.T_frame_child);
     } else if (c.type == kTfMessageType && (c.topic == "/tf" || c.topic == "/tf_static" || c.topic == "tf" ||
                                             c.topic == "tf_static")) {
       const bool is_static = c.topic.find("static") != std::string::npos;
       for (const DecodedTransform& t : decode_tf_message(m, describe_message(file, m)))
         tf.add(t.header.frame_id, t.child_frame_id, t.header.stamp_ns, t.T_parent_child, is_static);
-    } else if (!scan_topic.empty() && c.type == joint_topic_type) {
+    } else if (c.type == kJointStateType && (p.cloud_topic.empty() || !p.scan_topic.empty())) {
       const std::string where = describe_message(file, m);
       DecodedJointState j = decode_joint_state(m, where);
       for (std::size_t k = 0; k < j.name.size() && k < j.position.size(); ++k) {
-        if (p.tilt_joint.empty()) {
-          if (joint_name.empty()) joint_name = j.name[k];
-          else if (j.name[k] != joint_name)
-            throw ParseError(where, ParseError::Where::kNone, 0,
-                             "several joints (" + joint_name + ", " + j.name[k] + "): choose the tilt with --tilt-joint");
-        }
-        if (j.name[k] == (p.tilt_joint.empty() ? joint_name : p.tilt_joint)) {
-          if (!tilt.empty() && j.header.stamp_ns <= tilt.back().stamp_ns)
-            throw ParseError(where, ParseError::Where::kNone, 0, "joint state clock goes backwards or repeats (" +
-                                                                     std::to_string(j.header.stamp_ns) + " ns)");
-          tilt.push_back({j.header.stamp_ns, j.position[k]});
-        }
+        if (!p.tilt_joint.empty() && j.name[k] != p.tilt_joint) continue;
+        std::vector<TiltSample>& series = joints[j.name[k]];
+        if (!series.empty() && j.header.stamp_ns <= series.back().stamp_ns)
+          throw ParseError(where, ParseError::Where::kNone, 0, "joint " + j.name[k] + ": clock goes backwards or repeats (" +
+                                                                   std::to_string(j.header.stamp_ns) + " ns)");
+        series.push_back({j.header.stamp_ns, j.position[k]});
       }
     }
     return true;
   });
+  if (first_ns == INT64_MAX) bag_fail(file, "has no messages");
   tf.sort();
-  if (!p.tilt_joint.empty()) joint_name = p.tilt_joint;
-  if (!scan_topic.empty() && tilt.size() < 2)
-    bag_fail(file, "has " + std::to_string(tilt.size()) + " readings of the tilt joint " +
-                       (joint_name.empty() ? std::string("(none found)") : joint_name) + ": a nodding scanner needs its tilt");
+
+  // The topics: named, or the only candidate.
+  std::string cloud_topic, scan_topic, odom_topic, joint_name;
+  const auto conns = bag.connections();
+  auto has_type = [&](const char* type) {
+    return std::any_of(conns.begin(), conns.end(), [&](const BagConnection* c) { return c->type == type; });
+  };
+  // A LaserScan topic is the scanner only when asked for, or when there is no PointCloud2 at all.
+  if (!p.scan_topic.empty() || (p.cloud_topic.empty() && !has_type(kPointCloud2Type) && has_type(kLaserScanType)))
+    scan_topic = pick_topic(file, conns, p.scan_topic, kLaserScanType, "--scan-topic", true);
+  else
+    cloud_topic = pick_topic(file, conns, p.cloud_topic, kPointCloud2Type, "--cloud-topic", true);
+  if (p.odom_frame.empty()) odom_topic = pick_topic(file, conns, p.odom_topic, kOdometryType, "--odom-topic", !p.odom_topic.empty());
+  static const OdomTrack kNoOdom;
+  const OdomTrack& track = odoms.count(odom_topic) ? odoms.at(odom_topic) : kNoOdom;
+  const PoseSeries& odom = track.series;
+  const std::string& odom_child = track.child;
+  out.odom_frame = track.frame;
+  std::vector<TiltSample> tilt;
+  if (!scan_topic.empty()) {
+    if (!p.tilt_joint.empty()) {
+      joint_name = p.tilt_joint;
+    } else if (joints.size() > 1) {
+      std::string list;
+      for (const auto& [n, v] : joints) list += " " + n;
+      bag_fail(file, "has several joints (" + list.substr(1) + "): choose the tilt with --tilt-joint");
+    } else if (joints.size() == 1) {
+      joint_name = joints.begin()->first;
+    }
+    if (joints.count(joint_name)) tilt = std::move(joints[joint_name]);
+    if (tilt.size() < 2)
+      bag_fail(file, "has " + std::to_string(tilt.size()) + " readings of the tilt joint " +
+                         (joint_name.empty() ? std::string("(none found)") : joint_name) + ": a nodding scanner needs its tilt");
+  }
 
   // Where the pose guesses come from.
   std::string base = p.base_frame;
