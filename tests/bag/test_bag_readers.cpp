@@ -192,6 +192,7 @@ TEST(BagBadInput, MissingTopicClockBackwardsAndNoTfPath) {
   std::string e = error_of([&] { read_bag_scans(*bag, {}); });
   EXPECT_NE(e.find("topic /points, message"), std::string::npos) << e;
   EXPECT_NE(e.find("clock goes backwards"), std::string::npos) << e;
+  EXPECT_NE(e.find("(row "), std::string::npos) << e;
 
   const auto notf = testing::write_synthetic_db3(dir, testing::RosSerializer::Kind::kCdrLe, "notf", false);
   bag = open_bag(notf);

@@ -30,7 +30,9 @@ const char* bag_format_name(BagFormat f) {
 std::string describe_message(const std::string& file, const BagMessageView& m) {
   std::string s = file + ": topic " + (m.connection ? m.connection->topic : std::string("?")) + ", message " +
                   std::to_string(m.index);
-  if (m.in_chunk)
+  if (m.offset_is_row)
+    s += " (row " + std::to_string(m.offset) + ")";
+  else if (m.in_chunk)
     s += " (chunk at byte " + std::to_string(m.chunk_offset) + ", record at " + std::to_string(m.offset) + " in it)";
   else
     s += " (record at byte " + std::to_string(m.offset) + ")";

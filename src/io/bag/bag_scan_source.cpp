@@ -70,7 +70,7 @@ std::vector<std::pair<std::size_t, std::size_t>> find_nods(const std::vector<Til
   };
   for (std::size_t i = 1; i < tilt.size(); ++i) {
     const double a = tilt[i].angle;
-    if (tilt[i].stamp_ns - tilt[i - 1].stamp_ns > max_gap) {
+    if (stamp_distance(tilt[i].stamp_ns, tilt[i - 1].stamp_ns) > static_cast<std::uint64_t>(max_gap)) {
       close();
       s = e = i;
       dir = 0;
@@ -235,7 +235,7 @@ BagScanSet read_bag_scans(BagReader& bag, const BagScanSourceParams& p) {
     return *T;
   };
   auto in_window = [&](std::int64_t t) {
-    const double rel = static_cast<double>(t - first_ns) * 1e-9;
+    const double rel = static_cast<double>(stamp_diff(t, first_ns)) * 1e-9;
     return !((p.start_s >= 0 && rel < p.start_s) || (p.end_s >= 0 && rel > p.end_s));
   };
 
@@ -325,7 +325,7 @@ BagScanSet read_bag_scans(BagReader& bag, const BagScanSourceParams& p) {
           pending[k].first_ns = t;
           pending[k].first_where = where;
         }
-        pending[k].scans.push_back(Scan2D{static_cast<double>(t - first_ns) * 1e-9, std::move(s.ranges)});
+        pending[k].scans.push_back(Scan2D{static_cast<double>(stamp_diff(t, first_ns)) * 1e-9, std::move(s.ranges)});
         break;
       }
     }
@@ -340,9 +340,11 @@ BagScanSet read_bag_scans(BagReader& bag, const BagScanSourceParams& p) {
     // just past the extreme need the readings after it), stamps relative to the bag's
     // start (seconds since the epoch would lose the beam times' microseconds in the sum).
     std::vector<ActuatorSample> ts;
-    const std::int64_t lo = tilt[nods[k].first].stamp_ns - 1000000000, hi = tilt[nods[k].second].stamp_ns + 1000000000;
+    const std::int64_t lo = tilt[nods[k].first].stamp_ns, hi = tilt[nods[k].second].stamp_ns;
     for (const TiltSample& r : tilt)
-      if (r.stamp_ns >= lo && r.stamp_ns <= hi) ts.push_back({static_cast<double>(r.stamp_ns - first_ns) * 1e-9, r.angle});
+      if ((r.stamp_ns >= lo || stamp_distance(lo, r.stamp_ns) <= 1000000000u) &&
+          (r.stamp_ns <= hi || stamp_distance(r.stamp_ns, hi) <= 1000000000u))
+        ts.push_back({static_cast<double>(stamp_diff(r.stamp_ns, first_ns)) * 1e-9, r.angle});
     AssemblyResult a = assemble_scan(pn.scans, *geom, ts, p.mount, p.assembly);
     const std::int64_t t0 = pn.first_ns;
     out.scans.push_back(BagScan{std::move(a.cloud), base_pose(t0, pn.first_where), static_cast<double>(t0) * 1e-9,

@@ -66,6 +66,7 @@ class SqliteBagReader final : public BagReader {
         m.stamp_ns = sqlite3_column_int64(st.st, 2);
         m.index = index++;
         m.offset = static_cast<std::uint64_t>(row);
+        m.offset_is_row = true;
         const void* p = sqlite3_column_blob(st.st, 3);
         const int n = sqlite3_column_bytes(st.st, 3);
         m.data = std::span<const std::uint8_t>(static_cast<const std::uint8_t*>(p), p ? static_cast<std::size_t>(n) : 0);

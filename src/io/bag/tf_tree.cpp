@@ -24,18 +24,18 @@ void PoseSeries::sort() {
 std::optional<Transform> PoseSeries::at(std::int64_t t, std::int64_t max_extrapolation_ns) const {
   if (samples_.empty()) return std::nullopt;
   if (t <= samples_.front().stamp_ns) {
-    if (samples_.front().stamp_ns - t > max_extrapolation_ns) return std::nullopt;
+    if (stamp_distance(samples_.front().stamp_ns, t) > static_cast<std::uint64_t>(max_extrapolation_ns)) return std::nullopt;
     return samples_.front().T;
   }
   if (t >= samples_.back().stamp_ns) {
-    if (t - samples_.back().stamp_ns > max_extrapolation_ns) return std::nullopt;
+    if (stamp_distance(t, samples_.back().stamp_ns) > static_cast<std::uint64_t>(max_extrapolation_ns)) return std::nullopt;
     return samples_.back().T;
   }
   const auto hi = std::upper_bound(samples_.begin(), samples_.end(), t,
                                    [](std::int64_t v, const StampedTransform& s) { return v < s.stamp_ns; });
   const auto lo = hi - 1;
   if (lo->stamp_ns == t) return lo->T;
-  const double s = static_cast<double>(t - lo->stamp_ns) / static_cast<double>(hi->stamp_ns - lo->stamp_ns);
+  const double s = static_cast<double>(stamp_distance(t, lo->stamp_ns)) / static_cast<double>(stamp_distance(hi->stamp_ns, lo->stamp_ns));
   return interpolate(lo->T, hi->T, s);
 }
 

@@ -45,6 +45,7 @@ struct BagMessageView {
   std::uint64_t offset = 0;    // byte offset of the record (ROS 1, MCAP: in the file, or in the chunk's
                                // uncompressed data when in_chunk); sqlite: the row id
   bool in_chunk = false;
+  bool offset_is_row = false;      // sqlite: `offset` is the messages table's row id
   std::uint64_t chunk_offset = 0;  // file offset of the enclosing chunk record, when in_chunk
   std::span<const std::uint8_t> data;
 };
@@ -64,7 +65,7 @@ struct BagSummary {
   std::vector<TopicSummary> topics;  // sorted by topic
   std::size_t messages = 0;
   std::int64_t start_ns = 0, end_ns = 0;  // over all messages (0 when empty)
-  double duration_s() const { return static_cast<double>(end_ns - start_ns) * 1e-9; }
+  double duration_s() const { return (static_cast<double>(end_ns) - static_cast<double>(start_ns)) * 1e-9; }
 };
 
 class BagReader {
@@ -72,15 +73,13 @@ class BagReader {
   virtual ~BagReader() = default;
   virtual BagFormat format() const = 0;
   const std::string& file() const { return file_; }
-  // Connections known before reading the messages (sqlite, MCAP summary) or after
-  // the first full pass (ROS 1 keeps them in the chunks).
-  // Visits every message in file order; the callback returns false to stop early.
-  // `wanted(connection)` (if set) filters before the payload is handed out, so
-  // chunks whose connections are all unwanted are still decompressed (ROS 1, MCAP
-  // have no per-chunk topic list we trust) but no message is copied.
+  // Visits every message in file order (sqlite: timestamp order); the callback
+  // returns false to stop early. Every chunk is decompressed: neither format has a
+  // per-chunk topic list we would trust over the chunk itself.
   using Visitor = std::function<bool(const BagMessageView&)>;
   virtual void read(const Visitor& visit) = 0;
-  // Every connection seen so far (complete after one read()).
+  // Every connection seen so far: complete after one read() (ROS 1 and MCAP declare
+  // them inside the data; sqlite before it).
   virtual std::vector<const BagConnection*> connections() const = 0;
   // One pass over the file counting messages per topic.
   BagSummary summarize();

@@ -35,6 +35,17 @@ class PoseSeries {
 
 Transform interpolate(const Transform& a, const Transform& b, double s);  // s in [0, 1]
 
+// a - b in ns without signed overflow (stamps from a hostile file may lie 2^63 apart:
+// the difference then wraps instead of being undefined).
+inline std::int64_t stamp_diff(std::int64_t a, std::int64_t b) {
+  return static_cast<std::int64_t>(static_cast<std::uint64_t>(a) - static_cast<std::uint64_t>(b));
+}
+// |a - b| in ns, exact for any two stamps.
+inline std::uint64_t stamp_distance(std::int64_t a, std::int64_t b) {
+  return a > b ? static_cast<std::uint64_t>(a) - static_cast<std::uint64_t>(b)
+               : static_cast<std::uint64_t>(b) - static_cast<std::uint64_t>(a);
+}
+
 // tf: each child frame has one parent; static edges hold for all times.
 class TfTree {
  public:
