@@ -21,6 +21,7 @@
 
 #include <fmt/core.h>
 
+#include "bag_serve_source.hpp"
 #include "rescuemap/core/error.hpp"
 #include "rescuemap/io/dump.hpp"
 #include "rescuemap/io/raw_log.hpp"
@@ -109,7 +110,7 @@ std::string read_text(const fs::path& f) {
   return ss.str();
 }
 
-int run_serve(const ServeOptions& o) {
+int run_serve(const ServeOptions& o, const BagCli& bag_cli) {
   const fs::path profile_file = find_profile(o.profile);
   ServeProfile p = load_profile(profile_file);
   if (!o.input.empty()) p.input = o.input;
@@ -125,7 +126,8 @@ int run_serve(const ServeOptions& o) {
   if (o.no_resume) p.resume = false;
   if (o.exit_when_done) p.exit_when_done = true;
   if (o.open_viewer) p.open_viewer = true;
-  p.source = infer_source(p);
+  const bool bag_input = !p.input.empty() && is_bag_path(p.input);  // a ROS bag: its own source (bag_serve_source.hpp)
+  if (!bag_input) p.source = infer_source(p);
   p.validate();
 
   HttpServerParams hp;
@@ -157,7 +159,8 @@ int run_serve(const ServeOptions& o) {
   pp.resume = p.resume;
   pp.map_dir = p.map_out;
   pp.config_yaml = read_text(profile_file);
-  std::unique_ptr<ScanSource> source = make_source(p);
+  std::unique_ptr<ScanSource> source =
+      bag_input ? std::make_unique<BagServeSource>(p.input, bag_cli, p.max_scans) : make_source(p);
   if (!source->live()) pp.scan_period_s = p.pace == "real" ? 0.0 : pp.scan_period_s;  // recordings: as fast as possible unless paced explicitly
   Pipeline pipeline(std::move(source), make_mapper(p.mapper), p.publish ? &live : nullptr, pp);
 
@@ -227,7 +230,8 @@ Action add_serve_command(CLI::App& app) {
                  "Profile NAME (profiles/NAME.yaml: mapping3DServer, mapping3DServerAlone, mapping3DPlayback, "
                  "mapping3DDump, mapping3DDumpPlayback) or a YAML FILE; default mapping3DServer");
   app.add_option("--input", o->input,
-                 "Source: a dump (directory or .rmd), a raw 2D log (.rmlog) or a directory of scans; "
+                 "Source: a dump (directory or .rmd), a raw 2D log (.rmlog), a directory of scans or a ROS bag "
+                 "(.bag .db3 .mcap, docs/ros.md); "
                  "default: the profile's source (the simulated robot in the default arena)");
   app.add_option("--port", o->port, "TCP port of the HTTP server (0 = any free port); default from the profile (8080)")
       ->check(CLI::Range(0, 65535));
@@ -256,7 +260,9 @@ Action add_serve_command(CLI::App& app) {
   app.add_flag("--exit-when-done", o->exit_when_done,
                "Stop serving and exit when mapping is done (default: keep serving the finished map until Ctrl-C)");
   app.add_flag("--open", o->open_viewer, "Open the viewer in a local browser (xdg-open, chromium)");
-  return [o] { return run_serve(*o); };
+  auto bag_cli = std::make_shared<BagCli>();
+  add_bag_flags(app, *bag_cli);
+  return [o, bag_cli] { return run_serve(*o, *bag_cli); };
 }
 
 }  // namespace rescuemap::app

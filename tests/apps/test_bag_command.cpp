@@ -124,6 +124,19 @@ TEST_F(BagCommand, NoddingScannerBagMapsLikeTheRawLog) {
   EXPECT_EQ(rep["bag"]["sensor_frame"], "laser");
 }
 
+TEST(BagCommandServe, ServesAnMcapBag) {
+  const CliTempDir d("bagserve");
+  const std::string mcap = (fs::path(RESCUEMAP_SOURCE_DIR) / "tests/bag/fixtures/synthetic_zstd_le.mcap").string();
+  auto r = run_rescuemap(d, "serve --input '" + mcap + "' --strategy odometry --pace max --port 0 --exit-when-done "
+                             "--map-out '" + (d / "out").string() + "'");
+  ASSERT_EQ(r.code, 0) << r.out << r.err;
+  EXPECT_NE(r.out.find("bag "), std::string::npos) << r.out;
+  const Trajectory t = read_trajectory(d / "out/trajectory.tum");
+  ASSERT_EQ(t.size(), 3u);
+  // Odometry strategy: the poses are the bag's guesses (the server's trajectory.tum numbers its scans).
+  EXPECT_NEAR(t.poses[1].translation().x(), 0.2 * 0.55 + 0.1 * std::cos(0.1 * 0.55), 1e-6);
+}
+
 TEST(BagCommandErrors, BadBagsExitTwoNamingFileAndPlace) {
   const CliTempDir d("bagerr");
   ASSERT_EQ(python_writer("synthetic '" + (d / "syn.bag").string() + "' --compression lz4 --chunk-threshold 3000"), 0);
@@ -141,6 +154,12 @@ TEST(BagCommandErrors, BadBagsExitTwoNamingFileAndPlace) {
   r = run_rescuemap(d, "map '" + (d / "syn.bag").string() + "' --scan-topic /points --quiet");
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.err.find("sensor_msgs/LaserScan"), std::string::npos) << r.err;
+  // info on the committed MCAP fixture (written by @mcap/core).
+  r = run_rescuemap(d, "info '" + (fs::path(RESCUEMAP_SOURCE_DIR) / "tests/bag/fixtures/synthetic_zstd_le.mcap").string() + "'");
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("mcap"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("sensor_msgs/PointCloud2"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("duration 1.000 s"), std::string::npos) << r.out;
   // Pose guesses from a tf chain that does not exist.
   r = run_rescuemap(d, "map '" + (d / "syn.bag").string() + "' --odom-frame map --base-frame base_link --quiet");
   EXPECT_EQ(r.code, 2);
