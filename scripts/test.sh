@@ -29,7 +29,9 @@ scripts/build.sh asan
 asan_skip='^(MapCommand\.HannoverSubsetOutputsAndDumpPlaybackIsBitIdentical'
 asan_skip+='|MapperData\.HannoverSubsetMetascanAcceptsEveryScan'
 asan_skip+='|MapperData\.BunnyMetascanRelaxedWithinHalfDegree'
-asan_skip+='|MapperData\.BunnyMetascanWithinHalfDegreeAndTwoMillimetres)$'
+asan_skip+='|MapperData\.BunnyMetascanWithinHalfDegreeAndTwoMillimetres'
+# Whole simulator runs mapped twice (4 min under ASan); the bag readers run under ASan in test_bag.
+asan_skip+='|BagCommand\.SpinningStyleBagMapsLikeTheFilesWithRealStamps|BagCommand\.NoddingScannerBagMapsLikeTheRawLog)$'
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
   ctest --test-dir build/asan -j "$jobs" --output-on-failure --timeout 900 -E "$asan_skip"
 
