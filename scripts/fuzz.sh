@@ -15,7 +15,8 @@ data=../shared/data
 
 cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_COMPILER=clang++ \
   -DRESCUEMAP_BUILD_FUZZ=ON -DRESCUEMAP_BUILD_TESTS=OFF -DRESCUEMAP_BUILD_BENCH=OFF -DRESCUEMAP_WERROR=OFF >/dev/null
-targets=(fuzz_uos fuzz_xyz fuzz_ply fuzz_pcd fuzz_kitti_bin fuzz_pose fuzz_frames fuzz_trajectory)
+targets=(fuzz_uos fuzz_xyz fuzz_ply fuzz_pcd fuzz_kitti_bin fuzz_pose fuzz_frames fuzz_trajectory
+         fuzz_ros1_bag fuzz_mcap fuzz_ros_msg)
 targets+=(fuzz_http_target)  # the server's request-target decoder (issue 15)
 cmake --build "$build" -j "$jobs" --target "${targets[@]}"
 
@@ -50,6 +51,13 @@ printf '1 2 3 0 0 1\n4 5 6 0.6 0.8 0\n' > "$seeds/fuzz_xyz/normals_guess.xyz"
 printf '1e39 2 3\n4 5 6\n7 8 9\n' > "$seeds/fuzz_xyz/float_range.xyz"
 printf '500123.456 5400321.123 312.5\n500124.5 5400322.25 313.125\n' > "$seeds/fuzz_xyz/utm.xyz"
 printf '\0\0\200?\0\0\0@\0\0@@\0\0\0?\0\0\200?\0\0\200?\0\0\0@\0\0@@\0\0\0?\0\0\0@' > "$seeds/fuzz_kitti_bin/nuscenes_like.bin"
+# Bags: the committed MCAP fixtures, and a small ROS 1 bag from python3-rosbag when it is installed.
+cp tests/bag/fixtures/*.mcap "$seeds/fuzz_mcap/"
+if /usr/bin/python3 -c 'import rosbag' 2>/dev/null; then
+  /usr/bin/python3 tests/bag/fixtures/write_ros1_bag.py synthetic "$seeds/fuzz_ros1_bag/lz4.bag" --compression lz4 --chunk-threshold 3000
+  /usr/bin/python3 tests/bag/fixtures/write_ros1_bag.py synthetic "$seeds/fuzz_ros1_bag/bz2.bag" --compression bz2
+fi
+printf '\x01\x00\x01\x00\x00\x01\x00\x00\x00\x02\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00' > "$seeds/fuzz_ros_msg/cdr_header.bin"
 if [[ -d "$data" ]]; then
   head -n 40 "$data/3dtk_dat/scan000.3d" > "$seeds/fuzz_uos/scan000_head.3d"
   head -n 30 "$data/hannover1_scans000-065/scan000.asc" > "$seeds/fuzz_uos/hannover_head.asc"
