@@ -11,7 +11,7 @@ BUILD_PKGS=(
   build-essential cmake ninja-build pkg-config git
   libeigen3-dev libnanoflann-dev libann-dev libflann-dev libtbb-dev
   libcli11-dev libyaml-cpp-dev nlohmann-json3-dev libspdlog-dev libfmt-dev
-  libcpp-httplib-dev liblzf-dev libpng-dev
+  libcpp-httplib-dev liblzf-dev libpng-dev liboctomap-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   nodejs npm
 )

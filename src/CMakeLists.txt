@@ -8,11 +8,14 @@ rescuemap_layer(mapping  DEPS rescuemap::icp)
 rescuemap_layer(sensor   DEPS rescuemap::core)
 rescuemap_layer(sim      DEPS rescuemap::sensor TBB::tbb)
 rescuemap_layer(eval     DEPS rescuemap::search PRIVATE_DEPS nanoflann::nanoflann)
+# terrain: elevation and traversability grids, OctoMap export (Debian liboctomap-dev).
+find_package(octomap REQUIRED)
+rescuemap_layer(terrain  DEPS rescuemap::core PRIVATE_DEPS octomap octomath)
 
 add_library(rescuemap_all_core_layers INTERFACE)
 add_library(rescuemap::rescuemap ALIAS rescuemap_all_core_layers)
 target_link_libraries(rescuemap_all_core_layers INTERFACE rescuemap::core rescuemap::search rescuemap::icp
-  rescuemap::mapping rescuemap::sensor rescuemap::sim rescuemap::eval)
+  rescuemap::mapping rescuemap::sensor rescuemap::sim rescuemap::eval rescuemap::terrain)
 
 # The I/O edge: file formats, trajectories, dumps, images. Depends on the core,
 # never the other way round.

@@ -65,6 +65,10 @@ void ArenaParams::validate() const {
   require_in_range("arena.clutter_boxes", clutter_boxes, 0, 1000);
   require_in_range("arena.fiducials", fiducials, 0, 1000);
   require_in_range("arena.fiducial_size", fiducial_size, 0.02, 0.5);
+  require_in_range("arena.pit_depth", pit_depth, 0.02, 2.0);
+  require_in_range("arena.stair_step_height", stair_step_height, 0.01, 0.5);
+  if (pit_and_step && (path_width < 1.0 || block_width < 2.0))
+    throw InvalidArgument("arena: pit_and_step needs path_width >= 1 m and block_width >= 2 m");
   if (ridge_ramps && middle_length() < 4.0 * ramp_length + 1.0)
     throw InvalidArgument("arena: ridge_ramps need middle_length (2 block_length + stepfield_length) >= "
                           "4 ramp_length + 1 m");
@@ -97,6 +101,10 @@ Arena build_arena(const ArenaParams& params, std::uint64_t seed) {
   const double h = params.wall_height, wt = params.wall_thickness;
   const double bl = params.block_length, sl = params.stepfield_length;
   Rng rng = Rng::derived(seed, 0xA7E4A);
+  // West lane terrain elements (pit_and_step): the pit against the outer wall,
+  // clear of the robot's wheels on the lane centre line; the step across the lane.
+  const RoughZone pit{{-pw, 0.35 * W - 0.3}, {-pw + 0.25, 0.35 * W + 0.3}};
+  const RoughZone step{{-pw, 0.7 * W - 0.3}, {0.0, 0.7 * W + 0.3}};
 
   // Floor, in tiles of about 1.2 m so the BVH can separate it.
   {
@@ -107,8 +115,40 @@ Arena build_arena(const ArenaParams& params, std::uint64_t seed) {
       for (int j = 0; j < ny; ++j) {
         const double xa = x0 + (x1 - x0) * i / nx, xb = x0 + (x1 - x0) * (i + 1) / nx;
         const double ya = y0 + (y1 - y0) * j / ny, yb = y0 + (y1 - y0) * (j + 1) / ny;
-        m.add_quad(v3(xa, ya, 0), v3(xb, ya, 0), v3(xb, yb, 0), v3(xa, yb, 0), Surface::kFloor);
+        if (!params.pit_and_step) {
+          m.add_quad(v3(xa, ya, 0), v3(xb, ya, 0), v3(xb, yb, 0), v3(xa, yb, 0), Surface::kFloor);
+          continue;
+        }
+        // The tile around the pit's hole: up to four rectangles.
+        const double px0 = std::clamp(pit.lo.x(), xa, xb), px1 = std::clamp(pit.hi.x(), xa, xb);
+        const double py0 = std::clamp(pit.lo.y(), ya, yb), py1 = std::clamp(pit.hi.y(), ya, yb);
+        auto rect = [&](double a0, double a1, double b0, double b1) {
+          if (a1 - a0 > 1e-9 && b1 - b0 > 1e-9)
+            m.add_quad(v3(a0, b0, 0), v3(a1, b0, 0), v3(a1, b1, 0), v3(a0, b1, 0), Surface::kFloor);
+        };
+        if (px1 - px0 <= 1e-9 || py1 - py0 <= 1e-9) {
+          rect(xa, xb, ya, yb);
+        } else {
+          rect(xa, px0, ya, yb);
+          rect(px1, xb, ya, yb);
+          rect(px0, px1, ya, py0);
+          rect(px0, px1, py1, yb);
+        }
       }
+  }
+  if (params.pit_and_step) {
+    // The pit: bottom and four walls below the floor (RoboCup Rescue "holes").
+    const double d = params.pit_depth;
+    const double x0 = pit.lo.x(), x1 = pit.hi.x(), y0 = pit.lo.y(), y1 = pit.hi.y();
+    m.add_quad(v3(x0, y0, -d), v3(x1, y0, -d), v3(x1, y1, -d), v3(x0, y1, -d), Surface::kFloor);
+    m.add_quad(v3(x0, y0, -d), v3(x1, y0, -d), v3(x1, y0, 0), v3(x0, y0, 0), Surface::kFloor);
+    m.add_quad(v3(x0, y1, -d), v3(x1, y1, -d), v3(x1, y1, 0), v3(x0, y1, 0), Surface::kFloor);
+    m.add_quad(v3(x0, y0, -d), v3(x0, y1, -d), v3(x0, y1, 0), v3(x0, y0, 0), Surface::kFloor);
+    m.add_quad(v3(x1, y0, -d), v3(x1, y1, -d), v3(x1, y1, 0), v3(x1, y0, 0), Surface::kFloor);
+    a.rough.push_back(RoughZone{pit.lo, pit.hi});
+    // The stair step: a platform across the lane, climbed up and down.
+    m.add_box(v3(step.lo.x(), step.lo.y(), 0), v3(step.hi.x(), step.hi.y(), params.stair_step_height), Surface::kStairs);
+    a.rough.push_back(RoughZone{step.lo, step.hi});
   }
   // Outer walls.
   m.add_box(v3(-pw - wt, -pw - wt, 0), v3(L + pw + wt, -pw, h), Surface::kWall);

@@ -7,7 +7,8 @@
 // placed sideways (the robot crosses them rolled), on the north long side four
 // 15° ramps meeting pairwise at a ridge (the robot drives up and down them).
 // Options: a steep (30°) ridge on the east side, stairs instead of the
-// stepfield leading to a second level on top of the east block, and fiducials
+// stepfield leading to a second level on top of the east block, a pit and a
+// stair step in the west lane (RoboCup Rescue terrain elements), and fiducials
 // (small cubes on the walls whose visibility in a map can be scored).
 // Clutter boxes against the walls give the corridors structure along their axis.
 //
@@ -44,6 +45,9 @@ struct ArenaParams {
   bool second_level = false;       // railing and objects on the east block's roof
   double stepfield_cell = 0.2;     // m, post size
   double stepfield_max_height = 0.3;  // m
+  bool pit_and_step = false;       // west lane: a pit against the outer wall and a stair step across the lane
+  double pit_depth = 0.30;         // m
+  double stair_step_height = 0.10; // m, a platform the robot climbs up and down
   int clutter_boxes = 24;          // against the walls, seeded
   int fiducials = 8;               // cubes on the walls, seeded
   double fiducial_size = 0.10;     // m, cube edge

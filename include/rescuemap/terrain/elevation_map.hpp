@@ -1,0 +1,127 @@
+#pragma once
+// A 2.5D elevation map: a horizontal grid over the map frame's x-y plane, one
+// height per cell, updated point by point as scans arrive (robot-centric
+// elevation mapping, Fankhauser et al., "Robot-centric elevation mapping with
+// uncertainty estimates", CLAWAR 2014; "Probabilistic terrain mapping for
+// mobile robots with uncertain localization", RA-L 2018), with overhangs
+// handled as multi-level surface maps do (Triebel, Pfaff & Burgard,
+// "Multi-level surface maps for outdoor terrain mapping and loop closing",
+// IROS 2006): each cell keeps a few vertical patches, i.e. intervals of
+// heights with points, separated by empty gaps at least `overhang_gap` high.
+// The reachable ground of a cell is its LOWEST patch: a table top, a ceiling
+// or an upper floor high enough for the robot to pass under is a separate
+// patch above it and does not hide the floor (Triebel's vertical-gap test;
+// unlike Fankhauser's single-height map, which keeps the highest point).
+//
+// The height of a patch is the mean of its points in the top `surface_band`
+// of the patch (what the robot stands on: the top of a step, not its face),
+// so range noise averages out on flat ground instead of biasing the maximum
+// upwards. Per patch: min, max, mean, count and variance of all its points.
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <limits>
+#include <optional>
+#include <span>
+#include <unordered_map>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "rescuemap/core/point_cloud.hpp"
+
+namespace rescuemap {
+
+struct ElevationMapParams {
+  double cell_size = 0.05;        // m, side of a grid cell, [0.005, 10]
+  double overhang_gap = 0.50;     // m, empty height that separates two surfaces in a cell (the robot's height), [0.02, 20]
+  double surface_band = 0.04;     // m, thickness of the top layer whose mean is the height, [0, 5]
+  double min_range = 0.0;         // m, points nearer the sensor origin are ignored, [0, 1000]
+  double max_range = 0.0;         // m, points farther are ignored (0 = no limit), [0, 1e5]
+  double max_above_sensor = 0.0;  // m, points higher above the sensor origin are ignored (0 = no limit), [0, 1000]
+  int max_patches = 4;            // patches kept per cell (the two nearest merge beyond), [1, 4]
+  double max_extent = 1e4;        // m, |x|, |y| beyond this are refused (a grid index must fit), [1, 1e6]
+
+  // Throws InvalidArgument naming the field and its allowed range.
+  void validate() const;
+};
+
+// One vertical interval of a cell with points in it.
+struct SurfacePatch {
+  // float: heights are metres near the robot, 7 significant digits are plenty,
+  // and a cell stays small (the map holds one per 5 cm square).
+  float lo = 0.0f, hi = 0.0f;  // m, lowest and highest point
+  float mean = 0.0f;           // of all points (Welford's running mean)
+  float m2 = 0.0f;             // sum of squared deviations from the mean (Welford)
+  float top_sum = 0.0f;        // sum of the points within surface_band of hi when they arrived
+  std::uint32_t count = 0;
+  std::uint32_t top_count = 0;
+  double height() const { return top_count > 0 ? static_cast<double>(top_sum) / top_count : hi; }
+  double variance() const { return count > 1 ? static_cast<double>(m2) / (count - 1) : 0.0; }
+};
+
+struct ElevationCell {
+  std::array<SurfacePatch, 4> patches{};  // sorted by height, `used` of them valid
+  std::uint8_t used = 0;
+  const SurfacePatch& ground() const { return patches[0]; }
+};
+
+// A dense snapshot of the map over its bounding cells, for traversability and files.
+// Cell (i, j) covers x in [x0 + i·c, x0 + (i+1)·c), y in [y0 + j·c, y0 + (j+1)·c);
+// stored row-major with j (y) outer: index j·nx + i. Unknown cells have count 0
+// and NaN heights.
+struct ElevationGrid {
+  double cell_size = 0.05;
+  double x0 = 0.0, y0 = 0.0;  // m, corner of cell (0, 0) in the map frame
+  int nx = 0, ny = 0;
+  std::vector<float> height;    // m, the ground patch's surface height (NaN: unknown)
+  std::vector<float> min, max, mean, variance;  // m, m², of the ground patch
+  std::vector<std::uint32_t> count;             // points in the ground patch
+  std::vector<std::uint8_t> levels;             // patches in the cell (overhangs above the ground: levels − 1)
+
+  std::size_t size() const { return static_cast<std::size_t>(nx) * static_cast<std::size_t>(ny); }
+  std::size_t index(int i, int j) const { return static_cast<std::size_t>(j) * static_cast<std::size_t>(nx) + static_cast<std::size_t>(i); }
+  bool known(std::size_t k) const { return count[k] > 0; }
+  std::size_t known_cells() const;
+  Eigen::Vector2d center(int i, int j) const { return {x0 + (i + 0.5) * cell_size, y0 + (j + 0.5) * cell_size}; }
+  // An all-unknown grid of nx × ny cells.
+  static ElevationGrid unknown(double cell_size, double x0, double y0, int nx, int ny);
+};
+
+struct InsertStats {
+  std::size_t inserted = 0;  // points that went into a cell
+  std::size_t skipped = 0;   // out of range, above the sensor limit, or not finite
+};
+
+class ElevationMap {
+ public:
+  explicit ElevationMap(ElevationMapParams params = {});  // validates
+
+  // Inserts a scan's points, given in the map frame, measured from sensor_origin
+  // (map frame; the range and above-sensor limits use it). Incremental: cost is
+  // linear in the points, independent of the map's size. Non-finite points are skipped.
+  InsertStats insert(std::span<const Point3f> points_map, const Eigen::Vector3d& sensor_origin);
+  // A whole map without sensor origins (no range or above-sensor limits).
+  InsertStats insert(std::span<const Point3f> points_map);
+
+  std::size_t cells() const { return cells_.size(); }
+  const ElevationMapParams& params() const { return params_; }
+  // The cell holding (x, y), or nullptr when nothing fell there.
+  const ElevationCell* cell_at(double x, double y) const;
+
+  // Dense snapshot over the bounding cells of everything inserted, plus `pad`
+  // unknown cells around it. An empty map gives a 1 × 1 unknown grid at the origin.
+  ElevationGrid grid(int pad = 0) const;
+  // Dense snapshot over a fixed window (cells outside the map are unknown).
+  ElevationGrid grid(double x0, double y0, int nx, int ny) const;
+
+ private:
+  void add_point(ElevationCell& cell, float z);
+  ElevationMapParams params_;
+  std::unordered_map<std::uint64_t, ElevationCell> cells_;
+  std::int32_t ix_min_ = std::numeric_limits<std::int32_t>::max(), ix_max_ = std::numeric_limits<std::int32_t>::min();
+  std::int32_t iy_min_ = std::numeric_limits<std::int32_t>::max(), iy_max_ = std::numeric_limits<std::int32_t>::min();
+};
+
+}  // namespace rescuemap

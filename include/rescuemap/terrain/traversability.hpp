@@ -1,0 +1,71 @@
+#pragma once
+// Traversability of an elevation grid for one robot (RobotProfile), after the
+// geometric terrain assessment of Wermelinger, Fankhauser, Diethelm, Krüsi,
+// Siegwart & Hutter, "Navigation planning for legged robots in challenging
+// terrain", IROS 2016 (ETH's traversability_estimation): per cell three
+// measures over the robot's footprint disc around it,
+//   slope      the angle between z and the normal of the least-squares plane
+//              z = a·x + b·y + d through the footprint's known cells,
+//   step       the largest height difference between 8-neighbouring cells
+//              anywhere in the footprint (a step the robot meets while its
+//              centre is on this cell; on a ramp of angle α it is c·tan α only),
+//   roughness  the RMS residual of the footprint's heights to that plane,
+// each compared with its limit: above the limit the cell is blocked, above
+// risky_fraction of it risky, else free. Cells that are unknown, or whose
+// footprint has less than min_known_fraction of its cells known, are unknown.
+// The planner cost (Wermelinger eq. 1, as a cost instead of a traversability)
+// is w_slope·slope/max_slope + w_step·step/max_step + w_rough·roughness/limit,
+// clamped to [0, 1]; blocked cells cost 1, unknown cells NaN.
+
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#include "rescuemap/terrain/elevation_map.hpp"
+#include "rescuemap/terrain/robot_profile.hpp"
+
+namespace rescuemap {
+
+enum class TerrainClass : std::uint8_t { kUnknown = 0, kFree = 1, kRisky = 2, kBlocked = 3 };
+const char* terrain_class_name(TerrainClass c);  // "unknown", "free", "risky", "blocked"
+
+struct TraversabilityParams {
+  RobotProfile robot;
+  double risky_fraction = 0.7;       // a measure above this share of its limit makes the cell risky, [0.05, 1]
+  double min_known_fraction = 0.5;   // share of the footprint's cells that must be known, [0.05, 1]
+  double roughness_limit = 0.0;      // m, RMS residual that blocks (0 = half the robot's ground clearance), [0, 2]
+  double weight_slope = 0.4;         // cost weights, each [0, 1], sum > 0
+  double weight_step = 0.4;
+  double weight_roughness = 0.2;
+
+  // Throws InvalidArgument naming the field and its allowed range (robot included).
+  void validate() const;
+  double effective_roughness_limit() const { return roughness_limit > 0.0 ? roughness_limit : 0.5 * robot.ground_clearance; }
+};
+
+// Per cell, same layout as the ElevationGrid it came from. Measures are NaN
+// where the class is unknown.
+struct TraversabilityGrid {
+  double cell_size = 0.05;
+  double x0 = 0.0, y0 = 0.0;
+  int nx = 0, ny = 0;
+  std::vector<TerrainClass> cls;
+  std::vector<float> slope_deg;   // degrees
+  std::vector<float> step;        // m
+  std::vector<float> roughness;   // m
+  std::vector<float> cost;        // [0, 1], NaN unknown
+
+  std::size_t size() const { return cls.size(); }
+  std::size_t index(int i, int j) const { return static_cast<std::size_t>(j) * static_cast<std::size_t>(nx) + static_cast<std::size_t>(i); }
+};
+
+struct ClassCounts {
+  std::size_t unknown = 0, free = 0, risky = 0, blocked = 0;
+  std::size_t known() const { return free + risky + blocked; }
+};
+ClassCounts count_classes(const TraversabilityGrid& grid);
+
+// Throws InvalidArgument for invalid params or an inconsistent grid.
+TraversabilityGrid compute_traversability(const ElevationGrid& grid, const TraversabilityParams& params);
+
+}  // namespace rescuemap

@@ -1,0 +1,151 @@
+#include "rescuemap/terrain/traversability.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include <Eigen/Dense>
+
+#include "rescuemap/core/error.hpp"
+
+namespace rescuemap {
+
+const char* terrain_class_name(TerrainClass c) {
+  switch (c) {
+    case TerrainClass::kFree: return "free";
+    case TerrainClass::kRisky: return "risky";
+    case TerrainClass::kBlocked: return "blocked";
+    default: return "unknown";
+  }
+}
+
+void TraversabilityParams::validate() const {
+  robot.validate();
+  require_in_range("traversability.risky_fraction", risky_fraction, 0.05, 1.0);
+  require_in_range("traversability.min_known_fraction", min_known_fraction, 0.05, 1.0);
+  require_in_range("traversability.roughness_limit", roughness_limit, 0.0, 2.0);
+  require_in_range("traversability.weight_slope", weight_slope, 0.0, 1.0);
+  require_in_range("traversability.weight_step", weight_step, 0.0, 1.0);
+  require_in_range("traversability.weight_roughness", weight_roughness, 0.0, 1.0);
+  if (weight_slope + weight_step + weight_roughness <= 0.0)
+    throw InvalidArgument("traversability: the cost weights must not all be 0");
+}
+
+ClassCounts count_classes(const TraversabilityGrid& g) {
+  ClassCounts n;
+  for (TerrainClass c : g.cls) {
+    if (c == TerrainClass::kFree) ++n.free;
+    else if (c == TerrainClass::kRisky) ++n.risky;
+    else if (c == TerrainClass::kBlocked) ++n.blocked;
+    else ++n.unknown;
+  }
+  return n;
+}
+
+TraversabilityGrid compute_traversability(const ElevationGrid& e, const TraversabilityParams& params) {
+  params.validate();
+  if (e.nx < 1 || e.ny < 1 || e.height.size() != e.size() || e.count.size() != e.size() || !(e.cell_size > 0.0))
+    throw InvalidArgument("traversability: the elevation grid is inconsistent (size or cell size)");
+  const int nx = e.nx, ny = e.ny;
+  const double c = e.cell_size;
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  TraversabilityGrid t;
+  t.cell_size = c;
+  t.x0 = e.x0;
+  t.y0 = e.y0;
+  t.nx = nx;
+  t.ny = ny;
+  t.cls.assign(e.size(), TerrainClass::kUnknown);
+  t.slope_deg.assign(e.size(), nan);
+  t.step.assign(e.size(), nan);
+  t.roughness.assign(e.size(), nan);
+  t.cost.assign(e.size(), nan);
+
+  auto h = [&](int i, int j) -> double {
+    if (i < 0 || j < 0 || i >= nx || j >= ny) return std::numeric_limits<double>::quiet_NaN();
+    const std::size_t k = e.index(i, j);
+    return e.count[k] > 0 ? static_cast<double>(e.height[k]) : std::numeric_limits<double>::quiet_NaN();
+  };
+
+  // 1. Local step: the largest height difference to an 8-neighbour.
+  std::vector<float> local_step(e.size(), nan);
+  for (int j = 0; j < ny; ++j)
+    for (int i = 0; i < nx; ++i) {
+      const double z = h(i, j);
+      if (std::isnan(z)) continue;
+      double s = 0.0;
+      for (int dj = -1; dj <= 1; ++dj)
+        for (int di = -1; di <= 1; ++di) {
+          const double zn = h(i + di, j + dj);
+          if (!std::isnan(zn)) s = std::max(s, std::abs(zn - z));
+        }
+      local_step[e.index(i, j)] = static_cast<float>(s);
+    }
+
+  // 2. The footprint disc: cell offsets whose centres lie within the radius.
+  const double r = params.robot.footprint_radius;
+  const int R = static_cast<int>(std::floor(r / c + 1e-9));
+  std::vector<std::pair<int, int>> disc;
+  for (int dj = -R; dj <= R; ++dj)
+    for (int di = -R; di <= R; ++di)
+      if ((di * di + dj * dj) * c * c <= r * r + 1e-12) disc.emplace_back(di, dj);
+
+  const double max_slope = params.robot.max_slope_deg;
+  const double max_step = params.robot.max_step_height;
+  const double max_rough = params.effective_roughness_limit();
+  const double f = params.risky_fraction;
+  const double wsum = params.weight_slope + params.weight_step + params.weight_roughness;
+  for (int j = 0; j < ny; ++j)
+    for (int i = 0; i < nx; ++i) {
+      const std::size_t k = e.index(i, j);
+      if (e.count[k] == 0) continue;
+      // Plane fit z = a·dx + b·dy + d on the footprint's known cells (offsets in
+      // metres from the centre cell, heights relative to it, for conditioning).
+      const double z0 = h(i, j);
+      Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
+      Eigen::Vector3d bvec = Eigen::Vector3d::Zero();
+      double step = 0.0;
+      std::size_t known = 0;
+      for (const auto& [di, dj] : disc) {
+        const double z = h(i + di, j + dj);
+        if (std::isnan(z)) continue;
+        ++known;
+        const Eigen::Vector3d row(di * c, dj * c, 1.0);
+        A += row * row.transpose();
+        bvec += row * (z - z0);
+        step = std::max(step, static_cast<double>(local_step[e.index(i + di, j + dj)]));
+      }
+      if (static_cast<double>(known) < params.min_known_fraction * static_cast<double>(disc.size())) continue;
+      double slope_deg = 0.0, rough = 0.0;
+      if (known >= 3) {
+        const Eigen::Vector3d x = A.ldlt().solve(bvec);
+        if (x.allFinite() && std::abs(A.determinant()) > 1e-12 * std::pow(c, 4)) {
+          slope_deg = std::atan(std::hypot(x(0), x(1))) * 180.0 / M_PI;
+          double ss = 0.0;
+          for (const auto& [di, dj] : disc) {
+            const double z = h(i + di, j + dj);
+            if (std::isnan(z)) continue;
+            const double res = (z - z0) - (x(0) * di * c + x(1) * dj * c + x(2));
+            ss += res * res;
+          }
+          rough = std::sqrt(ss / static_cast<double>(known));
+        }
+      }
+      t.slope_deg[k] = static_cast<float>(slope_deg);
+      t.step[k] = static_cast<float>(step);
+      t.roughness[k] = static_cast<float>(rough);
+      const double qs = slope_deg / max_slope, qh = step / max_step, qr = rough / max_rough;
+      const double worst = std::max({qs, qh, qr});
+      if (worst > 1.0) {
+        t.cls[k] = TerrainClass::kBlocked;
+        t.cost[k] = 1.0f;
+      } else {
+        t.cls[k] = worst > f ? TerrainClass::kRisky : TerrainClass::kFree;
+        const double cost = (params.weight_slope * qs + params.weight_step * qh + params.weight_roughness * qr) / wsum;
+        t.cost[k] = static_cast<float>(std::clamp(cost, 0.0, 1.0));
+      }
+    }
+  return t;
+}
+
+}  // namespace rescuemap

@@ -1,0 +1,171 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "rescuemap/core/error.hpp"
+#include "rescuemap/terrain/elevation_map.hpp"
+#include "terrain/terrain_test_util.hpp"
+
+using namespace rescuemap;
+
+namespace {
+
+std::vector<Point3f> column(double x, double y, std::initializer_list<double> zs) {
+  std::vector<Point3f> p;
+  for (double z : zs) p.emplace_back(static_cast<float>(x), static_cast<float>(y), static_cast<float>(z));
+  return p;
+}
+
+}  // namespace
+
+TEST(ElevationMap, CellStatisticsAreExact) {
+  ElevationMap map;
+  const auto pts = column(0.12, 0.33, {0.01, 0.02, 0.03, 0.02});
+  const InsertStats st = map.insert(pts);
+  EXPECT_EQ(st.inserted, 4u);
+  const ElevationGrid g = map.grid();
+  ASSERT_EQ(g.nx, 1);
+  ASSERT_EQ(g.ny, 1);
+  EXPECT_DOUBLE_EQ(g.x0, 0.10);
+  EXPECT_NEAR(g.y0, 0.30, 1e-12);
+  EXPECT_EQ(g.count[0], 4u);
+  EXPECT_NEAR(g.min[0], 0.01, 1e-7);
+  EXPECT_NEAR(g.max[0], 0.03, 1e-7);
+  EXPECT_NEAR(g.mean[0], 0.02, 1e-7);
+  EXPECT_NEAR(g.variance[0], 0.0002 / 3.0, 1e-9);  // sample variance of 1, 2, 3, 2 cm
+  EXPECT_NEAR(g.height[0], 0.02, 1e-7);            // all within the 4 cm surface band
+}
+
+TEST(ElevationMap, HeightIsTheTopLayerNotTheFaceOfAStep) {
+  // A cell on the edge of a 20 cm step: floor points, face points, top points.
+  // The top layer is the points within 4 cm of the highest one.
+  ElevationMap map;
+  map.insert(column(0.02, 0.02, {0.20, 0.21, 0.0, 0.0, 0.05, 0.10, 0.15, 0.19, 0.20}));
+  const ElevationGrid g = map.grid();
+  EXPECT_NEAR(g.height[0], (0.19 + 0.20 + 0.20 + 0.21) / 4.0, 1e-6);
+  EXPECT_NEAR(g.min[0], 0.0, 1e-7);
+  EXPECT_NEAR(g.max[0], 0.21, 1e-7);
+  // Face points arriving bottom-up, each less than the band above the last:
+  // points that fall out of the band as the top rises stay in it, so the
+  // height errs low, by less than the band (the documented approximation).
+  ElevationMap rising;
+  rising.insert(column(0.02, 0.02, {0.0, 0.0, 0.05, 0.10, 0.15, 0.19, 0.20, 0.20, 0.21}));
+  const double h = rising.grid().height[0];
+  EXPECT_LT(h, 0.20);
+  EXPECT_GT(h, 0.21 - 0.04);
+}
+
+TEST(ElevationMap, OverhangAboveTheGapKeepsTheFloor) {
+  ElevationMapParams p;
+  p.overhang_gap = 0.5;
+  ElevationMap map(p);
+  // A table top at 0.75 m over floor at 0 (order: table first, as a scan might see it).
+  map.insert(column(0.02, 0.02, {0.75, 0.76, 0.0, 0.01}));
+  // A shelf at 0.3 m: the robot does not fit under it, so it is the surface.
+  map.insert(column(0.07, 0.02, {0.0, 0.30, 0.31}));
+  const ElevationGrid g = map.grid();
+  ASSERT_EQ(g.nx, 2);
+  EXPECT_NEAR(g.height[0], 0.005, 1e-6);
+  EXPECT_EQ(g.levels[0], 2);
+  EXPECT_EQ(g.count[0], 2u);
+  EXPECT_NEAR(g.height[1], 0.305, 1e-6);
+  EXPECT_EQ(g.levels[1], 1);
+  // A point that bridges the gap merges the patches.
+  map.insert(column(0.02, 0.02, {0.4}));
+  EXPECT_EQ(map.cell_at(0.02, 0.02)->used, 1);
+  EXPECT_NEAR(map.grid().height[0], 0.755, 1e-6);
+}
+
+TEST(ElevationMap, MorePatchesThanAllowedMergeTheNearestTwo) {
+  ElevationMapParams p;
+  p.overhang_gap = 0.1;
+  p.max_patches = 2;
+  ElevationMap map(p);
+  map.insert(column(0.02, 0.02, {0.0, 1.0, 1.5}));  // 1.5 is nearest 1.0: they merge
+  const ElevationCell* c = map.cell_at(0.02, 0.02);
+  ASSERT_NE(c, nullptr);
+  ASSERT_EQ(c->used, 2);
+  EXPECT_FLOAT_EQ(c->patches[0].hi, 0.0f);
+  EXPECT_FLOAT_EQ(c->patches[1].lo, 1.0f);
+  EXPECT_FLOAT_EQ(c->patches[1].hi, 1.5f);
+  EXPECT_EQ(c->patches[1].count, 2u);
+  map.insert(column(0.02, 0.02, {3.0}));  // now 0–1.0 is the smallest gap: the lower two merge
+  ASSERT_EQ(c->used, 2);
+  EXPECT_FLOAT_EQ(c->patches[0].lo, 0.0f);
+  EXPECT_FLOAT_EQ(c->patches[0].hi, 1.5f);
+  EXPECT_EQ(c->patches[0].count, 3u);
+  EXPECT_FLOAT_EQ(c->patches[1].lo, 3.0f);
+}
+
+TEST(ElevationMap, SensorOriginLimitsRangeAndHeight) {
+  ElevationMapParams p;
+  p.min_range = 0.5;
+  p.max_range = 5.0;
+  p.max_above_sensor = 1.0;
+  ElevationMap map(p);
+  const std::vector<Point3f> pts = {{0.1f, 0.0f, 0.4f},   // too near
+                                    {8.0f, 0.0f, 0.0f},   // too far
+                                    {2.0f, 0.0f, 2.0f},   // 1.5 m above the sensor
+                                    {2.0f, 0.0f, 0.0f},   // kept
+                                    {std::nanf(""), 0.0f, 0.0f}};
+  const InsertStats st = map.insert(pts, Eigen::Vector3d(0, 0, 0.5));
+  EXPECT_EQ(st.inserted, 1u);
+  EXPECT_EQ(st.skipped, 4u);
+  EXPECT_EQ(map.cells(), 1u);
+}
+
+TEST(ElevationMap, ScanByScanEqualsAllAtOnce) {
+  const auto pts = rescuemap::testing::surface_points(40, 0.05, [](double x, double y) { return 0.1 * x - 0.05 * y; });
+  ElevationMap whole, parts;
+  whole.insert(pts);
+  const std::size_t half = pts.size() / 2;
+  parts.insert(std::span(pts).first(half), Eigen::Vector3d(0, 0, 1));
+  parts.insert(std::span(pts).subspan(half), Eigen::Vector3d(1, 1, 1));
+  const ElevationGrid a = whole.grid(), b = parts.grid();
+  ASSERT_EQ(a.size(), b.size());
+  for (std::size_t k = 0; k < a.size(); ++k) {
+    EXPECT_EQ(a.count[k], b.count[k]);
+    EXPECT_EQ(a.height[k], b.height[k]);
+  }
+}
+
+TEST(ElevationMap, EmptyMapIsOneUnknownCell) {
+  ElevationMap map;
+  map.insert(std::vector<Point3f>{});
+  const ElevationGrid g = map.grid(3);
+  EXPECT_EQ(g.size(), 1u);
+  EXPECT_EQ(g.known_cells(), 0u);
+  EXPECT_TRUE(std::isnan(g.height[0]));
+}
+
+TEST(ElevationMap, PaddedAndWindowedGrids) {
+  ElevationMap map;
+  map.insert(column(1.01, 2.01, {0.3}));
+  const ElevationGrid g = map.grid(2);
+  EXPECT_EQ(g.nx, 5);
+  EXPECT_EQ(g.ny, 5);
+  EXPECT_EQ(g.known_cells(), 1u);
+  EXPECT_EQ(g.count[g.index(2, 2)], 1u);
+  const ElevationGrid w = map.grid(0.0, 0.0, 40, 60);
+  EXPECT_EQ(w.count[w.index(20, 40)], 1u);
+  EXPECT_EQ(w.known_cells(), 1u);
+}
+
+TEST(ElevationMap, ParametersOutOfRangeAreRefusedWithTheRange) {
+  ElevationMapParams p;
+  p.cell_size = 0.0;
+  try {
+    ElevationMap m(p);
+    FAIL() << "cell_size 0 accepted";
+  } catch (const InvalidArgument& e) {
+    EXPECT_NE(std::string(e.what()).find("elevation.cell_size"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("[0.005, 10]"), std::string::npos) << e.what();
+  }
+  p = {};
+  p.max_patches = 5;
+  EXPECT_THROW(ElevationMap{p}, InvalidArgument);
+  // Points beyond the extent are skipped, not turned into huge grids.
+  ElevationMap m;
+  EXPECT_EQ(m.insert(std::vector<Point3f>{{1e7f, 0.0f, 0.0f}}).skipped, 1u);
+  EXPECT_EQ(m.cells(), 0u);
+}
