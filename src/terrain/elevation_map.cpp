@@ -51,6 +51,7 @@ void ElevationMapParams::validate() const {
   require_in_range("elevation.max_range", max_range, 0.0, 1e5);
   require_in_range("elevation.max_above_sensor", max_above_sensor, 0.0, 1000.0);
   require_in_range("elevation.max_patches", max_patches, 1, 4);
+  require_in_range("elevation.min_top_points", min_top_points, 1, 1000);
   require_in_range("elevation.max_extent", max_extent, 1.0, 1e6);
   if (max_extent / cell_size > 1e9)
     throw InvalidArgument("elevation.max_extent / elevation.cell_size must stay below 1e9 cells");
@@ -229,7 +230,12 @@ ElevationGrid ElevationMap::grid(double x0, double y0, int nx, int ny) const {
       if (cell == nullptr || cell->used == 0) continue;
       const SurfacePatch& p = cell->ground();
       const std::size_t k = g.index(i, j);
-      g.height[k] = static_cast<float>(p.height());
+      // A top layer of only a few points in a cell of many is most likely stray
+      // returns (mixed pixels at edges, noise at grazing angles): then the
+      // patch mean stands for the surface. Cells with few points keep their top.
+      const bool stray = p.top_count < static_cast<std::uint32_t>(params_.min_top_points) &&
+                         p.count >= 4u * static_cast<std::uint32_t>(params_.min_top_points);
+      g.height[k] = stray ? p.mean : static_cast<float>(p.height());
       g.min[k] = p.lo;
       g.max[k] = p.hi;
       g.mean[k] = p.mean;

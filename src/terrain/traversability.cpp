@@ -23,6 +23,7 @@ void TraversabilityParams::validate() const {
   robot.validate();
   require_in_range("traversability.risky_fraction", risky_fraction, 0.05, 1.0);
   require_in_range("traversability.min_known_fraction", min_known_fraction, 0.05, 1.0);
+  require_in_range("traversability.free_known_fraction", free_known_fraction, 0.05, 1.0);
   require_in_range("traversability.roughness_limit", roughness_limit, 0.0, 2.0);
   require_in_range("traversability.weight_slope", weight_slope, 0.0, 1.0);
   require_in_range("traversability.weight_step", weight_step, 0.0, 1.0);
@@ -140,7 +141,8 @@ TraversabilityGrid compute_traversability(const ElevationGrid& e, const Traversa
         t.cls[k] = TerrainClass::kBlocked;
         t.cost[k] = 1.0f;
       } else {
-        t.cls[k] = worst > f ? TerrainClass::kRisky : TerrainClass::kFree;
+        const bool sparse = static_cast<double>(known) < params.free_known_fraction * static_cast<double>(disc.size());
+        t.cls[k] = worst > f || sparse ? TerrainClass::kRisky : TerrainClass::kFree;
         const double cost = (params.weight_slope * qs + params.weight_step * qh + params.weight_roughness * qr) / wsum;
         t.cost[k] = static_cast<float>(std::clamp(cost, 0.0, 1.0));
       }

@@ -169,3 +169,25 @@ TEST(ElevationMap, ParametersOutOfRangeAreRefusedWithTheRange) {
   EXPECT_EQ(m.insert(std::vector<Point3f>{{1e7f, 0.0f, 0.0f}}).skipped, 1u);
   EXPECT_EQ(m.cells(), 0u);
 }
+
+TEST(ElevationMap, AFewStrayPointsAboveManyDoNotMakeTheHeight) {
+  // 40 floor points within 1 cm and two stray returns chained up a face to
+  // 0.45 m: fewer than min_top_points (3) in the top layer of a 42-point patch,
+  // so the height is the patch mean, not the stray top.
+  ElevationMap map;
+  std::vector<Point3f> pts;
+  for (int k = 0; k < 40; ++k) pts.emplace_back(0.02f, 0.02f, 0.0001f * static_cast<float>(k % 10));
+  pts.emplace_back(0.02f, 0.02f, 0.25f);
+  pts.emplace_back(0.02f, 0.02f, 0.45f);
+  map.insert(pts);
+  const ElevationGrid g = map.grid();
+  EXPECT_NEAR(g.max[0], 0.45, 1e-6);
+  EXPECT_NEAR(g.height[0], g.mean[0], 1e-7);
+  EXPECT_LT(g.height[0], 0.02);
+  // Three points up there are a surface (the top of a post seen from afar).
+  pts.emplace_back(0.02f, 0.02f, 0.44f);
+  pts.emplace_back(0.02f, 0.02f, 0.46f);
+  ElevationMap post;
+  post.insert(pts);
+  EXPECT_NEAR(post.grid().height[0], (0.44 + 0.45 + 0.46) / 3.0, 1e-6);
+}

@@ -123,8 +123,8 @@ TEST(Traversability, EmptyAndTinyMapsAreAllUnknown) {
 }
 
 TEST(Traversability, SparseFootprintIsUnknownDenseIsKnown) {
-  // Only every other cell column known: half the footprint, below the
-  // default 0.5 only where fewer; with min_known_fraction 0.9 all unknown.
+  // Only every other cell column known: 55 of the footprint's 113 cells at
+  // best, below the default 0.5 share; with min_known_fraction 0.9 all unknown.
   ElevationMap map;
   std::vector<Point3f> pts;
   for (const Point3f& p : rescuemap::testing::surface_points(kN, kCell, [](double, double) { return 0.0; }))
@@ -134,6 +134,11 @@ TEST(Traversability, SparseFootprintIsUnknownDenseIsKnown) {
   tp.min_known_fraction = 0.9;
   EXPECT_EQ(count_classes(compute_traversability(map.grid(), tp)).known(), 0u);
   tp.min_known_fraction = 0.3;
+  // Known, but with half the footprint unseen: risky (free_known_fraction 0.9), not free.
+  const ClassCounts sparse = count_classes(compute_traversability(map.grid(), tp));
+  EXPECT_EQ(sparse.free, 0u);
+  EXPECT_GT(sparse.risky, 0u);
+  tp.free_known_fraction = 0.3;
   EXPECT_GT(count_classes(compute_traversability(map.grid(), tp)).free, 0u);
 }
 

@@ -40,6 +40,7 @@ struct ElevationMapParams {
   double min_range = 0.0;         // m, points nearer the sensor origin are ignored, [0, 1000]
   double max_range = 0.0;         // m, points farther are ignored (0 = no limit), [0, 1e5]
   double max_above_sensor = 0.0;  // m, points higher above the sensor origin are ignored (0 = no limit), [0, 1000]
+  int min_top_points = 3;         // a top layer with fewer points is taken for stray returns: the height is then the patch mean, [1, 1000]
   int max_patches = 4;            // patches kept per cell (the two nearest merge beyond), [1, 4]
   double max_extent = 1e4;        // m, |x|, |y| beyond this are refused (a grid index must fit), [1, 1e6]
 

@@ -12,7 +12,8 @@
 //   roughness  the RMS residual of the footprint's heights to that plane,
 // each compared with its limit: above the limit the cell is blocked, above
 // risky_fraction of it risky, else free. Cells that are unknown, or whose
-// footprint has less than min_known_fraction of its cells known, are unknown.
+// footprint has less than min_known_fraction of its cells known, are unknown;
+// free cells with less than free_known_fraction known are risky (occluded drops).
 // The planner cost (Wermelinger eq. 1, as a cost instead of a traversability)
 // is w_slope·slope/max_slope + w_step·step/max_step + w_rough·roughness/limit,
 // clamped to [0, 1]; blocked cells cost 1, unknown cells NaN.
@@ -33,6 +34,10 @@ struct TraversabilityParams {
   RobotProfile robot;
   double risky_fraction = 0.7;       // a measure above this share of its limit makes the cell risky, [0.05, 1]
   double min_known_fraction = 0.5;   // share of the footprint's cells that must be known, [0.05, 1]
+  // A free cell whose footprint has less than this share known is risky instead:
+  // unknown cells beside known ground are often occluded drops (a ramp's end,
+  // a pit's far edge) that no step can be measured at, [0.05, 1]
+  double free_known_fraction = 0.9;
   double roughness_limit = 0.0;      // m, RMS residual that blocks (0 = half the robot's ground clearance), [0, 2]
   double weight_slope = 0.4;         // cost weights, each [0, 1], sum > 0
   double weight_step = 0.4;
