@@ -26,5 +26,6 @@ Action add_info_command(CLI::App& app);
 Action add_convert_command(CLI::App& app);
 Action add_register_command(CLI::App& app);
 Action add_serve_command(CLI::App& app);
+Action add_terrain_command(CLI::App& app);
 
 }  // namespace rescuemap::app

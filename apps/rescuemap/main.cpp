@@ -35,6 +35,7 @@ int main(int argc, char** argv) {
   add("map", "Map a scan sequence (odometry, pairwise, pairwise-iterated, metascan): trajectory, map, report", add_map_command);
   add("register", "Register one cloud onto another with ICP (svd/ortho/quat/dualquat/plane) and print T_target_source", add_register_command);
   add("serve", "Live mapping server: map a run (simulated robot, raw log, dump, scans) and serve it to browsers", add_serve_command);
+  add("terrain", "Elevation and traversability grids for a robot (PNG, PGM+YAML, raw, JSON) and an OctoMap", add_terrain_command);
 
   try {
     root.parse(argc, argv);

@@ -1,0 +1,75 @@
+#include "robot_profile_yaml.hpp"
+
+#include <fstream>
+#include <sstream>
+#include <utility>
+
+#include <yaml-cpp/yaml.h>
+
+#include "rescuemap/core/error.hpp"
+
+namespace rescuemap::app {
+
+namespace robot_yaml {  // named, not anonymous: the CLI is a unity build
+
+[[noreturn]] void fail(const std::string& name, const YAML::Mark& mark, const std::string& what) {
+  throw ParseError(name, ParseError::Where::kLine, static_cast<std::size_t>(mark.line + 1), what);
+}
+
+}  // namespace robot_yaml
+
+RobotProfile parse_robot_profile(const std::string& text, const std::string& name) {
+  using robot_yaml::fail;
+  YAML::Node root;
+  try {
+    root = YAML::Load(text);
+  } catch (const YAML::ParserException& e) {
+    fail(name, e.mark, e.msg);
+  }
+  RobotProfile r;
+  if (root.IsNull()) return r;
+  if (!root.IsMap()) fail(name, root.Mark(), "the robot profile must be a mapping of keys to values");
+  YAML::Node node = root;
+  if (root["robot"]) {
+    if (root.size() != 1) fail(name, root.Mark(), "a profile with a 'robot' section must have nothing else");
+    node = root["robot"];
+    if (!node.IsMap()) fail(name, node.Mark(), "'robot' must be a mapping of keys to values");
+  }
+  const std::pair<const char*, double*> fields[] = {{"max_step_height", &r.max_step_height},
+                                                    {"max_slope_deg", &r.max_slope_deg},
+                                                    {"footprint_radius", &r.footprint_radius},
+                                                    {"ground_clearance", &r.ground_clearance},
+                                                    {"height", &r.height}};
+  for (const auto& kv : node) {
+    const std::string key = kv.first.as<std::string>();
+    double* target = nullptr;
+    for (const auto& [k, p] : fields)
+      if (key == k) target = p;
+    if (target == nullptr)
+      fail(name, kv.first.Mark(), "unknown key '" + key +
+                                      "' (allowed: max_step_height, max_slope_deg, footprint_radius, "
+                                      "ground_clearance, height)");
+    if (!kv.second.IsScalar()) fail(name, kv.second.Mark(), "'" + key + "' needs a single number");
+    try {
+      *target = kv.second.as<double>();
+    } catch (const YAML::BadConversion&) {
+      fail(name, kv.second.Mark(), "'" + key + "' must be a number, not '" + kv.second.Scalar() + "'");
+    }
+  }
+  try {
+    r.validate();
+  } catch (const InvalidArgument& e) {
+    throw InvalidArgument(name + ": " + e.what());
+  }
+  return r;
+}
+
+RobotProfile load_robot_profile(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw ParseError(path.string(), ParseError::Where::kNone, 0, "cannot open the robot profile");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return parse_robot_profile(ss.str(), path.string());
+}
+
+}  // namespace rescuemap::app

@@ -1,0 +1,254 @@
+// `rescuemap terrain MAP_OR_RUN --robot profiles/robot-X.yaml --out DIR`: what
+// the 3D map answers for a robot (issue 17, docs/terrain.md): a 2.5D elevation
+// grid, its traversability for the robot, and an OctoMap of the occupancy.
+//
+// MAP_OR_RUN is a map cloud file (PLY/PCD/XYZ/3DTK; no sensor origins, so the
+// OctoMap has no free space), a scan directory with its poses (.pose/.frames,
+// or --poses TUM/KITTI with the mapped trajectory), or a dump of a mapping run
+// (`rescuemap map --dump`: the poses the run ended with). Scans are inserted
+// one by one with their sensor origins, as a live robot would.
+
+#include <algorithm>
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <memory>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+#include <fmt/core.h>
+#include <nlohmann/json.hpp>
+
+#include "command.hpp"
+#include "robot_profile_yaml.hpp"
+#include "terrain_outputs.hpp"
+#include "rescuemap/core/error.hpp"
+#include "rescuemap/core/transform.hpp"
+#include "rescuemap/io/cloud_io.hpp"
+#include "rescuemap/io/dump.hpp"
+#include "rescuemap/io/io_error.hpp"
+#include "rescuemap/io/pose_io.hpp"
+#include "rescuemap/io/scan_directory.hpp"
+#include "rescuemap/io/trajectory_io.hpp"
+#include "rescuemap/terrain/elevation_map.hpp"
+#include "rescuemap/terrain/occupancy_export.hpp"
+#include "rescuemap/terrain/traversability.hpp"
+
+namespace rescuemap::app {
+
+namespace terrain_cli {  // named, not anonymous: the CLI is a unity build
+
+namespace fs = std::filesystem;
+using json = nlohmann::json;
+
+struct TerrainCli {
+  std::string input, robot, out, poses;
+  double cell = 0.05;
+  double octomap_resolution = 0.05;
+  bool no_octomap = false;
+  double min_range = 0.0, max_range = 0.0;
+  std::vector<double> sensor_in_scan = {0.0, 0.0, 0.0};
+  int pad = 4;
+};
+
+// One scan in the map frame with its sensor origin, or the whole map (no origin).
+struct Piece {
+  PointCloud points;  // map frame
+  std::optional<Eigen::Vector3d> origin;
+};
+
+struct Input {
+  std::string kind;
+  std::size_t pieces = 0;
+  std::function<Piece(std::size_t)> get;
+};
+
+Input open_terrain_input(const TerrainCli& cli) {
+  const fs::path in = cli.input;
+  const Eigen::Vector3d sensor(cli.sensor_in_scan[0], cli.sensor_in_scan[1], cli.sensor_in_scan[2]);
+  ReadOptions ro;
+  ro.min_range = cli.min_range;
+  ro.max_range = cli.max_range;
+  ro.drop_non_finite = true;
+  Input input;
+  if (is_dump(in)) {
+    auto dump = std::make_shared<DumpContents>(read_dump(in));
+    // The last pose each scan got (the run's final poses; odometry where none was recorded).
+    auto poses = std::make_shared<std::map<int, Transform>>();
+    for (const DumpPoses& u : dump->pose_updates)
+      for (const auto& [index, T] : u.poses) (*poses)[index] = T;
+    input.kind = "dump";
+    input.pieces = dump->scans.size();
+    input.get = [dump, poses, sensor](std::size_t k) {
+      const DumpScan& s = dump->scans[k];
+      auto it = poses->find(s.index);
+      const Transform T = it != poses->end() ? it->second : s.T_odom_scan;
+      return Piece{transformed(s.cloud, T), T * sensor};
+    };
+    return input;
+  }
+  if (fs::is_directory(in)) {
+    const std::vector<ScanEntry> entries = list_scan_directory(in);
+    std::optional<Trajectory> traj;
+    if (!cli.poses.empty()) traj = read_trajectory(cli.poses);
+    std::vector<Transform> poses;
+    for (std::size_t k = 0; k < entries.size(); ++k) {
+      const ScanEntry& e = entries[k];
+      if (traj) {
+        // By stamp equal to the scan number, else by line index = position in the directory.
+        std::optional<Transform> T;
+        for (std::size_t m = 0; m < traj->size() && !T; ++m)
+          if (traj->stamps[m] == static_cast<double>(e.number)) T = traj->poses[m];
+        if (!T && k < traj->size()) T = traj->poses[k];
+        if (!T)
+          throw ParseError(cli.poses, ParseError::Where::kNone, 0,
+                           "has no pose for scan " + std::to_string(e.number) + " (" + e.cloud.filename().string() + ")");
+        poses.push_back(*T);
+      } else if (!e.pose.empty()) {
+        poses.push_back(read_pose(e.pose));
+      } else if (!e.frames.empty()) {
+        poses.push_back(read_pose(e.frames));
+      } else {
+        throw ParseError(e.cloud.string(), ParseError::Where::kNone, 0,
+                         "has no .pose or .frames file beside it; give the trajectory with --poses");
+      }
+    }
+    input.kind = traj ? "scans+trajectory" : "scans";
+    input.pieces = entries.size();
+    input.get = [entries, poses, ro, sensor](std::size_t k) {
+      return Piece{transformed(read_cloud(entries[k].cloud, ro), poses[k]), poses[k] * sensor};
+    };
+    return input;
+  }
+  if (!fs::exists(in)) throw ParseError(in.string(), ParseError::Where::kNone, 0, "no such file or directory");
+  input.kind = "map";
+  input.pieces = 1;
+  input.get = [in](std::size_t) {
+    ReadOptions map_ro;
+    map_ro.drop_non_finite = true;
+    return Piece{read_cloud(in, map_ro), std::nullopt};
+  };
+  return input;
+}
+
+double median(std::vector<double> v) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  return v[v.size() / 2];
+}
+
+int run_terrain(const TerrainCli& cli) {
+  TraversabilityParams tp;
+  if (!cli.robot.empty()) tp.robot = load_robot_profile(cli.robot);
+  tp.validate();
+  ElevationMapParams ep;
+  ep.cell_size = cli.cell;
+  ep.overhang_gap = tp.robot.height;  // a surface the robot fits under is not its ground
+  ep.validate();
+  std::optional<OccupancyMap> octo;
+  if (!cli.no_octomap) {
+    OccupancyMapParams op;
+    op.resolution = cli.octomap_resolution;
+    op.max_range = cli.max_range;
+    octo.emplace(op);
+  }
+  const Input input = open_terrain_input(cli);
+  fs::create_directories(cli.out);
+
+  const auto t0 = std::chrono::steady_clock::now();
+  ElevationMap elevation(ep);
+  std::vector<Eigen::Vector3d> origins;
+  std::vector<double> update_ms;
+  std::size_t points = 0, skipped = 0, max_points = 0;
+  double octomap_ms = 0.0;
+  for (std::size_t k = 0; k < input.pieces; ++k) {
+    const Piece p = input.get(k);
+    const auto a = std::chrono::steady_clock::now();
+    const InsertStats st = p.origin ? elevation.insert(p.points.points, *p.origin) : elevation.insert(p.points.points);
+    const auto b = std::chrono::steady_clock::now();
+    update_ms.push_back(std::chrono::duration<double, std::milli>(b - a).count());
+    if (octo) {
+      if (p.origin)
+        octo->insert_scan(p.points.points, *p.origin);
+      else
+        octo->insert_points(p.points.points);
+      octomap_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - b).count();
+    }
+    if (p.origin) origins.push_back(*p.origin);
+    points += st.inserted;
+    skipped += st.skipped;
+    max_points = std::max(max_points, p.points.size());
+  }
+  const ElevationGrid grid = elevation.grid(cli.pad);
+  const auto t1 = std::chrono::steady_clock::now();
+  const TraversabilityGrid trav = compute_traversability(grid, tp);
+  const double trav_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t1).count();
+
+  const fs::path out = cli.out;
+  write_elevation_png(out / "elevation.png", grid, origins);
+  write_traversability_png(out / "traversability.png", trav, origins);
+  write_map_server(out / "traversability.pgm", out / "traversability.yaml", trav);
+  write_raw_grid(out / "terrain.raw", out / "terrain.hdr", grid, trav);
+  json stats = terrain_statistics(grid, trav);
+  if (octo) {
+    octo->write_binary(out / "occupancy.bt");
+    octo->write_full(out / "occupancy.ot");
+    const OccupancySummary s = octo->summary();
+    stats["octomap"] = {{"resolution_m", cli.octomap_resolution}, {"leaves", s.leaves},
+                        {"occupied_leaves", s.occupied_leaves}, {"free_leaves", s.free_leaves},
+                        {"free_space_by_ray_casting", s.scans > 0}, {"volume_occupied_m3", s.volume_occupied_m3},
+                        {"volume_free_m3", s.volume_free_m3}, {"time_ms", octomap_ms}};
+  }
+  stats["input"] = {{"path", cli.input}, {"kind", input.kind}, {"scans", input.pieces}, {"points_inserted", points},
+                    {"points_skipped", skipped}};
+  stats["robot"] = {{"max_step_height_m", tp.robot.max_step_height}, {"max_slope_deg", tp.robot.max_slope_deg},
+                    {"footprint_radius_m", tp.robot.footprint_radius},
+                    {"ground_clearance_m", tp.robot.ground_clearance}, {"height_m", tp.robot.height},
+                    {"roughness_limit_m", tp.effective_roughness_limit()}};
+  stats["timing"] = {{"update_ms_median", median(update_ms)},
+                     {"update_ms_max", update_ms.empty() ? 0.0 : *std::max_element(update_ms.begin(), update_ms.end())},
+                     {"largest_scan_points", max_points},
+                     {"traversability_ms", trav_ms},
+                     {"total_ms", std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count()}};
+  {
+    std::ofstream f(out / "terrain.json");
+    f << stats.dump(2) << "\n";
+    if (!f) throw IoError("cannot write " + (out / "terrain.json").string());
+  }
+  const ClassCounts c = count_classes(trav);
+  fmt::print("terrain: {} {} ({} scans, {} points) -> {}x{} cells of {} m: {} free, {} risky, {} blocked, {} unknown\n",
+             input.kind, cli.input, input.pieces, points, grid.nx, grid.ny, grid.cell_size, c.free, c.risky, c.blocked,
+             c.unknown);
+  fmt::print("wrote {}/elevation.png traversability.png traversability.pgm/.yaml terrain.raw/.hdr terrain.json{}\n",
+             cli.out, octo ? " occupancy.bt/.ot" : "");
+  return kExitOk;
+}
+
+}  // namespace terrain_cli
+
+Action add_terrain_command(CLI::App& app) {
+  using namespace terrain_cli;
+  auto cli = std::make_shared<TerrainCli>();
+  app.add_option("MAP_OR_RUN", cli->input,
+                 "A map cloud file, a scan directory (with .pose/.frames or --poses), or a dump (rescuemap map --dump)")
+      ->required();
+  app.add_option("--robot", cli->robot, "Robot profile (profiles/robot-*.yaml); default: the built-in profile");
+  app.add_option("--out", cli->out, "Output directory (created if missing)")->required();
+  app.add_option("--poses", cli->poses, "Trajectory of a scan directory (TUM or KITTI; T_map_scan per scan)");
+  app.add_option("--cell", cli->cell, "Elevation grid cell size in m (default 0.05)");
+  app.add_option("--octomap-resolution", cli->octomap_resolution, "OctoMap leaf size in m (default 0.05)");
+  app.add_flag("--no-octomap", cli->no_octomap, "Do not write the OctoMap (it takes most of the time on large runs)");
+  app.add_option("--min-range", cli->min_range, "Scan points nearer the scanner are ignored (m, default 0)");
+  app.add_option("--max-range", cli->max_range, "Scan points farther from the scanner are ignored (m, 0 = no limit)");
+  app.add_option("--sensor-in-scan", cli->sensor_in_scan,
+                 "Sensor origin in the scan frame, X Y Z in m (simulator: 0.17 0 0.45; 3DTK scans: 0 0 0)")
+      ->expected(3);
+  app.add_option("--pad", cli->pad, "Unknown cells around the map in the grids (default 4)");
+  return [cli] { return run_terrain(*cli); };
+}
+
+}  // namespace rescuemap::app

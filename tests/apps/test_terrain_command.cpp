@@ -1,0 +1,158 @@
+// `rescuemap terrain`: outputs, inputs (map cloud, dump), bad robot profiles.
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "apps/cli_test_util.hpp"
+#include "rescuemap/core/transform.hpp"
+#include "rescuemap/io/dump.hpp"
+
+using namespace rescuemap;
+using namespace rescuemap::testing;
+
+namespace {
+
+// A 2 m × 2 m floor in 2.5 cm steps with a 0.5 m high box on its east half's middle.
+std::string floor_and_box_xyz() {
+  std::string s;
+  for (int j = 0; j < 80; ++j)
+    for (int i = 0; i < 80; ++i) {
+      const double x = 0.0125 + 0.025 * i, y = 0.0125 + 0.025 * j;
+      const bool box = x > 1.2 && x < 1.6 && y > 0.8 && y < 1.2;
+      s += std::to_string(x) + " " + std::to_string(y) + " " + (box ? "0.5" : "0.0") + "\n";
+    }
+  return s;
+}
+
+nlohmann::json terrain_json(const std::filesystem::path& p) { return nlohmann::json::parse(rescuemap::testing::slurp(p)); }
+
+}  // namespace
+
+TEST(TerrainCommand, MapCloudGivesAllOutputs) {
+  CliTempDir dir("terrain_map");
+  write_text(dir / "map.xyz", floor_and_box_xyz());
+  write_text(dir / "robot.yaml", "robot:\n  max_step_height: 0.1\n  footprint_radius: 0.2\n");
+  const CliRun r = run_rescuemap(dir, "terrain '" + (dir / "map.xyz").string() + "' --robot '" +
+                                          (dir / "robot.yaml").string() + "' --out '" + (dir / "out").string() + "'");
+  ASSERT_EQ(r.code, 0) << r.err;
+  for (const char* f : {"elevation.png", "traversability.png", "traversability.pgm", "traversability.yaml",
+                        "terrain.raw", "terrain.hdr", "terrain.json", "occupancy.bt", "occupancy.ot"})
+    EXPECT_TRUE(std::filesystem::exists(dir / "out" / f)) << f;
+  const nlohmann::json j = terrain_json(dir / "out" / "terrain.json");
+  const int nx = j["grid"]["nx"], ny = j["grid"]["ny"];
+  EXPECT_EQ(nx, 40 + 2 * 4);  // 2 m of 5 cm cells and 4 padding cells each side
+  EXPECT_EQ(ny, 48);
+  EXPECT_EQ(j["elevation"]["known_cells"], 1600);
+  EXPECT_GT(j["classes"]["free"]["cells"].get<int>(), 100);
+  // The box and a footprint (0.2 m) around it are blocked: at least (0.4 + 2·0.2)² m².
+  EXPECT_GT(j["classes"]["blocked"]["area_m2"].get<double>(), 0.6);
+  EXPECT_EQ(j["octomap"]["free_space_by_ray_casting"], false);
+  EXPECT_EQ(j["robot"]["max_step_height_m"], 0.1);
+  // The raw grid is 11 float32 bands; the PGM is nx × ny bytes after its header.
+  EXPECT_EQ(std::filesystem::file_size(dir / "out" / "terrain.raw"), 11u * 4u * static_cast<unsigned>(nx * ny));
+  const std::string pgm = rescuemap::testing::slurp(dir / "out" / "traversability.pgm");
+  EXPECT_EQ(pgm.rfind("P5\n", 0), 0u);
+  EXPECT_NE(pgm.find(std::to_string(nx) + " " + std::to_string(ny) + "\n255\n"), std::string::npos);
+  const std::string yaml = rescuemap::testing::slurp(dir / "out" / "traversability.yaml");
+  EXPECT_NE(yaml.find("image: traversability.pgm"), std::string::npos);
+  EXPECT_NE(yaml.find("resolution: 0.05"), std::string::npos);
+  EXPECT_NE(rescuemap::testing::slurp(dir / "out" / "terrain.hdr").find("samples = " + std::to_string(nx)), std::string::npos);
+}
+
+TEST(TerrainCommand, DumpScansRayCastFreeSpace) {
+  CliTempDir dir("terrain_dump");
+  {
+    DumpWriter w(dir / "run");
+    for (int s = 0; s < 2; ++s) {
+      DumpScan scan;
+      scan.index = s;
+      // A floor ring around the scanner and a wall 1.5 m ahead, in the scan frame (sensor 0.4 m up).
+      for (int i = 0; i < 360; ++i)
+        for (int k = 0; k < 30; ++k) {
+          const double a = 2.0 * M_PI * i / 360.0, r = 0.3 + 0.04 * k;
+          scan.cloud.points.emplace_back(static_cast<float>(r * std::cos(a)), static_cast<float>(r * std::sin(a)), 0.0f);
+        }
+      for (int j = 0; j < 40; ++j)
+        for (int k = 0; k < 20; ++k)
+          scan.cloud.points.emplace_back(1.5f, -0.8f + 0.04f * j, 0.04f * k);
+      scan.T_odom_scan = Transform::Identity();
+      scan.T_odom_scan.translation() = Eigen::Vector3d(0.2 * s, 0.0, 0.0);
+      w.write_scan(scan);
+    }
+    w.close();
+  }
+  const CliRun r = run_rescuemap(dir, "terrain '" + (dir / "run").string() + "' --sensor-in-scan 0 0 0.4 --out '" +
+                                          (dir / "out").string() + "'");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const nlohmann::json j = terrain_json(dir / "out" / "terrain.json");
+  EXPECT_EQ(j["input"]["kind"], "dump");
+  EXPECT_EQ(j["input"]["scans"], 2);
+  EXPECT_EQ(j["octomap"]["free_space_by_ray_casting"], true);
+  EXPECT_GT(j["octomap"]["free_leaves"].get<int>(), 0);
+  EXPECT_GT(j["classes"]["blocked"]["cells"].get<int>(), 0);  // the wall
+  EXPECT_GT(j["classes"]["free"]["cells"].get<int>(), 0);     // the floor
+}
+
+TEST(TerrainCommand, EmptyAndOneScanRunsAreAllUnknownNotACrash) {
+  CliTempDir dir("terrain_empty");
+  {
+    DumpWriter empty(dir / "empty");
+    empty.close();
+    DumpWriter one(dir / "one");
+    DumpScan scan;
+    scan.cloud.points = {{1.0f, 0.0f, 0.0f}, {1.05f, 0.0f, 0.0f}};  // one scan that saw two points
+    one.write_scan(scan);
+    one.close();
+  }
+  for (const char* run : {"empty", "one"}) {
+    const std::string out = (dir / (std::string(run) + "_out")).string();
+    const CliRun r = run_rescuemap(dir, "terrain '" + (dir / run).string() + "' --out '" + out + "'");
+    ASSERT_EQ(r.code, 0) << run << ": " << r.err;
+    const nlohmann::json j = terrain_json(std::filesystem::path(out) / "terrain.json");
+    EXPECT_EQ(j["classes"]["free"]["cells"], 0) << run;
+    EXPECT_EQ(j["classes"]["risky"]["cells"], 0) << run;
+    EXPECT_EQ(j["classes"]["blocked"]["cells"], 0) << run;
+    EXPECT_GT(j["classes"]["unknown"]["cells"].get<int>(), 0) << run;
+    EXPECT_TRUE(std::filesystem::exists(std::filesystem::path(out) / "traversability.png")) << run;
+    EXPECT_TRUE(std::filesystem::exists(std::filesystem::path(out) / "occupancy.bt")) << run;
+  }
+  // An empty cloud file is bad input: refused with its name, exit 2.
+  write_text(dir / "empty.xyz", "");
+  const CliRun r = run_rescuemap(dir, "terrain '" + (dir / "empty.xyz").string() + "' --out '" + (dir / "x").string() + "'");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("empty.xyz"), std::string::npos) << r.err;
+}
+
+TEST(TerrainCommand, BadRobotProfilesAreRefused) {
+  CliTempDir dir("terrain_bad");
+  write_text(dir / "map.xyz", floor_and_box_xyz());
+  const std::string args = " --out '" + (dir / "out").string() + "' '" + (dir / "map.xyz").string() + "'";
+  write_text(dir / "steep.yaml", "robot:\n  max_slope_deg: 95\n");
+  CliRun r = run_rescuemap(dir, "terrain --robot '" + (dir / "steep.yaml").string() + "'" + args);
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("robot.max_slope_deg = 95 is out of range [1, 80]"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("steep.yaml"), std::string::npos) << r.err;
+  write_text(dir / "typo.yaml", "robot:\n  max_step_height: 0.1\n  wheel_size: 3\n");
+  r = run_rescuemap(dir, "terrain --robot '" + (dir / "typo.yaml").string() + "'" + args);
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("typo.yaml:3"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("unknown key 'wheel_size'"), std::string::npos) << r.err;
+  write_text(dir / "word.yaml", "max_step_height: high\n");
+  r = run_rescuemap(dir, "terrain --robot '" + (dir / "word.yaml").string() + "'" + args);
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("word.yaml:1"), std::string::npos) << r.err;
+  write_text(dir / "belly.yaml", "ground_clearance: 0.6\nheight: 0.5\n");
+  r = run_rescuemap(dir, "terrain --robot '" + (dir / "belly.yaml").string() + "'" + args);
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("ground_clearance"), std::string::npos) << r.err;
+  // The shipped profiles load.
+  for (const char* p : {"robot-kurt3d.yaml", "robot-tracked-large.yaml"}) {
+    r = run_rescuemap(dir, std::string("terrain --no-octomap --robot '") + RESCUEMAP_SOURCE_DIR + "/profiles/" + p + "'" + args);
+    EXPECT_EQ(r.code, 0) << p << ": " << r.err;
+  }
+}
