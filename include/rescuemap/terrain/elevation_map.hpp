@@ -16,7 +16,9 @@
 // The height of a patch is the mean of its points in the top `surface_band`
 // of the patch (what the robot stands on: the top of a step, not its face),
 // so range noise averages out on flat ground instead of biasing the maximum
-// upwards. Per patch: min, max, mean, count and variance of all its points.
+// upwards; a top layer of fewer than `min_top_points` over a patch of many is
+// taken for stray returns and the patch mean stands in (ElevationMap::grid).
+// Per patch: min, max, mean, count and variance of all its points.
 
 #include <array>
 #include <cstddef>
