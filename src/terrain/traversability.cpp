@@ -101,35 +101,42 @@ TraversabilityGrid compute_traversability(const ElevationGrid& e, const Traversa
       const std::size_t k = e.index(i, j);
       if (e.count[k] == 0) continue;
       // Plane fit z = a·dx + b·dy + d on the footprint's known cells (offsets in
-      // metres from the centre cell, heights relative to it, for conditioning).
+      // metres from the centre cell, heights relative to it, for conditioning),
+      // from the sums of the normal equations; the residual RMS follows from the
+      // same sums: Σr² = Σz² − xᵀb for the least-squares solution x.
       const double z0 = h(i, j);
-      Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
-      Eigen::Vector3d bvec = Eigen::Vector3d::Zero();
+      double sx = 0, sy = 0, sxx = 0, sxy = 0, syy = 0, sz = 0, sxz = 0, syz = 0, szz = 0;
       double step = 0.0;
       std::size_t known = 0;
       for (const auto& [di, dj] : disc) {
         const double z = h(i + di, j + dj);
         if (std::isnan(z)) continue;
         ++known;
-        const Eigen::Vector3d row(di * c, dj * c, 1.0);
-        A += row * row.transpose();
-        bvec += row * (z - z0);
+        const double x = di * c, y = dj * c, dz = z - z0;
+        sx += x;
+        sy += y;
+        sxx += x * x;
+        sxy += x * y;
+        syy += y * y;
+        sz += dz;
+        sxz += x * dz;
+        syz += y * dz;
+        szz += dz * dz;
         step = std::max(step, static_cast<double>(local_step[e.index(i + di, j + dj)]));
       }
       if (static_cast<double>(known) < params.min_known_fraction * static_cast<double>(disc.size())) continue;
       double slope_deg = 0.0, rough = 0.0;
       if (known >= 3) {
-        const Eigen::Vector3d x = A.ldlt().solve(bvec);
-        if (x.allFinite() && std::abs(A.determinant()) > 1e-12 * std::pow(c, 4)) {
-          slope_deg = std::atan(std::hypot(x(0), x(1))) * 180.0 / M_PI;
-          double ss = 0.0;
-          for (const auto& [di, dj] : disc) {
-            const double z = h(i + di, j + dj);
-            if (std::isnan(z)) continue;
-            const double res = (z - z0) - (x(0) * di * c + x(1) * dj * c + x(2));
-            ss += res * res;
+        Eigen::Matrix3d A;
+        A << sxx, sxy, sx, sxy, syy, sy, sx, sy, static_cast<double>(known);
+        const Eigen::Vector3d bvec(sxz, syz, sz);
+        // Collinear cells (one scan line) leave the plane undetermined: no slope, no roughness.
+        if (std::abs(A.determinant()) > 1e-12 * std::pow(c, 4)) {
+          const Eigen::Vector3d x = A.ldlt().solve(bvec);
+          if (x.allFinite()) {
+            slope_deg = std::atan(std::hypot(x(0), x(1))) * 180.0 / M_PI;
+            rough = std::sqrt(std::max(0.0, szz - x.dot(bvec)) / static_cast<double>(known));
           }
-          rough = std::sqrt(ss / static_cast<double>(known));
         }
       }
       t.slope_deg[k] = static_cast<float>(slope_deg);
