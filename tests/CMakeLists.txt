@@ -27,6 +27,7 @@ rescuemap_test(mapping DEPS rescuemap::mapping rescuemap::io)
 rescuemap_test(sensor  DEPS rescuemap::sensor rescuemap::io)
 rescuemap_test(sim     DEPS rescuemap::sim rescuemap::io)
 rescuemap_test(eval    DEPS rescuemap::eval rescuemap::io)
+rescuemap_test(terrain DEPS rescuemap::terrain rescuemap::sim)
 rescuemap_test(io      DEPS rescuemap::io PkgConfig::LZF)
 # ROS bags: the readers against independent writers (tests/bag/fixtures) and the suite's own sqlite3 writer.
 find_package(SQLite3 REQUIRED)
