@@ -11,6 +11,11 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
 
+# -march=native stays the default (the benchmarks compare against peers on this
+# machine), and it is safe for an installed library because rescuemap::core pins
+# Eigen's alignment to 16 bytes for every consumer (EIGEN_MAX_ALIGN_BYTES, see
+# src/CMakeLists.txt and docs/architecture.md). A library meant for other CPUs is
+# configured with -DRESCUEMAP_NATIVE=OFF (it then runs on any x86-64).
 option(RESCUEMAP_NATIVE "Compile our own targets with -march=native" ON)
 option(RESCUEMAP_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
 option(RESCUEMAP_WERROR "Treat warnings as errors on our own targets" ON)
@@ -32,17 +37,19 @@ find_package(yaml-cpp REQUIRED)
 find_package(fmt REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(LZF REQUIRED IMPORTED_TARGET liblzf)
-pkg_check_modules(FLANN REQUIRED IMPORTED_TARGET flann)
 find_package(PNG REQUIRED)
-find_library(ANN_LIBRARY NAMES ann REQUIRED)
-find_path(ANN_INCLUDE_DIR ANN/ANN.h REQUIRED)
-add_library(ann_lib UNKNOWN IMPORTED)
-set_target_properties(ann_lib PROPERTIES IMPORTED_LOCATION "${ANN_LIBRARY}"
-  INTERFACE_INCLUDE_DIRECTORIES "${ANN_INCLUDE_DIR}")
+# ANN and FLANN are benchmark peers of the search layer, not needed by it: when
+# found (and not switched off) they add the "ann", "ann-bd", "flann" and
+# "flann-rand" backends and their bench-nns columns; when absent the build is
+# complete without them and the search factory reports those names as not built.
+option(RESCUEMAP_WITH_ANN "Build the ANN peer backends if libann-dev is found" ON)
+option(RESCUEMAP_WITH_FLANN "Build the FLANN peer backends if libflann-dev is found" ON)
+include(cmake/RescuemapPeers.cmake)
 
 add_subdirectory(src)
 add_subdirectory(apps/rescuemap)
 add_subdirectory(server)
+include(cmake/RescuemapInstall.cmake)
 
 if(RESCUEMAP_BUILD_TESTS)
   enable_testing()

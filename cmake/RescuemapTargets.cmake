@@ -1,4 +1,5 @@
 # Per-target settings for our own code. Third-party code never sees these.
+include(GNUInstallDirs)
 
 # rescuemap_setup_target(<target>): warnings (as errors), optimisation flags,
 # sanitizers. Called on every library, executable, test and benchmark we own.
@@ -30,27 +31,35 @@ function(rescuemap_setup_target tgt)
   endif()
 endfunction()
 
-# rescuemap_layer(<name> DEPS <targets...>): one static library per layer of the
-# core, built from src/<name>/**.cpp with headers in include/rescuemap/<name>/.
-# Layers may only depend on layers below them; the linker enforces it.
+# rescuemap_layer(<name> DEPS <targets...> [PRIVATE_DEPS <targets...>] [EXCLUDE <files...>]):
+# one static library per layer of the core, built from src/<name>/**.cpp (less
+# EXCLUDE, paths relative to src/<name>) with headers in include/rescuemap/<name>/.
+# Layers may only depend on layers below them; the linker enforces it. The target
+# is rescuemap_<name>_impl, used as rescuemap::<name> both here (an alias) and in
+# the installed package (its export name; cmake/RescuemapInstall.cmake).
 function(rescuemap_layer name)
-  cmake_parse_arguments(L "" "" "DEPS;PRIVATE_DEPS" ${ARGN})
+  cmake_parse_arguments(L "" "" "DEPS;PRIVATE_DEPS;EXCLUDE" ${ARGN})
   file(GLOB_RECURSE srcs CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/${name}/*.cpp)
+  foreach(x ${L_EXCLUDE})
+    list(REMOVE_ITEM srcs ${PROJECT_SOURCE_DIR}/src/${name}/${x})
+  endforeach()
+  set(tgt rescuemap_${name}_impl)
   if(NOT srcs)
     # A layer still being written: headers only for now.
-    add_library(rescuemap_${name}_impl INTERFACE)
-    target_include_directories(rescuemap_${name}_impl INTERFACE ${PROJECT_SOURCE_DIR}/include)
-    target_link_libraries(rescuemap_${name}_impl INTERFACE ${L_DEPS})
-    add_library(rescuemap::${name} ALIAS rescuemap_${name}_impl)
-    return()
+    add_library(${tgt} INTERFACE)
+    target_include_directories(${tgt} INTERFACE $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
+      $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+    target_link_libraries(${tgt} INTERFACE ${L_DEPS})
+  else()
+    add_library(${tgt} STATIC ${srcs})
+    set_target_properties(${tgt} PROPERTIES OUTPUT_NAME rescuemap_${name} POSITION_INDEPENDENT_CODE ON)
+    target_include_directories(${tgt} PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
+      $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+    target_link_libraries(${tgt} PUBLIC ${L_DEPS} PRIVATE ${L_PRIVATE_DEPS})
+    rescuemap_setup_target(${tgt})
   endif()
-  add_library(rescuemap_${name}_impl STATIC ${srcs})
-  set_target_properties(rescuemap_${name}_impl PROPERTIES OUTPUT_NAME rescuemap_${name}
-    POSITION_INDEPENDENT_CODE ON)
-  target_include_directories(rescuemap_${name}_impl PUBLIC ${PROJECT_SOURCE_DIR}/include)
-  target_link_libraries(rescuemap_${name}_impl PUBLIC ${L_DEPS} PRIVATE ${L_PRIVATE_DEPS})
-  rescuemap_setup_target(rescuemap_${name}_impl)
-  add_library(rescuemap::${name} ALIAS rescuemap_${name}_impl)
+  set_target_properties(${tgt} PROPERTIES EXPORT_NAME ${name})
+  add_library(rescuemap::${name} ALIAS ${tgt})
 endfunction()
 
 # rescuemap_unity(<target>): with RESCUEMAP_UNITY, compile the target as a unity

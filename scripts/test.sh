@@ -13,6 +13,9 @@ scripts/build_web.sh
 scripts/build.sh release
 ctest --test-dir build/release -j "$jobs" --output-on-failure --timeout 900
 
+echo "== Installed package: a consumer project builds and runs against it (find_package(rescuemap))"
+scripts/test_consumer.sh build/release
+
 echo "== Live server: load and fault tests (bounded, loopback only)"
 scripts/test_server_load.sh build/release
 

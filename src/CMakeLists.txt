@@ -1,8 +1,36 @@
 # The core: pure computation on Eigen types, no file or network I/O.
 # One static library per layer, bottom up; rescuemap::rescuemap bundles them
 # (the "core library": everything but I/O). core = geometry types.
-rescuemap_layer(core     DEPS Eigen3::Eigen)
-rescuemap_layer(search   DEPS rescuemap::core TBB::tbb PRIVATE_DEPS nanoflann::nanoflann ann_lib PkgConfig::FLANN)
+rescuemap_layer(core     DEPS Eigen3::Eigen PRIVATE_DEPS TBB::tbb)
+# ABI of the public types: with -march=native (AVX, AVX-512) Eigen would align
+# fixed-size vectorisable members (Transform's 4x4 matrix, 6x6 blocks) to 32 or
+# 64 bytes and take heap blocks from its own aligned allocator, so a consumer
+# compiled without that flag would lay out the same structs differently and free
+# those blocks with plain free(). Pinning Eigen's alignment to 16 bytes (the
+# x86-64 baseline, as Debian's Eigen users such as PCL are built) in core's
+# public interface gives every translation unit that uses rescuemap, ours and a
+# consumer's, one layout whatever its -march. Vector code stays AVX: Eigen
+# then uses unaligned loads, which cost nothing on aligned data on these CPUs.
+target_compile_definitions(rescuemap_core_impl PUBLIC EIGEN_MAX_ALIGN_BYTES=16)
+
+# The search layer's peer backends (ANN, FLANN) are compiled in only when found
+# (cmake/RescuemapPeers.cmake); the factory reports the others as not built.
+set(search_excluded)
+set(search_peers)
+if(RESCUEMAP_HAVE_ANN)
+  list(APPEND search_peers rescuemap_peer::ann)
+else()
+  list(APPEND search_excluded backends/ann_index.cpp)
+endif()
+if(RESCUEMAP_HAVE_FLANN)
+  list(APPEND search_peers PkgConfig::FLANN)
+else()
+  list(APPEND search_excluded backends/flann_index.cpp)
+endif()
+rescuemap_layer(search   DEPS rescuemap::core TBB::tbb PRIVATE_DEPS nanoflann::nanoflann ${search_peers}
+                EXCLUDE ${search_excluded})
+target_compile_definitions(rescuemap_search_impl PRIVATE
+  RESCUEMAP_HAVE_ANN=$<BOOL:${RESCUEMAP_HAVE_ANN}> RESCUEMAP_HAVE_FLANN=$<BOOL:${RESCUEMAP_HAVE_FLANN}>)
 rescuemap_layer(icp      DEPS rescuemap::search)
 rescuemap_layer(mapping  DEPS rescuemap::icp)
 rescuemap_layer(sensor   DEPS rescuemap::core)
@@ -11,10 +39,11 @@ rescuemap_layer(eval     DEPS rescuemap::search PRIVATE_DEPS nanoflann::nanoflan
 
 add_library(rescuemap_all_core_layers INTERFACE)
 add_library(rescuemap::rescuemap ALIAS rescuemap_all_core_layers)
+set_target_properties(rescuemap_all_core_layers PROPERTIES EXPORT_NAME rescuemap)
 target_link_libraries(rescuemap_all_core_layers INTERFACE rescuemap::core rescuemap::search rescuemap::icp
   rescuemap::mapping rescuemap::sensor rescuemap::sim rescuemap::eval)
 
-# The I/O edge: file formats, trajectories, dumps, images. Depends on the core,
-# never the other way round.
-rescuemap_layer(io DEPS rescuemap::rescuemap PRIVATE_DEPS PkgConfig::LZF PNG::PNG nlohmann_json::nlohmann_json)
+# The I/O edge: file formats, trajectories, dumps, images. Depends on the core
+# layers it includes (core, sensor), never the other way round.
+rescuemap_layer(io DEPS rescuemap::core rescuemap::sensor PRIVATE_DEPS PkgConfig::LZF PNG::PNG nlohmann_json::nlohmann_json)
 rescuemap_unity(rescuemap_io_impl)

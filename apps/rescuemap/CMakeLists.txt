@@ -11,8 +11,7 @@ rescuemap_setup_target(rescuemap_map_config)
 add_executable(rescuemap ${app_srcs})
 target_link_libraries(rescuemap PRIVATE rescuemap_map_config rescuemap::io rescuemap::rescuemap CLI11::CLI11
   nlohmann_json::nlohmann_json fmt::fmt yaml-cpp TBB::tbb)
-if(TARGET rescuemap::server)
-  target_link_libraries(rescuemap PRIVATE rescuemap::server)
-endif()
+# `rescuemap serve`: server/ (configured after this folder) links itself into
+# this program and sets RESCUEMAP_HAVE_SERVER when it is built.
 rescuemap_setup_target(rescuemap)
 rescuemap_unity(rescuemap)

@@ -32,11 +32,19 @@ namespace {
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
 
+// The default columns: our kd-tree, the peers this build has, brute force.
+std::string default_algorithms() {
+  std::string out;
+  for (const char* n : {"kdtree", "nanoflann", "ann", "flann", "brute"})
+    if (nn_backend_available(n)) out += (out.empty() ? "" : ",") + std::string(n);
+  return out;
+}
+
 struct BenchNnsOptions {
   std::vector<std::string> models;
   std::string queries, queries_pose;
   long long points = 0;
-  std::string algorithms = "kdtree,nanoflann,ann,flann,brute";
+  std::string algorithms = default_algorithms();
   std::string mode = "nn";
   double radius_mm = 100.0;
   long long lower = 10000, upper = 100000, step = 10000;

@@ -1,10 +1,16 @@
 #include "rescuemap/search/factory.hpp"
 
+#include <algorithm>
+
 #include "rescuemap/core/error.hpp"
-#include "rescuemap/search/backends/ann_index.hpp"
 #include "rescuemap/search/backends/brute_force.hpp"
-#include "rescuemap/search/backends/flann_index.hpp"
 #include "rescuemap/search/backends/nanoflann_index.hpp"
+#if RESCUEMAP_HAVE_ANN
+#include "rescuemap/search/backends/ann_index.hpp"
+#endif
+#if RESCUEMAP_HAVE_FLANN
+#include "rescuemap/search/backends/flann_index.hpp"
+#endif
 #include "rescuemap/search/incremental_index.hpp"
 #include "rescuemap/search/kdtree.hpp"
 
@@ -16,8 +22,28 @@ void SearchParams::validate() const {
   require_in_range("search.checks", checks, 1, 1e6);
 }
 
-std::vector<std::string> nn_backend_names() {
+namespace {
+bool is_ann(const std::string& name) { return name == "ann" || name == "ann-bd"; }
+bool is_flann(const std::string& name) { return name == "flann" || name == "flann-rand"; }
+}  // namespace
+
+std::vector<std::string> nn_backend_known_names() {
   return {"brute", "kdtree", "nanoflann", "ann", "ann-bd", "flann", "flann-rand", "incremental"};
+}
+
+bool nn_backend_available(const std::string& name) {
+  const auto known = nn_backend_known_names();
+  if (std::find(known.begin(), known.end(), name) == known.end()) return false;
+  if (is_ann(name)) return RESCUEMAP_HAVE_ANN != 0;
+  if (is_flann(name)) return RESCUEMAP_HAVE_FLANN != 0;
+  return true;
+}
+
+std::vector<std::string> nn_backend_names() {
+  std::vector<std::string> out;
+  for (const auto& n : nn_backend_known_names())
+    if (nn_backend_available(n)) out.push_back(n);
+  return out;
 }
 
 std::unique_ptr<NearestNeighborIndex> make_nn_index(const std::string& name, const SearchParams& p) {
@@ -34,12 +60,19 @@ std::unique_ptr<NearestNeighborIndex> make_nn_index(const std::string& name, con
     np.leaf_size = leaf(np.leaf_size);
     return std::make_unique<NanoflannIndex>(np);
   }
-  if (name == "ann" || name == "ann-bd") {
+  if ((is_ann(name) || is_flann(name)) && !nn_backend_available(name))
+    throw Unavailable("nearest-neighbour backend '" + name + "' is not built into this rescuemap: " +
+                      (is_ann(name) ? "ANN (Debian libann-dev)" : "FLANN (Debian libflann-dev)") +
+                      " was not found or was switched off when it was configured");
+#if RESCUEMAP_HAVE_ANN
+  if (is_ann(name)) {
     AnnParams ap;
     ap.bucket_size = leaf(ap.bucket_size);
     return std::make_unique<AnnIndex>(name == "ann" ? AnnIndex::Kind::kKdTree : AnnIndex::Kind::kBdTree, ap);
   }
-  if (name == "flann" || name == "flann-rand") {
+#endif
+#if RESCUEMAP_HAVE_FLANN
+  if (is_flann(name)) {
     FlannParams fp;
     fp.leaf_size = leaf(fp.leaf_size);
     fp.trees = p.trees;
@@ -47,6 +80,7 @@ std::unique_ptr<NearestNeighborIndex> make_nn_index(const std::string& name, con
     return std::make_unique<FlannIndex>(name == "flann" ? FlannIndex::Kind::kSingle : FlannIndex::Kind::kRandomized,
                                         fp);
   }
+#endif
   if (name == "incremental") {
     IncrementalIndexParams ip;
     if (p.leaf_size > 0) {

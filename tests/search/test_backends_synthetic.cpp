@@ -217,11 +217,39 @@ TEST(Factory, UnknownNameListsValidNames) {
   bad.leaf_size = 1000;
   EXPECT_THROW(make_nn_index("kdtree", bad), InvalidArgument);
   for (const auto& n : nn_backend_names()) EXPECT_EQ(make_nn_index(n)->name(), n);
-  EXPECT_FALSE(make_nn_index("flann-rand")->exact());
-  EXPECT_TRUE(make_nn_index("ann-bd")->exact());
+  if (nn_backend_available("flann-rand")) {
+    EXPECT_FALSE(make_nn_index("flann-rand")->exact());
+  }
+  if (nn_backend_available("ann-bd")) {
+    EXPECT_TRUE(make_nn_index("ann-bd")->exact());
+  }
+}
+
+// The peers are optional at build time: a name the build lacks fails with an
+// error naming the missing library, not as an unknown name.
+TEST(Factory, PeerBackendsBuiltOrReportedUnavailable) {
+  for (const char* core : {"brute", "kdtree", "nanoflann", "incremental"}) EXPECT_TRUE(nn_backend_available(core));
+  EXPECT_FALSE(nn_backend_available("kd-tree"));
+  const auto known = nn_backend_known_names();
+  EXPECT_EQ(known.size(), 8U);
+  for (const auto& n : known) {
+    if (nn_backend_available(n)) {
+      EXPECT_EQ(make_nn_index(n)->name(), n);
+      continue;
+    }
+    try {
+      make_nn_index(n);
+      FAIL() << n << ": no exception";
+    } catch (const Unavailable& e) {
+      const std::string msg = e.what();
+      EXPECT_NE(msg.find("not built"), std::string::npos) << msg;
+      EXPECT_NE(msg.find(n.rfind("ann", 0) == 0 ? "libann-dev" : "libflann-dev"), std::string::npos) << msg;
+    }
+  }
 }
 
 TEST(FlannRandomized, RecallIsHighAtDefaultChecks) {
+  if (!nn_backend_available("flann-rand")) GTEST_SKIP() << "FLANN is not built into this rescuemap";
   const auto pts = uniform_points(30000, 21);
   auto index = make_nn_index("flann-rand");
   index->build(pts);

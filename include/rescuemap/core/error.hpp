@@ -15,6 +15,14 @@ class InvalidArgument : public std::invalid_argument {
   using std::invalid_argument::invalid_argument;
 };
 
+// A feature this build of the library does not contain (an optional peer
+// library was not found when it was configured). An InvalidArgument, so front
+// ends report it as a bad choice of option; the message names what is missing.
+class Unavailable : public InvalidArgument {
+ public:
+  using InvalidArgument::InvalidArgument;
+};
+
 // Malformed input data. The I/O layer fills in the file and the line (text
 // formats, 1-based) or byte offset (binary formats, 0-based).
 class ParseError : public std::runtime_error {

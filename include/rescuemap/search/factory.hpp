@@ -1,6 +1,8 @@
 #pragma once
 // Backends by name, at the edge (CLI, config). Names: brute, kdtree, nanoflann,
-// ann, ann-bd, flann, flann-rand, incremental.
+// ann, ann-bd, flann, flann-rand, incremental. The ANN and FLANN peers are
+// optional at build time (RESCUEMAP_WITH_ANN / RESCUEMAP_WITH_FLANN, and only
+// where the libraries are installed); the others are always there.
 
 #include <memory>
 #include <string>
@@ -17,8 +19,11 @@ struct SearchParams {
   void validate() const;
 };
 
-// Throws InvalidArgument listing the valid names for an unknown name.
+// Throws InvalidArgument listing the valid names for an unknown name, and
+// Unavailable naming the missing library for a peer backend this build lacks.
 std::unique_ptr<NearestNeighborIndex> make_nn_index(const std::string& name, const SearchParams& params = {});
-std::vector<std::string> nn_backend_names();
+std::vector<std::string> nn_backend_names();        // the backends built into this library
+std::vector<std::string> nn_backend_known_names();  // every name, built or not
+bool nn_backend_available(const std::string& name); // built into this library (false for unknown names)
 
 }  // namespace rescuemap
