@@ -53,7 +53,6 @@ int main(int argc, char** argv) {
   IncrementalIndexParams ip;  // optional: cell size (m) and leaf size, for the sweep
   if (argc > 3) ip.cell_size = std::atof(argv[3]);
   if (argc > 4) ip.leaf_size = std::atoi(argv[4]);
-  ip.max_leaf = std::max(ip.max_leaf, ip.leaf_size);
   const auto dir = data / "3dtk_dat";
   ReadOptions ro;
   ro.min_range = 0.48;

@@ -14,11 +14,9 @@
 
 #include <Eigen/Eigenvalues>
 #include <nanoflann.hpp>
-#include <tbb/blocked_range.h>
-#include <tbb/parallel_for.h>
-#include <tbb/task_arena.h>
 
 #include "rescuemap/core/error.hpp"
+#include "rescuemap/core/parallel.hpp"
 
 namespace rescuemap {
 
@@ -161,15 +159,7 @@ MapQualityResult map_quality(std::span<const std::span<const Point3f>> scans, st
       }
     }
   };
-  if (params.threads == 1) {
-    run(0, queries);
-  } else {
-    tbb::task_arena arena(params.threads);
-    arena.execute([&] {
-      tbb::parallel_for(tbb::blocked_range<std::size_t>(0, queries, 256),
-                        [&](const tbb::blocked_range<std::size_t>& br) { run(br.begin(), br.end()); });
-    });
-  }
+  for_each_range(params.threads, queries, 256, run);
 
   if (params.entropy) {
     double sum = 0.0;

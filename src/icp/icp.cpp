@@ -8,11 +8,8 @@
 
 #include <Eigen/Geometry>
 
-#include <tbb/blocked_range.h>
-#include <tbb/parallel_for.h>
-#include <tbb/task_arena.h>
-
 #include "rescuemap/core/error.hpp"
+#include "rescuemap/core/parallel.hpp"
 #include "rescuemap/icp/minimizers/minimizer.hpp"
 #include "rescuemap/icp/minimizers/point_to_plane.hpp"
 #include "rescuemap/icp/robust_kernel.hpp"
@@ -31,20 +28,6 @@ struct BlockSums {
   double sum_sq = 0.0;     // Σ ‖m − d‖² over the block's correspondences (unweighted)
   std::size_t found = 0;   // correspondences in the block
 };
-
-// Runs f(block) for every block, in parallel when the arena has more than one thread.
-template <typename F>
-void for_blocks(tbb::task_arena* arena, std::size_t n_blocks, const F& f) {
-  if (arena == nullptr) {
-    for (std::size_t b = 0; b < n_blocks; ++b) f(b);
-    return;
-  }
-  arena->execute([&] {
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n_blocks, 1), [&](const tbb::blocked_range<std::size_t>& r) {
-      for (std::size_t b = r.begin(); b != r.end(); ++b) f(b);
-    });
-  });
-}
 
 void check_inputs(const RegistrationTarget& target, std::span<const Point3f> source, const Transform& T_init,
                   const IcpParams& params) {
@@ -89,8 +72,6 @@ IcpResult icp(const RegistrationTarget& target, std::span<const Point3f> source,
   std::vector<Neighbor> nn(n);
   std::vector<std::uint32_t> hints(n, Neighbor::kNone);
   std::vector<BlockSums> blocks(n_blocks);
-  std::unique_ptr<tbb::task_arena> arena;
-  if (params.threads > 1) arena = std::make_unique<tbb::task_arena>(params.threads);
 
   IcpResult result;
   double prev_mse = std::numeric_limits<double>::infinity();
@@ -101,7 +82,7 @@ IcpResult icp(const RegistrationTarget& target, std::span<const Point3f> source,
     const Eigen::Vector3d t = T.translation();
 
     // (1) Move the source by the current estimate, into the float query buffer.
-    for_blocks(arena.get(), n_blocks, [&](std::size_t b) {
+    for_each_block(params.threads, n_blocks, [&](std::size_t b) {
       const std::size_t end = std::min(n, (b + 1) * kBlock);
       for (std::size_t i = b * kBlock; i < end; ++i) moved[i] = (R * source[i].cast<double>() + t).cast<float>();
     });
@@ -112,7 +93,7 @@ IcpResult icp(const RegistrationTarget& target, std::span<const Point3f> source,
     // (3) Reduce the pairs to sufficient statistics, block by block. The data
     // point is recomputed in double from the source (the float buffer only
     // serves the search).
-    for_blocks(arena.get(), n_blocks, [&](std::size_t b) {
+    for_each_block(params.threads, n_blocks, [&](std::size_t b) {
       BlockSums s;
       s.pairs = PairStatistics(ref, ref);
       s.plane = PlaneStatistics(ref);

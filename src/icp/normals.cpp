@@ -5,11 +5,9 @@
 #include <string>
 
 #include <Eigen/Eigenvalues>
-#include <tbb/blocked_range.h>
-#include <tbb/parallel_for.h>
-#include <tbb/task_arena.h>
 
 #include "rescuemap/core/error.hpp"
+#include "rescuemap/core/parallel.hpp"
 
 namespace rescuemap {
 
@@ -55,15 +53,7 @@ std::vector<Point3f> estimate_normals(std::span<const Point3f> points, const Nea
     }
   };
   constexpr std::size_t kBlock = 1024;  // fixed blocks: each normal depends only on its own neighbourhood
-  if (params.threads == 1) {
-    run(0, points.size());
-  } else {
-    tbb::task_arena arena(params.threads);
-    arena.execute([&] {
-      tbb::parallel_for(tbb::blocked_range<std::size_t>(0, points.size(), kBlock),
-                        [&](const tbb::blocked_range<std::size_t>& r) { run(r.begin(), r.end()); });
-    });
-  }
+  for_each_range(params.threads, points.size(), kBlock, run);
   return normals;
 }
 

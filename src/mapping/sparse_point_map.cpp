@@ -4,16 +4,13 @@
 #include <cmath>
 #include <cstdint>
 
-#include <tbb/blocked_range.h>
-#include <tbb/parallel_for.h>
-#include <tbb/task_arena.h>
-
 #include "rescuemap/core/error.hpp"
+#include "rescuemap/core/parallel.hpp"
+#include "rescuemap/core/voxel_key.hpp"
 
 namespace rescuemap {
 
 namespace {
-constexpr std::int64_t kOffset = 1 << 20;   // 21 bits per axis
 // A new cell pays for this many slots of the table's incremental doubling, and
 // every insert call for at least 1/64 of the old table (>= 1024 slots), so a
 // doubling ends after the cells grew by a quarter (new table at <= 3/8 load, old
@@ -24,29 +21,17 @@ constexpr std::size_t kMinMigrate = 1024;
 // Lookahead (points) of the software prefetch of the next queries' 8 cells.
 constexpr std::size_t kAhead = 8;
 
-std::uint64_t pack(std::int64_t x, std::int64_t y, std::int64_t z) {
-  // Out-of-range cells alias onto others: that only adds candidates to a list,
-  // and every candidate's true distance is checked, so results stay exact.
-  auto c = [](std::int64_t v) { return static_cast<std::uint64_t>(v + kOffset) & 0x1FFFFFull; };
-  return c(x) | (c(y) << 21) | (c(z) << 42);
-}
+// Cell keys are core's packed voxel keys. Cells beyond its range (±2^20 cells)
+// alias onto others: that only adds candidates to a cell's list, and every
+// candidate's true distance is checked, so results stay exact.
+std::uint64_t pack(std::int64_t x, std::int64_t y, std::int64_t z) { return pack_voxel(x, y, z); }
 
-// The slot index is the low bits of a well-mixed 64-bit hash (the splitmix64
-// finaliser, Steele et al. 2014). Taking bits 20+ of a Fibonacci product, as
-// before, ignored the z coordinate in tables below 2^22 slots: every cell of a
-// wall's column shared one home, and the probes ran long (the scan-local grid
-// took 40-70 ms for 100k points on a new wall, 5x the rest of the insert).
-// Low bits of one hash also mean a table of twice the size puts a key at home h
-// or h + C (C the old capacity): the doubling drains the old table in slot
-// order and writes the new one in two sequential runs.
-std::size_t hash_of(std::uint64_t key) {
-  key ^= key >> 30;
-  key *= 0xbf58476d1ce4e5b9ull;
-  key ^= key >> 27;
-  key *= 0x94d049bb133111ebull;
-  key ^= key >> 31;
-  return static_cast<std::size_t>(key);
-}
+// The slot index is the low bits of core's mixing hash (a column of cells must
+// not share one home slot; core/voxel_key.hpp). Low bits of one hash also mean
+// a table of twice the size puts a key at home h or h + C (C the old capacity):
+// the doubling drains the old table in slot order and writes the new one in two
+// sequential runs.
+std::size_t hash_of(std::uint64_t key) { return static_cast<std::size_t>(mix_hash(key)); }
 
 // Occupancy filter: 4 bits per table slot, indexed by the hash's high half (the
 // slot index uses the low bits), one bit set per cell. A clear bit proves the
@@ -66,7 +51,7 @@ void filter_set(Words& w, std::size_t h) {
 
 // Cell coordinate of v; v is widened by a relative 1e-6 of the cell at the caller,
 // so a rounding step in float never hides a cell holding a neighbour.
-std::int64_t cell_coord(double v, double inv_cell) { return static_cast<std::int64_t>(std::floor(v * inv_cell)); }
+std::int64_t cell_coord(double v, double inv_cell) { return voxel_coord(v, inv_cell); }
 
 template <typename Table>
 auto* probe(Table& t, std::uint64_t tag) {
@@ -335,11 +320,7 @@ SparseInsertResult SparsePointMap::insert(std::span<const Point3f> scan, int thr
   if (threads == 1 || scan.size() < 4096) {
     run(0, scan.size());
   } else {
-    tbb::task_arena arena(threads);
-    arena.execute([&] {
-      tbb::parallel_for(tbb::blocked_range<std::size_t>(0, scan.size(), 2048),
-                        [&](const tbb::blocked_range<std::size_t>& b) { run(b.begin(), b.end()); });
-    });
+    for_each_range(threads, scan.size(), 2048, run);
   }
   // Phase 2 (serial, in scan order): a survivor joins unless a point of this
   // scan that joined before it lies within d_min. Those points are tested in a

@@ -83,10 +83,7 @@ std::unique_ptr<NearestNeighborIndex> make_nn_index(const std::string& name, con
 #endif
   if (name == "incremental") {
     IncrementalIndexParams ip;
-    if (p.leaf_size > 0) {
-      ip.leaf_size = p.leaf_size;
-      ip.max_leaf = std::max(ip.max_leaf, 4 * p.leaf_size);
-    }
+    if (p.leaf_size > 0) ip.leaf_size = p.leaf_size;
     return std::make_unique<IncrementalIndex>(ip);
   }
   std::string valid;

@@ -9,51 +9,20 @@
 #include <type_traits>
 
 
-#include <tbb/blocked_range.h>
-#include <tbb/parallel_for.h>
-#include <tbb/task_arena.h>
-
 #include "rescuemap/core/error.hpp"
 #include "rescuemap/core/mapped_array.hpp"
+#include "rescuemap/core/parallel.hpp"
+#include "rescuemap/core/voxel_key.hpp"
 #include "rescuemap/search/detail/checks.hpp"
 #include "rescuemap/search/detail/collectors.hpp"
 #include "rescuemap/search/distance.hpp"
-
-// History (bench/bench_incremental_index.cpp, 2M-point map + 100k-point scan,
-// 77,830 queries at 100 mm, thread CPU time, 2-core machine at load 3-6,
-// 2026-12-14; ratios against the static kdtree in the same run):
-//  * A kd-tree with bucket leaves, leaf splits and scapegoat rebuilds (the
-//    first version): 680 ms per add (rebuilds of large subtrees).
-//  * The exact voxel hash with 2x2x2 sub-cells (0.1 m cells; the previous
-//    version): add median 42 ms, worst 154 ms; 1-NN 2.35x. Density-blind: a
-//    revisited cell held up to 3,289 points and the sub-cell scans dominated.
-//  * Per-cell trees grown by leaf splits at the leaf's median: 1-NN 1.84x, but
-//    depth 45 (vines along scan lines); add unchanged (42 ms, worst 137 ms).
-//  * Storage in 2 MB huge pages, points() grown by mremap: add 28 ms, worst
-//    29 ms (on this VM a 4 KB page fault costs 17 us: the fresh pages of the
-//    grown arrays, not the work, were most of the add, and all of its worst
-//    case); 1-NN 1.69x (fewer TLB misses too).
-//  * Bintree splits at the region midpoint: depth 45 -> 20, 1-NN 1.67x.
-//  * Bounded queries visit the own cell first, then only the cells meeting the
-//    box of the shrunk bound (<= 64 cells; else the ring walk): 1-NN 1.67x ->
-//    1.42x; in the mapper (sparse map, ICP bounds up to 0.25 m) the cell walk
-//    had been two thirds of the index's time.
-//  * The leaf's point count in the child reference (the block's header line
-//    was the most frequent miss): 1.58x -> 1.54x, add 18 ms.
-//  * Hash table doubling when half full instead of sized for the batch's
-//    worst case (4M entries for 36k cells): compact and cached.
-//  * Prefetching the next node / leaf on the descent: neutral, not kept.
-//  * Leaf size sweep (0.2 m cells, same run each): 16: 1.83x, 24: 1.69x,
-//    32: 1.58x, 40: 1.48x, 48: 1.40x, 64: 1.30x (blocks of 64 slots: the
-//    default). Cell sweep at leaf 32: 0.1 m 1.63x, 0.15 m 1.55x, 0.2 m 1.49x,
-//    0.3 m 1.83x, 0.4 m 1.75x, 1 m 1.98x; at leaf 64: 0.3 m 1.56x vs 0.2 m 1.30x.
 
 namespace rescuemap {
 
 namespace {
 constexpr std::size_t kBatchBlock = 256;
 constexpr std::int64_t kEmpty = -1;
-constexpr std::int32_t kCoordLimit = 1 << 20;  // cell coordinates in (-2^20, 2^20): 21 bits each in the key
+constexpr std::int32_t kCoordLimit = kVoxelPackLimit;  // cell coordinates in (-2^20, 2^20): one exact key each
 constexpr std::uint32_t kSlots = 64;            // slots per leaf block
 constexpr std::uint32_t kLane = 16;             // 1-NN scan chunk (16 floats: one AVX-512 / two AVX2 registers)
 // A child reference: an inner node's id, or a leaf: kLeafBit | chain bit |
@@ -73,15 +42,11 @@ constexpr std::uint32_t ref_count(std::uint32_t ref) { return (ref >> 23) & 127U
 constexpr bool ref_chained(std::uint32_t ref) { return (ref & kChainBit) != 0; }
 constexpr float kInf = std::numeric_limits<float>::infinity();
 
-std::int64_t pack(const std::int32_t* c) {
-  return (static_cast<std::int64_t>(c[0] + kCoordLimit) << 42) | (static_cast<std::int64_t>(c[1] + kCoordLimit) << 21) |
-         static_cast<std::int64_t>(c[2] + kCoordLimit);
-}
+// Cell keys are core's exact voxel keys (bit 63 clear, so kEmpty never collides).
+std::int64_t pack(const std::int32_t* c) { return static_cast<std::int64_t>(pack_voxel(c[0], c[1], c[2])); }
 
 std::size_t hash_of(std::int64_t key, std::size_t mask) {
-  // Fibonacci hashing (Knuth, TAOCP 6.4): the high bits of key * 2^64/phi.
-  const std::uint64_t h = static_cast<std::uint64_t>(key) * 0x9E3779B97F4A7C15ULL;
-  return static_cast<std::size_t>(h >> 32) & mask;
+  return static_cast<std::size_t>(mix_hash(static_cast<std::uint64_t>(key))) & mask;
 }
 
 float box_d2(const float* q, const float* lo, const float* hi) {
@@ -431,9 +396,7 @@ struct IncrementalIndex::Storage {
 
 void IncrementalIndexParams::validate() const {
   require_in_range("incremental.cell_size", cell_size, 1e-4, 1e4);
-  require_in_range("incremental.sub_cells", sub_cells, 1, 16);
   require_in_range("incremental.leaf_size", leaf_size, 1, 256);
-  require_in_range("incremental.max_leaf", max_leaf, leaf_size, 4096);
 }
 
 IncrementalIndex::IncrementalIndex(IncrementalIndexParams params) : params_(params) {
@@ -801,17 +764,7 @@ void IncrementalIndex::run_batch(std::span<const Point3f> queries, const std::ui
       if (out[i].found()) prev = out[i].index;
     }
   };
-  const std::size_t blocks = (n + kBatchBlock - 1) / kBatchBlock;
-  if (threads == 1 || blocks <= 1) {
-    for (std::size_t b = 0; b < blocks; ++b) run_block(b);
-    return;
-  }
-  tbb::task_arena arena(threads);
-  arena.execute([&] {
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, blocks, 1), [&](const tbb::blocked_range<std::size_t>& r) {
-      for (std::size_t b = r.begin(); b != r.end(); ++b) run_block(b);
-    });
-  });
+  for_each_block(threads, (n + kBatchBlock - 1) / kBatchBlock, run_block);
 }
 
 void IncrementalIndex::nearest_batch(std::span<const Point3f> queries, float max_dist, std::span<Neighbor> out,

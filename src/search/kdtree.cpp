@@ -6,47 +6,12 @@
 #include <numeric>
 #include <string>
 
-#include <tbb/blocked_range.h>
-#include <tbb/parallel_for.h>
-#include <tbb/partitioner.h>
-#include <tbb/task_arena.h>
-
 #include "rescuemap/core/error.hpp"
+#include "rescuemap/core/parallel.hpp"
 #include "rescuemap/search/detail/checks.hpp"
 #include "rescuemap/search/detail/collectors.hpp"
 #include "rescuemap/search/detail/morton.hpp"
 #include "rescuemap/search/distance.hpp"
-
-// What each idea gave, measured with bench/bench_nns_ideas (3dtk_dat scan001
-// moved by its pose against scan000, 81,360 x 77,595 points, exact 1-NN within
-// 100 mm, 1 thread, thread CPU time, min of 11 interleaved runs on the loaded
-// 2-core machine, 2026-12-14; nanoflann leaf 10 in the same runs: 14.5 ms):
-//  * Splits along the widest side of the *tight* point box (not the cell
-//    narrowed by the gaps above): 15.9 -> 12.9 ms. The cell split walls across
-//    their thickness, so queries near a wall visited both halves.
-//  * Leaf coordinates in chunks x[16] y[16] z[16] (one block per leaf) instead
-//    of three separate arrays: one cache line run per leaf instead of three;
-//    with leaf padding to whole chunks the 1-NN scan is branch-free vector code
-//    (distance + min reduction; the branch only when a chunk improves).
-//  * Leaf size sweep (chunks of 16): 4: 16.7, 6: 14.9, 12: 12.0, 16: 11.2,
-//    24: 10.7, 32: 10.5 ms; 32 is the default (build also fastest: 6.9 ms).
-//  * Build: sample-median cut + one partition pass for nodes > 4096 points,
-//    exact leaf-rounded nth_element below; the tight-box pass on locals (stores
-//    through lo/hi pointers kept it in memory: a third of the build time).
-//  * The gap bounds [left max, right min] instead of one cut value, and the
-//    bound from max_dist at the root (queries far from the model end there).
-//  * chain_hints (bound from the previous query's answer): neutral
-//    (13.2 vs 13.7 ms); kept on.
-//  * start_at_hint_leaf (the cached kd-tree's bottom-up start, Nüchter 2007):
-//    slower here (16.5 vs 13.2 ms): the climb's cell reads cost more than the
-//    well-predicted top levels of a root descent; off by default.
-//  * sort_queries (Morton order): slower (17.3 ms): scans are already ordered
-//    along scan lines, which is the better order; off by default.
-//  * An explicit stack instead of the recursion in search_nn: neutral (1.37x
-//    nanoflann either way); not kept.
-//  * k-NN / radius: vector distances per chunk, adds over the real points only,
-//    and iterating (not recursing) when the far side is pruned: radius search
-//    10 mm, 100k queries 14.5 -> 7.1 ms (nanoflann 12.4 / 8.6 in the same runs).
 
 namespace rescuemap {
 
@@ -476,17 +441,7 @@ void KdTree::run_batch(std::span<const Point3f> queries, const std::uint32_t* hi
       if (nb.found()) prev = nb.index;
     }
   };
-  const std::size_t blocks = (n + kQueryBlock - 1) / kQueryBlock;
-  if (threads == 1 || blocks <= 1) {
-    for (std::size_t b = 0; b < blocks; ++b) run_block(b);
-    return;
-  }
-  tbb::task_arena arena(threads);
-  arena.execute([&] {
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, blocks, 1), [&](const tbb::blocked_range<std::size_t>& r) {
-      for (std::size_t b = r.begin(); b != r.end(); ++b) run_block(b);
-    });
-  });
+  for_each_block(threads, (n + kQueryBlock - 1) / kQueryBlock, run_block);
 }
 
 void KdTree::nearest_batch(std::span<const Point3f> queries, float max_dist, std::span<Neighbor> out,

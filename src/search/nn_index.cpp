@@ -4,11 +4,8 @@
 #include <stdexcept>
 #include <string>
 
-#include <tbb/blocked_range.h>
-#include <tbb/parallel_for.h>
-#include <tbb/task_arena.h>
-
 #include "rescuemap/core/error.hpp"
+#include "rescuemap/core/parallel.hpp"
 #include "rescuemap/search/detail/checks.hpp"
 
 namespace rescuemap {
@@ -22,15 +19,7 @@ void NearestNeighborIndex::nearest_batch(std::span<const Point3f> queries, float
   auto run = [&](std::size_t begin, std::size_t end) {
     for (std::size_t i = begin; i < end; ++i) out[i] = nearest(queries[i], max_dist);
   };
-  if (threads == 1) {
-    run(0, queries.size());
-    return;
-  }
-  tbb::task_arena arena(threads);
-  arena.execute([&] {
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, queries.size(), 1024),
-                      [&](const tbb::blocked_range<std::size_t>& r) { run(r.begin(), r.end()); });
-  });
+  for_each_range(threads, queries.size(), 1024, run);
 }
 
 void NearestNeighborIndex::nearest_batch_hinted(std::span<const Point3f> queries,

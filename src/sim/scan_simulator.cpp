@@ -2,11 +2,8 @@
 
 #include <cmath>
 
-#include <tbb/blocked_range.h>
-#include <tbb/parallel_for.h>
-#include <tbb/task_arena.h>
-
 #include "rescuemap/core/error.hpp"
+#include "rescuemap/core/parallel.hpp"
 #include "rescuemap/sensor/rng.hpp"
 
 namespace rescuemap {
@@ -53,12 +50,7 @@ SimulatedSweep simulate_sweep(const Arena& arena, const Transform& T_world_robot
       scan.ranges[j] = sensor.scanner.measure(arena.cast(origin, dir, t_max), rng);
     }
   };
-  tbb::task_arena pool(threads);
-  pool.execute([&] {
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, stamps.size(), 4), [&](const tbb::blocked_range<std::size_t>& r) {
-      for (std::size_t k = r.begin(); k != r.end(); ++k) simulate_scan(k);
-    });
-  });
+  for_each_block(threads, stamps.size(), simulate_scan);
   return out;
 }
 

@@ -28,6 +28,23 @@ TEST(VoxelReduce, CentroidAndFirstPerCell) {
   EXPECT_FLOAT_EQ(first.intensity[0], 1.0f);
 }
 
+// Cells 2^21 cells apart shared a packed key before, and their points were
+// averaged into one point halfway between them.
+TEST(VoxelReduce, FarApartCellsStayApart) {
+  PointCloud c;
+  const float far = static_cast<float>(1 << 21);  // 2^21 cells at 1 m: the old key's wrap-around
+  c.points = {Point3f(0.5f, 0.5f, 0.5f), Point3f(far + 0.5f, 0.5f, 0.5f), Point3f(0.5f, far + 0.5f, -far + 0.5f)};
+  VoxelParams p;
+  p.size = 1.0;
+  const PointCloud r = voxel_reduce(c, p);
+  ASSERT_EQ(r.size(), 3u);
+  for (std::size_t i = 0; i < 3; ++i) EXPECT_EQ(r.points[i], c.points[i]);
+  // Coordinates beyond int64 cells (1e38 m at 1 mm) saturate instead of overflowing.
+  c.points = {Point3f(3e38f, 0, 0), Point3f(-3e38f, 0, 0), Point3f(0, 0, 0)};
+  p.size = 1e-3;
+  EXPECT_EQ(voxel_reduce(c, p).size(), 3u);
+}
+
 TEST(VoxelReduce, OffReturnsTheCloudAndBadParamsAreRefused) {
   PointCloud c;
   c.points = {Point3f(0, 0, 0), Point3f(0, 0, 0)};

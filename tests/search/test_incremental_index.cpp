@@ -109,16 +109,12 @@ TEST(IncrementalIndex, ParamsAreValidated) {
   IncrementalIndexParams p;
   p.leaf_size = 0;
   EXPECT_THROW(IncrementalIndex{p}, InvalidArgument);
-  p.leaf_size = 16;
-  p.max_leaf = 8;
+  p.leaf_size = 257;
   EXPECT_THROW(IncrementalIndex{p}, InvalidArgument);
   IncrementalIndexParams c;
   c.cell_size = 0.0;
   EXPECT_THROW(IncrementalIndex{c}, InvalidArgument);
-  c.cell_size = 0.1;
-  c.sub_cells = 0;
-  EXPECT_THROW(IncrementalIndex{c}, InvalidArgument);
-  c.sub_cells = 17;
+  c.cell_size = 2e4;
   EXPECT_THROW(IncrementalIndex{c}, InvalidArgument);
 }
 
@@ -149,7 +145,6 @@ TEST(IncrementalIndex, ExactForAnyCellSizeAndDistance) {
       IncrementalIndexParams p;
       p.cell_size = cell;
       p.leaf_size = leaf;
-      p.max_leaf = std::max(p.max_leaf, leaf);
       IncrementalIndex index(p);
       index.add(std::span<const Point3f>(pts.data(), 1000));
       index.add(std::span<const Point3f>(pts.data() + 1000, pts.size() - 1000));

@@ -6,7 +6,8 @@
 // registered pose, as 3DTK does: T_map_i⁰ = T_map_{i-1} · T_odom_{i-1}⁻¹ · T_odom_i.
 // The first scan defines the map frame's placement: T_map_0 = T_odom_0.
 //
-// PINNED API (the live server codes against it): add members, do not change these.
+// The live server (server/) and the CLI call this interface; changing the
+// meaning of a member changes theirs, so new behaviour comes as new members.
 
 #include <cstddef>
 #include <cstdint>

@@ -21,34 +21,16 @@
 // O(1) per point and never rebuilds.
 //
 // Real time for EVERY insert, not only on average (issue 5: 100k points into a
-// 5M-point map in < 100 ms). On the development machine a first touch of fresh
-// memory costs ~15 µs per 4 KiB page (a VM; docs/benchmarks.md), so what an
-// insert must never do is copy or re-touch the whole map. What each measure
-// gave on bench_sparse_map (5M-point map, 100k-point scan, 1 thread, loaded machine):
-//  - the arrays live in their own memory mappings (MappedArray below) that grow
-//    with mremap: page-table entries move, no byte is copied and no old page is
-//    faulted again. std::vector's doubling copied 80 MB inside the insert (first
-//    push_back after the copy): 250 of the 325-400 ms; without it ~90-130 ms.
-//  - 2 MiB pages are advised for the mappings (fewer TLB misses and page faults).
-//  - the cell table doubles incrementally: a second table of twice the size is
-//    filled a few slots per new cell while both answer lookups, in slot order, so
-//    its pages are first touched sequentially and in small steps (a one-shot
-//    rehash of 4M slots costs ~100 ms plus its page faults in the insert that hits it;
-//    the bench's map is mid-doubling, as a real map often is).
-//  - per-cell buckets instead of intrusive lists of point indices: re-observed
-//    surface (the usual case in SLAM) costs one probe and one bucket, where a
-//    list cost a miss per point and per link: phase 1 on mapped floor 58-68 ->
-//    42-50 ms per 100k points.
-//  - a mixing hash: the old index (bits 20+ of a Fibonacci product) ignored z in
-//    tables below 2^22 slots, so a wall's cells piled onto one probe run.
-//  - an occupancy filter (4 bits per table slot, one set per cell; 4 MB for the
-//    bench's map, so it stays in cache) in front of the table: a new-surface
-//    point's 8 empty cells are mostly proven empty without a DRAM miss. CPU per
-//    insert 127-138 -> 81-108 ms in the same minutes (load 5.7).
-//  - software prefetch of the next queries' slots and buckets: within the noise
-//    of the loaded machine (kept: it never cost). Sorting phase 1 by table slot
-//    was tried and cost more than it saved (CPU 75-80 -> 86-91 ms; not kept).
-//  - the serial phase's scratch is kept between inserts (a copy starts without).
+// 5M-point map in < 100 ms), so an insert never copies or re-touches the whole
+// map: the arrays live in their own memory mappings that grow with mremap
+// (MappedArray, 2 MiB pages advised), the cell table doubles incrementally (a
+// few old slots moved per new cell, while both tables answer lookups), cells
+// hold their points in 64-byte buckets (re-observed surface costs one probe and
+// one bucket), the slot is the low bits of core's mixing hash, an occupancy
+// filter (4 bits per slot, cache-resident) proves most empty cells empty without
+// touching the table, the next queries' slots and buckets are prefetched, and
+// the serial phase's scratch is kept between inserts. What each of these gave
+// on bench_sparse_map is in docs/history.md.
 
 #include <cstddef>
 #include <cstdint>

@@ -23,7 +23,7 @@
 // not the points). All of it sits in memory mapped with MADV_HUGEPAGE (2 MB
 // pages): on the development VM a 4 KB page fault costs ~17 us, so fresh
 // memory, not computation, was most of the cost of an add (see
-// src/search/incremental_index.cpp). An index holds at least ~12 MB of such
+// docs/history.md). An index holds at least ~12 MB of such
 // pages (one page per pool), so it suits maps, not many tiny point sets.
 //
 // Search (exact for every max_dist, also +inf): the query's own cell first;
@@ -52,13 +52,9 @@
 namespace rescuemap {
 
 struct IncrementalIndexParams {
-  double cell_size = 0.2;   // m, edge of a hash cell, [1e-4, 1e4] (sweep: src/search/incremental_index.cpp)
+  double cell_size = 0.2;   // m, edge of a hash cell, [1e-4, 1e4] (sweep: docs/history.md)
   int leaf_size = 64;       // points in a leaf before it splits, [1, 256]; leaf blocks hold 64: min(leaf_size, 64)
   bool chain_hints = true;  // nearest_batch: bound from the previous query's answer
-  // Kept for source compatibility with earlier versions (the 2x2x2 sub-cell
-  // hash, the kd-tree version); validated but not used.
-  int sub_cells = 2;    // [1, 16]
-  int max_leaf = 256;   // [leaf_size, 4096]
   void validate() const;
 };
 

@@ -18,7 +18,7 @@
 // are neighbours along a scan line; measured neutral on 3dtk_dat, kept). The bottom-up start of
 // the cached kd-tree (climb from the hint's leaf) is an option, off by default
 // because it measured slower. What each idea gave is recorded in
-// src/search/kdtree.cpp and docs/benchmarks.md.
+// docs/history.md and docs/benchmarks.md.
 
 #include <cstdint>
 #include <span>

@@ -9,11 +9,9 @@
 #include <limits>
 
 #include <nanoflann.hpp>
-#include <tbb/blocked_range.h>
-#include <tbb/parallel_for.h>
-#include <tbb/task_arena.h>
 
 #include "rescuemap/core/error.hpp"
+#include "rescuemap/core/parallel.hpp"
 #include "rescuemap/search/detail/checks.hpp"
 #include "rescuemap/search/distance.hpp"
 
@@ -147,15 +145,7 @@ void NanoflannIndex::nearest_batch(std::span<const Point3f> queries, float max_d
   auto run = [&](std::size_t b, std::size_t e) {
     for (std::size_t i = b; i < e; ++i) out[i] = nearest(queries[i], max_dist);
   };
-  if (threads == 1) {
-    run(0, queries.size());
-    return;
-  }
-  tbb::task_arena arena(threads);
-  arena.execute([&] {
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, queries.size(), 256),
-                      [&](const tbb::blocked_range<std::size_t>& r) { run(r.begin(), r.end()); });
-  });
+  for_each_range(threads, queries.size(), 256, run);
 }
 
 }  // namespace rescuemap
