@@ -72,6 +72,15 @@ std::optional<Recovered> find_dump_to_resume(const fs::path& dir) {
   return best;
 }
 
+class SteadyPaceClock final : public PaceClock {
+ public:
+  time_point now() const override { return Clock::now(); }
+  void wait_until(std::unique_lock<std::mutex>& lock, std::condition_variable& cv, time_point deadline,
+                  const std::function<bool()>& stopped) override {
+    cv.wait_until(lock, deadline, stopped);
+  }
+};
+
 }  // namespace
 
 struct Pipeline::Impl {
@@ -111,7 +120,8 @@ struct Pipeline::Impl {
 
   void run_source() {
     try {
-      auto next_time = Clock::now();
+      PaceClock& clock = *params.clock;
+      auto next_time = clock.now();
       const auto period = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(params.scan_period_s));
       bool first_live = true;
       while (!stop) {
@@ -121,11 +131,11 @@ struct Pipeline::Impl {
           // Real pace: one scan per period on the wall clock (the time the
           // simulation itself took counts), interruptible by request_stop().
           if (first_live) {
-            next_time = Clock::now();
+            next_time = clock.now();
             first_live = false;
           }
           std::unique_lock lock(pace_mutex);
-          pace_cv.wait_until(lock, next_time, [&] { return stop.load(); });
+          clock.wait_until(lock, pace_cv, next_time, [&] { return stop.load(); });
           next_time += period;
         }
         if (stop || !scans.push(std::move(*s))) break;
@@ -264,6 +274,7 @@ Pipeline::Pipeline(std::unique_ptr<ScanSource> source, std::unique_ptr<MapBuilde
   if (!source || !builder) throw InvalidArgument("Pipeline: source and mapper are required");
   impl_ = std::make_unique<Impl>(params.queue_capacity);
   impl_->params = std::move(params);
+  if (!impl_->params.clock) impl_->params.clock = std::make_shared<SteadyPaceClock>();
   impl_->live = live;
   impl_->builder = std::move(builder);
   const fs::path& dir = impl_->params.dump_dir;

@@ -2,7 +2,11 @@
 // resuming from a killed run's dump, and a clean stop in the middle.
 #include <gtest/gtest.h>
 
+#include <atomic>
+#include <chrono>
+#include <cstdint>
 #include <filesystem>
+#include <future>
 #include <thread>
 
 #include <nlohmann/json.hpp>
@@ -130,25 +134,68 @@ TEST(Pipeline, ResumesFromAKilledRunsDumpWithoutLosingCompletedScans) {
   EXPECT_EQ(live.num_scans(), 10u);
 }
 
-TEST(Pipeline, StopFinishesTheScanInProgressAndFlushesTheSinks) {
+// Simulated time for the pacing: now() moves only by advance(). A wait returns
+// when its deadline is reached or the pipeline stops (woken by the pipeline's
+// condition variable on request_stop(), and re-checked every millisecond, so
+// advance() needs no access to it).
+class ManualClock final : public PaceClock {
+ public:
+  time_point now() const override { return time_point(std::chrono::nanoseconds(now_ns_.load())); }
+  void advance(std::chrono::nanoseconds d) { now_ns_ += d.count(); }
+  void wait_until(std::unique_lock<std::mutex>& lock, std::condition_variable& cv, time_point deadline,
+                  const std::function<bool()>& stopped) override {
+    waiting_for_ns_ = deadline.time_since_epoch().count();
+    while (!stopped() && now() < deadline) cv.wait_for(lock, 1ms);
+    waiting_for_ns_ = -1;
+  }
+  // The simulated time the source waits for, or -1 when it does not wait.
+  std::chrono::nanoseconds waiting_for() const { return std::chrono::nanoseconds(waiting_for_ns_.load()); }
+
+ private:
+  std::atomic<std::int64_t> now_ns_{0};
+  std::atomic<std::int64_t> waiting_for_ns_{-1};
+};
+
+// Polls until pred() holds. The 30 s are a guard against a hang, not a bound
+// on behaviour: every expectation below is on simulated time.
+template <typename Pred>
+bool eventually(Pred pred) {
+  const auto give_up = std::chrono::steady_clock::now() + 30s;
+  while (!pred()) {
+    if (std::chrono::steady_clock::now() > give_up) return false;
+    std::this_thread::sleep_for(1ms);
+  }
+  return true;
+}
+
+TEST(Pipeline, PacesALiveSourceAndStopEndsAWaitMidPeriod) {
   TempDir tmp("stop");
+  auto clock = std::make_shared<ManualClock>();
   PipelineParams p;
   p.dump_dir = tmp.path() / "dump";
   p.map_dir = tmp.path() / "map";
-  p.scan_period_s = 0.3;  // a paced live source
+  p.scan_period_s = 0.3;  // a paced live source (the memory source is not a replay)
+  p.clock = clock;
   LiveMap live;
-  // The memory source is not live, but a chained one pacing its second part is:
-  // here everything is paced because nothing is a replay.
   Pipeline pipe(make_memory_source(make_scans(100), "paced"), std::make_unique<FakeMapper>(), &live, p);
   pipe.start();
-  std::this_thread::sleep_for(1000ms);
-  const auto t0 = std::chrono::steady_clock::now();
+  // The first scan goes at once (simulated time 0), the next one waits for 0.3 s.
+  ASSERT_TRUE(eventually([&] { return clock->waiting_for() == 300ms; }));
+  EXPECT_TRUE(eventually([&] { return live.num_scans() == 1; }));
+  // One simulated second: the scans of 0.3, 0.6 and 0.9 s go, the source then waits for 1.2 s.
+  clock->advance(1000ms);
+  ASSERT_TRUE(eventually([&] { return clock->waiting_for() == 1200ms; }));
+  ASSERT_TRUE(eventually([&] { return live.num_scans() == 4; }));
+  // Simulated time never reaches 1.2 s: only the stop can end the wait.
   pipe.request_stop();
-  const PipelineResult& r = pipe.wait();
-  EXPECT_LT(std::chrono::steady_clock::now() - t0, 2s);
+  auto joined = std::async(std::launch::async, [&] { return pipe.wait(); });
+  if (joined.wait_for(30s) != std::future_status::ready) {
+    ADD_FAILURE() << "request_stop() did not end the paced wait";
+    clock->advance(std::chrono::hours(1));  // release the source so the test can end
+  }
+  const PipelineResult r = joined.get();
   EXPECT_TRUE(r.stopped);
-  EXPECT_GE(r.scans, 2u);
-  EXPECT_LE(r.scans, 6u);
+  EXPECT_EQ(r.scans, 4u);
   const DumpContents d = read_dump(p.dump_dir);
   EXPECT_TRUE(d.complete);
   EXPECT_EQ(d.scans.size(), r.scans);

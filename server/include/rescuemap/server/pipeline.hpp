@@ -19,9 +19,11 @@
 // scan is in the new dump, so a kill during the resume loses nothing either.
 
 #include <atomic>
+#include <chrono>
 #include <condition_variable>
 #include <cstddef>
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -34,6 +36,20 @@
 
 namespace rescuemap::server {
 
+// The clock that paces a live source (PipelineParams::scan_period_s). The
+// steady clock by default; tests inject a manual one, so that pacing and a stop
+// during a wait are checked on simulated time instead of sleeps.
+class PaceClock {
+ public:
+  using time_point = std::chrono::steady_clock::time_point;
+  virtual ~PaceClock() = default;
+  virtual time_point now() const = 0;
+  // Blocks (lock held on entry and on return) until `deadline` on this clock
+  // or until stopped() holds; request_stop() notifies `cv`.
+  virtual void wait_until(std::unique_lock<std::mutex>& lock, std::condition_variable& cv, time_point deadline,
+                          const std::function<bool()>& stopped) = 0;
+};
+
 struct PipelineParams {
   std::size_t queue_capacity = 2;   // scans waiting between stages [1, 64]
   double scan_period_s = 0.0;       // pace of a live source: seconds between scans; 0 = as fast as possible [0, 3600]
@@ -41,6 +57,7 @@ struct PipelineParams {
   bool resume = true;               // continue from a dump found in dump_dir
   std::filesystem::path map_dir;    // final map writer: map.ply + trajectory.tum at the end; empty = off
   std::string config_yaml;          // recorded in the dump's config record
+  std::shared_ptr<PaceClock> clock; // paces the live source; null = the steady clock
   void validate() const;
 };
 
