@@ -32,7 +32,7 @@ scripts/build.sh asan
 asan_skip='^(MapCommand\.HannoverSubsetOutputsAndDumpPlaybackIsBitIdentical'
 asan_skip+='|MapperData\.HannoverSubsetMetascanAcceptsEveryScan'
 asan_skip+='|MapperData\.BunnyMetascanRelaxedWithinHalfDegree'
-asan_skip+='|MapperData\.BunnyMetascanWithinHalfDegreeAndTwoMillimetres)$'
+asan_skip+='|MapperData\.BunnyMetascanWithinSixTenthsDegreeAndTwoMillimetres)$'
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
   ctest --test-dir build/asan -j "$jobs" --output-on-failure --timeout 900 -E "$asan_skip"
 

@@ -150,8 +150,9 @@ TEST(Mapper, PairwiseAndIteratedRegisterTheChain) {
     }
     if (s == Strategy::kPairwiseIterated) {
       EXPECT_GE(m.passes(), 1);
-      // Refining changes earlier poses at least in the last bits: the version says so.
-      EXPECT_GE(m.pose_version(), before);
+      // Refining changes earlier poses at least in the last bits: the version
+      // says so (it only grows, so >= would hold whatever finish() did).
+      EXPECT_GT(m.pose_version(), before);
     } else {
       EXPECT_EQ(m.pose_version(), before);
       EXPECT_EQ(m.passes(), 0);

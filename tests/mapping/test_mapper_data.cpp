@@ -93,7 +93,9 @@ void bunny_sequence(bool relax, double bound_deg) {
   }
 }
 
-TEST(MapperData, BunnyMetascanWithinHalfDegreeAndTwoMillimetres) { bunny_sequence(false, 0.6); }
+// Without the relaxation the bound is 0.6° (see bunny_sequence); the name says
+// the bound it asserts, and the relaxed test below holds the 0.5°.
+TEST(MapperData, BunnyMetascanWithinSixTenthsDegreeAndTwoMillimetres) { bunny_sequence(false, 0.6); }
 
 // With the global relaxation over all overlapping pairs (29 loop edges, 10 switched off as outliers):
 // measured worst 0.473° (bun270) / 0.71 mm, so the 0.5° / 2 mm bound is asserted here.
