@@ -98,11 +98,15 @@ TEST(DemoCommand, ReportHasStrategiesWithErrors) {
   ASSERT_EQ(r.code, 0) << r.err;
   const auto j = nlohmann::json::parse(slurp(dir / "r.json"));
   ASSERT_TRUE(j.contains("time_s"));
-  for (const char* s : {"odometry", "metascan"}) {
-    ASSERT_TRUE(j["strategies"].contains(s)) << s;
-    EXPECT_GE(j["strategies"][s]["ate_rmse_m"].get<double>(), 0.0);
-    EXPECT_GE(j["strategies"][s]["rot_rmse_deg"].get<double>(), 0.0);
-  }
+  for (const char* s : {"odometry", "metascan"}) ASSERT_TRUE(j["strategies"].contains(s)) << s;
+  // The main job's claim: metascan removes most of the odometry's error. Measured
+  // here (seed 1): ATE 2.3 cm against 10.9 cm, rotation 2.4° against 85° (seeds
+  // 2 and 3: 1.0 / 8.8 cm and 1.3 / 8.4 cm).
+  const auto& odo = j["strategies"]["odometry"];
+  const auto& meta = j["strategies"]["metascan"];
+  EXPECT_GT(odo["ate_rmse_m"].get<double>(), 0.05);  // the odometry really is off
+  EXPECT_LT(meta["ate_rmse_m"].get<double>(), 0.5 * odo["ate_rmse_m"].get<double>());
+  EXPECT_LT(meta["rot_rmse_deg"].get<double>(), 0.5 * odo["rot_rmse_deg"].get<double>());
   EXPECT_NE(r.out.find("metascan"), std::string::npos);
   EXPECT_EQ(rescuemap_cli(dir, "demo --strategies nonsense --stops 3").code, 2);
 }
