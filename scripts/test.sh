@@ -13,6 +13,9 @@ scripts/build_web.sh
 scripts/build.sh release
 ctest --test-dir build/release -j "$jobs" --output-on-failure --timeout 900
 
+echo "== Installed package: a consumer project builds and runs against it (find_package(rescuemap))"
+scripts/test_consumer.sh build/release
+
 echo "== Live server: load and fault tests (bounded, loopback only)"
 scripts/test_server_load.sh build/release
 
@@ -29,9 +32,11 @@ scripts/build.sh asan
 asan_skip='^(MapCommand\.HannoverSubsetOutputsAndDumpPlaybackIsBitIdentical'
 asan_skip+='|MapperData\.HannoverSubsetMetascanAcceptsEveryScan'
 asan_skip+='|MapperData\.BunnyMetascanRelaxedWithinHalfDegree'
-asan_skip+='|MapperData\.BunnyMetascanWithinHalfDegreeAndTwoMillimetres'
+asan_skip+='|MapperData\.BunnyMetascanWithinSixTenthsDegreeAndTwoMillimetres'
 # Whole simulator runs mapped twice (4 min under ASan); the bag readers run under ASan in test_bag.
-asan_skip+='|BagCommand\.SpinningStyleBagMapsLikeTheFilesWithRealStamps|BagCommand\.NoddingScannerBagMapsLikeTheRawLog)$'
+asan_skip+='|BagCommand\.SpinningStyleBagMapsLikeTheFilesWithRealStamps|BagCommand\.NoddingScannerBagMapsLikeTheRawLog'
+# hannover1 000-214 mapped end to end with loop closing (about a minute in Release).
+asan_skip+='|EvalCommand\.Hannover214LoopsCloseOnTheRevisits)$'
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
   ctest --test-dir build/asan -j "$jobs" --output-on-failure --timeout 900 -E "$asan_skip"
 
