@@ -11,6 +11,7 @@
 
 #include <fmt/core.h>
 
+#include "rescuemap/core/error.hpp"
 #include "rescuemap/io/io_error.hpp"
 #include "rescuemap/io/top_view.hpp"
 
