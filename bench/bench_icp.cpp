@@ -114,6 +114,8 @@ int main(int argc, char** argv) {
       p.max_dist = 0.25;
       p.max_iterations = iterations;
       p.epsilon = 0.0;  // never converges early: exactly `iterations` iterations
+      p.relative_mse = 0.0;
+      p.rotation_eps = 0.0;
       p.threads = c.threads;
       last = icp(tg, source.points, T_init, p);
       const auto t2 = std::chrono::steady_clock::now();

@@ -109,6 +109,9 @@ void apply_map_yaml(const YAML::Node& root, MapConfig& c, const std::string& sou
     s.get("min_dist", m.icp.min_dist);
     s.get("max_iterations", m.icp.max_iterations);
     s.get("epsilon", m.icp.epsilon);
+    s.get("relative_mse", m.icp.relative_mse);
+    s.get("rotation_eps", m.icp.rotation_eps);
+    s.get("translation_eps", m.icp.translation_eps);
     get_enum(s, "kernel", m.icp.kernel, robust_kernel_from_name, source);
     s.get("kernel_scale", m.icp.kernel_scale);
     s.check_unknown();
@@ -199,6 +202,9 @@ std::string map_config_yaml(const MapConfig& c) {
   e << YAML::Key << "min_dist" << YAML::Value << m.icp.min_dist;
   e << YAML::Key << "max_iterations" << YAML::Value << m.icp.max_iterations;
   e << YAML::Key << "epsilon" << YAML::Value << m.icp.epsilon;
+  e << YAML::Key << "relative_mse" << YAML::Value << m.icp.relative_mse;
+  e << YAML::Key << "rotation_eps" << YAML::Value << m.icp.rotation_eps;
+  e << YAML::Key << "translation_eps" << YAML::Value << m.icp.translation_eps;
   e << YAML::Key << "kernel" << YAML::Value << robust_kernel_name(m.icp.kernel);
   e << YAML::Key << "kernel_scale" << YAML::Value << m.icp.kernel_scale;
   e << YAML::EndMap;

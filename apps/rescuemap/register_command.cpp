@@ -40,6 +40,7 @@ struct RegisterOptions {
   std::vector<double> filter_range;  // empty, or {min, max} in m
   double voxel = 0.0;
   int normals_k = 10;
+  int covariance_k = CovarianceParams{}.k;
   std::string output, report;
   bool trace = false;
   IcpParams icp;
@@ -59,6 +60,9 @@ int run_register(const RegisterOptions& o) {
   normal_params.k = o.normals_k;
   normal_params.threads = params.threads;
   normal_params.validate();
+  params.covariance.k = o.covariance_k;
+  params.covariance.threads = params.threads;
+  params.validate();
 
   ReadOptions ro;
   ro.drop_non_finite = true;
@@ -95,10 +99,13 @@ int run_register(const RegisterOptions& o) {
     normal_params.viewpoint = -origin;  // the target's sensor sits at its frame origin
     normals = estimate_normals(local, *index, normal_params);
   }
+  std::vector<Covariance3f> covariances;
+  if (params.minimizer == MinimizerKind::kGicp) covariances = estimate_covariances(local, *index, params.covariance);
   RegistrationTarget target;
   target.index = index.get();
   target.points = local;
   target.normals = normals;
+  target.covariances = covariances;
   target.origin = origin;
   const auto t1 = Clock::now();
   const IcpResult r = icp(target, source.points, T_init, params);
@@ -109,12 +116,12 @@ int run_register(const RegisterOptions& o) {
   const Eigen::Matrix4d M = r.T_target_source.matrix();
   fmt::print("T_target_source =\n");
   for (int i = 0; i < 4; ++i) fmt::print("  {:14.9f} {:14.9f} {:14.9f} {:14.9f}\n", M(i, 0), M(i, 1), M(i, 2), M(i, 3));
-  fmt::print("converged    {}\niterations   {}\nrmse         {:.6f} m\ninliers      {} of {} ({:.1f} %)\n",
-             r.converged ? "yes" : "no", r.iterations, r.rmse, r.inliers, source.size(), 100.0 * r.inlier_ratio);
+  fmt::print("converged    {} ({})\niterations   {}\nrmse         {:.6f} m\ninliers      {} of {} ({:.1f} %)\n",
+             r.converged ? "yes" : "no", icp_stop_name(r.stop), r.iterations, r.rmse, r.inliers, source.size(), 100.0 * r.inlier_ratio);
   fmt::print("rotation     {:.4f} deg from the start, translation {:.4f} m from the start\n",
              rotation_angle(T_init.inverse() * r.T_target_source) * 180.0 / 3.14159265358979323846,
              (r.T_target_source.translation() - T_init.translation()).norm());
-  fmt::print("time         {:.1f} ms (index + normals + voxel {:.1f} ms, ICP {:.1f} ms), {} thread(s), {}\n",
+  fmt::print("time         {:.1f} ms (index + normals/covariances + voxel {:.1f} ms, ICP {:.1f} ms), {} thread(s), {}\n",
              prep_ms + icp_ms, prep_ms, icp_ms, params.threads, index->name());
   if (!r.failure.empty()) fmt::print("failure      {}\n", r.failure);
 
@@ -126,6 +133,7 @@ int run_register(const RegisterOptions& o) {
       for (int k = 0; k < 4; ++k) m16.push_back(M(i, k));
     j["T_target_source"] = m16;
     j["converged"] = r.converged;
+    j["stop"] = icp_stop_name(r.stop);
     j["iterations"] = r.iterations;
     j["rmse"] = r.rmse;
     j["inliers"] = r.inliers;
@@ -138,11 +146,13 @@ int run_register(const RegisterOptions& o) {
     j["backend"] = index->name();
     j["threads"] = params.threads;
     j["max_dist"] = params.max_dist;
+    j["kernel"] = robust_kernel_name(params.kernel);
     j["failure"] = r.failure;
     if (o.trace) {
       nlohmann::json tr = nlohmann::json::array();
       for (const auto& it : r.trace)
-        tr.push_back({{"iteration", it.iteration}, {"max_dist", it.max_dist}, {"pairs", it.pairs}, {"mse", it.mse}});
+        tr.push_back({{"iteration", it.iteration}, {"max_dist", it.max_dist}, {"pairs", it.pairs}, {"mse", it.mse},
+                      {"kernel_scale", it.kernel_scale}});
       j["trace"] = tr;
     }
     write_file_atomic(o.report, j.dump(2) + "\n");
@@ -165,12 +175,22 @@ Action add_register_command(CLI::App& app) {
   app.add_option("--init-target", o->init_target,
                  "The target's pose in the same world as --init (e.g. its 3DTK .pose): the start becomes "
                  "inverse(init-target) * init");
-  app.add_option("--minimizer", o->minimizer, "svd | ortho | quat | dualquat | plane (point-to-plane, PCA normals)")
+  app.add_option("--minimizer", o->minimizer, "svd | ortho | quat | dualquat | plane (point-to-plane, PCA normals) | gicp (Generalized-ICP)")
       ->capture_default_str();
   app.add_option("--max-dist", o->icp.max_dist, "Maximum correspondence distance of the first iteration (m)")
       ->capture_default_str();
   app.add_option("--max-iter", o->icp.max_iterations, "Maximum number of iterations")->capture_default_str();
-  app.add_option("--epsilon", o->icp.epsilon, "Stop when the mean squared error changes by less (m^2)")
+  app.add_option("--relative-mse", o->icp.relative_mse,
+                 "Stop when the mean squared error changes by less than this fraction of itself; 0 = off")
+      ->capture_default_str();
+  app.add_option("--rotation-eps", o->icp.rotation_eps,
+                 "Stop when the last increment rotates less (rad) and translates less than --translation-eps; 0 = off")
+      ->capture_default_str();
+  app.add_option("--translation-eps", o->icp.translation_eps,
+                 "Translation bound of the increment rule (m); 0 = rotation-eps times the source's RMS radius")
+      ->capture_default_str();
+  app.add_option("--epsilon", o->icp.epsilon,
+                 "Also stop when the mean squared error changes by less than this (m^2, absolute); 0 = off")
       ->capture_default_str();
   app.add_option("--shrink", o->icp.shrink,
                  "Multiply the correspondence distance by this after every iteration, (0, 1]; 1 = fixed; "
@@ -179,11 +199,13 @@ Action add_register_command(CLI::App& app) {
   app.add_option("--min-dist", o->icp.min_dist, "Lower bound of the shrinking correspondence distance (m)")
       ->capture_default_str();
   app.add_option("--kernel", o->kernel, "Robust weights (IRLS): none | huber | geman-mcclure")->capture_default_str();
-  app.add_option("--kernel-scale", o->icp.kernel_scale, "Huber threshold / Geman-McClure scale (m)")
+  app.add_option("--kernel-scale", o->icp.kernel_scale, "Huber threshold / Geman-McClure scale (m); 0 = estimated every iteration (1.4826 x median residual)")
       ->capture_default_str();
   app.add_option("--voxel", o->voxel, "Voxel-grid downsampling of the source before ICP, cube edge (m); 0 = off")
       ->capture_default_str();
   app.add_option("--normals-k", o->normals_k, "Neighbours for the target normals (plane minimiser only)")
+      ->capture_default_str();
+  app.add_option("--covariance-k", o->covariance_k, "Neighbours for the per-point covariances (gicp only)")
       ->capture_default_str();
   app.add_option("--threads", o->icp.threads, "Threads for search, normals and reduction (results identical)")
       ->capture_default_str();

@@ -13,6 +13,8 @@
 #include <tbb/task_arena.h>
 
 #include "rescuemap/core/error.hpp"
+#include "rescuemap/core/rotation.hpp"
+#include "rescuemap/icp/minimizers/gicp.hpp"
 #include "rescuemap/icp/minimizers/minimizer.hpp"
 #include "rescuemap/icp/minimizers/point_to_plane.hpp"
 #include "rescuemap/icp/robust_kernel.hpp"
@@ -28,6 +30,7 @@ constexpr std::size_t kBlock = 2048;
 struct BlockSums {
   PairStatistics pairs;
   PlaneStatistics plane;
+  GicpStatistics gicp;
   double sum_sq = 0.0;     // Σ ‖m − d‖² over the block's correspondences (unweighted)
   std::size_t found = 0;   // correspondences in the block
 };
@@ -46,8 +49,8 @@ void for_blocks(tbb::task_arena* arena, std::size_t n_blocks, const F& f) {
   });
 }
 
-void check_inputs(const RegistrationTarget& target, std::span<const Point3f> source, const Transform& T_init,
-                  const IcpParams& params) {
+void check_inputs(const RegistrationTarget& target, std::span<const Point3f> source,
+                  std::span<const Covariance3f> source_covariances, const Transform& T_init, const IcpParams& params) {
   params.validate();
   if (target.index == nullptr) throw InvalidArgument("icp: RegistrationTarget::index is null");
   if (target.points.empty()) throw InvalidArgument("icp: the target has no points");
@@ -59,17 +62,75 @@ void check_inputs(const RegistrationTarget& target, std::span<const Point3f> sou
     throw InvalidArgument("icp: the point-to-plane minimiser needs one target normal per point (" +
                           std::to_string(target.normals.size()) + " normals for " +
                           std::to_string(target.points.size()) + " points; see estimate_normals())");
+  if (params.minimizer == MinimizerKind::kGicp) {
+    if (!target.covariances.empty() && target.covariances.size() != target.points.size())
+      throw InvalidArgument("icp: RegistrationTarget::covariances has " + std::to_string(target.covariances.size()) +
+                            " entries for " + std::to_string(target.points.size()) +
+                            " points (one per point, or none to estimate them)");
+    if (source_covariances.size() != source.size())
+      throw InvalidArgument("icp: " + std::to_string(source_covariances.size()) + " source covariances for " +
+                            std::to_string(source.size()) + " source points");
+  }
   if (!T_init.matrix().allFinite() || !target.origin.allFinite())
     throw InvalidArgument("icp: the initial transform or the target origin is not finite");
 }
 
+// The robust scale of one iteration: 1.4826 · median |r| (the MAD about zero,
+// Hampel 1974; consistent with σ for Gaussian residuals). Residuals of the
+// minimiser being solved (plane distance for point-to-plane, Euclidean
+// otherwise), so the scale shrinks with the alignment and needs no unit.
+// Floored at 1e-6 of the correspondence distance (noise-free data).
+double estimate_kernel_scale(const std::vector<double>& resid, double dist) {
+  std::vector<double> r;
+  r.reserve(resid.size());
+  for (double v : resid)
+    if (v >= 0.0) r.push_back(v);
+  if (r.empty()) return dist;
+  auto mid = r.begin() + static_cast<std::ptrdiff_t>(r.size() / 2);
+  std::nth_element(r.begin(), mid, r.end());
+  return std::max(1.4826 * *mid, 1e-6 * dist);
+}
+
 }  // namespace
+
+std::string icp_stop_name(IcpStop stop) {
+  switch (stop) {
+    case IcpStop::kMaxIterations: return "max-iterations";
+    case IcpStop::kRelativeMse: return "relative-mse";
+    case IcpStop::kIncrement: return "increment";
+    case IcpStop::kAbsoluteMse: return "absolute-mse";
+    case IcpStop::kFailure: return "failure";
+  }
+  return "unknown";
+}
 
 IcpResult icp(const RegistrationTarget& target, std::span<const Point3f> source, const Transform& T_init,
               const IcpParams& params) {
-  check_inputs(target, source, T_init, params);
+  if (params.minimizer != MinimizerKind::kGicp) return icp(target, source, {}, T_init, params);
+  params.validate();
+  CovarianceParams cp = params.covariance;
+  cp.threads = params.threads;
+  const std::vector<Covariance3f> covs = estimate_covariances(source, cp);
+  return icp(target, source, covs, T_init, params);
+}
+
+IcpResult icp(const RegistrationTarget& target, std::span<const Point3f> source,
+              std::span<const Covariance3f> source_covariances, const Transform& T_init, const IcpParams& params) {
+  check_inputs(target, source, source_covariances, T_init, params);
   const bool plane = params.minimizer == MinimizerKind::kPointToPlane;
-  const PointMinimizer point_solve = plane ? nullptr : point_minimizer(params.minimizer);
+  const bool gicp = params.minimizer == MinimizerKind::kGicp;
+  const PointMinimizer point_solve = plane || gicp ? nullptr : point_minimizer(params.minimizer);
+  // Target covariances: the caller's cache, or estimated here once per call.
+  std::vector<Covariance3f> own_target_covs;
+  std::span<const Covariance3f> target_covs = target.covariances;
+  if (gicp && target_covs.empty()) {
+    CovarianceParams cp = params.covariance;
+    cp.threads = params.threads;
+    own_target_covs = estimate_covariances(target.points, *target.index, cp);
+    target_covs = own_target_covs;
+  }
+  const bool weighted = params.kernel != RobustKernel::kNone;
+  const bool adaptive_scale = weighted && params.kernel_scale == 0.0;
 
   // Register in the target's local frame (points relative to `origin`), so a
   // map kilometres from its frame origin keeps float precision in the search
@@ -89,6 +150,18 @@ IcpResult icp(const RegistrationTarget& target, std::span<const Point3f> source,
   std::vector<Neighbor> nn(n);
   std::vector<std::uint32_t> hints(n, Neighbor::kNone);
   std::vector<BlockSums> blocks(n_blocks);
+  std::vector<double> resid(weighted ? n : 0);  // |r| of each pair for the kernel, −1 where none
+  // Increment rule: the translation tolerance defaults to the displacement the
+  // rotation tolerance causes at the source's RMS radius (unit-free).
+  Eigen::Vector3d src_centroid = Eigen::Vector3d::Zero();
+  for (const Point3f& p : source) src_centroid += p.cast<double>();
+  src_centroid /= static_cast<double>(n);
+  double translation_tol = params.translation_eps;
+  if (translation_tol == 0.0) {
+    double sq = 0.0;
+    for (const Point3f& p : source) sq += (p.cast<double>() - src_centroid).squaredNorm();
+    translation_tol = params.rotation_eps * std::sqrt(sq / static_cast<double>(n));
+  }
   std::unique_ptr<tbb::task_arena> arena;
   if (params.threads > 1) arena = std::make_unique<tbb::task_arena>(params.threads);
 
@@ -109,6 +182,28 @@ IcpResult icp(const RegistrationTarget& target, std::span<const Point3f> source,
     // Warm-started from the last iteration's correspondences (Nüchter et al.
     // 2007, cached kd-tree) where the backend uses hints; exact either way.
     target.index->nearest_batch_hinted(moved, hints, static_cast<float>(dist), nn, params.threads);
+    // Residual of pair i for the kernel and the scale estimate.
+    auto residual = [&](std::size_t i, const Eigen::Vector3d& d, const Eigen::Vector3d& m) {
+      if (plane) {
+        const Eigen::Vector3d nrm = target.normals[nn[i].index].cast<double>();
+        return nrm.squaredNorm() < 0.5 ? -1.0 : std::abs((d - m).dot(nrm));
+      }
+      return (d - m).norm();
+    };
+    double scale = params.kernel_scale;
+    if (adaptive_scale) {
+      for_blocks(arena.get(), n_blocks, [&](std::size_t b) {
+        const std::size_t end = std::min(n, (b + 1) * kBlock);
+        for (std::size_t i = b * kBlock; i < end; ++i) {
+          if (!nn[i].found()) {
+            resid[i] = -1.0;
+            continue;
+          }
+          resid[i] = residual(i, R * source[i].cast<double>() + t, target.points[nn[i].index].cast<double>());
+        }
+      });
+      scale = estimate_kernel_scale(resid, dist);
+    }
     // (3) Reduce the pairs to sufficient statistics, block by block. The data
     // point is recomputed in double from the source (the float buffer only
     // serves the search).
@@ -116,6 +211,7 @@ IcpResult icp(const RegistrationTarget& target, std::span<const Point3f> source,
       BlockSums s;
       s.pairs = PairStatistics(ref, ref);
       s.plane = PlaneStatistics(ref);
+      s.gicp = GicpStatistics(ref);
       const std::size_t end = std::min(n, (b + 1) * kBlock);
       for (std::size_t i = b * kBlock; i < end; ++i) {
         const Neighbor& nb = nn[i];
@@ -126,14 +222,21 @@ IcpResult icp(const RegistrationTarget& target, std::span<const Point3f> source,
         const double sq = (m - d).squaredNorm();
         ++s.found;
         s.sum_sq += sq;
+        double w = 1.0;
+        if (weighted) {
+          const double r = adaptive_scale ? resid[i] : residual(i, d, m);
+          if (r < 0.0) continue;  // no normal estimated at this point
+          w = robust_weight(params.kernel, r, scale);
+        }
         if (plane) {
           const Eigen::Vector3d nrm = target.normals[nb.index].cast<double>();
           if (nrm.squaredNorm() < 0.5) continue;  // no normal estimated at this point
-          const double w = robust_weight(params.kernel, (d - m).dot(nrm), params.kernel_scale);
           s.plane.add(m, d, nrm, w);
+        } else if (gicp) {
+          const Eigen::Matrix3d info = gicp_information(target_covs[nb.index].cast<double>(),
+                                                        source_covariances[i].cast<double>(), R);
+          s.gicp.add(m, d, info, w);
         } else {
-          const double w =
-              params.kernel == RobustKernel::kNone ? 1.0 : robust_weight(params.kernel, std::sqrt(sq), params.kernel_scale);
           s.pairs.add(m, d, w);
         }
       }
@@ -141,11 +244,13 @@ IcpResult icp(const RegistrationTarget& target, std::span<const Point3f> source,
     });
     PairStatistics pairs(ref, ref);
     PlaneStatistics plane_stats(ref);
+    GicpStatistics gicp_stats(ref);
     double sum_sq = 0.0;
     std::size_t found = 0;
     for (const BlockSums& s : blocks) {
       pairs.merge(s.pairs);
       plane_stats.merge(s.plane);
+      gicp_stats.merge(s.gicp);
       sum_sq += s.sum_sq;
       found += s.found;
     }
@@ -154,24 +259,40 @@ IcpResult icp(const RegistrationTarget& target, std::span<const Point3f> source,
     result.inliers = found;
     result.inlier_ratio = static_cast<double>(found) / static_cast<double>(n);
     result.rmse = std::sqrt(mse);
-    if (params.trace) result.trace.push_back({it, dist, found, mse});
+    if (params.trace) result.trace.push_back({it, dist, found, mse, weighted ? scale : 0.0});
 
     // (4) Solve and update; stop on a degenerate system (keeping the last good pose).
-    const MinimizerResult step = plane ? minimize_point_to_plane(plane_stats) : point_solve(pairs);
+    const MinimizerResult step =
+        plane ? minimize_point_to_plane(plane_stats) : gicp ? minimize_gicp(gicp_stats) : point_solve(pairs);
     if (!step.ok()) {
       result.failure = "iteration " + std::to_string(it) + ": " + step.failure;
+      result.stop = IcpStop::kFailure;
       break;
     }
+    // Size of the increment: its rotation angle, and how far it moves the
+    // source centroid (independent of where the frame origin is).
+    const Eigen::Vector3d c_moved = T * src_centroid;
+    const double step_rot = rotation_angle(step.T);
+    const double step_trans = (step.T * c_moved - c_moved).norm();
     T = step.T * T;
     // Re-orthonormalise against drift over many compositions.
     const Eigen::Quaterniond q(T.linear());
     T.linear() = q.normalized().toRotationMatrix();
 
-    // (5) Converged once the distance schedule has reached its floor and the
-    // MSE no longer changes.
-    if (dist == prev_dist && std::abs(prev_mse - mse) < params.epsilon) {
-      result.converged = true;
-      break;
+    // (5) Stopping rules, once the distance schedule has reached its floor.
+    if (dist == prev_dist) {
+      const double dmse = std::abs(prev_mse - mse);
+      if (params.relative_mse > 0.0 && dmse < params.relative_mse * mse) {
+        result.stop = IcpStop::kRelativeMse;
+      } else if (params.rotation_eps > 0.0 && step_rot < params.rotation_eps && step_trans < translation_tol) {
+        result.stop = IcpStop::kIncrement;
+      } else if (params.epsilon > 0.0 && dmse < params.epsilon) {
+        result.stop = IcpStop::kAbsoluteMse;
+      }
+      if (result.stop != IcpStop::kMaxIterations) {
+        result.converged = true;
+        break;
+      }
     }
     prev_mse = mse;
     prev_dist = dist;

@@ -9,6 +9,7 @@
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
+#include "neighbourhood.hpp"
 #include "rescuemap/core/error.hpp"
 
 namespace rescuemap {
@@ -34,18 +35,8 @@ std::vector<Point3f> estimate_normals(std::span<const Point3f> points, const Nea
     for (std::size_t i = begin; i < end; ++i) {
       index.knn(points[i], k, max_dist, nb);
       if (nb.size() < 3) continue;
-      // Covariance relative to the query point (small numbers, no cancellation).
       const Eigen::Vector3d p = points[i].cast<double>();
-      Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-      Eigen::Matrix3d sum = Eigen::Matrix3d::Zero();
-      for (const Neighbor& n : nb) {
-        const Eigen::Vector3d q = points[n.index].cast<double>() - p;
-        mean += q;
-        sum.noalias() += q * q.transpose();
-      }
-      const double cnt = static_cast<double>(nb.size());
-      mean /= cnt;
-      const Eigen::Matrix3d cov = sum / cnt - mean * mean.transpose();
+      const Eigen::Matrix3d cov = detail::neighbourhood_covariance(points, nb, p);
       const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);  // ascending
       // Collinear neighbourhood: the two smallest eigenvalues are both ~0, no plane.
       if (!(eig.eigenvalues()(1) > 1e-6 * eig.eigenvalues()(2))) continue;

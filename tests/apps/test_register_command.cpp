@@ -81,7 +81,7 @@ TEST(RegisterCommand, HelpNamesEveryFlagWithUnits) {
 
 TEST(RegisterCommand, SyntheticPairReportAndOutput) {
   Fixture f;
-  for (const char* m : {"svd", "dualquat", "plane"}) {
+  for (const char* m : {"svd", "dualquat", "plane", "gicp"}) {
     const CliRun r = run_register(f.dir, f.clouds() + " --minimizer " + m +
                                           " --max-dist 0.5 --shrink 0.8 --min-dist 0.05 --max-iter 100 --epsilon 1e-12"
                                           " --threads 2 --trace --report '" + f.dir / "r.json" + "' --output '" +
@@ -118,11 +118,13 @@ TEST(RegisterCommand, InitFileVoxelAndNotConverged) {
   ASSERT_EQ(r.code, 0) << r.err;
   const json j = json::parse(slurp(f.dir / "r.json"));
   EXPECT_LT(j["source_points"].get<int>(), 4000);  // voxel-reduced
-  EXPECT_LE(j["iterations"].get<int>(), 20);
+  // From the truth the default (relative) rules stop within a few dozen iterations (measured 24).
+  EXPECT_LE(j["iterations"].get<int>(), 30);
+  EXPECT_NE(j["stop"].get<std::string>(), "max-iterations");
   // One iteration with epsilon 0 cannot converge: exit 3.
   r = run_register(f.dir, f.clouds() + " --max-iter 1 --epsilon 0");
   EXPECT_EQ(r.code, 3) << r.err;
-  EXPECT_NE(r.out.find("converged    no"), std::string::npos);
+  EXPECT_NE(r.out.find("converged    no (max-iterations)"), std::string::npos);
 }
 
 TEST(RegisterCommand, BadInputExitsTwoWithMessage) {

@@ -73,7 +73,7 @@ double trans_err(const Transform& a, const Transform& b) { return (a.translation
 
 TEST(Icp, EveryMinimizerRecoversSyntheticTransform) {
   const Scene s = make_case(1);
-  for (const char* name : {"svd", "ortho", "quat", "dualquat", "plane"}) {
+  for (const char* name : {"svd", "ortho", "quat", "dualquat", "plane", "gicp"}) {
     IcpParams p;
     p.minimizer = minimizer_from_name(name);
     p.max_dist = 0.5;
@@ -98,6 +98,8 @@ TEST(Icp, ClosedFormMinimizersAgreeInTheLoop) {
   p.max_dist = 0.5;
   p.max_iterations = 200;
   p.epsilon = 0.0;  // run all iterations: the four solve the same problem each step
+  p.relative_mse = 0.0;
+  p.rotation_eps = 0.0;
   p.max_iterations = 30;
   const IcpResult ref = icp(target_of(s), s.source, Transform::Identity(), p);
   for (MinimizerKind k : {MinimizerKind::kHornOrthonormal, MinimizerKind::kHornQuaternion,
@@ -170,6 +172,8 @@ TEST(Icp, TraceAndStopCriteria) {
   p.max_dist = 0.4;
   p.max_iterations = 3;
   p.epsilon = 0.0;
+  p.relative_mse = 0.0;
+  p.rotation_eps = 0.0;
   p.trace = true;
   const IcpResult r = icp(target_of(s), s.source, Transform::Identity(), p);
   EXPECT_FALSE(r.converged);

@@ -4,6 +4,8 @@
 
 #include <string>
 
+#include "rescuemap/icp/covariances.hpp"
+
 namespace rescuemap {
 
 enum class MinimizerKind {
@@ -12,6 +14,7 @@ enum class MinimizerKind {
   kHornQuaternion,   // Horn 1987
   kDualQuaternion,   // Walker, Shao & Volz 1991 (the thesis's choice)
   kPointToPlane,     // linearised point-to-plane (Chen & Medioni 1992)
+  kGicp,             // Generalized-ICP, plane-to-plane (Segal, Haehnel & Thrun 2009)
 };
 
 enum class RobustKernel { kNone, kHuber, kGemanMcClure };
@@ -22,9 +25,19 @@ struct IcpParams {
   double shrink = 1.0;           // factor applied to max_dist after each iteration, (0, 1]; 1 = fixed
   double min_dist = 0.0;         // m, lower bound for the shrinking distance
   int max_iterations = 50;       // thesis iErrorThreshold
-  double epsilon = 1e-8;         // m^2, stop when |ΔMSE| falls below
+  // Stopping rules, tested once the distance schedule has reached its floor;
+  // the first one met stops the loop (IcpResult::stop says which). The two
+  // defaults are unit-free, so the same values serve a mm-scale bunny and a
+  // metre-scale outdoor scan (docs/icp.md, "Convergence").
+  double relative_mse = 1e-6;    // stop when |ΔMSE| < relative_mse · MSE (Open3D's relative_rmse); 0 = off
+  double rotation_eps = 1e-6;    // rad, stop when the last increment rotates less than this ...
+  double translation_eps = 0.0;  // m, ... and translates less than this; 0 = rotation_eps · RMS radius of the source
+  double epsilon = 0.0;          // m^2, absolute rule: stop when |ΔMSE| < epsilon (the thesis's); 0 = off
   RobustKernel kernel = RobustKernel::kNone;
-  double kernel_scale = 0.05;    // m, Huber threshold / Geman-McClure scale
+  // m, Huber threshold / Geman-McClure scale; 0 = estimated every iteration from
+  // the residuals (1.4826 · median |r|, the MAD of Hampel 1974 about zero).
+  double kernel_scale = 0.0;
+  CovarianceParams covariance;   // GICP only: per-point covariances of both clouds
   int threads = 1;               // explicit; results identical for any count
   bool trace = false;            // record IcpResult::trace
 
@@ -32,7 +45,7 @@ struct IcpParams {
   void validate() const;
 };
 
-// "svd", "ortho", "quat", "dualquat", "plane" <-> MinimizerKind.
+// "svd", "ortho", "quat", "dualquat", "plane", "gicp" <-> MinimizerKind.
 MinimizerKind minimizer_from_name(const std::string& name);
 std::string minimizer_name(MinimizerKind kind);
 // "none", "huber", "geman-mcclure" <-> RobustKernel.

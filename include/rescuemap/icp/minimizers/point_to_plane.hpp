@@ -11,12 +11,10 @@
 
 #include <Eigen/Core>
 
+#include "rescuemap/icp/minimizers/linearised_step.hpp"
 #include "rescuemap/icp/minimizers/minimizer.hpp"
 
 namespace rescuemap {
-
-using Matrix6d = Eigen::Matrix<double, 6, 6>;
-using Vector6d = Eigen::Matrix<double, 6, 1>;
 
 // Additive like PairStatistics: blocks with the same reference merge in a fixed order.
 struct PlaneStatistics {
