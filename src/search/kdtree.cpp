@@ -1,6 +1,7 @@
 #include "rescuemap/search/kdtree.hpp"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <limits>
 #include <numeric>
@@ -82,6 +83,7 @@ void KdTree::build(std::span<const Point3f> points) {
     }
   nodes_.clear();
   cells_.clear();
+  dup_indices_.clear();
   const std::size_t node_guess = 2 * (n / static_cast<std::uint32_t>(params_.leaf_size) + 1);
   nodes_.reserve(node_guess);
   if (params_.start_at_hint_leaf) cells_.reserve(node_guess);
@@ -96,7 +98,7 @@ void KdTree::build(std::span<const Point3f> points) {
     if ((nd.meta & 3U) == kLeafDim) slots += padded(nd.meta >> 2);
   constexpr float kPadding = std::numeric_limits<float>::infinity();  // padding slots never win a distance test
   pts_.assign(3 * slots, kPadding);
-  index_.assign(slots, Neighbor::kNone);
+  index_.assign(slots + dup_indices_.size(), Neighbor::kNone);
   leaf_of_.assign(params_.start_at_hint_leaf ? slots : 0, 0);
   slot_of_.resize(n);
   std::uint32_t next = 0;
@@ -115,6 +117,19 @@ void KdTree::build(std::span<const Point3f> points) {
       index_[s] = it.idx;
       slot_of_[it.idx] = s;
       if (!leaf_of_.empty()) leaf_of_[s] = id;
+    }
+    // Duplicates of a collapsed leaf: found through the representative's slot,
+    // reported under their own index from a virtual slot past the real ones.
+    const std::uint32_t dups = std::bit_cast<std::uint32_t>(nd.hi_min);
+    if (dups > 0) {
+      const std::uint32_t first_dup = std::bit_cast<std::uint32_t>(nd.lo_max);
+      const auto virtual_base = static_cast<std::uint32_t>(slots) + first_dup;
+      for (std::uint32_t j = 0; j < dups; ++j) {
+        const std::uint32_t idx = dup_indices_[first_dup + j];
+        index_[virtual_base + j] = idx;
+        slot_of_[idx] = next;
+      }
+      nd.lo_max = std::bit_cast<float>(virtual_base);
     }
     nd.link = next;
     next += padded(count);
@@ -162,8 +177,17 @@ std::uint32_t KdTree::build_node(std::vector<Item>& items, std::uint32_t begin, 
   int dim = 0;
   for (int e = 1; e < 3; ++e)
     if (hi[e] - lo[e] > hi[dim] - lo[dim]) dim = e;
-  if (count <= leaf || !(hi[dim] > lo[dim])) {  // small enough, or all points equal: one leaf
+  if (count <= leaf) {
     nodes_[id] = Node{0, 0, begin, kLeafDim | (count << 2)};
+    return id;
+  }
+  if (!(hi[dim] > lo[dim])) {
+    // More than leaf_size identical points cannot be split: keep one as the
+    // leaf's only point (1-NN scans one chunk, ties may return either index)
+    // and list the others, which k-NN / radius report at the same distance.
+    const auto first_dup = static_cast<std::uint32_t>(dup_indices_.size());
+    for (std::uint32_t i = begin + 1; i < end; ++i) dup_indices_.push_back(items[i].idx);
+    nodes_[id] = Node{std::bit_cast<float>(first_dup), std::bit_cast<float>(count - 1), begin, kLeafDim | (1U << 2)};
     return id;
   }
   const std::uint32_t leaves = (count + leaf - 1) / leaf;
@@ -222,6 +246,17 @@ std::uint32_t KdTree::build_node(std::vector<Item>& items, std::uint32_t begin, 
   const std::uint32_t right = build_node(items, mid, end, child_lo, child_hi, id);
   nodes_[id] = Node{lo_max, hi_min, right, static_cast<std::uint32_t>(dim)};
   return id;
+}
+
+KdTreeStats KdTree::stats() const {
+  KdTreeStats st;
+  for (const Node& nd : nodes_) {
+    if ((nd.meta & 3U) != kLeafDim) continue;
+    ++st.leaves;
+    st.max_leaf_points = std::max<std::size_t>(st.max_leaf_points, nd.meta >> 2);
+  }
+  st.collapsed = dup_indices_.size();
+  return st;
 }
 
 Point3f KdTree::point(std::uint32_t i) const {
@@ -325,6 +360,17 @@ void KdTree::search_collect(std::uint32_t node, float rd, float* off, const floa
         const std::uint32_t cnt = std::min(kLeafLane, e - ch);
         for (std::uint32_t k = 0; k < cnt; ++k)
           if (d[k] <= c.bound()) c.add(d[k], ch + k);
+      }
+      const std::uint32_t dups = std::bit_cast<std::uint32_t>(n.hi_min);
+      if (dups > 0) {
+        // A collapsed leaf: its duplicates share the representative's distance.
+        // A k-NN collector keeps at most k, so at most k are offered.
+        const float d = squared_distance(q[0], q[1], q[2], px(b), py(b), pz(b));
+        if (d <= c.bound()) {
+          const std::uint32_t base = std::bit_cast<std::uint32_t>(n.lo_max);
+          const auto m = static_cast<std::uint32_t>(std::min<std::size_t>(dups, c.capacity()));
+          for (std::uint32_t j = 0; j < m; ++j) c.add(d, base + j);
+        }
       }
       return;
     }

@@ -28,6 +28,13 @@
 
 namespace rescuemap {
 
+// Shape of a built tree (tests, benchmarks).
+struct KdTreeStats {
+  std::size_t leaves = 0;
+  std::size_t max_leaf_points = 0;  // most points any leaf scan visits
+  std::size_t collapsed = 0;        // points kept only as duplicates of a collapsed leaf's point
+};
+
 struct KdTreeParams {
   int leaf_size = 32;              // max points per bucket leaf, [1, 256] (sweep: docs/benchmarks.md)
   bool chain_hints = true;         // nearest_batch: start each query's bound from the previous answer
@@ -65,13 +72,16 @@ class KdTree final : public NearestNeighborIndex {
   Neighbor nearest_bounded(const Point3f& q, float bound_sq, std::uint32_t seed) const;
 
   const KdTreeParams& params() const { return params_; }
+  KdTreeStats stats() const;
   // The point with original index i (as given to build()).
   Point3f point(std::uint32_t i) const;
 
  private:
   struct Node {
-    float lo_max;         // inner: max coordinate of the left child along dim
-    float hi_min;         // inner: min coordinate of the right child along dim
+    float lo_max;         // inner: max coordinate of the left child along dim; leaf: bits of the first
+                          // duplicate slot (see dup_indices_)
+    float hi_min;         // inner: min coordinate of the right child along dim; leaf: bits of the
+                          // number of duplicates of the leaf's one point (0 for an ordinary leaf)
     std::uint32_t link;   // inner: index of the right child; leaf: first slot
     std::uint32_t meta;   // bits 0-1: dim (3 = leaf); bits 2-31: leaf size
   };
@@ -113,7 +123,11 @@ class KdTree final : public NearestNeighborIndex {
   float py(std::uint32_t s) const { return pts_[3 * (s & ~(kChunk - 1)) + kChunk + s % kChunk]; }
   float pz(std::uint32_t s) const { return pts_[3 * (s & ~(kChunk - 1)) + 2 * kChunk + s % kChunk]; }
   std::vector<std::uint32_t> index_;         // slot -> original index (kNone for padding)
-  std::vector<std::uint32_t> slot_of_;       // original index -> slot
+  std::vector<std::uint32_t> slot_of_;       // original index -> slot (duplicates: their representative's)
+  // Leaves of more than leaf_size identical points (invalid returns stacked at
+  // (0, 0, 0)) keep one point; the others' original indices are collected here
+  // during the build and get "virtual" slots after the real ones in index_.
+  std::vector<std::uint32_t> dup_indices_;
   float box_lo_[3] = {0, 0, 0}, box_hi_[3] = {0, 0, 0};
   bool built_ = false;
 };

@@ -15,6 +15,7 @@ struct KnnCollector {
   float limit;
   std::vector<Neighbor>& out;
   float bound() const { return out.size() == k ? out.back().sq_dist : limit; }
+  std::size_t capacity() const { return k; }  // most results ever kept
   void add(float d, std::uint32_t id) {
     if (out.size() == k) {
       if (d >= out.back().sq_dist) return;  // ties with the k-th: keep the first found
@@ -30,6 +31,7 @@ struct AllCollector {
   float limit;
   std::vector<Neighbor>& out;
   float bound() const { return limit; }
+  std::size_t capacity() const { return static_cast<std::size_t>(-1); }
   void add(float d, std::uint32_t id) { out.push_back(Neighbor{id, d}); }
 };
 
