@@ -1,0 +1,128 @@
+// Registration accuracy and speed on simulated 32-ring LiDAR pairs (issue 13):
+// point-to-point (svd), point-to-plane and GICP on the same pairs, against the
+// simulator's ground truth. Each pair: the sensor 0.6 m above a stop of the
+// default robot run, and a second turn 0.5 m further along the heading and
+// turned 1° about z; 2 cm range noise, invalid returns kept at (0, 0, 0)
+// unless drop_invalid is 1. The scene is the rescue arena or the same layout
+// scaled to an outdoor-sized yard (x6 lengths, 4 m walls).
+// Usage: bench_lidar_registration [seeds=20] [scene=0 arena | 1 outdoor] [threads=1] [drop_invalid=0]
+//                                  [max_dist=1.0] [iterations=50]
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <numbers>
+#include <string>
+#include <vector>
+
+#include "rescuemap/core/rotation.hpp"
+#include "rescuemap/icp/icp.hpp"
+#include "rescuemap/icp/normals.hpp"
+#include "rescuemap/search/kdtree.hpp"
+#include "rescuemap/sim/lidar_simulator.hpp"
+#include "rescuemap/sim/robot_run.hpp"
+#include "bench_args.hpp"
+#include "bench_stats.hpp"
+
+using namespace rescuemap;
+using rescuemap::bench::median;
+using rescuemap::bench::now_s;
+
+namespace {
+
+ArenaParams outdoor_yard() {
+  ArenaParams a;
+  const double s = 6.0;
+  a.path_width *= s;
+  a.block_length *= s;
+  a.block_width *= s;
+  a.stepfield_length *= s;
+  a.ramp_length *= s;
+  a.wall_height = 4.0;
+  a.stepfield_cell *= s;
+  a.stepfield_max_height *= 2.0;
+  a.fiducial_size *= 2.0;
+  return a;
+}
+
+struct Row {
+  std::vector<double> t_err, r_err, ms;
+  int converged = 0;
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const int seeds = bench::positional(argc, argv, 1, "seeds", 20, 1, 1000);
+  const int scene = bench::positional(argc, argv, 2, "scene", 0, 0, 1);
+  const int threads = bench::positional(argc, argv, 3, "threads", 1, 1, 256);
+  const int drop_invalid = bench::positional(argc, argv, 4, "drop_invalid", 0, 0, 1);
+  const double max_dist = bench::positional(argc, argv, 5, "max_dist", 1.0, 1e-3, 100.0);
+  const int iterations = bench::positional(argc, argv, 6, "iterations", 50, 1, 10000);
+
+  SimulationParams sim;
+  if (scene == 1) {
+    sim.arena = outdoor_yard();
+    sim.path.stop_spacing_m = 6.0;
+  }
+  const RobotRun run(sim, 1);
+  SpinningLidarParams lidar;  // 32 rings, 0.2° azimuth step, 2 cm noise, invalid kept
+  lidar.keep_invalid = drop_invalid == 0;
+  const Transform T_robot_lidar = make_transform(Eigen::Matrix3d::Identity(), Eigen::Vector3d(0.0, 0.0, 0.6));
+  const Transform delta = make_transform(rotation_from_rpy(0.0, 0.0, std::numbers::pi / 180.0), Eigen::Vector3d(0.5, 0.0, 0.0));
+
+  const char* names[] = {"svd", "plane", "gicp"};
+  Row rows[3];
+  std::size_t points = 0, invalid = 0;
+  for (int s = 0; s < seeds; ++s) {
+    const std::size_t stop = static_cast<std::size_t>(s) * 3 % run.num_stops();
+    const Transform T_world_a = run.true_pose(stop) * T_robot_lidar;
+    const Transform T_world_b = T_world_a * delta;
+    const PointCloud a = simulate_lidar_turn(run.arena(), T_world_a, lidar, 100 + s, 0, 2);
+    const PointCloud b = simulate_lidar_turn(run.arena(), T_world_b, lidar, 100 + s, 1, 2);
+    points += b.size();
+    invalid += static_cast<std::size_t>(std::count(b.points.begin(), b.points.end(), Point3f::Zero()));
+    const Transform T_true = delta;  // T_a_b
+    for (int m = 0; m < 3; ++m) {
+      IcpParams p;
+      p.minimizer = minimizer_from_name(names[m]);
+      p.max_dist = max_dist;
+      p.max_iterations = iterations;
+      p.threads = threads;
+      const double t0 = now_s();
+      // Everything a user pays for per pair: index, normals or covariances, ICP.
+      KdTree tree;
+      tree.build(a.points);
+      std::vector<Point3f> normals;
+      if (p.minimizer == MinimizerKind::kPointToPlane) {
+        NormalParams np;
+        np.threads = threads;
+        normals = estimate_normals(a.points, tree, np);
+      }
+      RegistrationTarget t;
+      t.index = &tree;
+      t.points = a.points;
+      t.normals = normals;
+      const IcpResult r = icp(t, b.points, Transform::Identity(), p);
+      const double ms = 1e3 * (now_s() - t0);
+      rows[m].t_err.push_back((r.T_target_source.translation() - T_true.translation()).norm());
+      rows[m].r_err.push_back(rotation_angle(T_true.inverse() * r.T_target_source) * 180.0 / std::numbers::pi);
+      rows[m].ms.push_back(ms);
+      rows[m].converged += r.converged ? 1 : 0;
+    }
+  }
+  std::printf("%s, %d pairs, %.0f points per turn (%.1f %% invalid at the origin), max_dist %.2f m, %d threads\n",
+              scene == 1 ? "outdoor yard" : "arena", seeds, static_cast<double>(points) / seeds,
+              100.0 * static_cast<double>(invalid) / static_cast<double>(points), max_dist, threads);
+  std::printf("%-8s %12s %12s %12s %12s %10s\n", "minimiser", "median_cm", "p90_cm", "median_deg", "median_ms",
+              "converged");
+  for (int m = 0; m < 3; ++m) {
+    std::vector<double> t = rows[m].t_err;
+    std::sort(t.begin(), t.end());
+    const double p90 = t[std::min(t.size() - 1, static_cast<std::size_t>(0.9 * static_cast<double>(t.size())))];
+    std::printf("%-8s %12.2f %12.2f %12.3f %12.1f %7d/%d\n", names[m], 100.0 * median(rows[m].t_err), 100.0 * p90,
+                median(rows[m].r_err), median(rows[m].ms), rows[m].converged, seeds);
+  }
+  return 0;
+}
