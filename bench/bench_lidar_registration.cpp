@@ -6,12 +6,15 @@
 // unless drop_invalid is 1. The scene is the rescue arena or the same layout
 // scaled to an outdoor-sized yard (x6 lengths, 4 m walls).
 // Usage: bench_lidar_registration [seeds=20] [scene=0 arena | 1 outdoor] [threads=1] [drop_invalid=0]
-//                                  [max_dist=1.0] [iterations=50]
+//                                  [max_dist=1.0] [iterations=50] [write_prefix]
+// With write_prefix, the first pair is written as PREFIX_target.xyz, PREFIX_source.xyz and
+// PREFIX_T_target_source.txt (4x4) for bench-nns, and nothing is registered.
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <fstream>
 #include <numbers>
 #include <string>
 #include <vector>
@@ -19,6 +22,7 @@
 #include "rescuemap/core/rotation.hpp"
 #include "rescuemap/icp/icp.hpp"
 #include "rescuemap/icp/normals.hpp"
+#include "rescuemap/io/cloud_io.hpp"
 #include "rescuemap/search/kdtree.hpp"
 #include "rescuemap/sim/lidar_simulator.hpp"
 #include "rescuemap/sim/robot_run.hpp"
@@ -84,6 +88,16 @@ int main(int argc, char** argv) {
     points += b.size();
     invalid += static_cast<std::size_t>(std::count(b.points.begin(), b.points.end(), Point3f::Zero()));
     const Transform T_true = delta;  // T_a_b
+    if (argc > 7) {
+      const std::string prefix = argv[7];
+      write_cloud(prefix + "_target.xyz", a);
+      write_cloud(prefix + "_source.xyz", b);
+      std::ofstream f(prefix + "_T_target_source.txt");
+      f.precision(17);
+      f << T_true.matrix() << "\n";
+      std::printf("wrote %s_{target,source}.xyz and %s_T_target_source.txt\n", prefix.c_str(), prefix.c_str());
+      return 0;
+    }
     for (int m = 0; m < 3; ++m) {
       IcpParams p;
       p.minimizer = minimizer_from_name(names[m]);

@@ -66,6 +66,31 @@ TEST(IcpBunny, Bun045ToBun000FromPerturbedStartsEveryMinimizer) {
   }
 }
 
+// Issue 13's command with the default stopping rules (no epsilon): bun045
+// onto bun000 from the truth turned 3° and moved 3 mm, 2 mm correspondence
+// distance, at most 200 iterations. The old absolute rule (|ΔMSE| < 1e-8 m²)
+// stopped this after 6 iterations 2.86° from the truth, reporting "converged".
+TEST(IcpBunny, DefaultStoppingRulesConvergeOnTheMillimetreScale) {
+  REQUIRE_DATA("stanford_bunny/bun.conf");
+  const auto truth = bunny_truth();
+  const Transform T_true = truth.at("bun000").inverse() * truth.at("bun045");
+  const OwnedTarget target = make_target(bunny("bun000", 2));
+  const std::vector<Point3f> source = bunny("bun045", 2);
+  std::mt19937_64 rng(13);
+  for (MinimizerKind k : {MinimizerKind::kSvd, MinimizerKind::kGicp}) {
+    IcpParams p;
+    p.minimizer = k;
+    p.max_dist = 0.002;
+    p.max_iterations = 200;
+    const Transform T_init = perturbed(T_true, centroid(source), 3.0, 0.003, rng);
+    const IcpResult r = icp(target.view(), source, T_init, p);
+    EXPECT_TRUE(r.converged) << minimizer_name(k);
+    EXPECT_NE(r.stop, IcpStop::kMaxIterations) << minimizer_name(k);
+    EXPECT_LT(angle_deg(r.T_target_source, T_true), 0.2) << minimizer_name(k) << " " << r.iterations;
+    EXPECT_LT(trans_m(r.T_target_source, T_true), 0.001) << minimizer_name(k);
+  }
+}
+
 TEST(IcpBunny, ForwardAndInverseAreConsistent) {
   REQUIRE_DATA("stanford_bunny/bun.conf");
   const auto truth = bunny_truth();
