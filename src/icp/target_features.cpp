@@ -1,0 +1,20 @@
+#include "rescuemap/icp/target_features.hpp"
+
+namespace rescuemap {
+
+TargetFeatures target_features(std::span<const Point3f> points, const NearestNeighborIndex& index,
+                               const IcpParams& params) {
+  TargetFeatures f;
+  if (params.minimizer == MinimizerKind::kPointToPlane) {
+    NormalParams np;
+    np.threads = params.threads;
+    f.normals = estimate_normals(points, index, np);
+  } else if (params.minimizer == MinimizerKind::kGicp) {
+    CovarianceParams cp = params.covariance;
+    cp.threads = params.threads;
+    f.covariances = estimate_covariances(points, index, cp);
+  }
+  return f;
+}
+
+}  // namespace rescuemap
