@@ -547,7 +547,7 @@ Action add_map_command(CLI::App& sub) {
                                                                              dm.icp.min_dist));
   o["--max-iter"] = sub.add_option("--max-iter", c.max_iter, fmt::format("ICP iterations at most (default {})", dm.icp.max_iterations));
   o["--epsilon"] = sub.add_option("--epsilon", c.epsilon, fmt::format("ICP stops when |dMSE| < epsilon (m^2, default {})", dm.icp.epsilon));
-  o["--minimizer"] = sub.add_option("--minimizer", c.minimizer, fmt::format("svd | ortho | quat | dualquat (default {})", minimizer_name(dm.icp.minimizer)));
+  o["--minimizer"] = sub.add_option("--minimizer", c.minimizer, fmt::format("svd | ortho | quat | dualquat | plane | gicp (default {})", minimizer_name(dm.icp.minimizer)));
   o["--min-inlier-ratio"] = sub.add_option("--min-inlier-ratio", c.min_inlier,
                                            fmt::format("reject a scan whose correspondence share is below, [0, 1] "
                                                        "(default {})",

@@ -8,6 +8,7 @@
 
 #include "rescuemap/core/error.hpp"
 #include "rescuemap/icp/icp.hpp"
+#include "rescuemap/icp/target_features.hpp"
 #include "rescuemap/mapping/pose_graph.hpp"
 #include "rescuemap/mapping/rejection.hpp"
 #include "rescuemap/mapping/sparse_point_map.hpp"
@@ -127,6 +128,8 @@ struct Mapper::Impl {
     RegistrationTarget target;
     target.index = &index;
     target.points = reduced[static_cast<std::size_t>(j)];
+    const TargetFeatures features = target_features(target.points, index, params.icp);  // normals / covariances
+    features.attach(target);
     return icp(target, reduced[static_cast<std::size_t>(i)], T_j_i_guess, params.icp);
   }
 
@@ -143,6 +146,8 @@ struct Mapper::Impl {
       target.index = metascan_static.get();
       target.points = map_points();
     }
+    const TargetFeatures features = target_features(target.points, *target.index, params.icp);
+    features.attach(target);
     return icp(target, reduced[static_cast<std::size_t>(i)], T_map_guess, params.icp);
   }
 

@@ -54,9 +54,6 @@ void MapperParams::validate() const {
   if (metascan_backend.empty())
     throw InvalidArgument("metascan_backend must be 'incremental' or a search backend name (e.g. kdtree)");
   if (search_backend.empty()) throw InvalidArgument("search_backend must name a search backend (e.g. kdtree)");
-  if (icp.minimizer == MinimizerKind::kPointToPlane)
-    throw InvalidArgument("icp.minimizer = plane is not supported by the mapper yet (the metascan has no normals); "
-                          "use svd, ortho, quat or dualquat");
 }
 
 }  // namespace rescuemap

@@ -124,6 +124,30 @@ TEST(Mapper, MetascanRecoversTheTruePosesOfASyntheticRoom) {
   EXPECT_GT(m.map_points().size(), 1000u);
 }
 
+// Point-to-plane and GICP need normals / covariances of the target: the
+// mapper prepares them (target_features) for the metascan and for the
+// pairwise target alike, so every minimiser works in every strategy.
+TEST(Mapper, PlaneAndGicpMinimizersWorkInMetascanAndPairwise) {
+  for (MinimizerKind k : {MinimizerKind::kPointToPlane, MinimizerKind::kGicp}) {
+    for (Strategy s : {Strategy::kMetascan, Strategy::kPairwise}) {
+      Sequence seq = make_sequence(3, 14);
+      MapperParams p = fast_params(s);
+      p.icp.minimizer = k;
+      ASSERT_NO_THROW(p.validate());
+      Mapper m(p);
+      for (auto& in : seq.scans) m.add_scan(in);
+      m.finish();
+      for (int i = 1; i < 3; ++i) {
+        double t, r;
+        pose_error(m.pose(i), seq.truth[static_cast<std::size_t>(i)], t, r);
+        EXPECT_TRUE(m.reports()[static_cast<std::size_t>(i)].accepted) << minimizer_name(k) << " " << strategy_name(s);
+        EXPECT_LT(t, 0.03) << minimizer_name(k) << " " << strategy_name(s) << " scan " << i;
+        EXPECT_LT(r, 0.5) << minimizer_name(k) << " " << strategy_name(s) << " scan " << i;
+      }
+    }
+  }
+}
+
 TEST(Mapper, OdometryStrategyChainsTheOdometry) {
   Sequence seq = make_sequence(4, 12);
   Mapper m(fast_params(Strategy::kOdometry));
