@@ -4,7 +4,7 @@
 // default robot run, and a second turn 0.5 m further along the heading and
 // turned 1° about z; 2 cm range noise, invalid returns kept at (0, 0, 0)
 // unless drop_invalid is 1. The scene is the rescue arena or the same layout
-// scaled to an outdoor-sized yard (x6 lengths, 4 m walls).
+// scaled to an outdoor-sized yard (x4 lengths: 24 x 17 m, 4 m walls).
 // Usage: bench_lidar_registration [seeds=20] [scene=0 arena | 1 outdoor] [threads=1] [drop_invalid=0]
 //                                  [max_dist=1.0] [iterations=50] [write_prefix]
 // With write_prefix, the first pair is written as PREFIX_target.xyz, PREFIX_source.xyz and
@@ -14,6 +14,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <exception>
 #include <fstream>
 #include <numbers>
 #include <string>
@@ -37,7 +38,7 @@ namespace {
 
 ArenaParams outdoor_yard() {
   ArenaParams a;
-  const double s = 6.0;
+  const double s = 4.0;  // the largest the arena's parameter ranges allow (path_width <= 5 m)
   a.path_width *= s;
   a.block_length *= s;
   a.block_width *= s;
@@ -57,7 +58,18 @@ struct Row {
 
 }  // namespace
 
+int run(int argc, char** argv);
+
 int main(int argc, char** argv) {
+  try {
+    return run(argc, argv);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return 2;
+  }
+}
+
+int run(int argc, char** argv) {
   const int seeds = bench::positional(argc, argv, 1, "seeds", 20, 1, 1000);
   const int scene = bench::positional(argc, argv, 2, "scene", 0, 0, 1);
   const int threads = bench::positional(argc, argv, 3, "threads", 1, 1, 256);
@@ -68,7 +80,7 @@ int main(int argc, char** argv) {
   SimulationParams sim;
   if (scene == 1) {
     sim.arena = outdoor_yard();
-    sim.path.stop_spacing_m = 6.0;
+    sim.path.stop_spacing_m = 4.0;
   }
   const RobotRun run(sim, 1);
   SpinningLidarParams lidar;  // 32 rings, 0.2° azimuth step, 2 cm noise, invalid kept
