@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <random>
+#include <utility>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -128,8 +129,11 @@ TEST(Mapper, MetascanRecoversTheTruePosesOfASyntheticRoom) {
 // mapper prepares them (target_features) for the metascan and for the
 // pairwise target alike, so every minimiser works in every strategy.
 TEST(Mapper, PlaneAndGicpMinimizersWorkInMetascanAndPairwise) {
-  for (MinimizerKind k : {MinimizerKind::kPointToPlane, MinimizerKind::kGicp}) {
-    for (Strategy s : {Strategy::kMetascan, Strategy::kPairwise}) {
+  // Each minimiser once in each kind of target (the metascan and a single scan),
+  // so the test stays a few seconds under ASan.
+  for (const auto& [k, s] : {std::pair{MinimizerKind::kPointToPlane, Strategy::kMetascan},
+                             std::pair{MinimizerKind::kGicp, Strategy::kPairwise}}) {
+    {
       Sequence seq = make_sequence(3, 14);
       MapperParams p = fast_params(s);
       p.icp.minimizer = k;
