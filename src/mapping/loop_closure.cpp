@@ -130,7 +130,11 @@ std::optional<LoopEdge> LoopCloser::verify(int i, int j, const LoopContext& ctx,
   tgt.index = &tree;
   tgt.points = target;
   IcpParams p = icp_;
-  p.minimizer = icp_.minimizer == MinimizerKind::kPointToPlane ? MinimizerKind::kSvd : icp_.minimizer;
+  // The verification is point-to-point: it only has to tell a match from a non-match,
+  // and the submap is built per candidate, so normals or covariances would cost more than ICP.
+  p.minimizer = icp_.minimizer == MinimizerKind::kPointToPlane || icp_.minimizer == MinimizerKind::kGicp
+                    ? MinimizerKind::kSvd
+                    : icp_.minimizer;
   p.max_dist = params_.verify_max_dist;
   p.min_dist = params_.verify_min_dist;
   p.max_iterations = params_.verify_iterations;
