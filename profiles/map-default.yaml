@@ -10,15 +10,18 @@ min_points: 20            # a scan with fewer points after the voxel reduction i
 search_backend: kdtree    # index over the previous scan for pairwise (brute, kdtree, nanoflann, ann, flann, ...)
 metascan_backend: incremental  # metascan index: incremental (grows per scan), or a backend above rebuilt per scan
 
-icp:                      # the ICP layer (SYSTEM.md §4)
-  minimizer: svd          # svd | ortho | quat | dualquat (point-to-plane: not in the mapper yet)
+icp:                      # the ICP layer (SYSTEM.md §4); the first stopping rule that fires ends the loop
+  minimizer: svd          # svd | ortho | quat | dualquat | plane | gicp
   max_dist: 0.25          # m, correspondence distance of the first iteration (thesis fMaxDist) (0, 1e6]
   shrink: 1.0             # factor on max_dist after each iteration, (0, 1]; 1 = fixed distance
   min_dist: 0.0           # m, lower bound of the shrinking distance
   max_iterations: 50      # thesis iErrorThreshold [1, 100000]
-  epsilon: 1.0e-08        # m^2, stop when the change of the mean squared error falls below
+  epsilon: 0.0            # m^2, absolute rule: stop when the change of the MSE falls below; 0 = off
+  relative_mse: 1.0e-06   # stop when |dMSE| < relative_mse x MSE (scale-free); 0 = off
+  rotation_eps: 1.0e-06   # rad, stop when the last increment rotates less than this ...
+  translation_eps: 0.0    # m, ... and translates less than this; 0 = rotation_eps x RMS radius of the scan
   kernel: none            # robust weights: none | huber | geman-mcclure
-  kernel_scale: 0.05      # m, Huber threshold / Geman-McClure scale
+  kernel_scale: 0.0       # m, Huber threshold / Geman-McClure scale; 0 = estimated every iteration (1.4826 x median residual)
 
 voxel:                    # reduction of every scan before matching (one point per cube)
   size: 0.0               # m, cube edge [0, 100]; 0 = off

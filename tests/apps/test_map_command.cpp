@@ -123,3 +123,21 @@ TEST(MapCommand, HannoverSubsetOutputsAndDumpPlaybackIsBitIdentical) {
 }
 
 }  // namespace
+
+namespace rescuemap {
+namespace {
+
+// profiles/map-default.yaml says its values ARE the parameter structs' defaults:
+// the effective configuration with it must print exactly as without it.
+TEST(MapCommand, DefaultProfileIsTheDefaults) {
+  std::string plain, with_profile;
+  ASSERT_EQ(run("map --print-config", &plain), 0) << plain;
+  ASSERT_EQ(run(std::string("map --print-config --profile ") + RESCUEMAP_SOURCE_DIR + "/profiles/map-default.yaml",
+                &with_profile),
+            0)
+      << with_profile;
+  EXPECT_EQ(plain, with_profile);
+}
+
+}  // namespace
+}  // namespace rescuemap
