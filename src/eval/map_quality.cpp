@@ -16,6 +16,7 @@
 #include <nanoflann.hpp>
 
 #include "rescuemap/core/error.hpp"
+#include "detail/median.hpp"
 #include "rescuemap/core/parallel.hpp"
 
 namespace rescuemap {
@@ -67,14 +68,6 @@ Moments moments(const std::vector<Point3f>& pts, const std::vector<std::pair<std
   return m;
 }
 
-double median_of(std::vector<double> v) {
-  if (v.empty()) return MapQualityResult::kNaN;
-  const std::size_t mid = v.size() / 2;
-  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(mid), v.end());
-  double m = v[mid];
-  if (v.size() % 2 == 0) m = 0.5 * (m + *std::max_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(mid)));
-  return m;
-}
 
 }  // namespace
 
@@ -181,14 +174,14 @@ MapQualityResult map_quality(std::span<const std::span<const Point3f>> scans, st
     }
     result.plane_points = all.size();
     result.plane_skipped = queries - all.size();
-    result.plane_residual_median = median_of(std::move(all));
+    result.plane_residual_median = detail::median_of(std::move(all));
     result.scan_plane_median.resize(scans.size(), MapQualityResult::kNaN);
     result.scan_plane_points.resize(scans.size(), 0);
     double sum = 0.0;
     std::size_t used = 0;
     for (std::size_t i = 0; i < scans.size(); ++i) {
       result.scan_plane_points[i] = per_scan[i].size();
-      result.scan_plane_median[i] = median_of(std::move(per_scan[i]));
+      result.scan_plane_median[i] = detail::median_of(std::move(per_scan[i]));
       if (!std::isnan(result.scan_plane_median[i])) {
         sum += result.scan_plane_median[i];
         ++used;

@@ -9,6 +9,7 @@
 #include <tbb/task_arena.h>
 
 #include "rescuemap/core/error.hpp"
+#include "detail/median.hpp"
 #include "rescuemap/search/kdtree.hpp"
 
 namespace rescuemap {
@@ -28,14 +29,6 @@ std::vector<Point3f> in_range(const PointCloud& cloud, double lo, double hi, int
   return out;
 }
 
-double median_of(std::vector<double> v) {
-  if (v.empty()) return std::numeric_limits<double>::quiet_NaN();
-  const std::size_t mid = v.size() / 2;
-  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(mid), v.end());
-  double m = v[mid];
-  if (v.size() % 2 == 0) m = 0.5 * (m + *std::max_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(mid)));
-  return m;
-}
 
 }  // namespace
 
@@ -96,7 +89,7 @@ ConsistencyResult pair_consistency(std::span<const PointCloud> clouds, std::span
           if (dist <= params.good_dist) ++good;
         }
         pc.matched = d.size();
-        pc.median = median_of(std::move(d));
+        pc.median = detail::median_of(std::move(d));
         pc.share = static_cast<double>(good) / static_cast<double>(pc.queries);
       }
     });
