@@ -312,9 +312,8 @@ struct Mapper::Impl {
           graph.node(ref).T_map_scan * odom[static_cast<std::size_t>(ref)].inverse() * scan.T_odom_scan;
       T = guess;
       // An odometry jump alone does not reject a scan: the robot may have turned on the
-      // spot. The scan is registered from the odometry guess and, if that fails its
-      // overlap test, from yaw hypotheses about its own z axis; it is rejected only
-      // when none passes.
+      // spot. The scan is registered from the odometry guess and from yaw hypotheses
+      // about its own z axis; the best of them must pass the overlap test.
       const std::optional<std::string> jump = reject;
       if (jump && params.strategy != Strategy::kOdometry) reject.reset();
       rep.start = "odometry";
