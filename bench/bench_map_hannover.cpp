@@ -16,8 +16,7 @@
 #include <string>
 #include <vector>
 
-#include "rescuemap/io/cloud_io.hpp"
-#include "rescuemap/io/pose_io.hpp"
+#include "rescuemap/pipeline/sources.hpp"
 #include "map_config.hpp"
 #include "rescuemap/mapping/mapper.hpp"
 #include "bench_args.hpp"
@@ -52,21 +51,17 @@ int main(int argc, char** argv) {
     std::printf("no data: %s\n", dir.string().c_str());
     return 0;
   }
-  ReadOptions ro;
-  ro.min_range = profile.input.min_range;
-  ro.max_range = profile.input.max_range;
+  // The scans as `rescuemap map` reads them (pipeline/sources.hpp), with the profile's range filter.
+  pipeline::SourceOptions so;
+  so.load.min_range = profile.input.min_range;
+  so.load.max_range = profile.input.max_range;
   std::vector<ScanInput> seq;
   const double t_read = now_s();
   std::size_t points = 0;
-  for (int i = 0; i <= 65; ++i) {
-    char name[16];
-    std::snprintf(name, sizeof name, "scan%03d", i);
-    ScanInput in;
-    in.cloud = read_cloud(dir / (std::string(name) + ".asc"), ro);
-    in.T_odom_scan = read_pose(dir / (std::string(name) + ".pose"));
-    in.stamp = i;
-    points += in.cloud.size();
-    seq.push_back(std::move(in));
+  auto source = pipeline::open_scan_source(dir, so);
+  for (pipeline::SourceScan& s : pipeline::read_all(*source)) {
+    points += s.input.cloud.size();
+    seq.push_back(std::move(s.input));
   }
   std::printf("hannover1 000-065: %zu scans, %zu points, read in %.2f s; %d threads, %d runs (median), metascan "
               "index %s\n", seq.size(), points, now_s() - t_read, threads, runs, backend.c_str());

@@ -10,7 +10,7 @@ if(server_srcs AND Boost_FOUND)
   add_library(rescuemap_server STATIC ${server_srcs})
   add_library(rescuemap::server ALIAS rescuemap_server)
   target_include_directories(rescuemap_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-  target_link_libraries(rescuemap_server PUBLIC rescuemap::io rescuemap::rescuemap
+  target_link_libraries(rescuemap_server PUBLIC rescuemap::pipeline rescuemap::io rescuemap::rescuemap
     PRIVATE Boost::headers nlohmann_json::nlohmann_json fmt::fmt yaml-cpp Threads::Threads)
   # Beast's string_view is std::string_view (it is boost::string_view otherwise).
   target_compile_definitions(rescuemap_server PRIVATE BOOST_BEAST_USE_STD_STRING_VIEW)

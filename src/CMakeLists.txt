@@ -55,3 +55,8 @@ pkg_check_modules(BAG_CODECS REQUIRED IMPORTED_TARGET liblz4 libzstd sqlite3)
 rescuemap_layer(io DEPS rescuemap::core rescuemap::sensor PRIVATE_DEPS PkgConfig::LZF PNG::PNG nlohmann_json::nlohmann_json
   BZip2::BZip2 ZLIB::ZLIB PkgConfig::BAG_CODECS yaml-cpp)
 rescuemap_unity(rescuemap_io_impl)
+
+# The application seam (docs/architecture.md): scan sources for every input kind
+# with one load-options struct and one pose rule, and the mapping session
+# (source -> Mapper -> dump / map / observers) that map and serve both run.
+rescuemap_layer(pipeline DEPS rescuemap::io rescuemap::mapping rescuemap::sim PRIVATE_DEPS fmt::fmt)

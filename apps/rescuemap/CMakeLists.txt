@@ -9,7 +9,7 @@ target_include_directories(rescuemap_map_config PUBLIC ${CMAKE_CURRENT_SOURCE_DI
 target_link_libraries(rescuemap_map_config PUBLIC rescuemap::rescuemap yaml-cpp)
 rescuemap_setup_target(rescuemap_map_config)
 add_executable(rescuemap ${app_srcs})
-target_link_libraries(rescuemap PRIVATE rescuemap_map_config rescuemap::io rescuemap::rescuemap CLI11::CLI11
+target_link_libraries(rescuemap PRIVATE rescuemap_map_config rescuemap::pipeline rescuemap::io rescuemap::rescuemap CLI11::CLI11
   nlohmann_json::nlohmann_json fmt::fmt yaml-cpp TBB::tbb)
 # `rescuemap serve`: server/ (configured after this folder) links itself into
 # this program and sets RESCUEMAP_HAVE_SERVER when it is built.

@@ -25,6 +25,7 @@
 #include "rescuemap/io/scan_directory.hpp"
 #include "rescuemap/io/top_view.hpp"
 #include "rescuemap/io/trajectory_io.hpp"
+#include "rescuemap/pipeline/sources.hpp"
 
 namespace rescuemap::app {
 
@@ -194,44 +195,31 @@ int run_map_quality(const EvalOptions& o) {
     throw InvalidArgument("--metric '" + o.metric + "' is unknown (allowed: entropy, plane, both)");
   }
   params.validate();
-  ReadOptions read;
-  read.min_range = o.min_range;
-  read.max_range = o.max_range;
-  read.drop_non_finite = true;
-  read.validate();
-
-  const auto entries = list_scan_directory(o.scans, o.start, o.end);
-  // Poses: the trajectory file, else the directory's own .frames/.pose (the odometry).
-  const Trajectory traj = o.trajectory.empty() ? trajectory_from_directory(o.scans, o.start, o.end)
-                                               : load_trajectory(o.trajectory);
-  // Scan i gets the pose stamped with its number; where the stamps are not scan
-  // numbers but the counts agree, pose i goes with the i-th scan.
+  // The scans with the library's pose rule (pipeline/sources.hpp): the trajectory by scan number,
+  // by order, or by line; without one, the directory's registered poses (.frames, else .pose).
+  pipeline::SourceOptions so;
+  so.start = o.start;
+  so.end = o.end;
+  so.pose_rule = pipeline::PoseRule::kRegistered;
+  so.load.min_range = o.min_range;
+  so.load.max_range = o.max_range;
+  if (!o.trajectory.empty()) {
+    so.poses = o.trajectory;
+    so.trajectory = load_trajectory(o.trajectory);
+  }
+  std::unique_ptr<pipeline::ScanSource> source = pipeline::open_scan_source(o.scans, so);
   std::vector<PointCloud> clouds;
   std::vector<Transform> poses;
   std::vector<int> numbers;
-  bool by_number = true;
-  for (const ScanEntry& e : entries) {
-    bool found = false;
-    for (std::size_t k = 0; k < traj.size() && !found; ++k) found = std::abs(traj.stamps[k] - e.number) < 1e-6;
-    if (!found) by_number = false;
-  }
-  if (!by_number && traj.size() != entries.size())
-    throw InvalidArgument("eval --map-quality: the trajectory has " + std::to_string(traj.size()) +
-                          " poses for " + std::to_string(entries.size()) +
-                          " scans and its stamps are not the scan numbers (use --start/--end to select the scans)");
-  for (std::size_t i = 0; i < entries.size(); ++i) {
-    std::size_t k = i;
-    if (by_number)
-      for (k = 0; k < traj.size(); ++k)
-        if (std::abs(traj.stamps[k] - entries[i].number) < 1e-6) break;
-    clouds.push_back(read_cloud(entries[i].cloud, read));
-    poses.push_back(traj.poses[k]);
-    numbers.push_back(entries[i].number);
+  for (pipeline::SourceScan& s : pipeline::read_all(*source)) {
+    clouds.push_back(std::move(s.input.cloud));
+    poses.push_back(s.input.T_odom_scan);  // georeferenced input: both in the source's shifted frame
+    numbers.push_back(s.number);
   }
 
   const MapQualityResult r = map_quality(std::span<const PointCloud>(clouds), poses, params);
-  fmt::print("scans {} ({} points, {} evaluated), poses matched by {}\n", clouds.size(), r.map_points, r.queries,
-             by_number ? "scan number" : "order");
+  fmt::print("scans {} ({} points, {} evaluated), poses from {}\n", clouds.size(), r.map_points, r.queries,
+             o.trajectory.empty() ? "the directory's .frames/.pose" : o.trajectory);
   fmt::print("neighbourhood radius {:.3f} m, at least {} points\n", params.radius, params.min_neighbors);
   if (params.entropy)
     fmt::print("mean map entropy        {:>10.4f}   ({} points, {} skipped; lower is better)\n",
@@ -317,13 +305,24 @@ int run_revisits(const EvalOptions& o) {
   if (dirs.empty()) throw InvalidArgument("eval --revisits: --scans DIR is required (may be given several times)");
   if (o.trajectory.empty()) throw InvalidArgument("eval --revisits: --trajectory FILE (the poses to judge) is required");
   o.rv.validate();
-  // Scans of every directory by number; a number in two directories is an error.
-  std::map<int, fs::path> by_number;
-  for (const std::string& d : dirs)
-    for (const ScanEntry& e : list_scan_directory(d, o.start, o.end))
-      if (!by_number.emplace(e.number, e.cloud).second)
-        throw InvalidArgument("eval --revisits: scan " + std::to_string(e.number) + " is in two directories (" +
-                              by_number[e.number].string() + ", " + e.cloud.string() + ")");
+  // Scans of every directory by number (each through the library's scan source: one load
+  // rule for every front end); a number in two directories is an error.
+  std::map<int, std::pair<std::string, PointCloud>> by_number;
+  for (const std::string& d : dirs) {
+    pipeline::SourceOptions so;
+    so.start = o.start;
+    so.end = o.end;
+    so.ignore_poses = true;  // the poses judged are --trajectory's, by scan number
+    // Those poses are in the files' frame, so the clouds stay there too (no run origin).
+    so.load.shift_large_coordinates = false;
+    auto source = pipeline::open_scan_source(d, so);
+    for (pipeline::SourceScan& s : pipeline::read_all(*source)) {
+      auto [it, fresh] = by_number.try_emplace(s.number, d, std::move(s.input.cloud));
+      if (!fresh)
+        throw InvalidArgument("eval --revisits: scan " + std::to_string(s.number) + " is in two directories (" +
+                              it->second.first + ", " + d + ")");
+    }
+  }
   const Trajectory traj = load_trajectory(o.trajectory);
   auto pose_of = [](const Trajectory& t, int number, const std::string& what) -> const Transform& {
     for (std::size_t k = 0; k < t.size(); ++k)
@@ -353,11 +352,9 @@ int run_revisits(const EvalOptions& o) {
   std::vector<PointCloud> clouds;
   std::vector<Transform> poses;
   std::vector<int> numbers;
-  ReadOptions read;
-  read.drop_non_finite = true;
-  for (const auto& [n, path] : by_number) {
+  for (auto& [n, dir_cloud] : by_number) {
     index_of[n] = static_cast<int>(clouds.size());
-    clouds.push_back(read_cloud(path, read));
+    clouds.push_back(std::move(dir_cloud.second));
     poses.push_back(pose_of(traj, n, o.trajectory));
     numbers.push_back(n);
   }

@@ -1,10 +1,11 @@
 // `rescuemap map INPUT`: maps a sequence of 3D scans (SYSTEM.md §5-7, issue 5).
 //
-// Input: a 3DTK/uos directory (scanNNN.3d/.asc with .pose or .frames), a
-// directory of numbered PLY/PCD/KITTI .bin files with a TUM/KITTI trajectory
-// (--poses) or without poses (identity), a directory named by a Stanford
-// bun.conf (--poses bun.conf: its order and file names), or a dump written by
-// --dump (playback: same parameters and threads give bit-identical poses).
+// A thin binding: the input is any scan source of the library (pipeline/sources.hpp:
+// a 3DTK directory, numbered or time-stamped clouds with --poses, a Stanford
+// bun.conf, a ROS bag, a raw log, or a dump written by --dump for playback: same
+// parameters and threads give bit-identical poses), mapped by a mapping session at
+// maximum pace (pipeline/mapping_session.hpp); this file turns flags into options
+// and the finished Mapper into the outputs and the report.
 
 #include <unistd.h>
 
@@ -41,6 +42,10 @@
 #include "rescuemap/io/trajectory_io.hpp"
 #include "rescuemap/mapping/mapper.hpp"
 #include "rescuemap/mapping/sparse_point_map.hpp"
+#include "rescuemap/pipeline/map_builder.hpp"
+#include "rescuemap/pipeline/mapping_session.hpp"
+#include "rescuemap/pipeline/origin_shift.hpp"
+#include "rescuemap/pipeline/sources.hpp"
 
 namespace rescuemap::app {
 
@@ -49,189 +54,25 @@ namespace {
 namespace fs = std::filesystem;
 using json = nlohmann::json;
 
-// A scan sequence, read lazily (one scan in memory at a time before the mapper).
-struct InputSequence {
-  std::string kind;                      // "3dtk", "clouds", "bun.conf", "dump"
-  std::vector<std::string> names;        // one per scan, for .frames files and reports
-  std::function<ScanInput(std::size_t)> get;
-  std::optional<DumpContents> dump;      // playback: the recorded run
-  json bag;                              // ROS bag input: topics, frames, pose source (report)
-  std::size_t size() const { return names.size(); }
+// The progress line on stderr (a terminal, or --progress).
+class ProgressLine final : public pipeline::SessionObserver {
+ public:
+  explicit ProgressLine(std::chrono::steady_clock::time_point t0) : t0_(t0) {}
+  void on_start(const std::string&, std::size_t scans) override { total_ = scans; }
+  void on_scan(const ScanReport& r, const PointCloud&, const Transform&) override {
+    ++done_;
+    const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count();
+    const double per = elapsed / static_cast<double>(done_);
+    std::fprintf(stderr, "\rscan %zu of %zu  %zu points  %.0f ms  ETA %.1f s  %s   ", done_, total_, r.points,
+                 r.time_ms, per * static_cast<double>(total_ > done_ ? total_ - done_ : 0), r.accepted ? "" : "rejected");
+    std::fflush(stderr);
+  }
+  void on_finish() override { std::fputc('\n', stderr); }
+
+ private:
+  std::chrono::steady_clock::time_point t0_;
+  std::size_t total_ = 0, done_ = 0;
 };
-
-std::string scan_name(int number) { return fmt::format("scan{:03d}", number); }
-
-ReadOptions read_options(const MapInputParams& in, const InputFormatFlags& format) {
-  ReadOptions o;
-  o.min_range = in.min_range;
-  o.max_range = in.max_range;
-  o.drop_non_finite = true;
-  // A point at 1e30 from a broken driver would stop the mapper's index mid-run: dropped and
-  // counted here, with the file named (docs/io.md).
-  o.max_abs_coordinate = kDefaultCoordinateBound;
-  format.apply(o);
-  o.validate();
-  return o;
-}
-
-// One scan's cloud, with the reader's warnings and what the coordinate bound dropped on stderr.
-PointCloud load_scan_cloud(const fs::path& file, const ReadOptions& ro) {
-  ReadStats st;
-  PointCloud c = read_cloud(file, ro, &st);
-  print_read_warnings(st);
-  if (st.dropped_out_of_bound > 0)
-    fmt::print(stderr, "warning: {}: {} of {} points beyond |coordinate| {} m (or non-finite) dropped\n",
-               file.string(), st.dropped_out_of_bound, st.read, ro.max_abs_coordinate);
-  return c;
-}
-
-// Poses from a trajectory file for a directory of clouds: by name (bun.conf),
-// else by integer stamp equal to the scan number, else by scan number as line index.
-std::optional<Transform> pose_from_trajectory(const Trajectory& traj, const ScanEntry& e, double* stamp) {
-  const std::string stem = e.cloud.stem().string();
-  if (!traj.names.empty()) {
-    for (std::size_t k = 0; k < traj.size(); ++k)
-      if (fs::path(traj.names[k]).stem().string() == stem) return traj.poses[k];
-    return std::nullopt;
-  }
-  for (std::size_t k = 0; k < traj.size(); ++k)
-    if (traj.stamps[k] == static_cast<double>(e.number)) {
-      *stamp = traj.stamps[k];
-      return traj.poses[k];
-    }
-  if (e.number >= 0 && static_cast<std::size_t>(e.number) < traj.size()) {
-    *stamp = traj.stamps[static_cast<std::size_t>(e.number)];
-    return traj.poses[static_cast<std::size_t>(e.number)];
-  }
-  return std::nullopt;
-}
-
-InputSequence open_input(const fs::path& input, int start, int end, const std::string& poses_file,
-                         bool ignore_poses, const MapInputParams& in, const InputFormatFlags& format) {
-  InputSequence seq;
-  if (is_dump(input)) {
-    seq.kind = "dump";
-    seq.dump = read_dump(input);
-    for (std::size_t k = 0; k < seq.dump->scans.size(); ++k) {
-      const DumpScan& s = seq.dump->scans[k];
-      if ((start >= 0 && s.index < start) || (end >= 0 && s.index > end)) continue;
-      seq.names.push_back(scan_name(s.index));
-    }
-    const DumpContents* d = &*seq.dump;
-    const int first = start;
-    const int last = end;
-    seq.get = [d, first, last](std::size_t k) {
-      std::size_t seen = 0;
-      for (const DumpScan& s : d->scans) {
-        if ((first >= 0 && s.index < first) || (last >= 0 && s.index > last)) continue;
-        if (seen++ == k) return ScanInput{s.cloud, s.T_odom_scan, s.stamp};
-      }
-      throw InvalidArgument("dump scan out of range");
-    };
-    return seq;
-  }
-  // Raw 2D logs (the simulator's nodding-scanner logs, include/rescuemap/io/raw_log.hpp):
-  // each stop's 2D scans and tilt readings are assembled into its 3D scan here.
-  if (!fs::is_directory(input) && is_raw_log(input)) {
-    seq.kind = "raw-log";
-    auto stops = std::make_shared<std::vector<RawStop>>();
-    for (RawStop& s : read_raw_log(input))
-      if (!((start >= 0 && s.index < start) || (end >= 0 && s.index > end))) stops->push_back(std::move(s));
-    for (const RawStop& s : *stops) seq.names.push_back(scan_name(s.index));
-    seq.get = [stops](std::size_t k) {
-      const RawStop& s = stops->at(k);
-      return ScanInput{assemble_stop(s).cloud, T_odom_robot(s), s.stamp};
-    };
-    return seq;
-  }
-
-  if (!fs::is_directory(input))
-    throw ParseError(input.string(), ParseError::Where::kNone, 0,
-                     "not a scan directory or a dump (expected scanNNN.3d/.asc/.ply/.pcd/.bin files or dump.rmd)");
-  const ReadOptions ro = read_options(in, format);
-  std::optional<Trajectory> traj;
-  if (!poses_file.empty()) traj = read_trajectory(poses_file);
-
-  if (traj && !traj->names.empty()) {
-    // bun.conf: the sequence is the file's order; clouds found by name beside it.
-    seq.kind = "bun.conf";
-    std::vector<fs::path> files;
-    std::vector<Transform> poses;
-    for (std::size_t k = 0; k < traj->size(); ++k) {
-      if ((start >= 0 && static_cast<int>(k) < start) || (end >= 0 && static_cast<int>(k) > end)) continue;
-      fs::path f = input / traj->names[k];
-      if (f.extension().empty()) f += ".ply";  // bun.conf names with or without the extension
-      if (!fs::exists(f))
-        throw ParseError(poses_file, ParseError::Where::kNone, 0, "names a scan that is not in " + input.string() + ": " + f.filename().string());
-      files.push_back(f);
-      poses.push_back(ignore_poses ? Transform::Identity() : traj->poses[k]);
-      seq.names.push_back(fs::path(traj->names[k]).stem().string());
-    }
-    seq.get = [files, poses, ro](std::size_t k) {
-      return ScanInput{load_scan_cloud(files[k], ro), poses[k], static_cast<double>(k)};
-    };
-    return seq;
-  }
-
-  const std::vector<ScanEntry> entries = list_scan_directory(input, start, end);
-  seq.kind = traj ? "clouds+trajectory" : "3dtk";
-  std::vector<Transform> poses;
-  std::vector<double> stamps;
-  for (const ScanEntry& e : entries) {
-    double stamp = e.number;
-    Transform T = Transform::Identity();
-    if (ignore_poses) {
-    } else if (traj) {
-      auto p = pose_from_trajectory(*traj, e, &stamp);
-      if (!p)
-        throw ParseError(poses_file, ParseError::Where::kNone, 0,
-                         "has no pose for scan " + std::to_string(e.number) + " (" + e.cloud.filename().string() + ")");
-      T = *p;
-    } else if (!e.pose.empty()) {
-      T = read_pose(e.pose);
-    } else if (!e.frames.empty()) {
-      T = read_pose(e.frames);  // the last line of the .frames file
-    }
-    poses.push_back(T);
-    stamps.push_back(stamp);
-    seq.names.push_back(scan_name(e.number));
-  }
-  seq.get = [entries, poses, stamps, ro](std::size_t k) {
-    return ScanInput{load_scan_cloud(entries[k].cloud, ro), poses[k], stamps[k]};
-  };
-  return seq;
-}
-
-// A ROS bag (bag_input.hpp): its scans decoded up front (one pass for poses and
-// tf, one for the scans), with the bag's stamps; --start/--end select by scan index.
-InputSequence open_bag_input(const fs::path& input, int start, int end, const BagCli& bag_cli, const MapInputParams& in) {
-  auto bag = open_bag(input);
-  auto set = std::make_shared<BagScanSet>(read_bag_scans(*bag, bag_cli.params()));
-  InputSequence seq;
-  seq.kind = "bag-" + set->kind;
-  seq.bag = bag_scan_set_json(*set);
-  std::vector<std::size_t> keep;
-  for (std::size_t k = 0; k < set->scans.size(); ++k)
-    if (!((start >= 0 && static_cast<int>(k) < start) || (end >= 0 && static_cast<int>(k) > end))) {
-      keep.push_back(k);
-      seq.names.push_back(scan_name(static_cast<int>(k)));
-    }
-  const double lo = in.min_range, hi = in.max_range;
-  seq.get = [set, keep, lo, hi](std::size_t i) {
-    BagScan& s = set->scans.at(keep.at(i));
-    ScanInput out{std::move(s.cloud), s.T_odom_scan, s.stamp};
-    if (lo > 0.0 || hi > 0.0) {
-      std::vector<bool> k(out.cloud.size());
-      for (std::size_t j = 0; j < k.size(); ++j) {
-        const float r = out.cloud.points[j].norm();
-        k[j] = r >= lo && (hi <= 0.0 || r <= hi);
-      }
-      out.cloud.filter(k);
-    }
-    return out;
-  };
-  return seq;
-}
 
 json pose_json(const Transform& T) {
   json a = json::array();
@@ -321,6 +162,25 @@ MapConfig effective_config(const MapCli& cli, const std::optional<DumpContents>&
   return c;
 }
 
+// Where the scans come from: the library's one source for every input kind
+// (pipeline/sources.hpp), with the map profile's range filter and the format flags.
+pipeline::SourceOptions source_options(const MapCli& cli, const MapInputParams& in) {
+  pipeline::SourceOptions o;
+  o.start = cli.start;
+  o.end = cli.end;
+  o.poses = cli.poses;
+  o.ignore_poses = cli.no_poses;
+  o.pose_rule = pipeline::PoseRule::kOdometry;  // a mapper starts from the odometry
+  o.load.min_range = in.min_range;
+  o.load.max_range = in.max_range;
+  ReadOptions ro;
+  cli.format.apply(ro);
+  o.load.columns = ro.columns;
+  o.load.bin_layout = ro.bin_layout;
+  o.bag = cli.bag.params();
+  return o;
+}
+
 int run_map(const MapCli& cli) {
   const auto t_start = std::chrono::steady_clock::now();
   // The dump's profile is part of the effective configuration, so peek at it first.
@@ -334,58 +194,38 @@ int run_map(const MapCli& cli) {
   }
   if (cli.input.empty()) throw InvalidArgument("map: INPUT is required (a scan directory or a dump)");
 
-  InputSequence seq = is_bag_path(cli.input)
-                          ? open_bag_input(cli.input, cli.start, cli.end, cli.bag, config.input)
-                          : open_input(cli.input, cli.start, cli.end, cli.poses, cli.no_poses, config.input, cli.format);
-  if (seq.size() == 0) throw ParseError(cli.input, ParseError::Where::kNone, 0, "no scans in the selected range");
-  std::optional<DumpWriter> dump;
-  if (!cli.dump.empty()) dump.emplace(cli.dump, config_yaml);
+  std::unique_ptr<pipeline::ScanSource> source = pipeline::open_scan_source(cli.input, source_options(cli, config.input));
+  if (source->size() == 0) throw ParseError(cli.input, ParseError::Where::kNone, 0, "no scans in the selected range");
+  const pipeline::ScanSource& src = *source;  // the session owns it from here on
 
+  // `map` is a mapping session at maximum pace, with the dump sink when asked for.
   Mapper mapper(config.mapper);
-  const bool show_progress = cli.progress || (!cli.quiet && ::isatty(::fileno(stderr)));
-  std::uint64_t version = 0;
-  for (std::size_t k = 0; k < seq.size(); ++k) {
-    ScanInput scan = seq.get(k);
-    if (dump) dump->write_scan(DumpScan{static_cast<int>(k), scan.stamp, scan.T_odom_scan, scan.cloud});
-    // The mapper names neither file nor scan in its errors; the sequence does.
-    const ScanReport& r = [&]() -> const ScanReport& {
-      try {
-        return mapper.add_scan(std::move(scan));
-      } catch (const InvalidArgument& e) {
-        throw InvalidArgument(cli.input + ": scan " + std::to_string(k) + " (" + seq.names[k] + "): " + e.what());
-      }
-    }();
-    if (dump) {
-      DumpPoses p{mapper.pose_version(), {{r.index, mapper.pose(r.index)}}};
-      if (mapper.pose_version() != version)
-        for (int i = 0; i < r.index; ++i) p.poses.emplace_back(i, mapper.pose(i));
-      dump->write_poses(p);
-    }
-    version = mapper.pose_version();
-    if (show_progress) {
-      const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
-      const double per = elapsed / static_cast<double>(k + 1);
-      std::fprintf(stderr, "\rscan %zu of %zu  %zu points  %.0f ms  ETA %.1f s  %s   ", k + 1, seq.size(), r.points,
-                   r.time_ms, per * static_cast<double>(seq.size() - k - 1), r.accepted ? "" : "rejected");
-      std::fflush(stderr);
-    }
+  pipeline::SessionParams sp;
+  sp.dump_dir = cli.dump;
+  sp.resume = false;  // a new recording (serve resumes; map plays dumps back instead)
+  sp.config_yaml = config_yaml;
+  ProgressLine progress(t_start);
+  if (cli.progress || (!cli.quiet && ::isatty(::fileno(stderr)))) sp.observers.push_back(&progress);
+  pipeline::MappingSession session(std::move(source), pipeline::borrow_mapper(mapper), sp);
+  pipeline::SessionResult result;
+  try {
+    result = session.run();
+  } catch (const InvalidArgument& e) {
+    throw InvalidArgument(cli.input + ": " + e.what());
   }
-  mapper.finish();
-  if (show_progress) std::fputc('\n', stderr);
+  const std::vector<std::string>& names = result.names;
+  const Eigen::Vector3d origin = src.origin();
   const int n = static_cast<int>(mapper.num_scans());
-  if (dump) {
-    DumpPoses p{mapper.pose_version(), {}};
-    for (int i = 0; i < n; ++i) p.poses.emplace_back(i, mapper.pose(i));
-    dump->write_poses(p);
-    dump->close();
-  }
+  // Georeferenced input: poses back into the file's frame (pipeline/origin_shift.hpp).
+  auto pose = [&](int i) { return pipeline::shift_pose_out_of_origin(mapper.pose(i), origin); };
+  auto odometry = [&](int i) { return pipeline::shift_pose_out_of_origin(mapper.odometry(i), origin); };
   const double total_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t_start).count();
 
   // Playback: compare with the poses the recorded run ended with.
   json playback;
-  if (seq.dump && !seq.dump->pose_updates.empty() && cli.start < 0 && cli.end < 0) {
+  if (dump_peek && !dump_peek->pose_updates.empty() && cli.start < 0 && cli.end < 0) {
     std::vector<std::optional<Transform>> recorded(static_cast<std::size_t>(n));
-    for (const DumpPoses& u : seq.dump->pose_updates)
+    for (const DumpPoses& u : dump_peek->pose_updates)
       for (const auto& [i, T] : u.poses)
         if (i >= 0 && i < n) recorded[static_cast<std::size_t>(i)] = T;
     int compared = 0, identical = 0;
@@ -401,10 +241,10 @@ int run_map(const MapCli& cli) {
       max_diff = std::max(max_diff, m);
     }
     playback = {{"compared", compared}, {"bit_identical", identical}, {"max_abs_difference", max_diff},
-                {"recorded_complete", seq.dump->complete}};
+                {"recorded_complete", dump_peek->complete}};
     if (!cli.quiet)
       std::fprintf(stderr, "playback: %d of %d poses bit-identical to the recorded run (max difference %.3g)%s\n",
-                   identical, compared, max_diff, seq.dump->complete ? "" : "; the dump was cut short");
+                   identical, compared, max_diff, dump_peek->complete ? "" : "; the dump was cut short");
   }
 
   Trajectory traj;
@@ -414,8 +254,8 @@ int run_map(const MapCli& cli) {
   for (int i = 0; i < n; ++i) {
     const ScanReport& r = mapper.reports()[static_cast<std::size_t>(i)];
     traj.stamps.push_back(mapper.stamp(i));
-    traj.poses.push_back(mapper.pose(i));
-    poses.push_back(mapper.pose(i));
+    traj.poses.push_back(pose(i));
+    poses.push_back(mapper.pose(i));  // the mapper's frame, as the map points below (top view)
     rejected.push_back(!r.accepted);
     n_rejected += r.accepted ? 0 : 1;
   }
@@ -426,8 +266,8 @@ int run_map(const MapCli& cli) {
     for (int i = 0; i < n; ++i) {
       // 3DTK AlgoType: 1 ICP for a registered scan, 2 ICPINACTIVE for a rejected one.
       const int type = rejected[static_cast<std::size_t>(i)] ? 2 : 1;
-      write_frames(fs::path(cli.out_dir) / (seq.names[static_cast<std::size_t>(i)] + ".frames"),
-                   {FramesEntry{mapper.odometry(i), type}, FramesEntry{mapper.pose(i), type}});
+      write_frames(fs::path(cli.out_dir) / (names[static_cast<std::size_t>(i)] + ".frames"),
+                   {FramesEntry{odometry(i), type}, FramesEntry{pose(i), type}});
     }
   }
   std::size_t map_points = 0;
@@ -447,7 +287,8 @@ int run_map(const MapCli& cli) {
     }
     if (thin) merged.points.assign(thin->points().begin(), thin->points().end());
     map_points = merged.size();
-    if (!cli.map.empty()) write_cloud(cli.map, merged);
+    // Georeferenced input keeps its double coordinates: written as origin + points (io/cloud_io.hpp).
+    if (!cli.map.empty()) write_cloud(cli.map, PreciseCloud{merged, origin, {}});
     if (!cli.top_view.empty()) {
       TopViewOptions tv;
       tv.rejected = rejected;
@@ -462,8 +303,9 @@ int run_map(const MapCli& cli) {
   json rep;
   rep["strategy"] = strategy_name(config.mapper.strategy);
   rep["input"] = cli.input;
-  rep["input_kind"] = seq.kind;
-  if (!seq.bag.is_null()) rep["bag"] = seq.bag;
+  rep["input_kind"] = src.kind();
+  if (src.bag() != nullptr) rep["bag"] = bag_scan_set_json(*src.bag());
+  if (!origin.isZero()) rep["origin"] = {origin.x(), origin.y(), origin.z()};
   rep["threads"] = config.mapper.threads;
   rep["total_time_ms"] = total_ms;
   rep["mapping_time_ms"] = 0.0;
@@ -473,7 +315,7 @@ int run_map(const MapCli& cli) {
     const ScanReport& r = mapper.reports()[static_cast<std::size_t>(i)];
     mapping_ms += r.time_ms;
     rep["scans"].push_back({{"index", r.index},
-                            {"name", seq.names[static_cast<std::size_t>(i)]},
+                            {"name", names[static_cast<std::size_t>(i)]},
                             {"accepted", r.accepted},
                             {"reason", r.reason},
                             {"iterations", r.iterations},
@@ -491,7 +333,7 @@ int run_map(const MapCli& cli) {
                             {"points", r.points},
                             {"reduced_points", r.reduced_points},
                             {"stamp", r.stamp},
-                            {"T_map_scan", pose_json(mapper.pose(i))}});
+                            {"T_map_scan", pose_json(pose(i))}});
   }
   rep["mapping_time_ms"] = mapping_ms;
   rep["accepted"] = n - n_rejected;
@@ -530,8 +372,8 @@ int run_map(const MapCli& cli) {
     const int a = cli.relative[0], b = cli.relative[1];
     if (a < 0 || b < 0 || a >= n || b >= n)
       throw InvalidArgument(fmt::format("--relative {} {}: scan indices must be in [0, {}]", a, b, n - 1));
-    const Transform T_a_b = mapper.pose(a).inverse() * mapper.pose(b);
-    const Transform O_a_b = mapper.odometry(a).inverse() * mapper.odometry(b);
+    const Transform T_a_b = pose(a).inverse() * pose(b);
+    const Transform O_a_b = odometry(a).inverse() * odometry(b);
     rep["relative"] = {{"from", a}, {"to", b}, {"T_from_to", pose_json(T_a_b)},
                        {"distance_m", translation_norm(T_a_b)},
                        {"rotation_deg", rotation_angle(T_a_b) * 180.0 / M_PI},
@@ -546,7 +388,7 @@ int run_map(const MapCli& cli) {
     for (int i = 0; i < n; ++i) {
       const ScanReport& r = mapper.reports()[static_cast<std::size_t>(i)];
       csv += fmt::format("{},{},{},{},{},{},{:.6g},{:.6g},{:.3f},{}\n", r.index,
-                         csv_field(seq.names[static_cast<std::size_t>(i)]), r.accepted ? 1 : 0, csv_field(r.reason),
+                         csv_field(names[static_cast<std::size_t>(i)]), r.accepted ? 1 : 0, csv_field(r.reason),
                          r.iterations, r.converged ? 1 : 0, r.rmse, r.inlier_ratio, r.time_ms, r.points);
     }
     write_text_atomic(cli.csv, csv);
@@ -590,7 +432,10 @@ Action add_map_command(CLI::App& sub) {
   sub.add_option("--end", c.end, "last scan number (inclusive, like 3DTK -e; default: last)");
   sub.add_option("--poses", c.poses,
                  "trajectory with the initial poses (TUM, KITTI, or a Stanford bun.conf, whose order and names "
-                 "then define the sequence); default: the .pose/.frames files, else identity");
+                 "then define the sequence): scan N gets the pose stamped N, else a time-stamped name the pose "
+                 "of its time, else the i-th pose if the counts agree (docs/io.md, \"Scan sources\"); default: "
+                 "scanNNN.pose, else the last line of "
+                 "scanNNN.frames, else identity");
   sub.add_flag("--no-poses", c.no_poses, "ignore every initial pose (all identity)");
   o["--filter-range"] = sub.add_option("--filter-range", c.filter_range,
                                        fmt::format("MIN MAX: keep points with MIN <= range <= MAX (m); 0 = no "

@@ -21,7 +21,7 @@
 
 #include <fmt/core.h>
 
-#include "bag_serve_source.hpp"
+#include "bag_input.hpp"
 #include "rescuemap/core/error.hpp"
 #include "map_config.hpp"
 #include "rescuemap/io/dump.hpp"
@@ -30,10 +30,11 @@
 #include "rescuemap/mapping/mapper_params.hpp"
 #include "rescuemap/server/http_server.hpp"
 #include "rescuemap/server/live_map.hpp"
-#include "rescuemap/server/map_builder.hpp"
-#include "rescuemap/server/pipeline.hpp"
+#include "rescuemap/pipeline/map_builder.hpp"
+#include "rescuemap/pipeline/mapping_session.hpp"
+#include "rescuemap/pipeline/sources.hpp"
+#include "rescuemap/server/live_map_observer.hpp"
 #include "rescuemap/server/profile.hpp"
-#include "rescuemap/server/scan_source.hpp"
 #include "rescuemap/sim/simulation_params.hpp"
 
 extern char** environ;
@@ -44,6 +45,7 @@ namespace {
 
 namespace fs = std::filesystem;
 using namespace rescuemap::server;
+using namespace rescuemap::pipeline;
 
 struct ServeOptions {
   std::string profile = "mapping3DServer";
@@ -94,15 +96,20 @@ SourceKind infer_source(const ServeProfile& p) {
   throw InvalidArgument(fmt::format("--input {} is neither a dump, a raw log nor a directory of scans", p.input));
 }
 
-std::unique_ptr<ScanSource> make_source(const ServeProfile& p) {
-  switch (p.source) {
+// The simulated robot, or a recording read by the library's one source for every input
+// kind (pipeline/sources.hpp: dumps, raw logs, scan directories, ROS bags).
+std::unique_ptr<ScanSource> make_source(const ServeProfile& p, const BagCli& bag_cli, bool bag_input) {
+  if (!bag_input) switch (p.source) {
     case SourceKind::kSimulation: return make_simulated_source(SimulationParams{}, p.seed, p.max_scans);
-    case SourceKind::kSimulationRaw: return make_simulated_raw_source(SimulationParams{}, p.seed, p.max_scans);
-    case SourceKind::kRawLog: return make_raw_log_source(p.input, p.max_scans);
-    case SourceKind::kDump: return make_dump_source(p.input, p.max_scans);
-    case SourceKind::kDirectory: return make_directory_source(p.input, p.max_scans);
+    case SourceKind::kSimulationRaw: return make_simulated_source(SimulationParams{}, p.seed, p.max_scans, true);
+    case SourceKind::kRawLog:
+    case SourceKind::kDump:
+    case SourceKind::kDirectory: break;
   }
-  throw InvalidArgument("unknown source");
+  SourceOptions so;
+  so.max_scans = p.max_scans;
+  so.bag = bag_cli.params();
+  return open_scan_source(p.input, so);
 }
 
 // Every setting that changes what the run maps, as the dump's config record: the mapper's
@@ -167,7 +174,7 @@ int run_serve(const ServeOptions& o, const BagCli& bag_cli) {
   if (o.no_resume) p.resume = false;
   if (o.exit_when_done) p.exit_when_done = true;
   if (o.open_viewer) p.open_viewer = true;
-  const bool bag_input = !p.input.empty() && is_bag_path(p.input);  // a ROS bag: its own source (bag_serve_source.hpp)
+  const bool bag_input = !p.input.empty() && is_bag_path(p.input);  // a ROS bag (its profile's source kind does not apply)
   if (!bag_input) p.source = infer_source(p);
   p.validate();
 
@@ -195,17 +202,18 @@ int run_serve(const ServeOptions& o, const BagCli& bag_cli) {
   pthread_sigmask(SIG_BLOCK, &sigs, nullptr);
 
   LiveMap live;
-  PipelineParams pp;
+  LiveMapObserver live_observer(live);
+  SessionParams pp;
+  if (p.publish) pp.observers.push_back(&live_observer);
   pp.scan_period_s = pace_period_s(p.pace);
   pp.dump_dir = p.dump;
   pp.resume = p.resume;
   pp.map_dir = p.map_out;
   pp.config_yaml = recorded_config(p);
   if (pp.resume && !pp.dump_dir.empty()) check_resume_settings(pp.dump_dir, pp.config_yaml);
-  std::unique_ptr<ScanSource> source =
-      bag_input ? std::make_unique<BagServeSource>(p.input, bag_cli, p.max_scans) : make_source(p);
+  std::unique_ptr<ScanSource> source = make_source(p, bag_cli, bag_input);
   if (!source->live()) pp.scan_period_s = p.pace == "real" ? 0.0 : pp.scan_period_s;  // recordings: as fast as possible unless paced explicitly
-  Pipeline pipeline(std::move(source), make_mapper(p.mapper), p.publish ? &live : nullptr, pp);
+  MappingSession pipeline(std::move(source), make_mapper(p.mapper), pp);
 
   std::unique_ptr<HttpServer> http;
   if (p.publish) {
@@ -245,17 +253,18 @@ int run_serve(const ServeOptions& o, const BagCli& bag_cli) {
     }
     if (pipeline.finished() && !reported_done) {
       reported_done = true;
-      const PipelineResult& r = pipeline.wait();
-      if (!r.error.empty()) fmt::print(stderr, "serve: error: {}\n", r.error);
+      const SessionResult& r = pipeline.wait();
       fmt::print("serve: mapping {}: {} scans ({} resumed, {} rejected), {:.2f} s in the mapper, {:.2f} s wall\n",
                  r.stopped ? "stopped" : "done", r.scans, r.resumed, r.rejected, r.mapping_s, r.wall_s);
       for (const auto& f : r.files) fmt::print("serve: wrote {}\n", f.string());
       if (http && !stopping && !p.exit_when_done)
         fmt::print("serve: still serving the finished map at {} (Ctrl-C to quit)\n", http->url());
       std::fflush(stdout);
-      if (!r.error.empty()) {
+      if (r.exception) {
+        // Exit by the failure's kind like every subcommand (main.cpp: 2 bad input, 1 I/O).
         if (http) http->stop();
-        return 1;
+        fmt::print(stderr, "serve: the {} stage failed\n", r.error.substr(0, r.error.find(':')));
+        std::rethrow_exception(r.exception);
       }
     }
     if (reported_done && (stopping || p.exit_when_done || !http)) break;

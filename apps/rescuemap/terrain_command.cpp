@@ -32,7 +32,7 @@
 #include "rescuemap/io/dump.hpp"
 #include "rescuemap/io/io_error.hpp"
 #include "rescuemap/io/pose_io.hpp"
-#include "rescuemap/io/scan_directory.hpp"
+#include "rescuemap/pipeline/sources.hpp"
 #include "rescuemap/io/trajectory_io.hpp"
 #include "rescuemap/terrain/elevation_map.hpp"
 #include "rescuemap/terrain/occupancy_export.hpp"
@@ -70,10 +70,6 @@ struct Input {
 Input open_terrain_input(const TerrainCli& cli) {
   const fs::path in = cli.input;
   const Eigen::Vector3d sensor(cli.sensor_in_scan[0], cli.sensor_in_scan[1], cli.sensor_in_scan[2]);
-  ReadOptions ro;
-  ro.min_range = cli.min_range;
-  ro.max_range = cli.max_range;
-  ro.drop_non_finite = true;
   Input input;
   if (is_dump(in)) {
     auto dump = std::make_shared<DumpContents>(read_dump(in));
@@ -92,35 +88,24 @@ Input open_terrain_input(const TerrainCli& cli) {
     return input;
   }
   if (fs::is_directory(in)) {
-    const std::vector<ScanEntry> entries = list_scan_directory(in);
-    std::optional<Trajectory> traj;
-    if (!cli.poses.empty()) traj = read_trajectory(cli.poses);
-    std::vector<Transform> poses;
-    for (std::size_t k = 0; k < entries.size(); ++k) {
-      const ScanEntry& e = entries[k];
-      if (traj) {
-        // By stamp equal to the scan number, else by line index = position in the directory.
-        std::optional<Transform> T;
-        for (std::size_t m = 0; m < traj->size() && !T; ++m)
-          if (traj->stamps[m] == static_cast<double>(e.number)) T = traj->poses[m];
-        if (!T && k < traj->size()) T = traj->poses[k];
-        if (!T)
-          throw ParseError(cli.poses, ParseError::Where::kNone, 0,
-                           "has no pose for scan " + std::to_string(e.number) + " (" + e.cloud.filename().string() + ")");
-        poses.push_back(*T);
-      } else if (!e.pose.empty()) {
-        poses.push_back(read_pose(e.pose));
-      } else if (!e.frames.empty()) {
-        poses.push_back(read_pose(e.frames));
-      } else {
-        throw ParseError(e.cloud.string(), ParseError::Where::kNone, 0,
-                         "has no .pose or .frames file beside it; give the trajectory with --poses");
-      }
-    }
-    input.kind = traj ? "scans+trajectory" : "scans";
-    input.pieces = entries.size();
-    input.get = [entries, poses, ro, sensor](std::size_t k) {
-      return Piece{transformed(read_cloud(entries[k].cloud, ro), poses[k]), poses[k] * sensor};
+    // The library's scan source and pose rule (pipeline/sources.hpp): --poses by scan number,
+    // order or line, else the registered poses beside the scans (.frames, then .pose).
+    pipeline::SourceOptions so;
+    so.poses = cli.poses;
+    so.pose_rule = pipeline::PoseRule::kRegistered;
+    so.require_poses = true;
+    so.load.min_range = cli.min_range;
+    so.load.max_range = cli.max_range;
+    so.load.shift_large_coordinates = false;  // the grids are written in the map's own frame
+    auto source = std::shared_ptr<pipeline::ScanSource>(pipeline::open_scan_source(in, so));
+    input.kind = cli.poses.empty() ? "scans" : "scans+trajectory";
+    input.pieces = source->size();
+    // Pieces are taken in order, once each (the terrain loop below).
+    input.get = [source, sensor](std::size_t) {
+      std::optional<pipeline::SourceScan> s = source->next();
+      if (!s) throw InvalidArgument("terrain: the scan source ended early");
+      const Transform T = s->input.T_odom_scan;
+      return Piece{transformed(s->input.cloud, T), T * sensor};
     };
     return input;
   }

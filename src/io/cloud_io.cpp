@@ -3,6 +3,7 @@
 #include "rescuemap/io/cloud_io.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 
 #include "detail/formats.hpp"
@@ -168,16 +169,26 @@ PreciseCloud parse_precise(std::span<const char> bytes, CloudFormat format, cons
   if (options.shift == ReadOptions::Shift::kFixed) {
     o = options.origin;
   } else if (options.shift == ReadOptions::Shift::kAuto) {
-    Eigen::Vector3d lo = Eigen::Vector3d::Constant(HUGE_VAL), hi = -lo;
+    // The per-axis median, not the bounding box: a few broken returns (a driver's 2e6 or
+    // 1e30) must neither trigger a shift of a local cloud nor pull a georeferenced one's
+    // origin away from its points.
+    std::array<std::vector<double>, 3> axis;
     const std::size_t n = out.cloud.size();
+    for (auto& v : axis) v.reserve(n);
     for (std::size_t i = 0; i < n; ++i) {
       const Eigen::Vector3d q = out.xyz.empty() ? out.cloud.points[i].cast<double>() : out.xyz[i];
-      if (!q.allFinite() || q.cwiseAbs().maxCoeff() > 1e15) continue;  // broken points must not move the origin
-      lo = lo.cwiseMin(q);
-      hi = hi.cwiseMax(q);
+      if (!q.allFinite() || q.cwiseAbs().maxCoeff() > 1e15) continue;
+      for (int a = 0; a < 3; ++a) axis[static_cast<std::size_t>(a)].push_back(q[a]);
     }
-    if (lo.x() <= hi.x() && std::max(lo.cwiseAbs().maxCoeff(), hi.cwiseAbs().maxCoeff()) > kShiftThreshold)
-      o = (0.5 * (lo + hi)).array().round().matrix();
+    if (!axis[0].empty()) {
+      Eigen::Vector3d median;
+      for (int a = 0; a < 3; ++a) {
+        std::vector<double>& v = axis[static_cast<std::size_t>(a)];
+        std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
+        median[a] = v[v.size() / 2];
+      }
+      if (median.cwiseAbs().maxCoeff() > kShiftThreshold) o = median.array().round().matrix();
+    }
   }
   st.origin = o;
   if (!o.isZero() || !out.xyz.empty()) {

@@ -183,3 +183,79 @@ TEST(HostileCli, ServeDumpPlaysBackInMapAndAResumeWithOtherSettingsIsRefused) {
   EXPECT_NE(r.err.find("other settings"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("seed"), std::string::npos) << r.err;
 }
+
+// Issue 15, item 3 in `map`: a georeferenced run (UTM coordinates as PCD doubles) is mapped
+// in a run origin and written back in double. Its poses must be the same run's poses in
+// local coordinates, conjugated by the offset, and the map's points the local map's + offset.
+TEST(HostileCli, MapKeepsGeoreferencedDoublesThroughARunOrigin) {
+  CliTempDir d;
+  const Eigen::Vector3d utm(552345.0, 5804321.0, 61.0);
+  Transform motion = Transform::Identity();  // scan001 seen from a scanner 3 cm and 0.5 deg on
+  motion.linear() = Eigen::AngleAxisd(0.5 * M_PI / 180.0, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  motion.translation() = Eigen::Vector3d(0.03, -0.01, 0.0);
+  const PointCloud room = hroom(5);
+  std::filesystem::create_directories(d / "local");
+  std::filesystem::create_directories(d / "utm");
+  for (int k = 0; k < 2; ++k) {
+    const Transform T_scan_room = k == 0 ? Transform::Identity() : motion.inverse();
+    PointCloud local;
+    PreciseCloud geo;
+    for (const Point3f& p : room.points) {
+      const Eigen::Vector3d q = T_scan_room * p.cast<double>();
+      local.points.push_back(q.cast<float>());
+      geo.xyz.push_back(utm + q.cast<float>().cast<double>());  // the same float scan, offset exactly
+    }
+    geo.cloud.points.resize(geo.xyz.size(), Point3f::Zero());
+    const std::string name = k == 0 ? "scan000.pcd" : "scan001.pcd";
+    write_cloud(d / "local" / name, local);
+    write_cloud(d / "utm" / name, geo);
+  }
+  const std::string flags = " --quiet --strategy pairwise --no-loop --max-dist 0.2 --max-iter 100";
+  CliRun r = run_rescuemap(d, "map " + hq(d / "local") + flags + " --trajectory " + hq(d / "l.tum") + " --map " +
+                                  hq(d / "l.pcd"));
+  ASSERT_EQ(r.code, 0) << r.err;
+  r = run_rescuemap(d, "map " + hq(d / "utm") + flags + " --trajectory " + hq(d / "g.tum") + " --map " +
+                           hq(d / "g.pcd") + " --report " + hq(d / "g.json"));
+  ASSERT_EQ(r.code, 0) << r.err;
+  const Trajectory l = read_trajectory(d / "l.tum"), g = read_trajectory(d / "g.tum");
+  ASSERT_EQ(l.size(), 2u);
+  ASSERT_EQ(g.size(), 2u);
+  // The local run found the motion (else the comparison below would prove little).
+  EXPECT_LT((l.poses[1].translation() - motion.translation()).norm(), 2e-3);
+  for (std::size_t k = 0; k < 2; ++k) {
+    Transform want = l.poses[k];  // Tr(U) T Tr(-U)
+    want.translation() = l.poses[k].translation() - l.poses[k].linear() * utm + utm;
+    // Two ICP runs on float data 0.5 m apart agree to ICP's own accuracy (mm), not bit for bit;
+    // a float-rounded UTM run would be off by decimetres (float spacing 0.5 m at 5.8e6 m).
+    EXPECT_LT((g.poses[k].linear() - want.linear()).cwiseAbs().maxCoeff(), 1e-5) << k;
+    EXPECT_LT((g.poses[k].translation() - want.translation()).norm(), 5e-3) << k;
+  }
+  // And the georeferenced run found the motion itself, in the files' frame.
+  Transform truth = motion;
+  truth.translation() = motion.translation() - motion.linear() * utm + utm;
+  EXPECT_LT((g.poses[1].translation() - truth.translation()).norm(), 5e-3);
+  // The map in double, near the UTM coordinates, point by point the local map + offset.
+  const PreciseCloud lm = read_cloud_precise(d / "l.pcd"), gm = read_cloud_precise(d / "g.pcd");
+  ASSERT_EQ(gm.cloud.size(), lm.cloud.size());
+  ASSERT_FALSE(gm.origin.isZero());
+  double worst = 0.0;
+  for (std::size_t i = 0; i < gm.cloud.size(); ++i) {
+    const Eigen::Vector3d pg = gm.xyz.empty() ? gm.origin + gm.cloud.points[i].cast<double>() : gm.xyz[i];
+    worst = std::max(worst, (pg - (lm.cloud.points[i].cast<double>() + utm)).norm());
+  }
+  EXPECT_LT(worst, 5e-3);
+  EXPECT_NE(rescuemap::testing::slurp(d / "g.json").find("\"origin\""), std::string::npos);
+}
+
+// Issue 15, item 10: `serve` exits like every subcommand by the failure's kind: a bad scan
+// in the middle of a directory is bad input (2, naming the file), not a generic 1.
+TEST(HostileCli, ServeExitsTwoForABadScanMidRun) {
+  CliTempDir d;
+  std::filesystem::create_directories(d / "scans");
+  write_cloud(d / "scans" / "scan000.ply", hroom(1));
+  write_text(d / "scans" / "scan001.ply", "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nend_header\n1\n");
+  const CliRun r = run_rescuemap(d, "serve --input " + hq(d / "scans") + " --pace max --port 0 --exit-when-done");
+  if (r.code != 2 && r.err.find("without Boost") != std::string::npos) GTEST_SKIP() << "built without the server";
+  EXPECT_EQ(r.code, 2) << r.out << r.err;
+  EXPECT_NE(r.err.find("scan001.ply"), std::string::npos) << r.err;
+}

@@ -15,6 +15,7 @@
 #include "rescuemap/io/trajectory_io.hpp"
 #include "rescuemap/mapping/mapper.hpp"
 #include "rescuemap/mapping/voxel_reduce.hpp"
+#include "rescuemap/pipeline/sources.hpp"
 
 namespace rescuemap {
 namespace {
@@ -60,12 +61,14 @@ void bunny_sequence(bool relax, double bound_deg) {
   std::mt19937 rng(2011);
   std::normal_distribution<double> n(0.0, 1.0);
   std::uniform_real_distribution<double> u(0.0, 1.0);
+  // The clouds as `map DIR --poses bun.conf` reads them (pipeline/sources.hpp), the guesses perturbed here.
+  pipeline::SourceOptions so;
+  so.poses = dir / "bun.conf";
+  const auto source = pipeline::open_scan_source(dir, so);
+  ASSERT_EQ(source->size(), truth.size());
   for (std::size_t k = 0; k < truth.size(); ++k) {
-    ScanInput in;
-    std::filesystem::path file = dir / truth.names[k];
-    if (file.extension().empty()) file += ".ply";  // bun.conf names may come with or without .ply
-    in.cloud = read_cloud(file);
-    in.stamp = static_cast<double>(k);
+    ScanInput in = std::move(source->next()->input);
+    ASSERT_EQ(in.T_odom_scan.matrix(), truth.poses[k].matrix());
     Transform guess = truth.poses[k];
     if (k > 0) {
       const Eigen::Vector3d axis = Eigen::Vector3d(n(rng), n(rng), n(rng)).normalized();
@@ -109,18 +112,13 @@ TEST(MapperData, BunnyMetascanRelaxedWithinHalfDegree) { bunny_sequence(true, 0.
 TEST(MapperData, ThreeDtkDatAllStrategiesRun) {
   REQUIRE_DATA("3dtk_dat/scan000.3d");
   const auto dir = data_dir() / "3dtk_dat";
-  ReadOptions ro;
-  ro.min_range = 0.48;
-  ro.max_range = 30.0;
+  pipeline::SourceOptions so;  // as `map --filter-range 0.48 30` reads them
+  so.load.min_range = 0.48;
+  so.load.max_range = 30.0;
   std::vector<ScanInput> scans;
-  for (int i = 0; i < 3; ++i) {
-    const std::string name = "scan00" + std::to_string(i);
-    ScanInput in;
-    in.cloud = read_cloud(dir / (name + ".3d"), ro);
-    in.T_odom_scan = read_pose(dir / (name + ".pose"));
-    in.stamp = i;
-    scans.push_back(std::move(in));
-  }
+  const auto source = pipeline::open_scan_source(dir, so);
+  for (pipeline::SourceScan& s : pipeline::read_all(*source)) scans.push_back(std::move(s.input));
+  ASSERT_EQ(scans.size(), 3u);
   for (Strategy s : {Strategy::kOdometry, Strategy::kPairwise, Strategy::kPairwiseIterated, Strategy::kMetascan}) {
     MapperParams p;
     p.strategy = s;
@@ -183,16 +181,16 @@ TEST(MapperData, HannoverSubsetMetascanAcceptsEveryScan) {
   p.icp.min_dist = 0.15;
   p.icp.max_iterations = 60;
   Mapper m(p);
-  ReadOptions ro;
-  ro.min_range = 0.5;
-  for (int i = 3; i <= 10; ++i) {
-    char name[16];
-    std::snprintf(name, sizeof name, "scan%03d", i);
-    ScanInput in;
-    in.cloud = read_cloud(dir / (std::string(name) + ".asc"), ro);
-    in.T_odom_scan = read_pose(dir / (std::string(name) + ".pose"));
-    in.stamp = i;
-    const ScanReport& r = m.add_scan(in);
+  pipeline::SourceOptions so;
+  so.start = 3;
+  so.end = 10;
+  so.load.min_range = 0.5;
+  const auto source = pipeline::open_scan_source(dir, so);
+  ASSERT_EQ(source->size(), 8u);
+  while (std::optional<pipeline::SourceScan> s = source->next()) {
+    const int i = s->number;
+    const std::string name = s->name;
+    const ScanReport& r = m.add_scan(std::move(s->input));
     EXPECT_TRUE(r.accepted) << name << ": " << r.reason;
     if (i > 3) {
       EXPECT_GT(r.inlier_ratio, 0.5) << name;

@@ -6,11 +6,11 @@
 
 #include <vector>
 
-#include "rescuemap/server/map_builder.hpp"
+#include "rescuemap/pipeline/map_builder.hpp"
 
 namespace rescuemap::testing {
 
-class FakeMapper final : public server::MapBuilder {
+class FakeMapper final : public pipeline::MapBuilder {
  public:
   const ScanReport& add_scan(ScanInput scan) override {
     ScanReport r;

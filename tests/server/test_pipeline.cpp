@@ -1,5 +1,6 @@
-// The server pipeline: stages, the dump and final map sinks, the publisher,
-// resuming from a killed run's dump, and a clean stop in the middle.
+// The mapping session (pipeline/mapping_session.hpp) as `serve` runs it: stages,
+// the dump and final map sinks, the live map as an observer, resuming from a
+// killed run's dump, and a clean stop in the middle.
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -16,10 +17,13 @@
 #include "rescuemap/core/error.hpp"
 #include "rescuemap/io/cloud_io.hpp"
 #include "rescuemap/io/dump.hpp"
-#include "rescuemap/server/pipeline.hpp"
+#include "rescuemap/pipeline/mapping_session.hpp"
+#include "rescuemap/pipeline/sources.hpp"
+#include "rescuemap/server/live_map_observer.hpp"
 
 using namespace rescuemap;
 using namespace rescuemap::server;
+using namespace rescuemap::pipeline;
 using namespace std::chrono_literals;
 namespace fs = std::filesystem;
 using rescuemap::testing::FakeMapper;
@@ -45,18 +49,20 @@ using rescuemap::testing::TempDir;
 
 }  // namespace
 
-TEST(Pipeline, MapsPublishesDumpsAndWritesTheMap) {
+TEST(MappingSession, MapsPublishesDumpsAndWritesTheMap) {
   TempDir tmp("pipeline");
   LiveMap live;
   auto fake = std::make_unique<FakeMapper>();
   FakeMapper* mapper = fake.get();
-  PipelineParams p;
+  SessionParams p;
   p.dump_dir = tmp.path() / "dump";
   p.map_dir = tmp.path() / "map";
   p.config_yaml = "profile: test\n";
-  Pipeline pipe(make_memory_source(make_scans(8), "test scans"), std::move(fake), &live, p);
+  LiveMapObserver pipe_observer(live);
+  p.observers.push_back(&pipe_observer);
+  MappingSession pipe(make_memory_source(make_scans(8), "test scans"), std::move(fake), p);
   pipe.start();
-  const PipelineResult& r = pipe.wait();
+  const SessionResult& r = pipe.wait();
   EXPECT_TRUE(r.error.empty()) << r.error;
   EXPECT_EQ(r.scans, 8u);
   EXPECT_EQ(r.rejected, 1u);
@@ -89,13 +95,13 @@ TEST(Pipeline, MapsPublishesDumpsAndWritesTheMap) {
   EXPECT_FALSE(fs::exists(p.map_dir / "map.tmp.ply"));
 }
 
-TEST(Pipeline, ResumesFromAKilledRunsDumpWithoutLosingCompletedScans) {
+TEST(MappingSession, ResumesFromAKilledRunsDumpWithoutLosingCompletedScans) {
   TempDir tmp("resume");
   const fs::path dir = tmp.path() / "dump";
   {
-    PipelineParams p;
+    SessionParams p;
     p.dump_dir = dir;
-    Pipeline first(make_memory_source(make_scans(6), "first run"), std::make_unique<FakeMapper>(), nullptr, p);
+    MappingSession first(make_memory_source(make_scans(6), "first run"), std::make_unique<FakeMapper>(), p);
     first.start();
     ASSERT_TRUE(first.wait().error.empty());
   }
@@ -116,12 +122,14 @@ TEST(Pipeline, ResumesFromAKilledRunsDumpWithoutLosingCompletedScans) {
   ASSERT_LE(kept, 5u);
 
   LiveMap live;
-  PipelineParams p;
+  SessionParams p;
   p.dump_dir = dir;
-  Pipeline second(make_memory_source(make_scans(10), "second run"), std::make_unique<FakeMapper>(), &live, p);
+  LiveMapObserver second_observer(live);
+  p.observers.push_back(&second_observer);
+  MappingSession second(make_memory_source(make_scans(10), "second run"), std::make_unique<FakeMapper>(), p);
   EXPECT_EQ(second.resumed(), kept);
   second.start();
-  const PipelineResult& r = second.wait();
+  const SessionResult& r = second.wait();
   ASSERT_TRUE(r.error.empty()) << r.error;
   EXPECT_EQ(r.scans, 10u);
   EXPECT_EQ(r.resumed, kept);
@@ -168,16 +176,18 @@ bool eventually(Pred pred) {
   return true;
 }
 
-TEST(Pipeline, PacesALiveSourceAndStopEndsAWaitMidPeriod) {
+TEST(MappingSession, PacesALiveSourceAndStopEndsAWaitMidPeriod) {
   TempDir tmp("stop");
   auto clock = std::make_shared<ManualClock>();
-  PipelineParams p;
+  SessionParams p;
   p.dump_dir = tmp.path() / "dump";
   p.map_dir = tmp.path() / "map";
   p.scan_period_s = 0.3;  // a paced live source (the memory source is not a replay)
   p.clock = clock;
   LiveMap live;
-  Pipeline pipe(make_memory_source(make_scans(100), "paced"), std::make_unique<FakeMapper>(), &live, p);
+  LiveMapObserver pipe_observer(live);
+  p.observers.push_back(&pipe_observer);
+  MappingSession pipe(make_memory_source(make_scans(100), "paced"), std::make_unique<FakeMapper>(), p);
   pipe.start();
   // The first scan goes at once (simulated time 0), the next one waits for 0.3 s.
   ASSERT_TRUE(eventually([&] { return clock->waiting_for() == 300ms; }));
@@ -193,7 +203,7 @@ TEST(Pipeline, PacesALiveSourceAndStopEndsAWaitMidPeriod) {
     ADD_FAILURE() << "request_stop() did not end the paced wait";
     clock->advance(std::chrono::hours(1));  // release the source so the test can end
   }
-  const PipelineResult r = joined.get();
+  const SessionResult r = joined.get();
   EXPECT_TRUE(r.stopped);
   EXPECT_EQ(r.scans, 4u);
   const DumpContents d = read_dump(p.dump_dir);
@@ -204,11 +214,11 @@ TEST(Pipeline, PacesALiveSourceAndStopEndsAWaitMidPeriod) {
   EXPECT_EQ(live.num_scans(), r.scans);
 }
 
-TEST(Pipeline, BadParamsAreRefused) {
-  PipelineParams p;
+TEST(MappingSession, BadParamsAreRefused) {
+  SessionParams p;
   p.queue_capacity = 0;
-  EXPECT_THROW(Pipeline(make_memory_source({}, "x"), std::make_unique<FakeMapper>(), nullptr, p), InvalidArgument);
+  EXPECT_THROW(MappingSession(make_memory_source({}, "x"), std::make_unique<FakeMapper>(), p), InvalidArgument);
   p.queue_capacity = 2;
   p.scan_period_s = -1;
-  EXPECT_THROW(Pipeline(make_memory_source({}, "x"), std::make_unique<FakeMapper>(), nullptr, p), InvalidArgument);
+  EXPECT_THROW(MappingSession(make_memory_source({}, "x"), std::make_unique<FakeMapper>(), p), InvalidArgument);
 }

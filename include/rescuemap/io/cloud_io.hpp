@@ -63,8 +63,8 @@ struct ReadOptions {
   // anything else (r g b, _) is read past.
   std::vector<std::string> columns;
   BinLayout bin_layout;  // .bin only
-  // Double coordinates (docs/io.md, "Double precision"): with kAuto a cloud whose coordinates
-  // are large (|c| > 1024 m, where float spacing is 0.12 mm and grows) is stored relative to a
+  // Double coordinates (docs/io.md, "Double precision"): with kAuto a cloud whose median point
+  // lies far out (|c| > 1024 m, where float spacing is 0.12 mm and grows) is stored relative to a
   // per-cloud origin (whole metres, double; CloudCompare's "global shift"), reported in
   // ReadStats::origin; kFixed subtracts `origin`; kNone keeps float(file value).
   enum class Shift { kNone, kAuto, kFixed } shift = Shift::kNone;

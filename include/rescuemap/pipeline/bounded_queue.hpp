@@ -14,7 +14,7 @@
 
 #include "rescuemap/core/error.hpp"
 
-namespace rescuemap::server {
+namespace rescuemap::pipeline {
 
 template <class T>
 class BoundedQueue {
@@ -80,4 +80,4 @@ class BoundedQueue {
   bool closed_ = false;
 };
 
-}  // namespace rescuemap::server
+}  // namespace rescuemap::pipeline

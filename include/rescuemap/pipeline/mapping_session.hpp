@@ -1,16 +1,18 @@
 #pragma once
-// The pipeline inside `rescuemap serve` (docs/server.md): stages on their own
-// threads, joined by small bounded queues, in the spirit of Robbie's modules
-// and messages (../shared/docs/SYSTEM.md §7):
+// A mapping session: scan source -> Mapper -> sinks, the one loop behind `map`
+// (as fast as possible) and `serve` (paced like the robot, with the live map as
+// an observer), docs/architecture.md. Stages run on their own threads, joined by
+// small bounded queues, in the spirit of Robbie's modules and messages
+// (SYSTEM.md §7):
 //
-//   source --[scans, cap N]--> mapper --(publish: LiveMap, never blocks)--> viewers
+//   source --[scans, cap N]--> mapper --(observers: live map, progress)
 //                                   \--[dump items, cap N]--> dump writer
 //                                    \-- at the end: final map writer (map.ply, trajectory.tum)
 //
-// The mapper hands the live map publisher its results through LiveMap, whose
-// critical sections are short and copy nothing large, so a slow or stalled
-// viewer can never slow mapping down. The dump writer may apply back pressure
-// (a dump must be complete), clients may not.
+// Observers run on the mapper's thread and must be quick (serve's LiveMap has
+// short critical sections and copies nothing large, so a slow or stalled viewer
+// never slows mapping down). The dump writer may apply back pressure (a dump
+// must be complete), clients may not.
 //
 // Resume: with a dump sink, a dump left in the directory by an earlier run
 // (killed or finished) is read first; its scans are mapped again at once (not
@@ -19,6 +21,7 @@
 // scan is in the new dump, so a kill during the resume loses nothing either.
 
 #include <atomic>
+#include <exception>
 #include <chrono>
 #include <condition_variable>
 #include <cstddef>
@@ -30,13 +33,13 @@
 #include <thread>
 #include <vector>
 
-#include "rescuemap/server/live_map.hpp"
-#include "rescuemap/server/map_builder.hpp"
-#include "rescuemap/server/scan_source.hpp"
+#include "rescuemap/pipeline/map_builder.hpp"
+#include "rescuemap/pipeline/scan_source.hpp"
+#include "rescuemap/pipeline/session_observer.hpp"
 
-namespace rescuemap::server {
+namespace rescuemap::pipeline {
 
-// The clock that paces a live source (PipelineParams::scan_period_s). The
+// The clock that paces a live source (SessionParams::scan_period_s). The
 // steady clock by default; tests inject a manual one, so that pacing and a stop
 // during a wait are checked on simulated time instead of sleeps.
 class PaceClock {
@@ -50,7 +53,7 @@ class PaceClock {
                           const std::function<bool()>& stopped) = 0;
 };
 
-struct PipelineParams {
+struct SessionParams {
   std::size_t queue_capacity = 2;   // scans waiting between stages [1, 64]
   double scan_period_s = 0.0;       // pace of a live source: seconds between scans; 0 = as fast as possible [0, 3600]
   std::filesystem::path dump_dir;   // dump sink (io/dump.hpp); empty = off
@@ -58,10 +61,11 @@ struct PipelineParams {
   std::filesystem::path map_dir;    // final map writer: map.ply + trajectory.tum at the end; empty = off
   std::string config_yaml;          // recorded in the dump's config record
   std::shared_ptr<PaceClock> clock; // paces the live source; null = the steady clock
+  std::vector<SessionObserver*> observers;  // not owned; must outlive the session
   void validate() const;
 };
 
-struct PipelineResult {
+struct SessionResult {
   std::size_t scans = 0;          // mapped in this run (resumed ones included)
   std::size_t resumed = 0;        // recovered from an earlier run's dump
   std::size_t rejected = 0;
@@ -69,18 +73,22 @@ struct PipelineResult {
   double wall_s = 0.0;            // start() to the end of the sinks
   double mapping_s = 0.0;         // time inside add_scan + finish (mapper throughput)
   std::vector<std::filesystem::path> files;  // written by the sinks
+  std::vector<std::string> names;            // the source's name of each mapped scan, in mapper order
   std::string error;              // a stage failed (the message); empty when all went well
+  // The failure itself, so a front end can rethrow it and exit with its kind's code
+  // (ParseError / InvalidArgument: bad input, 2; IoError: 1). A mapper error names the
+  // scan ("scan 12 (scan012): ...").
+  std::exception_ptr exception;
 };
 
-class Pipeline {
+class MappingSession {
  public:
-  // live may be null (no publisher). Throws InvalidArgument for bad params, and
-  // IoError/ParseError if a dump to resume from cannot be read.
-  Pipeline(std::unique_ptr<ScanSource> source, std::unique_ptr<MapBuilder> builder, LiveMap* live,
-           PipelineParams params);
-  ~Pipeline();  // request_stop() + wait()
-  Pipeline(const Pipeline&) = delete;
-  Pipeline& operator=(const Pipeline&) = delete;
+  // Throws InvalidArgument for bad params, and IoError/ParseError if a dump to
+  // resume from cannot be read.
+  MappingSession(std::unique_ptr<ScanSource> source, std::unique_ptr<MapBuilder> builder, SessionParams params);
+  ~MappingSession();  // request_stop() + wait()
+  MappingSession(const MappingSession&) = delete;
+  MappingSession& operator=(const MappingSession&) = delete;
 
   void start();
   // Ctrl-C / SIGTERM: no new scans; the scan being mapped is finished, the dump
@@ -88,7 +96,9 @@ class Pipeline {
   void request_stop();
   bool finished() const;
   // Joins every stage (once); returns the same result on later calls.
-  const PipelineResult& wait();
+  const SessionResult& wait();
+  // start() + wait(), then rethrows a stage's failure: the synchronous form (`map`).
+  const SessionResult& run();
 
   std::size_t resumed() const { return resumed_; }
   const std::string& source_description() const { return source_description_; }
@@ -100,4 +110,4 @@ class Pipeline {
   std::string source_description_;
 };
 
-}  // namespace rescuemap::server
+}  // namespace rescuemap::pipeline

@@ -1,12 +1,18 @@
-#include "rescuemap/server/map_builder.hpp"
+#include "rescuemap/pipeline/map_builder.hpp"
 
-namespace rescuemap::server {
+#include <memory>
+#include <utility>
+
+namespace rescuemap::pipeline {
 
 namespace {
 
+// Owns its Mapper (make_mapper) or borrows one (borrow_mapper).
 class MapperBuilder final : public MapBuilder {
  public:
-  explicit MapperBuilder(const MapperParams& params) : mapper_(params), strategy_(strategy_name(params.strategy)) {}
+  explicit MapperBuilder(const MapperParams& params)
+      : owned_(std::make_unique<Mapper>(params)), mapper_(*owned_), strategy_(strategy_name(params.strategy)) {}
+  explicit MapperBuilder(Mapper& mapper) : mapper_(mapper), strategy_(strategy_name(mapper.params().strategy)) {}
   const ScanReport& add_scan(ScanInput scan) override { return mapper_.add_scan(std::move(scan)); }
   void finish() override { mapper_.finish(); }
   std::size_t num_scans() const override { return mapper_.num_scans(); }
@@ -17,7 +23,8 @@ class MapperBuilder final : public MapBuilder {
   std::string strategy() const override { return strategy_; }
 
  private:
-  Mapper mapper_;
+  std::unique_ptr<Mapper> owned_;
+  Mapper& mapper_;
   std::string strategy_;
 };
 
@@ -27,4 +34,6 @@ std::unique_ptr<MapBuilder> make_mapper(const MapperParams& params) {
   return std::make_unique<MapperBuilder>(params);
 }
 
-}  // namespace rescuemap::server
+std::unique_ptr<MapBuilder> borrow_mapper(Mapper& mapper) { return std::make_unique<MapperBuilder>(mapper); }
+
+}  // namespace rescuemap::pipeline

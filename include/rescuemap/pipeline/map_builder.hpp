@@ -1,7 +1,9 @@
 #pragma once
-// What the server pipeline needs from a mapper. rescuemap::Mapper
-// (mapping/mapper.hpp) is the real one (make_mapper); tests use small fakes so
-// the pipeline, the sinks and the publisher are checked on their own.
+// What a mapping session (pipeline/mapping_session.hpp) needs from a mapper.
+// rescuemap::Mapper (mapping/mapper.hpp) is the real one (make_mapper, or
+// borrow_mapper for a Mapper the caller keeps, as `map` does for its report);
+// tests use small fakes so the session, the sinks and the publisher are checked
+// on their own.
 
 #include <cstdint>
 #include <memory>
@@ -10,7 +12,7 @@
 
 #include "rescuemap/mapping/mapper.hpp"
 
-namespace rescuemap::server {
+namespace rescuemap::pipeline {
 
 class MapBuilder {
  public:
@@ -27,5 +29,7 @@ class MapBuilder {
 
 // Wraps rescuemap::Mapper (validates params).
 std::unique_ptr<MapBuilder> make_mapper(const MapperParams& params);
+// A Mapper owned by the caller, which must outlive the builder.
+std::unique_ptr<MapBuilder> borrow_mapper(Mapper& mapper);
 
-}  // namespace rescuemap::server
+}  // namespace rescuemap::pipeline

@@ -1,4 +1,4 @@
-#include "rescuemap/server/pipeline.hpp"
+#include "rescuemap/pipeline/mapping_session.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -11,16 +11,20 @@
 #include "rescuemap/io/cloud_io.hpp"
 #include "rescuemap/io/dump.hpp"
 #include "rescuemap/io/trajectory_io.hpp"
-#include "rescuemap/server/bounded_queue.hpp"
+#include "rescuemap/pipeline/bounded_queue.hpp"
+#include "rescuemap/pipeline/origin_shift.hpp"
+#include "rescuemap/pipeline/sources.hpp"
 
-namespace rescuemap::server {
+namespace rescuemap::pipeline {
 
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
 
-void PipelineParams::validate() const {
+void SessionParams::validate() const {
   require_in_range("queue_capacity", static_cast<double>(queue_capacity), 1, 64);
   require_in_range("scan_period_s", scan_period_s, 0.0, 3600.0);
+  for (const SessionObserver* o : observers)
+    if (!o) throw InvalidArgument("SessionParams::observers: null observer");
 }
 
 namespace {
@@ -35,18 +39,6 @@ struct DumpItem {
   bool has_poses = false;
   DumpPoses poses;
 };
-
-PublishedScan published(const ScanReport& r) {
-  PublishedScan p;
-  p.index = static_cast<std::size_t>(r.index);
-  p.accepted = r.accepted;
-  p.reason = r.reason;
-  p.iterations = r.iterations;
-  p.rmse = r.rmse;
-  p.inlier_ratio = r.inlier_ratio;
-  p.time_ms = r.time_ms;
-  return p;
-}
 
 bool same(const Transform& a, const Transform& b) { return (a.matrix() - b.matrix()).cwiseAbs().maxCoeff() == 0.0; }
 
@@ -65,7 +57,7 @@ std::optional<Recovered> find_dump_to_resume(const fs::path& dir) {
       DumpContents c = read_dump(f);
       if (!best || c.scans.size() > best->scans.size()) best = Recovered{f, std::move(c.scans)};
     } catch (const std::exception& e) {
-      fmt::print(stderr, "serve: cannot resume from {}: {}\n", f.string(), e.what());
+      fmt::print(stderr, "warning: cannot resume from {}: {}\n", f.string(), e.what());
     }
   }
   if (best && best->scans.empty()) return std::nullopt;
@@ -83,11 +75,10 @@ class SteadyPaceClock final : public PaceClock {
 
 }  // namespace
 
-struct Pipeline::Impl {
+struct MappingSession::Impl {
   std::unique_ptr<ScanSource> source;
   std::unique_ptr<MapBuilder> builder;
-  LiveMap* live = nullptr;
-  PipelineParams params;
+  SessionParams params;
   std::size_t resumed = 0;
   fs::path resume_file;  // dump.rmd.resume while recovered scans are not all rewritten
 
@@ -99,15 +90,18 @@ struct Pipeline::Impl {
   std::condition_variable pace_cv;
   std::thread source_thread, mapper_thread, dump_thread;
   bool started = false, joined = false;
-  PipelineResult result;
+  SessionResult result;
   std::mutex error_mutex;
   Clock::time_point t0;
 
   Impl(std::size_t cap) : scans(cap), dump_items(cap) {}
 
-  void fail(const std::string& what) {
+  void fail(const std::string& what, std::exception_ptr e) {
     std::lock_guard lock(error_mutex);
-    if (result.error.empty()) result.error = what;
+    if (result.error.empty()) {
+      result.error = what;
+      result.exception = std::move(e);
+    }
     stop = true;
     pace_cv.notify_all();
     scans.close();
@@ -141,7 +135,7 @@ struct Pipeline::Impl {
         if (stop || !scans.push(std::move(*s))) break;
       }
     } catch (const std::exception& e) {
-      fail(fmt::format("source: {}", e.what()));
+      fail(fmt::format("source: {}", e.what()), std::current_exception());
     }
     scans.close();
   }
@@ -160,10 +154,20 @@ struct Pipeline::Impl {
       for_dump.emplace_back(static_cast<int>(i), T);
       last_poses[i] = T;
     }
-    if (live && !changed.empty()) live->update_poses(builder->pose_version(), changed);
+    if (!changed.empty())
+      for (SessionObserver* o : params.observers) o->on_poses(builder->pose_version(), changed);
     if (dump && !for_dump.empty()) {
       dump->has_poses = true;
       dump->poses = DumpPoses{builder->pose_version(), std::move(for_dump)};
+    }
+  }
+
+  // The mapper names neither file nor scan in its errors; the source does.
+  const ScanReport& add_scan_naming_it(SourceScan& s) {
+    try {
+      return builder->add_scan(std::move(s.input));
+    } catch (const InvalidArgument& e) {
+      throw InvalidArgument(fmt::format("scan {} ({}): {}", s.source_index, s.name, e.what()));
     }
   }
 
@@ -183,11 +187,12 @@ struct Pipeline::Impl {
           item.scan = DumpScan{static_cast<int>(s->source_index), s->input.stamp, s->input.T_odom_scan, s->input.cloud};
         }
         const auto a = Clock::now();
-        const ScanReport& r = builder->add_scan(std::move(s->input));
+        result.names.push_back(s->name);
+        const ScanReport& r = add_scan_naming_it(*s);
         result.mapping_s += std::chrono::duration<double>(Clock::now() - a).count();
         ++result.scans;
         if (!r.accepted) ++result.rejected;
-        if (live) live->add_scan(published(r), builder->scan_cloud(r.index), builder->pose(r.index));
+        for (SessionObserver* o : params.observers) o->on_scan(r, builder->scan_cloud(r.index), builder->pose(r.index));
         last_poses.resize(builder->num_scans(), Transform(Eigen::Matrix4d::Zero()));
         last_poses[static_cast<std::size_t>(r.index)] = builder->pose(r.index);
         if (builder->pose_version() != pose_version) {
@@ -214,7 +219,7 @@ struct Pipeline::Impl {
       }
       write_final_map();
     } catch (const std::exception& e) {
-      fail(fmt::format("mapper: {}", e.what()));
+      fail(fmt::format("mapper: {}", e.what()), std::current_exception());
     }
     dump_items.close();
   }
@@ -222,9 +227,12 @@ struct Pipeline::Impl {
   void write_final_map() {
     if (params.map_dir.empty()) return;
     fs::create_directories(params.map_dir);
-    PointCloud map;
+    // Georeferenced input: the map and the poses go back to the file's frame (origin_shift.hpp).
+    const Eigen::Vector3d origin = source->origin();
+    PreciseCloud map;
+    map.origin = origin;
     const auto pts = builder->map_points();
-    map.points.assign(pts.begin(), pts.end());
+    map.cloud.points.assign(pts.begin(), pts.end());
     // Temp name keeps the extension (the writer picks the format from it), then rename.
     const fs::path ply = params.map_dir / "map.ply", ply_tmp = params.map_dir / "map.tmp.ply";
     write_cloud(ply_tmp, map);
@@ -232,7 +240,7 @@ struct Pipeline::Impl {
     Trajectory t;
     for (std::size_t i = 0; i < builder->num_scans(); ++i) {
       t.stamps.push_back(static_cast<double>(i));
-      t.poses.push_back(builder->pose(static_cast<int>(i)));
+      t.poses.push_back(shift_pose_out_of_origin(builder->pose(static_cast<int>(i)), origin));
     }
     const fs::path tum = params.map_dir / "trajectory.tum", tum_tmp = params.map_dir / "trajectory.tmp.tum";
     write_tum(tum_tmp, t);
@@ -260,7 +268,7 @@ struct Pipeline::Impl {
       writer.close();
       add_file(params.dump_dir / "dump.rmd");
     } catch (const std::exception& e) {
-      fail(fmt::format("dump writer: {}", e.what()));
+      fail(fmt::format("dump writer: {}", e.what()), std::current_exception());
       // Unblock the mapper if it waits on a full queue.
       while (dump_items.pop()) {
       }
@@ -268,14 +276,13 @@ struct Pipeline::Impl {
   }
 };
 
-Pipeline::Pipeline(std::unique_ptr<ScanSource> source, std::unique_ptr<MapBuilder> builder, LiveMap* live,
-                   PipelineParams params) {
+MappingSession::MappingSession(std::unique_ptr<ScanSource> source, std::unique_ptr<MapBuilder> builder,
+                               SessionParams params) {
   params.validate();
-  if (!source || !builder) throw InvalidArgument("Pipeline: source and mapper are required");
+  if (!source || !builder) throw InvalidArgument("MappingSession: source and mapper are required");
   impl_ = std::make_unique<Impl>(params.queue_capacity);
   impl_->params = std::move(params);
   if (!impl_->params.clock) impl_->params.clock = std::make_shared<SteadyPaceClock>();
-  impl_->live = live;
   impl_->builder = std::move(builder);
   const fs::path& dir = impl_->params.dump_dir;
   if (!dir.empty() && impl_->params.resume) {
@@ -295,17 +302,17 @@ Pipeline::Pipeline(std::unique_ptr<ScanSource> source, std::unique_ptr<MapBuilde
   impl_->result.resumed = resumed_;
   source_description_ = source->describe();
   impl_->source = std::move(source);
-  if (live) live->set_strategy(impl_->builder->strategy());
+  for (SessionObserver* o : impl_->params.observers) o->on_start(impl_->builder->strategy(), impl_->source->size());
 }
 
-Pipeline::~Pipeline() {
+MappingSession::~MappingSession() {
   if (impl_ && impl_->started) {
     request_stop();
     wait();
   }
 }
 
-void Pipeline::start() {
+void MappingSession::start() {
   if (impl_->started) return;
   impl_->started = true;
   impl_->t0 = Clock::now();
@@ -313,21 +320,21 @@ void Pipeline::start() {
   if (!p->params.dump_dir.empty()) p->dump_thread = std::thread([p] { p->run_dump(); });
   p->mapper_thread = std::thread([p] {
     p->run_mapper();
-    if (p->live) p->live->finish();
+    for (SessionObserver* o : p->params.observers) o->on_finish();
     p->done = true;
   });
   p->source_thread = std::thread([p] { p->run_source(); });
 }
 
-void Pipeline::request_stop() {
+void MappingSession::request_stop() {
   impl_->stop = true;
   impl_->pace_cv.notify_all();
   impl_->scans.close();
 }
 
-bool Pipeline::finished() const { return impl_->done.load(); }
+bool MappingSession::finished() const { return impl_->done.load(); }
 
-const PipelineResult& Pipeline::wait() {
+const SessionResult& MappingSession::wait() {
   Impl& p = *impl_;
   if (!p.started || p.joined) return p.result;
   if (p.source_thread.joinable()) p.source_thread.join();
@@ -338,4 +345,11 @@ const PipelineResult& Pipeline::wait() {
   return p.result;
 }
 
-}  // namespace rescuemap::server
+const SessionResult& MappingSession::run() {
+  start();
+  const SessionResult& r = wait();
+  if (r.exception) std::rethrow_exception(r.exception);
+  return r;
+}
+
+}  // namespace rescuemap::pipeline
