@@ -50,7 +50,7 @@ using namespace rescuemap::pipeline;
 struct ServeOptions {
   std::string profile = "mapping3DServer";
   std::string input, pace, strategy, listen, token, web_root, dump, map_out;
-  int port = -1, threads = 0, http_threads = 2, max_connections = 1024;
+  int port = -1, threads = 0, http_threads = 2, max_connections = 1024, http_nice = HttpServerParams{}.io_nice;
   long long seed = -1, max_scans = -1;
   bool exit_when_done = false, open_viewer = false, no_resume = false;
 };
@@ -182,6 +182,7 @@ int run_serve(const ServeOptions& o, const BagCli& bag_cli) {
   hp.listen = p.listen;
   hp.port = p.port;
   hp.io_threads = o.http_threads;
+  hp.io_nice = o.http_nice;
   hp.max_connections = o.max_connections;
   hp.token = o.token;
   if (!is_loopback_address(hp.listen) && hp.token.empty()) {
@@ -300,6 +301,10 @@ Action add_serve_command(CLI::App& app) {
                  "scan); recordings run at max unless a factor is given; default from the profile");
   app.add_option("--strategy", o->strategy, "Mapping strategy: odometry, pairwise, pairwise-iterated, metascan");
   app.add_option("--threads", o->threads, "Mapper threads (default from the profile, 1)")->check(CLI::Range(1, 256));
+  app.add_option("--http-nice", o->http_nice,
+                 fmt::format("Niceness added to the HTTP threads, [0, 19]: the mapper keeps the CPU when clients "
+                             "keep the server busy (default {})", HttpServerParams{}.io_nice))
+      ->check(CLI::Range(0, 19));
   app.add_option("--http-threads", o->http_threads,
                  "Threads of the HTTP event loop (connections do not hold a thread); default 2")
       ->check(CLI::Range(1, 64));

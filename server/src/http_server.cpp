@@ -7,6 +7,12 @@
 // so a client that closes is noticed at once, not at the next heartbeat.
 #include "rescuemap/server/http_server.hpp"
 
+#include <sys/resource.h>
+#include <sys/syscall.h>
+#include <unistd.h>
+
+#include <cerrno>
+
 #include <algorithm>
 #include <atomic>
 #include <charconv>
@@ -36,9 +42,22 @@ namespace http = beast::http;
 using tcp = net::ip::tcp;
 using Clock = std::chrono::steady_clock;
 
+namespace {
+// Linux: PRIO_PROCESS with a thread id sets that thread's niceness only. Raising one's own
+// niceness needs no privilege, so a failure (another OS) only leaves the default priority.
+void lower_this_thread_priority(int nice) {
+  if (nice <= 0) return;
+  const auto tid = static_cast<id_t>(::syscall(SYS_gettid));
+  errno = 0;
+  const int now = ::getpriority(PRIO_PROCESS, tid);
+  if (errno == 0) ::setpriority(PRIO_PROCESS, tid, std::min(19, now + nice));
+}
+}  // namespace
+
 void HttpServerParams::validate() const {
   require_in_range("port", port, 0, 65535);
   require_in_range("io_threads", io_threads, 1, 64);
+  require_in_range("io_nice", io_nice, 0, 19);
   require_in_range("max_connections", max_connections, 8, 100000);
   require_in_range("request_timeout_s", request_timeout_s, 0.1, 300.0);
   require_in_range("write_timeout_s", write_timeout_s, 0.1, 300.0);
@@ -582,7 +601,11 @@ int HttpServer::start() {
   impl_->bound_port = a.local_endpoint().port();
   impl_->running = true;
   impl_->accept();
-  for (int i = 0; i < p.io_threads; ++i) impl_->threads.emplace_back([impl = impl_.get()] { impl->ioc.run(); });
+  for (int i = 0; i < p.io_threads; ++i)
+    impl_->threads.emplace_back([impl = impl_.get(), nice = p.io_nice] {
+      lower_this_thread_priority(nice);
+      impl->ioc.run();
+    });
   return impl_->bound_port;
 }
 

@@ -23,6 +23,10 @@ struct HttpServerParams {
   std::string token;                 // access token; empty = none (only allowed on loopback)
   std::filesystem::path web_root;    // viewer files (index.html, assets/); empty = built-in page
   int io_threads = 2;                // threads running the event loop [1, 64]
+  // Niceness added to the event-loop threads (Linux per-thread priority, [0, 19]): on a
+  // robot's few cores the mapper of the same process keeps the CPU when clients (or an
+  // attacker) keep the server busy; mapping never waits on a client (docs/server.md).
+  int io_nice = 10;
   int max_connections = 1024;        // open connections at once [8, 100000]; more get 503 and are closed
   // Total time a client has to deliver one whole request head, counted from the
   // moment the server is ready for it (accept, or the end of the previous
