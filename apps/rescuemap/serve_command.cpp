@@ -22,6 +22,7 @@
 #include <fmt/core.h>
 
 #include "bag_input.hpp"
+#include "robot_profile_yaml.hpp"
 #include "rescuemap/core/error.hpp"
 #include "map_config.hpp"
 #include "rescuemap/io/dump.hpp"
@@ -34,6 +35,7 @@
 #include "rescuemap/pipeline/mapping_session.hpp"
 #include "rescuemap/pipeline/sources.hpp"
 #include "rescuemap/server/live_map_observer.hpp"
+#include "rescuemap/server/live_terrain.hpp"
 #include "rescuemap/server/profile.hpp"
 #include "rescuemap/sim/simulation_params.hpp"
 
@@ -51,6 +53,9 @@ struct ServeOptions {
   std::string profile = "mapping3DServer";
   std::string input, pace, strategy, listen, token, web_root, dump, map_out;
   int port = -1, threads = 0, http_threads = 2, max_connections = 1024, http_nice = HttpServerParams{}.io_nice;
+  std::string robot;          // robot profile of the terrain layer (profiles/robot-*.yaml); empty = the defaults
+  bool no_terrain = false;
+  double terrain_cell = LiveTerrainParams{}.elevation.cell_size;
   long long seed = -1, max_scans = -1;
   bool exit_when_done = false, open_viewer = false, no_resume = false;
 };
@@ -216,9 +221,17 @@ int run_serve(const ServeOptions& o, const BagCli& bag_cli) {
   if (!source->live()) pp.scan_period_s = p.pace == "real" ? 0.0 : pp.scan_period_s;  // recordings: as fast as possible unless paced explicitly
   MappingSession pipeline(std::move(source), make_mapper(p.mapper), pp);
 
+  // The traversability layer (GET /api/terrain): computed when asked, from the live map.
+  std::unique_ptr<LiveTerrain> terrain;
+  if (p.publish && !o.no_terrain) {
+    LiveTerrainParams tp;
+    tp.elevation.cell_size = o.terrain_cell;
+    if (!o.robot.empty()) tp.traversability.robot = load_robot_profile(o.robot);
+    terrain = std::make_unique<LiveTerrain>(live, tp);
+  }
   std::unique_ptr<HttpServer> http;
   if (p.publish) {
-    http = std::make_unique<HttpServer>(live, hp);
+    http = std::make_unique<HttpServer>(live, hp, terrain.get());
     http->start();
     fmt::print("serve: profile {} ({}); watch the map at {}\n", p.name, profile_file.string(), http->url());
   }
@@ -301,6 +314,14 @@ Action add_serve_command(CLI::App& app) {
                  "scan); recordings run at max unless a factor is given; default from the profile");
   app.add_option("--strategy", o->strategy, "Mapping strategy: odometry, pairwise, pairwise-iterated, metascan");
   app.add_option("--threads", o->threads, "Mapper threads (default from the profile, 1)")->check(CLI::Range(1, 256));
+  app.add_option("--robot", o->robot,
+                 "Robot profile (profiles/robot-*.yaml) the live terrain layer judges traversability for; default "
+                 "the RobotProfile defaults (docs/terrain.md)")
+      ->check(CLI::ExistingFile);
+  app.add_option("--terrain-cell", o->terrain_cell,
+                 fmt::format("Cell size of the live terrain layer, m, [0.005, 10] (default {})",
+                             LiveTerrainParams{}.elevation.cell_size));
+  app.add_flag("--no-terrain", o->no_terrain, "No terrain layer (GET /api/terrain answers 404)");
   app.add_option("--http-nice", o->http_nice,
                  fmt::format("Niceness added to the HTTP threads, [0, 19]: the mapper keeps the CPU when clients "
                              "keep the server busy (default {})", HttpServerParams{}.io_nice))

@@ -91,6 +91,7 @@ std::vector<HttpRoute> HttpServer::routes() {
           {"GET", "/api/scans"},
           {"GET", "/api/scans/{index}/points"},
           {"GET", "/api/trajectory"},
+          {"GET", "/api/terrain"},
           {"GET", "/api/events"},
           {"GET", "/{file}"}};
 }
@@ -165,6 +166,7 @@ Reply error_reply(http::status status, std::string_view message) {
 
 struct HttpServer::Impl {
   LiveMap& map;
+  LiveTerrain* terrain = nullptr;  // GET /api/terrain; null = the layer is off
   HttpServerParams params;
   // Declared before the io_context: sessions whose handlers are still queued
   // when it is destroyed (after stop()) update these in their destructors.
@@ -181,7 +183,7 @@ struct HttpServer::Impl {
   int bound_port = -1;
   bool running = false;
 
-  Impl(LiveMap& m, HttpServerParams p) : map(m), params(std::move(p)) {}
+  Impl(LiveMap& m, HttpServerParams p, LiveTerrain* t) : map(m), terrain(t), params(std::move(p)) {}
 
   bool authorised(const http::request_header<>& req, const HttpTarget& t) const {
     if (params.token.empty()) return true;
@@ -242,6 +244,10 @@ struct HttpServer::Impl {
     if (path == "/api/status") return json(map.status_json());
     if (path == "/api/scans") return json(map.scans_json());
     if (path == "/api/trajectory") return json(map.trajectory_json());
+    if (path == "/api/terrain") {
+      if (!terrain) return error_reply(http::status::not_found, "terrain layer off (serve --no-terrain)");
+      return json(terrain->json());
+    }
     if (path == "/api/events") return events(req, *target);
     constexpr std::string_view scans_prefix = "/api/scans/", points_suffix = "/points";
     if (path.size() > scans_prefix.size() + points_suffix.size() && path.rfind(scans_prefix, 0) == 0 &&
@@ -571,9 +577,9 @@ void HttpServer::Impl::stop_all() {
   for (auto& s : open) net::post(s->socket.get_executor(), [s] { s->close(); });
 }
 
-HttpServer::HttpServer(LiveMap& map, HttpServerParams params) {
+HttpServer::HttpServer(LiveMap& map, HttpServerParams params, LiveTerrain* terrain) {
   params.validate();
-  impl_ = std::make_unique<Impl>(map, std::move(params));
+  impl_ = std::make_unique<Impl>(map, std::move(params), terrain);
 }
 
 HttpServer::~HttpServer() { stop(); }

@@ -224,6 +224,16 @@ std::string LiveMap::trajectory_json() const {
   return j.dump();
 }
 
+MapSnapshot LiveMap::snapshot() const {
+  std::lock_guard lock(mutex_);
+  MapSnapshot m;
+  m.seq = seq_;
+  m.pose_version = pose_version_;
+  m.scans.reserve(scans_.size());
+  for (const Scan& s : scans_) m.scans.push_back({s.report.index, s.report.accepted, s.xyz, s.count, s.pose});
+  return m;
+}
+
 std::optional<PointBuffer> LiveMap::points(std::size_t index, std::size_t stride) const {
   if (stride == 0) throw InvalidArgument("stride = 0 is out of range [1, inf)");
   std::shared_ptr<const std::string> xyz;

@@ -296,6 +296,18 @@ test('viewer maps a simulated run live, survives a cut push channel, and matches
   assert.ok(Math.abs(dec.drawnPoints - 0.25 * dec.loadedPoints) <= dec.scanObjects, `drawn ${dec.drawnPoints} ~ 1/4 of ${dec.loadedPoints}`);
   assert.equal(dec.loadedPoints, dbg.loadedPoints);
   await page.selectOption('#decimation', 'auto');
+  if (!USE_MOCK) {
+    // the terrain layer: the server's traversability grid (GET /api/terrain) drawn on the ground
+    await page.check('#show-terrain');
+    await waitFor('the terrain legend', async () => ((await page.textContent('#terrain-legend')) ?? '').includes('free'), 60000);
+    const terr = await server.api('api/terrain');
+    assert.equal(terr.classes.length, terr.nx * terr.ny, 'one class per cell');
+    assert.ok(terr.counts.free > 0 && terr.counts.blocked > 0, `the arena has free and blocked cells (${JSON.stringify(terr.counts)})`);
+    const withTerrain = await mapShot(page, 'viewer-top-terrain.png');
+    t.diagnostic(`terrain: ${terr.nx} x ${terr.ny} cells, ${JSON.stringify(terr.counts)}`);
+    assert.ok(differingPixels(top, withTerrain) > 0.005 * area, 'the terrain layer is drawn');
+    await page.uncheck('#show-terrain');
+  }
   await page.click('#btn-orbit');
 
   const shot = await page.screenshot({ path: join(OUT, 'viewer.png') });

@@ -54,7 +54,8 @@ TEST(ApiDoc, EveryDocumentedRouteIsAnswered) {
   map.close();  // event streams end at once instead of idling with heartbeats
   HttpServerParams p;
   p.port = 0;
-  HttpServer server(map, p);
+  LiveTerrain terrain(map, LiveTerrainParams{});
+  HttpServer server(map, p, &terrain);
   const int port = server.start();
   for (const HttpRoute& r : HttpServer::routes()) {
     std::string path = std::regex_replace(r.path, std::regex(R"(\{index\})"), "0");

@@ -49,6 +49,7 @@ export class Api {
   status(init) { return this.json('api/status', undefined, init); }
   scans(init) { return this.json('api/scans', undefined, init); }
   trajectory(init) { return this.json('api/trajectory', undefined, init); }
+  terrain(init) { return this.json('api/terrain', undefined, init); }
 
   /**
    * One scan's points in its own frame: little-endian float32 x y z triplets.

@@ -4,12 +4,14 @@
 //   stride=k       fetch every k-th point of each scan (1 = all)
 //   view=orbit|top, color=height|scan, size=px, draw=auto|1|0.5|0.25|0.1|0.05
 //   preserve=1     keep the drawing buffer (lets a test read the canvas pixels)
+//   terrain=1      show the traversability layer (GET /api/terrain)
 
 import { Api } from './api.js';
 import { LiveSync } from './sync.js';
 import { PointLoader } from './loader.js';
 import { MapView } from './map_view.js';
 import { Panel } from './panel.js';
+import { terrainTexels } from './terrain.js';
 
 const params = new URLSearchParams(location.search);
 const token = params.get('token');
@@ -142,6 +144,38 @@ $('fetch-stride').addEventListener('change', (e) => {
 });
 for (const what of ['points', 'trajectory', 'poses', 'grid']) {
   $(`show-${what}`).addEventListener('change', (e) => view.setVisible(what, e.target.checked));
+}
+
+// ---- terrain layer: GET /api/terrain while it is shown, every few seconds while mapping
+// and once more when mapping is done (the server computes it when asked).
+let terrainTimer = null;
+let terrainSeq = -1;
+async function refreshTerrain() {
+  try {
+    const t = await api.terrain();
+    if (t.seq !== terrainSeq) {
+      terrainSeq = t.seq;
+      view.setTerrain(t, terrainTexels(t));
+      panel.showTerrain(t.counts);
+    }
+  } catch (err) {
+    panel.showTerrain(null, err.status === 404 ? 'off on this server' : String(err.message ?? err));
+  }
+}
+$('show-terrain').addEventListener('change', (e) => {
+  view.setVisible('terrain', e.target.checked);
+  clearInterval(terrainTimer);
+  terrainTimer = null;
+  if (e.target.checked) {
+    refreshTerrain();
+    terrainTimer = setInterval(() => {
+      if (!lastStatus || lastStatus.state !== 'done' || terrainSeq !== lastStatus.seq) refreshTerrain();
+    }, 3000);
+  }
+});
+if (params.get('terrain') === '1') {
+  $('show-terrain').checked = true;
+  $('show-terrain').dispatchEvent(new Event('change'));
 }
 
 function applyParam(id, value) {

@@ -129,6 +129,10 @@ export class MapView {
     this.grid.rotation.x = Math.PI / 2; // GridHelper lies in x-z; our ground is x-y
     this.scene.add(this.grid);
 
+    // The traversability layer (GET /api/terrain): one textured quad on the ground, hidden until set.
+    this.terrain = null;
+    this.terrainVisible = false;
+
     const trajGeom = new THREE.BufferGeometry();
     this.trajectory = new THREE.Line(trajGeom, new THREE.LineBasicMaterial({ color: 0xffffff }));
     this.trajectory.frustumCulled = false;
@@ -354,8 +358,50 @@ export class MapView {
   }
 
   setVisible(what, on) {
+    if (what === 'terrain') {
+      this.terrainVisible = on;
+      if (this.terrain) this.terrain.visible = on;
+      this.requestRender();
+      return;
+    }
     const obj = { points: this.scanGroup, trajectory: this.trajectory, poses: this.poseAxes, grid: this.grid }[what];
     if (obj) obj.visible = on;
+    this.requestRender();
+  }
+
+  /**
+   * Shows a terrain grid (GET /api/terrain) as a texture on the ground plane at the map's
+   * lowest height, one texel per cell, nearest filtering so cells stay cells.
+   * @param {object} t  the API's JSON; texels from terrain.js
+   * @param {Uint8Array} texels  nx*ny*4 RGBA
+   */
+  setTerrain(t, texels) {
+    if (this.terrain) {
+      this.scene.remove(this.terrain);
+      this.terrain.geometry.dispose();
+      this.terrain.material.map.dispose();
+      this.terrain.material.dispose();
+      this.terrain = null;
+    }
+    if (t.nx === 0 || t.ny === 0) {
+      this.requestRender();
+      return;
+    }
+    const tex = new THREE.DataTexture(texels, t.nx, t.ny, THREE.RGBAFormat);
+    tex.magFilter = THREE.NearestFilter;
+    tex.minFilter = THREE.NearestFilter;
+    tex.needsUpdate = true;
+    const w = t.nx * t.cell_size, h = t.ny * t.cell_size;
+    // An overlay: drawn after the points and without the depth test, so the classes show
+    // through the cloud (the texels are half transparent) in the top view and in orbit.
+    const mat = new THREE.MeshBasicMaterial({ map: tex, transparent: true, depthWrite: false, depthTest: false,
+                                              side: THREE.DoubleSide });
+    this.terrain = new THREE.Mesh(new THREE.PlaneGeometry(w, h), mat);
+    // PlaneGeometry lies in x-y with its centre at 0 and v = 0 at the bottom (y0): row j = y0 + j*cell.
+    this.terrain.position.set(t.x0 + w / 2, t.y0 + h / 2, this.uniforms.uZMin.value - 0.01);
+    this.terrain.renderOrder = 10;
+    this.terrain.visible = this.terrainVisible;
+    this.scene.add(this.terrain);
     this.requestRender();
   }
 

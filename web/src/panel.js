@@ -90,6 +90,17 @@ export class Panel {
     setStat('view-frames', frames);
   }
 
+  /** The terrain layer's cell counts (GET /api/terrain), or why there is none. */
+  showTerrain(counts, problem) {
+    const el = $('terrain-legend');
+    if (!el) return;
+    el.hidden = false;
+    el.textContent = counts
+      ? `terrain cells: ${formatInt(counts.free)} free (green) · ${formatInt(counts.risky)} risky (yellow) · ` +
+        `${formatInt(counts.blocked)} blocked (red)`
+      : `terrain: ${problem}`;
+  }
+
   showConnection(state, detail) {
     const el = $('conn');
     if (!el) return;

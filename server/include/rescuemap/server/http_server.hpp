@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "rescuemap/server/live_map.hpp"
+#include "rescuemap/server/live_terrain.hpp"
 
 namespace rescuemap::server {
 
@@ -67,7 +68,8 @@ struct HttpServerStats {
 
 class HttpServer {
  public:
-  HttpServer(LiveMap& map, HttpServerParams params);
+  // terrain may be null: GET /api/terrain is then 404 ("terrain layer off").
+  HttpServer(LiveMap& map, HttpServerParams params, LiveTerrain* terrain = nullptr);
   ~HttpServer();  // stops if still running
   HttpServer(const HttpServer&) = delete;
   HttpServer& operator=(const HttpServer&) = delete;

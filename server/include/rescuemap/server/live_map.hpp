@@ -67,6 +67,21 @@ struct PointBuffer {
   std::string bytes;
 };
 
+// Every scan as it is now, for consumers that derive a layer from the whole map (the
+// terrain of GET /api/terrain): the points are shared, not copied.
+struct MapSnapshot {
+  struct Scan {
+    std::size_t index = 0;
+    bool accepted = true;
+    std::shared_ptr<const std::string> xyz;  // little-endian float32 triplets, the scan's own frame
+    std::size_t count = 0;
+    Transform pose = Transform::Identity();  // T_map_scan
+  };
+  std::uint64_t seq = 0;
+  std::uint64_t pose_version = 0;
+  std::vector<Scan> scans;  // by arrival
+};
+
 // Result of reading the log: the events, plus whether the map is finished and
 // every event has been handed out (a stream may then idle with heartbeats).
 struct EventBatch {
@@ -104,6 +119,7 @@ class LiveMap {
   std::string status_json() const;      // GET /api/status
   std::string scans_json() const;       // GET /api/scans, consistent with its "seq"
   std::string trajectory_json() const;  // GET /api/trajectory
+  MapSnapshot snapshot() const;         // one short critical section; points shared
   // Points of scan `index`, every `stride`-th (stride >= 1); nullopt if unknown.
   std::optional<PointBuffer> points(std::size_t index, std::size_t stride = 1) const;
   // Live events with seq > since (oldest first, at most max_events), waiting up

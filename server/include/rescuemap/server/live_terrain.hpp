@@ -1,0 +1,51 @@
+#pragma once
+// The live traversability layer of `serve` (GET /api/terrain, docs/api.md): the
+// elevation map and traversability classes (terrain/, docs/terrain.md) of the
+// map as it is now, for the viewer's terrain layer and for planners.
+//
+// Computed on demand on the HTTP thread that asks, never on the mapper's: while
+// the poses stay (no loop closure since), only the scans that arrived since the
+// last request are inserted (the grid update costs 4-10 ms per 120k-point scan);
+// a pose correction rebuilds the elevation map from every accepted scan at its
+// new pose. One answer is cached per map state (event seq), so many viewers cost
+// one computation.
+
+#include <cstdint>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+
+#include <Eigen/Core>
+
+#include "rescuemap/server/live_map.hpp"
+#include "rescuemap/terrain/elevation_map.hpp"
+#include "rescuemap/terrain/traversability.hpp"
+
+namespace rescuemap::server {
+
+struct LiveTerrainParams {
+  ElevationMapParams elevation;          // cell size, overhang gap, ranges (terrain/elevation_map.hpp)
+  TraversabilityParams traversability;   // the robot and the class rules (terrain/traversability.hpp)
+  Eigen::Vector3d sensor_in_scan = Eigen::Vector3d::Zero();  // m, the scanner's origin in the scan frame
+  void validate() const;
+};
+
+class LiveTerrain {
+ public:
+  LiveTerrain(const LiveMap& map, LiveTerrainParams params);  // validates
+  // The JSON body of GET /api/terrain for the map's current state.
+  std::string json();
+
+ private:
+  const LiveMap& map_;
+  LiveTerrainParams params_;
+  std::mutex mutex_;
+  std::optional<ElevationMap> elevation_;
+  std::uint64_t pose_version_ = 0;
+  std::size_t inserted_ = 0;  // scans of the snapshot (by arrival) already in elevation_
+  std::uint64_t cached_seq_ = 0;
+  std::string cached_;
+};
+
+}  // namespace rescuemap::server
