@@ -4,13 +4,13 @@
 #   find_package(rescuemap REQUIRED)
 #   target_link_libraries(app PRIVATE rescuemap::rescuemap rescuemap::io)
 # (tests/consumer/ is such a project; scripts/test_consumer.sh builds it against
-# a fresh install). Installed: the core layers (rescuemap::core, search, icp,
+# a fresh install). Installed: the core layers (rescuemap::core, config, search, icp,
 # mapping, sensor, sim, eval, terrain, bundled as rescuemap::rescuemap) and rescuemap::io.
 # Not installed: the program, the server and the map profiles (front ends).
 include(CMakePackageConfigHelpers)
 set(RESCUEMAP_INSTALL_CMAKEDIR ${CMAKE_INSTALL_LIBDIR}/cmake/rescuemap)
 
-install(TARGETS rescuemap_core_impl rescuemap_search_impl rescuemap_icp_impl rescuemap_mapping_impl
+install(TARGETS rescuemap_core_impl rescuemap_config_impl rescuemap_search_impl rescuemap_icp_impl rescuemap_mapping_impl
                 rescuemap_sensor_impl rescuemap_sim_impl rescuemap_eval_impl rescuemap_terrain_impl
                 rescuemap_all_core_layers
                 rescuemap_io_impl

@@ -1,88 +1,89 @@
-# rescuemap map: the default profile. Every key is optional; a missing key keeps
-# the default of its parameter struct (include/rescuemap/mapping/mapper_params.hpp,
-# icp/icp_params.hpp), and the values below ARE those defaults. CLI flags override
-# this file; `rescuemap map --print-config [--profile FILE] [flags]` prints the result.
-# Out-of-range values are refused with the allowed range. Units: metres, degrees.
+# rescuemap map profile. Every key is optional: a missing key keeps the default of its
+# parameter struct (the schemas in include/rescuemap/mapping/mapper_schema.hpp; docs/config.md
+# is the table). CLI flags override a profile; `rescuemap map --print-config [--profile FILE]
+# [flags]` prints the effective configuration in this form, and profiles/map-default.yaml is
+# that output for the defaults (a test checks it). Out-of-range values are refused with the
+# allowed range. Units: metres, degrees where a key says _deg.
 
-strategy: metascan        # odometry | pairwise | pairwise-iterated | metascan
-threads: 1                # worker threads [1, 256]; poses are identical for every count
-min_points: 20            # a scan with fewer points after the voxel reduction is rejected [3, 1e9]
-search_backend: kdtree    # index over the previous scan for pairwise (brute, kdtree, nanoflann, ann, flann, ...)
+strategy: metascan             # odometry | pairwise | pairwise-iterated | metascan: registration strategy (SYSTEM.md section 5, thesis 4.3)
+threads: 1                     # worker threads (ICP, sparse map); poses are identical for every count [1, 256]
+min_points: 20                 # a scan with fewer points after the voxel reduction is rejected [3, 1e9]
+search_backend: kdtree         # index over the previous scan for pairwise (brute, kdtree, nanoflann, ann, flann, ...)
 metascan_backend: incremental  # metascan index: incremental (grows per scan), or a backend above rebuilt per scan
 
-icp:                      # the ICP layer (SYSTEM.md §4); the first stopping rule that fires ends the loop
-  minimizer: svd          # svd | ortho | quat | dualquat | plane | gicp
-  max_dist: 0.25          # m, correspondence distance of the first iteration (thesis fMaxDist) (0, 1e6]
-  shrink: 1.0             # factor on max_dist after each iteration, (0, 1]; 1 = fixed distance
-  min_dist: 0.0           # m, lower bound of the shrinking distance
-  max_iterations: 50      # thesis iErrorThreshold [1, 100000]
-  epsilon: 0.0            # m^2, absolute rule: stop when the change of the MSE falls below; 0 = off
-  relative_mse: 1.0e-06   # stop when |dMSE| < relative_mse x MSE (scale-free); 0 = off
-  rotation_eps: 1.0e-06   # rad, stop when the last increment rotates less than this ...
-  translation_eps: 0.0    # m, ... and translates less than this; 0 = rotation_eps x RMS radius of the scan
-  kernel: none            # robust weights: none | huber | geman-mcclure
-  kernel_scale: 0.0       # m, Huber threshold / Geman-McClure scale; 0 = estimated every iteration (1.4826 x median residual)
+icp:                           # the ICP layer (SYSTEM.md section 4); the first stopping rule that fires ends the loop
+  minimizer: svd               # svd | ortho | quat | dualquat | plane | gicp: closed-form step: Arun 1987, Horn 1988, Horn 1987, Walker 1991, point-to-plane, GICP
+  max_dist: 0.25               # m, correspondence distance of the first iteration (thesis fMaxDist) (0, 1e6]
+  shrink: 1.0                  # factor on max_dist after each iteration; 1 = fixed distance (0, 1]
+  min_dist: 0.0                # m, lower bound of the shrinking distance (at most max_dist; > 0 when shrink < 1) [0, 1e6]
+  max_iterations: 50           # thesis iErrorThreshold [1, 1e5]
+  epsilon: 0.0                 # m^2, absolute rule: stop when the change of the MSE falls below; 0 = off [0, 1e6]
+  relative_mse: 1.0e-06        # stop when |dMSE| < relative_mse x MSE (scale-free); 0 = off [0, 1]
+  rotation_eps: 1.0e-06        # rad, stop when the last increment rotates less than this ... [0, 1]
+  translation_eps: 0.0         # m, ... and translates less than this; 0 = rotation_eps x RMS radius of the scan [0, 1e6]
+  kernel: none                 # none | huber | geman-mcclure: robust weights of the residuals
+  kernel_scale: 0.0            # m, Huber threshold / Geman-McClure scale; 0 = estimated every iteration (1.4826 x median residual) [0, 1e6]
 
-voxel:                    # reduction of every scan before matching (one point per cube)
-  size: 0.0               # m, cube edge [0, 100]; 0 = off
-  mode: centroid          # centroid | first
+voxel:                         # reduction of every scan before matching (one point per cube)
+  size: 0.0                    # m, cube edge; 0 = off [0, 100]
+  mode: centroid               # centroid | first: the point a cube keeps: the centroid of its points, or the first
 
-sparse_map:               # Holz & Behnke 2010: a point joins the map only if no map point is within min_dist
-  enabled: true           # false = the metascan keeps every registered point
-  min_dist: 0.01          # m, d_min [1e-4, 10] (thesis minDist = 10 mm)
+sparse_map:                    # Holz & Behnke 2010: a point joins the map only if no map point is within min_dist
+  enabled: true                # false = the metascan keeps every registered point
+  min_dist: 0.01               # m, d_min (thesis minDist = 10 mm) [1e-4, 10]
 
-rejection:                # a rejected scan keeps its odometry pose and is not merged; the run goes on
+rejection:                     # a rejected scan keeps its odometry pose and is not merged; the run goes on
   max_jump_translation: 5.0    # m, largest plausible odometry step between consecutive scans [0.001, 1e6]
   max_jump_rotation_deg: 60.0  # deg, largest plausible odometry rotation between consecutive scans [0.001, 180]
   min_inlier_ratio: 0.3        # correspondence share (ICP inliers / scan points) below which a scan is rejected [0, 1]
 
-iterate:                  # pairwise-iterated ("Paarweise Registrierung II"): passes over the chain at the end
-  max_passes: 10          # [1, 1000]
-  tolerance_m: 0.0001     # m: stop when no pose moved more than this in a pass [0, 10]
-  tolerance_deg: 0.01     # deg [0, 180]
+iterate:                       # pairwise-iterated ("Paarweise Registrierung II"): passes over the chain at the end
+  max_passes: 10               # passes over the chain at most [1, 1000]
+  tolerance_m: 0.0001          # m, stop when no pose moved more than this in a pass [0, 10]
+  tolerance_deg: 0.01          # deg, the same in rotation [0, 180]
 
-relax:                    # global relaxation in finish(), LUM-style (mapper_params.hpp): links + pose-graph LM, in rounds
-  enabled: false          # off by default: with online loop closing it gave hannover1 0.0007 m for 2.3x the CPU (docs/mapping.md)
-  link_dist: 10.0         # m, link scans whose scanner positions are within this; 0 = only the graph's own edges [0, 1e4]
-  link_min_gap: 2         # a link joins scans at least this many apart in the sequence (1 = consecutive too) [1, 1e6]
-  link_max_per_scan: 4    # links per scan, nearest first [1, 1000]
-  link_min_overlap: 0.5   # inlier share a link registration needs [0, 1]
-  link_iterations: 20     # ICP iterations of a link registration (0 = icp.max_iterations) [0, 100000]
-  rounds: 3               # rounds of link registration + relaxation [1, 100]
-  round_tolerance_m: 0.01 # m: stop when no pose moved more than this in a round [0, 1e4]
-  round_tolerance_deg: 0.1  # deg [0, 180]
-  max_iterations: 50      # Levenberg-Marquardt iterations per relaxation [1, 10000]
-  outlier_m: 0.1          # m: a registration edge the relaxed poses contradict by more is switched off [1e-6, 1e4]
-  outlier_deg: 1.0        # deg, the same in rotation [1e-6, 180]
+relax:                         # global relaxation in finish(), LUM-style (mapper_params.hpp): links + pose-graph LM, in rounds
+  enabled: false               # off by default: with online loop closing it gave hannover1 0.0007 m for 2.3x the CPU (docs/mapping.md)
+  link_dist: 10.0              # m, link scans whose scanner positions are within this; 0 = only the graph's own edges [0, 1e4]
+  link_min_gap: 2              # a link joins scans at least this many apart in the sequence (1 = consecutive too) [1, 1e6]
+  link_max_per_scan: 4         # links per scan, nearest first [1, 1000]
+  link_min_overlap: 0.5        # inlier share a link registration needs [0, 1]
+  link_iterations: 20          # ICP iterations of a link registration (0 = icp.max_iterations) [0, 1e5]
+  rounds: 3                    # rounds of link registration + relaxation [1, 100]
+  round_tolerance_m: 0.01      # m, stop when no pose moved more than this in a round [0, 1e4]
+  round_tolerance_deg: 0.1     # deg, the same in rotation [0, 180]
+  max_iterations: 50           # Levenberg-Marquardt iterations per relaxation [1, 1e4]
+  outlier_m: 0.1               # m, a registration edge the relaxed poses contradict by more is switched off [1e-6, 1e4]
+  outlier_deg: 1.0             # deg, the same in rotation [1e-6, 180]
 
-loop:                     # online loop closing while mapping (loop_closure.hpp; metascan and pairwise)
-  enabled: true
-  min_gap: 30             # a loop candidate is at least this many scans back [1, 1e6]
-  min_radius: 4.0         # m, search radius right after a closed loop [0, 1e4]
-  max_radius: 30.0        # m, largest search radius [min_radius, 1e4]
-  sigma_factor: 3.0       # search radius = factor x position sigma propagated along the graph [0, 100]
-  max_candidates: 2       # position candidates verified per scan, nearest first [0, 100]
-  descriptor: true        # also verify the best Scan Context match (Kim & Kim 2018)
-  descriptor_max_distance: 0.3  # Scan Context distance a descriptor candidate needs [0, 1]
-  submap_half_width: 2    # verification target: scans i-w .. i+w [0, 100]
-  verify_max_dist: 2.0    # m, first correspondence distance of the verification ICP (0, 1e4]
-  verify_min_dist: 0.3    # m, final one (0, verify_max_dist]
-  verify_iterations: 40   # [1, 10000]
-  min_overlap: 0.5        # inlier share at the final distance a loop edge needs [0, 1]
-  agree_m: 0.3            # m: an edge this close to the current poses is taken at once [0, 1e4]
-  agree_deg: 1.5          # deg [0, 180]
-  consistency_m: 0.5      # m: cycle check of two pending edges [0, 1e4]
-  consistency_deg: 2.0    # deg [0, 180]
-  confirm_window: 8       # scans within which a pending edge must be confirmed [1, 1e6]
-  drift_translation: 0.02 # sigma per metre travelled, per axis (uncertainty model) [0, 1]
-  floor_translation: 0.02 # m per step [0, 10]
-  drift_rotation_deg: 0.5 # deg of sigma per metre travelled [0, 90]
-  floor_rotation_deg: 0.3 # deg per step [0, 90]
-  scan_context_rings: 20  # [2, 200]
-  scan_context_sectors: 60  # [4, 720]
-  scan_context_max_radius: 40.0  # m (0, 1e4]
-  scan_context_height_offset: 2.0  # m below the scanner where heights start [0, 100]
+loop:                          # online loop closing while mapping (loop_closure.hpp; metascan and pairwise)
+  enabled: true                # search for loops while mapping
+  min_gap: 30                  # a loop candidate is at least this many scans back [1, 1e6]
+  min_radius: 4.0              # m, search radius right after a closed loop [0, 1e4]
+  max_radius: 30.0             # m, largest search radius (>= min_radius) [0, 1e4]
+  sigma_factor: 3.0            # search radius = factor x position sigma propagated along the graph [0, 100]
+  max_candidates: 2            # position candidates verified per scan, nearest first [0, 100]
+  descriptor: true             # also verify the best Scan Context match (Kim & Kim 2018)
+  descriptor_max_distance: 0.3 # Scan Context distance a descriptor candidate needs [0, 1]
+  submap_half_width: 2         # verification target: scans i-w .. i+w [0, 100]
+  verify_max_dist: 2.0         # m, first correspondence distance of the verification ICP (0, 1e4]
+  verify_min_dist: 0.3         # m, final one (<= verify_max_dist) (0, 1e4]
+  verify_iterations: 40        # ICP iterations of a verification [1, 1e4]
+  min_overlap: 0.5             # inlier share at the final distance a loop edge needs [0, 1]
+  agree_m: 0.3                 # m, an edge this close to the current poses is taken at once [0, 1e4]
+  agree_deg: 1.5               # deg, the same in rotation [0, 180]
+  consistency_m: 0.5           # m, cycle check of two pending edges [0, 1e4]
+  consistency_deg: 2.0         # deg, the same in rotation [0, 180]
+  confirm_window: 8            # scans within which a pending edge must be confirmed [1, 1e6]
+  drift_translation: 0.02      # m/m, sigma per metre travelled, per axis (uncertainty model) [0, 1]
+  floor_translation: 0.02      # m, sigma per step [0, 10]
+  drift_rotation_deg: 0.5      # deg/m, sigma per metre travelled [0, 90]
+  floor_rotation_deg: 0.3      # deg, sigma per step [0, 90]
+  scan_context_rings: 20       # radial bins of the descriptor [2, 200]
+  scan_context_sectors: 60     # angular bins of the descriptor [4, 720]
+  scan_context_max_radius: 40.0 # m, points farther away are left out (0, 1e4]
+  scan_context_height_offset: 2.0 # m, below the scanner where heights start [0, 100]
 
-input:                    # applied when reading a scan directory (not to a dump, which holds what was mapped)
-  min_range: 0.0          # m, drop points closer than this to the scanner; 0 = off [0, 1e4]
-  max_range: 0.0          # m, drop points farther than this; 0 = off [0, 1e4]
+input:                         # applied when reading a scan directory (not to a dump, which holds what was mapped)
+  min_range: 0.0               # m, drop points closer than this to the scanner; 0 = off [0, 1e4]
+  max_range: 0.0               # m, drop points farther than this; 0 = off (else larger than min_range) [0, 1e4]

@@ -1,83 +1,94 @@
 # rescuemap simulator profile (rescuemap simulate --profile FILE). Every key is optional;
-# omitted keys keep the built-in defaults. Metres, seconds, degrees where the key says _deg.
-threads: 2
-arena:
-  path_width: 1.2
-  block_length: 2.4
-  block_width: 2.4
-  stepfield_length: 1.2
-  wall_height: 1.2
-  wall_thickness: 0.05
-  ramp_deg: 15
-  ramp_length: 1.2
-  steep_ramp_deg: 30
-  stepfield_cell: 0.2
-  stepfield_max_height: 0.3
-  fiducial_size: 0.1
-  sideways_ramps: true
-  ridge_ramps: true
-  steep_ramps: false
-  stairs: false
-  second_level: false
-  clutter_boxes: 24
-  fiducials: 8
-scanner:
-  fov_deg: 240
-  step_deg: 0.36
-  range_min: 0.02
-  range_max: 5.6
-  scan_rate_hz: 20
-  mirror_fraction: 0.6666666666666666
-  noise_sigma_near: 0.01
-  noise_near_limit: 1
-  noise_relative_far: 0.01
-  range_resolution: 0.001
-  dropout_probability: 0.002
-  no_return: zero
-  noise: true
-tilt:
-  start_deg: -45
-  end_deg: 45
-  sweep_time_s: 9
-  sample_rate_hz: 50
-  angle_noise_deg: 0.05
-  latency_s: 0.01
-  resolution_deg: 0
-  noise: true
-mount:
-  tilt_in_robot:
-    x: 0.15
-    y: 0
-    z: 0.4
-    roll_deg: 0
-    pitch_deg: 0
-    yaw_deg: 0
-  scanner_in_tilt:
-    x: 0.02
-    y: 0
-    z: 0.05
-    roll_deg: 0
-    pitch_deg: 0
-    yaw_deg: 0
-path:
-  stop_spacing_m: 1
-  loops: 1.15
-  lateral_jitter_m: 0.05
-  yaw_jitter_deg: 3
-  speed_mps: 0.3
-  settle_s: 1
-  footprint_half_length: 0.25
-  footprint_half_width: 0.2
-odometry:
-  enabled: true
-  trans_bias: 0.02
-  trans_noise: 0.03
-  lateral_noise: 0.01
-  rot_noise: 0.03
-  rot_noise_per_m_deg: 0.3
-  heading_drift_deg_per_m: 0.6
-  slip_probability: 0.03
-  slip_probability_rough: 0.4
-  slip_trans_m: 0.12
-  slip_yaw_deg: 4
-  imu_sigma_deg: 0.15
+# omitted keys keep the built-in defaults (include/rescuemap/sim/simulation_schema.hpp;
+# docs/config.md is the table). Metres, seconds, degrees where the key says _deg.
+
+threads: 2                     # threads for the ray casting [1, 256]
+
+arena:                         # the NIST-style arena (SYSTEM.md section 8)
+  path_width: 1.2              # m, lane between blocks and outer walls
+  block_length: 2.4            # m, each block along x
+  block_width: 2.4             # m, blocks along y (= middle region width)
+  stepfield_length: 1.2        # m, between the blocks
+  wall_height: 1.2             # m, height of every wall
+  wall_thickness: 0.05         # m, thickness of every wall
+  ramp_deg: 15.0               # deg, slope of the sideways and ridge ramps
+  ramp_length: 1.2             # m, one ramp panel along the lane
+  steep_ramp_deg: 30.0         # deg, slope of the steep ridge
+  stepfield_cell: 0.2          # m, post size of the stepfield
+  stepfield_max_height: 0.3    # m, tallest stepfield post
+  fiducial_size: 0.1           # m, fiducial cube edge
+  sideways_ramps: true         # sideways ramps on the south side
+  ridge_ramps: true            # north side: four ramps meeting pairwise
+  steep_ramps: false           # a steep ridge on the east side
+  stairs: false                # stairs instead of the stepfield, up to the east block's roof
+  second_level: false          # railing and objects on the east block's roof
+  pit_and_step: false          # west lane: a pit against the outer wall and a stair step across the lane
+  pit_depth: 0.3               # m, depth of the pit
+  stair_step_height: 0.1       # m, a platform the robot climbs up and down
+  clutter_boxes: 24            # boxes against the walls, seeded
+  fiducials: 8                 # cubes on the walls, seeded
+
+scanner:                       # the 2D laser scanner (Hokuyo URG-04LX by default)
+  fov_deg: 240.0               # deg, total field of view, centred on the scanner's x axis
+  step_deg: 0.36               # deg, angular resolution
+  range_min: 0.02              # m, shortest reading
+  range_max: 5.6               # m, longest reading
+  scan_rate_hz: 20.0           # Hz, 2D scans per second
+  mirror_fraction: 0.6666666666666666 # part of a mirror turn spent measuring the FOV
+  noise_sigma_near: 0.01       # m, range noise sigma up to noise_near_limit
+  noise_near_limit: 1.0        # m, end of the near noise zone
+  noise_relative_far: 0.01     # sigma as a fraction of the range beyond noise_near_limit
+  range_resolution: 0.001      # m, readings are quantised to this; 0 = off
+  dropout_probability: 0.002   # chance that a beam with a target reports no return
+  no_return: zero              # zero | above_max: what a beam without return reads: 0 (Hokuyo) or range_max + 1 m (SICK)
+  noise: true                  # false: exact ranges, dropouts off too
+
+tilt:                          # the tilt actuator that nods the scanner
+  start_deg: -45.0             # deg, tilted back (scanner looking up)
+  end_deg: 45.0                # deg, tilted forward (looking down)
+  sweep_time_s: 9.0            # s, duration of the uniform sweep
+  sample_rate_hz: 50.0         # Hz, angle readings per second
+  angle_noise_deg: 0.05        # deg, sigma of each reading
+  latency_s: 0.01              # s, reading stamped t is the angle at t - latency_s
+  resolution_deg: 0.0          # deg, readings quantised to this (RX-10: 0.29); 0 = off
+  noise: true                  # false: exact readings (latency still applies)
+
+mount:                         # where the scanner sits on the robot
+  tilt_in_robot:               # T_robot_tilt
+    x: 0.15                    # m, offset along x
+    y: 0.0                     # m, offset along y
+    z: 0.4                     # m, offset along z
+    roll_deg: 0.0              # deg, rotation about x
+    pitch_deg: 0.0             # deg, rotation about y
+    yaw_deg: 0.0               # deg, rotation about z
+  scanner_in_tilt:             # T_tilt_scanner
+    x: 0.02                    # m, offset along x
+    y: 0.0                     # m, offset along y
+    z: 0.05                    # m, offset along z
+    roll_deg: 0.0              # deg, rotation about x
+    pitch_deg: 0.0             # deg, rotation about y
+    yaw_deg: 0.0               # deg, rotation about z
+
+path:                          # the robot's drive through the arena
+  stop_spacing_m: 1.0          # m, distance driven between stops
+  loops: 1.15                  # how far to drive, in loops of the lane centre line
+  lateral_jitter_m: 0.05       # m, sigma of the offset from the centre line
+  yaw_jitter_deg: 3.0          # deg, sigma of the heading offset from the lane direction
+  speed_mps: 0.3               # m/s, driving speed (for the stamps)
+  settle_s: 1.0                # s, pause before each sweep
+  footprint_half_length: 0.25  # m, wheel contact points for the ground pose
+  footprint_half_width: 0.2    # m, wheel contact points for the ground pose
+
+odometry:                      # the odometry and IMU error model
+  enabled: true                # false: odometry = planar truth, IMU exact
+  trans_bias: 0.02             # systematic distance over-read, fraction of distance
+  trans_noise: 0.03            # sigma, fraction of distance
+  lateral_noise: 0.01          # m/m, sigma per m driven
+  rot_noise: 0.03              # rad/rad, sigma per rad turned
+  rot_noise_per_m_deg: 0.3     # deg/m, sigma per m driven
+  heading_drift_deg_per_m: 0.6 # deg/m, systematic, per m driven
+  slip_probability: 0.03       # per step on flat floor
+  slip_probability_rough: 0.4  # per step touching a rough zone
+  slip_trans_m: 0.12           # m, largest extra distance of a slip event
+  slip_yaw_deg: 4.0            # deg, largest heading error of a slip event
+  imu_sigma_deg: 0.15          # deg, roll/pitch noise

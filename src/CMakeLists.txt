@@ -31,10 +31,13 @@ rescuemap_layer(search   DEPS rescuemap::core TBB::tbb PRIVATE_DEPS nanoflann::n
                 EXCLUDE ${search_excluded})
 target_compile_definitions(rescuemap_search_impl PRIVATE
   RESCUEMAP_HAVE_ANN=$<BOOL:${RESCUEMAP_HAVE_ANN}> RESCUEMAP_HAVE_FLANN=$<BOOL:${RESCUEMAP_HAVE_FLANN}>)
-rescuemap_layer(icp      DEPS rescuemap::search)
+# config: the reflected parameter schemas (include/rescuemap/config/, header-only, on core);
+# each layer spells its structs' schema next to them (icp_schema.hpp, mapper_schema.hpp, ...).
+rescuemap_layer(config   DEPS rescuemap::core)
+rescuemap_layer(icp      DEPS rescuemap::search rescuemap::config)
 rescuemap_layer(mapping  DEPS rescuemap::icp)
 rescuemap_layer(sensor   DEPS rescuemap::core)
-rescuemap_layer(sim      DEPS rescuemap::sensor TBB::tbb)
+rescuemap_layer(sim      DEPS rescuemap::sensor rescuemap::config TBB::tbb)
 rescuemap_layer(eval     DEPS rescuemap::search PRIVATE_DEPS nanoflann::nanoflann)
 # terrain: elevation and traversability grids, OctoMap export (Debian liboctomap-dev).
 find_package(octomap REQUIRED)
@@ -43,7 +46,7 @@ rescuemap_layer(terrain  DEPS rescuemap::core PRIVATE_DEPS octomap octomath)
 add_library(rescuemap_all_core_layers INTERFACE)
 add_library(rescuemap::rescuemap ALIAS rescuemap_all_core_layers)
 set_target_properties(rescuemap_all_core_layers PROPERTIES EXPORT_NAME rescuemap)
-target_link_libraries(rescuemap_all_core_layers INTERFACE rescuemap::core rescuemap::search rescuemap::icp
+target_link_libraries(rescuemap_all_core_layers INTERFACE rescuemap::core rescuemap::config rescuemap::search rescuemap::icp
   rescuemap::mapping rescuemap::sensor rescuemap::sim rescuemap::eval rescuemap::terrain)
 
 # The I/O edge: file formats, trajectories, dumps, images. Depends on the core

@@ -36,6 +36,10 @@ if(TARGET rescuemap::server AND TARGET PkgConfig::HTTPLIB)
   rescuemap_test(server DEPS rescuemap::server PkgConfig::HTTPLIB)
 endif()
 # Tests of the command-line program run the built binary.
+# The schemas and the profiles (tests/config): in-process, through the profile library of the CLI.
+if(TARGET rescuemap_map_config)
+  rescuemap_test(config DEPS rescuemap_map_config)
+endif()
 rescuemap_test(apps    DEPS rescuemap::io)
 if(TARGET test_apps)
   add_dependencies(test_apps rescuemap)

@@ -24,14 +24,27 @@
 #include "rescuemap/io/trajectory_io.hpp"
 #include "rescuemap/mapping/mapper.hpp"
 #include "rescuemap/sim/robot_run.hpp"
+#include "config_flags.hpp"
+#include "rescuemap/config/yaml.hpp"
+#include "rescuemap/io/input_file.hpp"
+#include "rescuemap/mapping/mapper_schema.hpp"
 #include "sim_profile.hpp"
 
 namespace rescuemap::app {
+
+extern const char* const kDemoProfileYaml;  // profiles/demo.yaml (demo_profile.cpp, generated)
 
 namespace {
 
 namespace fs = std::filesystem;
 using nlohmann::json;
+
+// profiles/demo.yaml as the mapper's defaults of the demo.
+MapperParams demo_mapper_defaults() {
+  MapperParams m;
+  config::read_yaml_text(mapper_schema(), kDemoProfileYaml, m, "profiles/demo.yaml (compiled in)");
+  return m;
+}
 
 struct DemoOptions {
   std::string out = "out/demo";
@@ -39,20 +52,9 @@ struct DemoOptions {
   std::string report;
   std::string profile;
   std::vector<std::string> strategies = {"odometry", "pairwise", "metascan"};
-  double voxel = 0.05;
-  // ICP distance schedule: 0.25 m shrinking x0.93 per iteration to 5 cm (reached after
-  // 22 iterations), at most 150. Point-to-point ICP slides only slowly along the arena's
-  // lanes (the walls and floor hold it back; corners and clutter pull it along); with
-  // the faster x0.85 (5 cm after 10 iterations) those features fell out of the
-  // correspondence distance first and the scans stopped 1-6 cm short along the lane
-  // (docs/simulator.md: seeds 1-5, metascan rotation error 0.46-0.99° -> 0.44-0.63°).
-  double max_dist = 0.25;
-  double shrink = 0.93;
-  double min_dist = 0.05;
-  int iterations = 150;
-  double max_turn_deg = 120.0;
-  double sparse_min_dist = 0.03;
-  int threads = 2;
+  std::string map_profile;  // replaces the shipped profiles/demo.yaml
+  // The mapper's settings: the shipped profiles/demo.yaml (compiled in) < --map-profile < flags.
+  ConfigFlags<MapperParams> mapper_flags{mapper_schema(), demo_mapper_defaults()};
   int stops = 0;
   bool maps = true;
 };
@@ -72,26 +74,23 @@ struct StrategyResult {
 
 int run_demo(const DemoOptions& o) {
   const auto t_start = std::chrono::steady_clock::now();
+  MapperParams base = o.mapper_flags.defaults();
+  if (!o.map_profile.empty()) {
+    base = MapperParams{};
+    const config::ReadResult rr =
+        config::read_yaml_text(mapper_schema(), read_input_file(o.map_profile), base, o.map_profile);
+    for (const std::string& w : rr.warnings) fmt::print(stderr, "warning: {}\n", w);
+  }
+  o.mapper_flags.apply(base);
+  config::check(mapper_schema(), base);
+  base.validate();
   SimulationParams sim;
   if (!o.profile.empty()) load_simulation_profile(o.profile, sim);
-  sim.threads = o.threads;
+  sim.threads = base.threads;  // one --threads for the ray casting and the mapper
   sim.validate();
   std::vector<Strategy> strategies;
   for (const std::string& s : o.strategies) strategies.push_back(strategy_from_name(s));
   if (strategies.empty()) throw InvalidArgument("--strategies: give at least one strategy");
-  MapperParams base;
-  base.voxel.size = o.voxel;
-  base.icp.max_dist = o.max_dist;
-  base.icp.max_iterations = o.iterations;
-  base.icp.shrink = o.shrink;
-  base.icp.min_dist = o.min_dist;
-  // The robot turns up to about 90° between two stops at the arena's corners:
-  // a plausible odometry step here, not a glitch to reject.
-  base.rejection.max_jump_rotation_deg = o.max_turn_deg;
-  base.icp.threads = o.threads;
-  base.sparse_map.min_dist = o.sparse_min_dist;
-  base.threads = o.threads;
-  base.validate();
 
   // 1. Simulate.
   const fs::path dir(o.out);
@@ -182,9 +181,14 @@ int run_demo(const DemoOptions& o) {
   report["slip_events"] = run.slip_events();
   report["fiducials"] = run.arena().fiducials.size();
   report["simulate_time_s"] = t_sim;
-  report["mapper"] = {{"voxel_m", o.voxel}, {"max_dist_m", o.max_dist}, {"shrink", o.shrink},
-                      {"min_dist_m", o.min_dist}, {"max_iterations", o.iterations}, {"max_turn_deg", o.max_turn_deg},
-                      {"sparse_min_dist_m", o.sparse_min_dist}, {"threads", o.threads}};
+  report["mapper"] = {{"voxel_m", base.voxel.size},
+                      {"max_dist_m", base.icp.max_dist},
+                      {"shrink", base.icp.shrink},
+                      {"min_dist_m", base.icp.min_dist},
+                      {"max_iterations", base.icp.max_iterations},
+                      {"max_turn_deg", base.rejection.max_jump_rotation_deg},
+                      {"sparse_min_dist_m", base.sparse_map.min_dist},
+                      {"threads", base.threads}};
   json js = json::object();
   for (const StrategyResult& r : results) {
     js[r.name] = {{"name", r.name},
@@ -224,32 +228,23 @@ Action add_demo_command(CLI::App& app) {
   app.add_option("--strategies", o->strategies, "Strategies to compare: odometry, pairwise, pairwise-iterated, metascan")
       ->delimiter(',')
       ->capture_default_str();
-  app.add_option("--voxel", o->voxel, "Voxel reduction of each scan before matching, m (0 = off)")
-      ->check(CLI::Range(0.0, 1.0))
-      ->capture_default_str();
-  app.add_option("--max-dist", o->max_dist, "ICP maximum correspondence distance, m (thesis fMaxDist)")
-      ->check(CLI::Range(0.001, 10.0))
-      ->capture_default_str();
-  app.add_option("--shrink", o->shrink,
-                 "Factor applied to the correspondence distance after each ICP iteration (1 = fixed, as in the thesis)")
-      ->check(CLI::Range(0.01, 1.0))
-      ->capture_default_str();
-  app.add_option("--min-dist", o->min_dist, "Lower bound of the shrinking correspondence distance, m")
-      ->check(CLI::Range(0.0, 10.0))
-      ->capture_default_str();
-  app.add_option("--max-turn", o->max_turn_deg,
-                 "Odometry rotation between consecutive stops above which a scan is rejected as a glitch, deg")
-      ->check(CLI::Range(0.001, 180.0))
-      ->capture_default_str();
-  app.add_option("--iterations", o->iterations, "ICP maximum iterations (thesis iErrorThreshold)")
-      ->check(CLI::Range(1, 10000))
-      ->capture_default_str();
-  app.add_option("--sparse-min-dist", o->sparse_min_dist, "Sparse point map d_min for the metascan, m")
-      ->check(CLI::Range(0.0001, 10.0))
-      ->capture_default_str();
-  app.add_option("--threads", o->threads, "Threads for ray casting and ICP")
-      ->check(CLI::Range(1, 256))
-      ->capture_default_str();
+  app.add_option("--map-profile", o->map_profile,
+                 "YAML map profile for the strategies, replacing the shipped profiles/demo.yaml (the keys of "
+                 "profiles/map-default.yaml; docs/config.md)")
+      ->check(CLI::ExistingFile);
+  // The mapper flags are profile keys: help, unit, range and default (the shipped demo profile's) from the schema.
+  ConfigFlags<MapperParams>& f = o->mapper_flags;
+  f.option(app, "--voxel", {"voxel.size"});
+  f.option(app, "--max-dist", {"icp.max_dist"});
+  f.option(app, "--shrink", {"icp.shrink"});
+  f.option(app, "--min-dist", {"icp.min_dist"});
+  f.option(app, "--max-turn", {"rejection.max_jump_rotation_deg"},
+           "odometry rotation between consecutive stops above which a scan is rejected as a glitch. " +
+               f.describe("rejection.max_jump_rotation_deg"));
+  f.option(app, "--iterations", {"icp.max_iterations"});
+  f.option(app, "--sparse-min-dist", {"sparse_map.min_dist"});
+  f.option(app, "--threads", {"threads"}, "threads for ray casting and the mapper. " + f.describe("threads"));
+  f.set_option(app);
   app.add_option("--stops", o->stops, "Use only the first N stops (0 = the whole run, one loop and a bit)")
       ->check(CLI::Range(0, 100000))
       ->capture_default_str();

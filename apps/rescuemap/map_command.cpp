@@ -27,6 +27,7 @@
 #include "bag_input.hpp"
 #include "command.hpp"
 #include "input_flags.hpp"
+#include "config_flags.hpp"
 #include "map_config.hpp"
 #include "rescuemap/core/error.hpp"
 #include "rescuemap/io/bag/bag_reader.hpp"
@@ -254,23 +255,14 @@ struct MapCli {
   std::string input;
   std::string profile;
   bool print_config = false;
-  std::string strategy;
-  int threads = 1;
+  bool config_docs = false;
   int start = -1, end = -1;
   BagCli bag;
   std::string poses;
   bool no_poses = false;
-  std::vector<double> filter_range;
-  double voxel = 0.0;
   double sparse = 0.0;
-  double max_dist = 0.0, shrink = 1.0, icp_min_dist = 0.0, epsilon = 0.0, min_inlier = 0.0;
-  int max_iter = 0;
-  std::string minimizer;
-  bool relax = false;
-  std::string metascan_backend;
-  double link_dist = 0.0;
-  bool loop = true;
-  std::vector<double> max_jump;
+  // The configuration flags, bound to the profile's keys (config_flags.hpp).
+  ConfigFlags<MapConfig> config_flags{map_config_schema(), MapConfig{}};
   std::string trajectory, kitti, report, csv, map, top_view, dump, out_dir = ".";
   double map_sparse = 0.0;
   bool frames = false, progress = false, quiet = false, map_rejected = false;
@@ -291,32 +283,12 @@ MapConfig effective_config(const MapCli& cli, const std::optional<DumpContents>&
   if (dump && !dump->config_yaml.empty()) apply_dump_config_text(dump->config_yaml, c, dump->file.string() + " (config)");
   if (!cli.profile.empty()) load_map_profile(cli.profile, c);
   MapperParams& m = c.mapper;
-  if (cli.given("--strategy")) m.strategy = strategy_from_name(cli.strategy);
-  if (cli.given("--threads")) m.threads = cli.threads;
-  if (cli.given("--voxel")) m.voxel.size = cli.voxel;
+  // --sparse D is two keys: sparse_map.enabled = D > 0, sparse_map.min_dist = D.
   if (cli.given("--sparse")) {
     m.sparse_map.enabled = cli.sparse > 0.0;
     if (cli.sparse > 0.0) m.sparse_map.min_dist = cli.sparse;
   }
-  if (cli.given("--max-dist")) m.icp.max_dist = cli.max_dist;
-  if (cli.given("--shrink")) m.icp.shrink = cli.shrink;
-  if (cli.given("--min-dist")) m.icp.min_dist = cli.icp_min_dist;
-  if (cli.given("--max-iter")) m.icp.max_iterations = cli.max_iter;
-  if (cli.given("--epsilon")) m.icp.epsilon = cli.epsilon;
-  if (cli.given("--minimizer")) m.icp.minimizer = minimizer_from_name(cli.minimizer);
-  if (cli.given("--min-inlier-ratio")) m.rejection.min_inlier_ratio = cli.min_inlier;
-  if (cli.given("--relax")) m.relax.enabled = cli.relax;
-  if (cli.given("--metascan-backend")) m.metascan_backend = cli.metascan_backend;
-  if (cli.given("--link-dist")) m.relax.link_dist = cli.link_dist;
-  if (cli.given("--loop")) m.loop.enabled = cli.loop;
-  if (cli.given("--max-jump")) {
-    m.rejection.max_jump_translation = cli.max_jump.at(0);
-    m.rejection.max_jump_rotation_deg = cli.max_jump.at(1);
-  }
-  if (cli.given("--filter-range")) {
-    c.input.min_range = cli.filter_range.at(0);
-    c.input.max_range = cli.filter_range.at(1);
-  }
+  cli.config_flags.apply(c);
   c.validate();
   return c;
 }
@@ -575,75 +547,45 @@ Action add_map_command(CLI::App& sub) {
   sub.add_option("--profile", c.profile, "YAML profile (see profiles/map-default.yaml); flags override it")
       ->check(CLI::ExistingFile);
   sub.add_flag("--print-config", c.print_config, "print the effective configuration as YAML and exit");
-  // Defaults in the help come from the parameter structs, so they cannot drift.
-  const MapConfig d;
-  const MapperParams& dm = d.mapper;
+  // Every configuration flag is a profile key (or two): name, unit, range and the default in
+  // its help come from the schema and the parameter structs, so they cannot drift.
+  auto& f = c.config_flags;
   const TopViewOptions dtv;
-  auto& o = c.opt;
-  o["--strategy"] = sub.add_option("--strategy", c.strategy,
-                                   fmt::format("odometry | pairwise | pairwise-iterated | metascan (default {})",
-                                               strategy_name(dm.strategy)));
-  o["--threads"] = sub.add_option("--threads", c.threads, fmt::format("worker threads, [1, 256] (default {}); poses "
-                                                                      "do not depend on it",
-                                                                      dm.threads));
+  f.option(sub, "--strategy", {"strategy"});
+  f.option(sub, "--threads", {"threads"});
   sub.add_option("--start", c.start, "first scan number (inclusive, like 3DTK -s; default: first)");
   sub.add_option("--end", c.end, "last scan number (inclusive, like 3DTK -e; default: last)");
   sub.add_option("--poses", c.poses,
                  "trajectory with the initial poses (TUM, KITTI, or a Stanford bun.conf, whose order and names "
                  "then define the sequence); default: the .pose/.frames files, else identity");
   sub.add_flag("--no-poses", c.no_poses, "ignore every initial pose (all identity)");
-  o["--filter-range"] = sub.add_option("--filter-range", c.filter_range,
-                                       fmt::format("MIN MAX: keep points with MIN <= range <= MAX (m); 0 = no "
-                                                   "bound (default {} {}; 3dtk_dat wants 0.48 30)",
-                                                   d.input.min_range, d.input.max_range))
-                            ->expected(2);
-  o["--voxel"] = sub.add_option("--voxel", c.voxel, fmt::format("voxel edge (m) for reducing scans before "
-                                                                "matching; 0 = off (default {})",
-                                                                dm.voxel.size));
-  o["--sparse"] = sub.add_option("--sparse", c.sparse,
-                                 fmt::format("sparse point map d_min (m) for the metascan; 0 = keep every point "
-                                             "(default {})",
-                                             dm.sparse_map.enabled ? dm.sparse_map.min_dist : 0.0));
-  o["--max-dist"] = sub.add_option("--max-dist", c.max_dist, fmt::format("ICP correspondence distance of the first "
-                                                                         "iteration (m, default {})",
-                                                                         dm.icp.max_dist));
-  o["--shrink"] = sub.add_option("--shrink", c.shrink, fmt::format("factor per ICP iteration on the distance, (0, "
-                                                                   "1]; 1 = fixed (default {})",
-                                                                   dm.icp.shrink));
-  o["--min-dist"] = sub.add_option("--min-dist", c.icp_min_dist, fmt::format("lower bound of the shrinking ICP distance "
-                                                                             "(m, default {})",
-                                                                             dm.icp.min_dist));
-  o["--max-iter"] = sub.add_option("--max-iter", c.max_iter, fmt::format("ICP iterations at most (default {})", dm.icp.max_iterations));
-  o["--epsilon"] = sub.add_option("--epsilon", c.epsilon, fmt::format("ICP stops when |dMSE| < epsilon (m^2, default {})", dm.icp.epsilon));
-  o["--minimizer"] = sub.add_option("--minimizer", c.minimizer, fmt::format("svd | ortho | quat | dualquat | plane | gicp (default {})", minimizer_name(dm.icp.minimizer)));
-  o["--min-inlier-ratio"] = sub.add_option("--min-inlier-ratio", c.min_inlier,
-                                           fmt::format("reject a scan whose correspondence share is below, [0, 1] "
-                                                       "(default {})",
-                                                       dm.rejection.min_inlier_ratio));
-  o["--metascan-backend"] = sub.add_option("--metascan-backend", c.metascan_backend,
-                                           fmt::format("index of the metascan: incremental (grows per scan) or a "
-                                                       "search backend rebuilt over it per scan: kdtree, "
-                                                       "nanoflann, ... (default {})",
-                                                       dm.metascan_backend));
-  o["--relax"] = sub.add_flag("--relax,!--no-relax", c.relax,
-                              "global relaxation at the end (LUM-style: links between overlapping scans, registered "
-                              "anew each round, pose-graph LM on SE(3), first scan fixed; default " +
-                                  std::string(dm.relax.enabled ? "on" : "off") + ")");
-  o["--link-dist"] = sub.add_option("--link-dist", c.link_dist,
-                                    "M: the relaxation links scans whose scanner positions are within M metres; 0 = "
-                                    "only the graph's own edges (default " + fmt::format("{}", dm.relax.link_dist) +
-                                        ")");
-  o["--loop"] = sub.add_flag("--loop,!--no-loop", c.loop,
-                             "online loop closing while mapping (metascan, pairwise): candidates by position within "
-                             "a radius that grows with the drift, and by Scan Context; verified, checked for "
-                             "consistency, then the error is distributed and the graph relaxed (default " +
-                                 std::string(dm.loop.enabled ? "on" : "off") + ")");
-  o["--max-jump"] = sub.add_option("--max-jump", c.max_jump,
-                                   fmt::format("M DEG: reject a scan whose odometry step exceeds M metres or DEG "
-                                               "degrees (default {} {})",
-                                               dm.rejection.max_jump_translation,
-                                               dm.rejection.max_jump_rotation_deg))
-                        ->expected(2);
+  f.option(sub, "--filter-range", {"input.min_range", "input.max_range"},
+           "MIN MAX: keep points with MIN <= range <= MAX; 3dtk_dat wants 0.48 30. " + f.describe("input.min_range") +
+               "; " + f.describe("input.max_range"));
+  f.option(sub, "--voxel", {"voxel.size"});
+  c.opt["--sparse"] = sub.add_option("--sparse", c.sparse,
+                                     "D: sparse_map.min_dist = D and sparse_map.enabled = (D > 0); 0 = keep every "
+                                     "point. " + f.describe("sparse_map.min_dist"));
+  f.option(sub, "--max-dist", {"icp.max_dist"});
+  f.option(sub, "--shrink", {"icp.shrink"});
+  f.option(sub, "--min-dist", {"icp.min_dist"});
+  f.option(sub, "--max-iter", {"icp.max_iterations"});
+  f.option(sub, "--epsilon", {"icp.epsilon"});
+  f.option(sub, "--minimizer", {"icp.minimizer"});
+  f.option(sub, "--min-inlier-ratio", {"rejection.min_inlier_ratio"});
+  f.option(sub, "--metascan-backend", {"metascan_backend"});
+  f.flag(sub, "--relax,!--no-relax", "relax.enabled",
+         "global relaxation at the end (LUM-style: links between overlapping scans, registered anew each round, "
+         "pose-graph LM on SE(3), first scan fixed). " + f.describe("relax.enabled"));
+  f.option(sub, "--link-dist", {"relax.link_dist"});
+  f.flag(sub, "--loop,!--no-loop", "loop.enabled",
+         "online loop closing while mapping (metascan, pairwise): candidates by position within a radius that "
+         "grows with the drift, and by Scan Context; verified, checked for consistency, then the error is "
+         "distributed and the graph relaxed. " + f.describe("loop.enabled"));
+  f.option(sub, "--max-jump", {"rejection.max_jump_translation", "rejection.max_jump_rotation_deg"},
+           "M DEG: reject a scan whose odometry step exceeds M metres or DEG degrees. " +
+               f.describe("rejection.max_jump_translation") + "; " + f.describe("rejection.max_jump_rotation_deg"));
+  f.set_option(sub);
   sub.add_option("--trajectory", c.trajectory, "write the TUM trajectory (stamp = scan number unless the input "
                                                "has stamps)");
   sub.add_option("--kitti", c.kitti, "write the KITTI trajectory (3x4 per line)");
@@ -667,7 +609,16 @@ Action add_map_command(CLI::App& sub) {
   sub.add_flag("--progress", c.progress, "progress line on stderr even when it is not a terminal");
   sub.add_flag("--quiet", c.quiet, "no summary or progress output");
   c.format.add_to(sub);
-  return [cli] { return run_map(*cli); };
+  // Hidden: writes docs/config.md (generated from the schemas; a test compares the committed file).
+  sub.add_flag("--config-docs", c.config_docs, "print docs/config.md (the configuration reference) and exit")
+      ->group("");
+  return [cli] {
+    if (cli->config_docs) {
+      std::fputs(config_docs_markdown().c_str(), stdout);
+      return kExitOk;
+    }
+    return run_map(*cli);
+  };
 }
 
 }  // namespace rescuemap::app

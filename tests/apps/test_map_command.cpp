@@ -79,6 +79,34 @@ TEST(MapCommand, RelaxFlagsAndMetascanBackend) {
   EXPECT_NE(out.find("relax.link_dist = -1 is out of range"), std::string::npos) << out;
 }
 
+// Every profile key is reachable from the command line (--set), flags keep their names and
+// help shows the key, unit, range and the default from the struct.
+TEST(MapCommand, SchemaFlags) {
+  std::string out;
+  EXPECT_EQ(run("map --print-config --set icp.kernel=huber --set loop.scan_context_rings=30 --max-jump 2 30 "
+                "--filter-range 0.5 20",
+                &out),
+            0)
+      << out;
+  EXPECT_NE(out.find("kernel: huber"), std::string::npos) << out;
+  EXPECT_NE(out.find("scan_context_rings: 30"), std::string::npos) << out;
+  EXPECT_NE(out.find("max_jump_translation: 2.0"), std::string::npos) << out;
+  EXPECT_NE(out.find("max_jump_rotation_deg: 30.0"), std::string::npos) << out;
+  EXPECT_NE(out.find("min_range: 0.5"), std::string::npos) << out;
+  EXPECT_NE(out.find("max_range: 20.0"), std::string::npos) << out;
+  EXPECT_EQ(run("map --print-config --set icp.nope=1", &out), 2);
+  EXPECT_NE(out.find("unknown key 'icp.nope'"), std::string::npos) << out;
+  EXPECT_EQ(run("map --print-config --set loop.min_gap=0", &out), 2);
+  EXPECT_NE(out.find("loop.min_gap = 0 is out of range [1, 1e6]"), std::string::npos) << out;
+  EXPECT_EQ(run("map --print-config --max-iter many", &out), 2);
+  EXPECT_NE(out.find("needs an integer"), std::string::npos) << out;
+  EXPECT_EQ(run("map --help", &out), 0);
+  EXPECT_NE(out.find("icp.max_dist: correspondence distance of the first iteration (thesis fMaxDist) (m, (0, "
+                     "1e6], default 0.25)"),
+            std::string::npos)
+      << out;
+}
+
 TEST(MapCommand, HannoverSubsetOutputsAndDumpPlaybackIsBitIdentical) {
   REQUIRE_DATA("hannover1_scans000-065/scan012.asc");
   const fs::path d = temp_dir("playback");
@@ -127,11 +155,12 @@ TEST(MapCommand, HannoverSubsetOutputsAndDumpPlaybackIsBitIdentical) {
 namespace rescuemap {
 namespace {
 
-// profiles/map-default.yaml says its values ARE the parameter structs' defaults:
-// the effective configuration with it must print exactly as without it.
+// profiles/map-default.yaml is `map --print-config` for the parameter structs'
+// defaults (written from the schema), and reading it changes nothing.
 TEST(MapCommand, DefaultProfileIsTheDefaults) {
   std::string plain, with_profile;
   ASSERT_EQ(run("map --print-config", &plain), 0) << plain;
+  EXPECT_EQ(plain, slurp(fs::path(RESCUEMAP_SOURCE_DIR) / "profiles" / "map-default.yaml"));
   ASSERT_EQ(run(std::string("map --print-config --profile ") + RESCUEMAP_SOURCE_DIR + "/profiles/map-default.yaml",
                 &with_profile),
             0)

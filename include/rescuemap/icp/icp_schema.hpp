@@ -1,0 +1,47 @@
+#pragma once
+// The schema of IcpParams (rescuemap/config/schema.hpp): the keys of a
+// profile's icp: section, with unit, range and help. The loop's own settings
+// (threads: set by the mapper from MapperParams::threads; covariance, trace)
+// are not profile keys. Cross-field rules (min_dist <= max_dist, a floor when
+// shrink < 1) stay in IcpParams::validate().
+
+#include "rescuemap/config/schema.hpp"
+#include "rescuemap/icp/icp_params.hpp"
+
+namespace rescuemap {
+
+inline const config::Schema<IcpParams>& icp_schema() {
+  using config::Range;
+  using P = IcpParams;
+  static const config::Schema<IcpParams> s = [] {
+    config::Schema<IcpParams> x;
+    x.enumeration("minimizer", &P::minimizer,
+                  {MinimizerKind::kSvd, MinimizerKind::kHornOrthonormal, MinimizerKind::kHornQuaternion,
+                   MinimizerKind::kDualQuaternion, MinimizerKind::kPointToPlane, MinimizerKind::kGicp},
+                  minimizer_name, minimizer_from_name,
+                  "closed-form step: Arun 1987, Horn 1988, Horn 1987, Walker 1991, point-to-plane, GICP")
+        .num("max_dist", &P::max_dist, "m", Range::open_closed(0, 1e6),
+             "correspondence distance of the first iteration (thesis fMaxDist)")
+        .num("shrink", &P::shrink, "", Range::open_closed(0, 1),
+             "factor on max_dist after each iteration; 1 = fixed distance")
+        .num("min_dist", &P::min_dist, "m", Range::closed(0, 1e6),
+             "lower bound of the shrinking distance (at most max_dist; > 0 when shrink < 1)")
+        .integer("max_iterations", &P::max_iterations, "", Range::closed(1, 100000), "thesis iErrorThreshold")
+        .num("epsilon", &P::epsilon, "m^2", Range::closed(0, 1e6),
+             "absolute rule: stop when the change of the MSE falls below; 0 = off")
+        .num("relative_mse", &P::relative_mse, "", Range::closed(0, 1),
+             "stop when |dMSE| < relative_mse x MSE (scale-free); 0 = off")
+        .num("rotation_eps", &P::rotation_eps, "rad", Range::closed(0, 1),
+             "stop when the last increment rotates less than this ...")
+        .num("translation_eps", &P::translation_eps, "m", Range::closed(0, 1e6),
+             "... and translates less than this; 0 = rotation_eps x RMS radius of the scan")
+        .enumeration("kernel", &P::kernel, {RobustKernel::kNone, RobustKernel::kHuber, RobustKernel::kGemanMcClure},
+                     robust_kernel_name, robust_kernel_from_name, "robust weights of the residuals")
+        .num("kernel_scale", &P::kernel_scale, "m", Range::closed(0, 1e6),
+             "Huber threshold / Geman-McClure scale; 0 = estimated every iteration (1.4826 x median residual)");
+    return x;
+  }();
+  return s;
+}
+
+}  // namespace rescuemap

@@ -1,0 +1,29 @@
+# rescuemap demo: the mapper settings of the built-in default job (`rescuemap demo`), as a
+# map profile (the keys of profiles/map-default.yaml; a missing key keeps its default).
+# The program carries this file compiled in (apps/rescuemap/CMakeLists.txt);
+# `rescuemap demo --map-profile FILE` replaces it and flags (--voxel, --max-dist, --set
+# KEY=VALUE, ...) override it. The simulated arena is profiles/sim-default.yaml.
+threads: 2                # also the simulator's ray-casting threads in the demo
+
+icp:
+  # 0.25 m shrinking x0.93 per iteration to 5 cm (reached after 22 iterations), at most
+  # 150. Point-to-point ICP slides only slowly along the arena's lanes (the walls and
+  # floor hold it back; corners and clutter pull it along); with the faster x0.85 (5 cm
+  # after 10 iterations) those features fell out of the correspondence distance first
+  # and the scans stopped 1-6 cm short along the lane (docs/simulator.md: seeds 1-5,
+  # metascan rotation error 0.46-0.99 deg -> 0.44-0.63 deg).
+  max_dist: 0.25
+  shrink: 0.93
+  min_dist: 0.05
+  max_iterations: 150
+
+voxel:
+  size: 0.05
+
+sparse_map:
+  min_dist: 0.03
+
+rejection:
+  # The robot turns up to about 90 deg between two stops at the arena's corners: a
+  # plausible odometry step here, not a glitch to reject.
+  max_jump_rotation_deg: 120.0
