@@ -6,10 +6,11 @@ profile: mapping3DPlayback
 source:
   type: simulation_raw  # becomes raw_log when --input names a raw log
   pace: max
-mapper:
+mapper:                 # the keys of a map profile (profiles/map-default.yaml, docs/config.md)
   strategy: metascan
   threads: 1
-  voxel: 0.05          # m, voxel reduction before matching (0 = off): keeps a live run at the robot's pace
+  voxel:
+    size: 0.05          # m, voxel reduction before matching (0 = off): keeps a live run at the robot's pace
 sinks:
   publish: true
   map: playback_map     # map.ply + trajectory.tum when the log is done

@@ -8,10 +8,11 @@ source:
   pace: real            # real (9 s per scan, like the robot) | max | speed-up factor N
   seed: 1
   max_scans: 0          # 0 = the whole run
-mapper:
+mapper:                 # the keys of a map profile (profiles/map-default.yaml, docs/config.md)
   strategy: metascan    # odometry | pairwise | pairwise-iterated | metascan
   threads: 1
-  voxel: 0.05          # m, voxel reduction before matching (0 = off): keeps a live run at the robot's pace
+  voxel:
+    size: 0.05          # m, voxel reduction before matching (0 = off): keeps a live run at the robot's pace
 sinks:
   publish: true         # live map publisher (HTTP + Server-Sent Events)
   dump: ""              # directory for a dump of all scans and pose changes ("" = off)

@@ -121,9 +121,26 @@ std::string recorded_config(const ServeProfile& p) {
   return map_config_yaml(c) + e.c_str() + "\n";
 }
 
+// The settings a config record holds, whatever its comments and number spelling (records
+// written before the schema's comments, issue 16, hold the same settings in other words).
+std::string normalised_config(const std::string& text) {
+  try {
+    MapConfig c;
+    apply_dump_config_text(text, c, "config");
+    const YAML::Node root = YAML::Load(text);
+    YAML::Emitter e;
+    e << YAML::BeginMap << YAML::Key << "recording" << YAML::Value
+      << (root.IsMap() && root["recording"] ? root["recording"] : YAML::Node()) << YAML::EndMap;
+    return map_config_yaml(c) + e.c_str() + "\n";
+  } catch (const std::exception&) {
+    return text;  // not a config record this program reads: compared as it is
+  }
+}
+
 // A resumed run must be the same run: refuse a dump recorded with other settings (a seed-1
 // dump resumed with --seed 2 would mix two runs' scans into one map).
-void check_resume_settings(const fs::path& dir, const std::string& config) {
+void check_resume_settings(const fs::path& dir, const std::string& config_text) {
+  const std::string config = normalised_config(config_text);
   for (const char* name : {"dump.rmd", "dump.rmd.part", "dump.rmd.resume"}) {
     const fs::path f = dir / name;
     std::error_code ec;
@@ -134,7 +151,9 @@ void check_resume_settings(const fs::path& dir, const std::string& config) {
     } catch (const std::exception&) {
       continue;  // unreadable: the pipeline reports it and does not resume from it
     }
-    if (recorded.empty() || recorded == config) continue;
+    if (recorded.empty()) continue;
+    recorded = normalised_config(recorded);
+    if (recorded == config) continue;
     std::istringstream a(recorded), b(config);
     std::string la, lb;
     std::size_t line = 0;
@@ -154,10 +173,11 @@ void check_resume_settings(const fs::path& dir, const std::string& config) {
 int run_serve(const ServeOptions& o, const BagCli& bag_cli) {
   const fs::path profile_file = find_profile(o.profile);
   ServeProfile p = load_profile(profile_file);
+  for (const std::string& w : p.warnings) fmt::print(stderr, "warning: {}\n", w);
   if (!o.input.empty()) p.input = o.input;
   if (!o.pace.empty()) p.pace = o.pace;
   if (!o.strategy.empty()) p.mapper.strategy = strategy_from_name(o.strategy);
-  if (o.threads > 0) p.mapper.threads = p.mapper.icp.threads = o.threads;
+  if (o.threads > 0) p.mapper.threads = o.threads;  // the mapper sets icp.threads from it
   if (!o.listen.empty()) p.listen = o.listen;
   if (o.port >= 0) p.port = o.port;
   if (o.seed >= 0) p.seed = static_cast<std::uint64_t>(o.seed);

@@ -8,7 +8,9 @@
 #include <fmt/core.h>
 #include <yaml-cpp/yaml.h>
 
+#include "rescuemap/config/yaml.hpp"
 #include "rescuemap/core/error.hpp"
+#include "rescuemap/mapping/mapper_schema.hpp"
 
 namespace rescuemap::server {
 
@@ -116,17 +118,13 @@ ServeProfile parse_profile(const std::string& yaml, const std::string& file) {
     if (s["max_scans"]) p.max_scans = get<std::size_t>(file, s["max_scans"], "max_scans");
   }
   if (const YAML::Node m = root["mapper"]) {
-    check_keys(file, m, {"strategy", "threads", "max_dist", "max_iterations", "min_points", "voxel"}, "mapper");
-    try {
-      if (m["strategy"]) p.mapper.strategy = strategy_from_name(get<std::string>(file, m["strategy"], "strategy"));
-    } catch (const InvalidArgument& e) {
-      fail_at(file, m["strategy"], e.what());
-    }
-    if (m["threads"]) p.mapper.threads = p.mapper.icp.threads = get<int>(file, m["threads"], "threads");
-    if (m["max_dist"]) p.mapper.icp.max_dist = get<double>(file, m["max_dist"], "max_dist");
-    if (m["max_iterations"]) p.mapper.icp.max_iterations = get<int>(file, m["max_iterations"], "max_iterations");
-    if (m["voxel"]) p.mapper.voxel.size = get<double>(file, m["voxel"], "voxel");
-    if (m["min_points"]) p.mapper.min_points = get<int>(file, m["min_points"], "min_points");
+    // The whole map profile schema (docs/config.md): shrink, rejection, loop, ... as in a map
+    // profile; the old flat keys (voxel, max_dist, max_iterations) with a deprecation warning.
+    config::ReadOptions opt;
+    opt.aliases = legacy_mapper_aliases();
+    opt.display_prefix = "mapper.";
+    const config::ReadResult r = config::read_yaml(mapper_schema(), m, p.mapper, file, opt);
+    p.warnings.insert(p.warnings.end(), r.warnings.begin(), r.warnings.end());
   }
   if (const YAML::Node s = root["sinks"]) {
     check_keys(file, s, {"publish", "dump", "resume", "map"}, "sinks");

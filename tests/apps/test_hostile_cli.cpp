@@ -12,6 +12,7 @@
 #include <numbers>
 #include <cstring>
 #include <random>
+#include <sstream>
 #include <string>
 
 #include "cli_test_util.hpp"
@@ -182,4 +183,27 @@ TEST(HostileCli, ServeDumpPlaysBackInMapAndAResumeWithOtherSettingsIsRefused) {
   EXPECT_EQ(r.code, 2) << r.out << r.err;
   EXPECT_NE(r.err.find("other settings"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("seed"), std::string::npos) << r.err;
+  // The same settings in other words (no comments, as records were written before issue 16)
+  // are the same run: the resume goes on.
+  std::string same;
+  {
+    std::istringstream in(read_dump(dump).config_yaml);
+    for (std::string line; std::getline(in, line);) {
+      if (line.empty() || line[0] == '#') continue;
+      const auto hash = line.find(" #");
+      same += (hash == std::string::npos ? line : line.substr(0, hash)) + "\n";
+    }
+  }
+  const auto reworded = d / "reworded";
+  {
+    DumpWriter w(reworded, same);
+    for (int i = 0; i < 2; ++i) w.write_scan(DumpScan{i, static_cast<double>(i), Transform::Identity(), hroom(7)});
+    w.close();
+  }
+  const std::string again = "serve --profile mapping3DDump --pace max --max-scans 2 --port 0 --exit-when-done --dump " +
+                            hq(reworded) + " --seed ";
+  r = run_rescuemap(d, again + "1");
+  EXPECT_EQ(r.code, 0) << r.out << r.err;
+  r = run_rescuemap(d, again + "2");
+  EXPECT_EQ(r.code, 2) << r.out << r.err;
 }

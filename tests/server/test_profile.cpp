@@ -70,3 +70,51 @@ TEST(Profile, PaceStrings) {
   p.input = "d";
   EXPECT_NO_THROW(p.validate());
 }
+
+// The mapper: section is a whole map profile (the schema of mapper_schema.hpp): shrink,
+// rejection, loop, ... can be set; the old flat keys still read, with a deprecation warning.
+TEST(Profile, MapperSectionIsAFullMapProfile) {
+  const ServeProfile p = parse_profile(
+      "mapper:\n  strategy: pairwise\n  icp:\n    shrink: 0.9\n    min_dist: 0.05\n  rejection:\n"
+      "    max_jump_rotation_deg: 120\n  loop:\n    enabled: false\n  voxel:\n    size: 0.1\n",
+      "p.yaml");
+  EXPECT_EQ(p.mapper.strategy, Strategy::kPairwise);
+  EXPECT_EQ(p.mapper.icp.shrink, 0.9);
+  EXPECT_EQ(p.mapper.rejection.max_jump_rotation_deg, 120.0);
+  EXPECT_FALSE(p.mapper.loop.enabled);
+  EXPECT_EQ(p.mapper.voxel.size, 0.1);
+  EXPECT_TRUE(p.warnings.empty());
+  const ServeProfile old = parse_profile("mapper:\n  voxel: 0.05\n  max_dist: 0.4\n  max_iterations: 30\n  threads: 2\n",
+                                         "old.yaml");
+  EXPECT_EQ(old.mapper.voxel.size, 0.05);
+  EXPECT_EQ(old.mapper.icp.max_dist, 0.4);
+  EXPECT_EQ(old.mapper.icp.max_iterations, 30);
+  EXPECT_EQ(old.mapper.threads, 2);
+  ASSERT_EQ(old.warnings.size(), 3u);
+  EXPECT_NE(old.warnings[0].find("old.yaml:2: 'mapper.voxel' is deprecated, write 'mapper.voxel.size'"),
+            std::string::npos)
+      << old.warnings[0];
+  for (const char* f : {"mapping3DServer", "mapping3DServerAlone", "mapping3DPlayback", "mapping3DDump",
+                        "mapping3DDumpPlayback"}) {
+    const ServeProfile s = load_profile(std::filesystem::path(RESCUEMAP_SOURCE_DIR) / "profiles" /
+                                        (std::string(f) + ".yaml"));
+    EXPECT_TRUE(s.warnings.empty()) << f;  // the shipped profiles use the current keys
+    EXPECT_EQ(s.mapper.voxel.size, 0.05) << f;
+  }
+  try {
+    parse_profile("mapper:\n  icp:\n    shrnk: 0.9\n", "p.yaml");
+    FAIL() << "unknown key accepted";
+  } catch (const ParseError& e) {
+    EXPECT_EQ(e.position(), 3u);
+    EXPECT_NE(std::string(e.what()).find("unknown key 'mapper.icp.shrnk'"), std::string::npos) << e.what();
+  }
+  try {
+    parse_profile("mapper:\n  rejection:\n    min_inlier_ratio: 2\n", "p.yaml");
+    FAIL() << "out-of-range value accepted";
+  } catch (const ParseError& e) {
+    EXPECT_EQ(e.position(), 3u);
+    EXPECT_NE(std::string(e.what()).find("mapper.rejection.min_inlier_ratio = 2 is out of range [0, 1]"),
+              std::string::npos)
+        << e.what();
+  }
+}

@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <string>
+#include <vector>
 
 #include "rescuemap/mapping/mapper_params.hpp"
 
@@ -31,7 +32,7 @@ struct ServeProfile {
   std::string pace = "real";   // "real" (9 s per scan, the thesis robot), "max", or a speed-up factor N > 0
   std::uint64_t seed = 1;      // simulation seed
   std::size_t max_scans = 0;   // 0 = the whole source
-  // mapper:
+  // mapper: the same keys as a map profile (rescuemap/mapping/mapper_schema.hpp, docs/config.md)
   MapperParams mapper;
   // sinks:
   bool publish = true;         // live map publisher (HTTP server)
@@ -43,6 +44,8 @@ struct ServeProfile {
   int port = 8080;
   bool open_viewer = false;    // open the viewer in a local browser (xdg-open / chromium)
   bool exit_when_done = false; // stop serving when mapping is done (default: serve until Ctrl-C)
+  // Not a setting: deprecation warnings of the parse ("file:line: 'mapper.voxel' is deprecated, ...").
+  std::vector<std::string> warnings;
 
   void validate() const;  // InvalidArgument naming the field and range
 };
