@@ -115,7 +115,7 @@ std::string config_docs_markdown() {
       "A new parameter is one line in its struct's schema.\n\n"
       "## Precedence\n\n"
       "`rescuemap map`: parameter defaults < the dump's recorded profile (playback of a dump) <\n"
-      "`--profile FILE` < flags (`--max-dist`, ... and `--set KEY=VALUE` for any key below). \n"
+      "`--profile FILE` < flags (`--max-dist`, ... and `--set KEY=VALUE` for any key below).\n"
       "`rescuemap demo`: the shipped profiles/demo.yaml (compiled in) < `--map-profile FILE` < flags.\n"
       "`rescuemap serve`: defaults < the serve profile's `mapper:` section (the same keys as a map\n"
       "profile; the old flat keys `max_dist`, `max_iterations` and `voxel` are still read with a\n"
