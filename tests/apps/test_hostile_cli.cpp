@@ -201,7 +201,7 @@ TEST(HostileCli, ServeDumpPlaysBackInMapAndAResumeWithOtherSettingsIsRefused) {
     w.close();
   }
   const std::string again = "serve --profile mapping3DDump --pace max --max-scans 2 --port 0 --exit-when-done --dump " +
-                            hq(reworded) + " --seed ";
+                            hq(reworded) + " --map-out " + hq(d / "map2") + " --seed ";
   r = run_rescuemap(d, again + "1");
   EXPECT_EQ(r.code, 0) << r.out << r.err;
   r = run_rescuemap(d, again + "2");
