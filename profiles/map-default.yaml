@@ -66,8 +66,8 @@ loop:                          # online loop closing while mapping (loop_closure
   descriptor: true             # also verify the best Scan Context match (Kim & Kim 2018)
   descriptor_max_distance: 0.3 # Scan Context distance a descriptor candidate needs [0, 1]
   submap_half_width: 2         # verification target: scans i-w .. i+w [0, 100]
-  verify_max_dist: 2.0         # m, first correspondence distance of the verification ICP (0, 1e4]
-  verify_min_dist: 0.3         # m, final one (<= verify_max_dist) (0, 1e4]
+  verify_max_dist: 2.0         # m, first correspondence distance of the verification ICP [1e-6, 1e4]
+  verify_min_dist: 0.3         # m, final one (<= verify_max_dist) [1e-6, 1e4]
   verify_iterations: 40        # ICP iterations of a verification [1, 1e4]
   min_overlap: 0.5             # inlier share at the final distance a loop edge needs [0, 1]
   agree_m: 0.3                 # m, an edge this close to the current poses is taken at once [0, 1e4]
@@ -81,7 +81,7 @@ loop:                          # online loop closing while mapping (loop_closure
   floor_rotation_deg: 0.3      # deg, sigma per step [0, 90]
   scan_context_rings: 20       # radial bins of the descriptor [2, 200]
   scan_context_sectors: 60     # angular bins of the descriptor [4, 720]
-  scan_context_max_radius: 40.0 # m, points farther away are left out (0, 1e4]
+  scan_context_max_radius: 40.0 # m, points farther away are left out [1e-6, 1e4]
   scan_context_height_offset: 2.0 # m, below the scanner where heights start [0, 100]
 
 input:                         # applied when reading a scan directory (not to a dump, which holds what was mapped)

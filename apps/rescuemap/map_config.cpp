@@ -39,14 +39,12 @@ const char* const kMapProfileHeader =
 }  // namespace
 
 void MapInputParams::validate() const {
-  require_in_range("input.min_range", min_range, 0.0, 1e4);
-  require_in_range("input.max_range", max_range, 0.0, 1e4);
+  config::check(input_schema(), *this, "input.");
   if (max_range > 0.0 && max_range <= min_range)
     throw InvalidArgument("input.max_range must be larger than input.min_range (or 0 = off)");
 }
 
 void MapConfig::validate() const {
-  config::check(map_config_schema(), *this);
   mapper.validate();
   input.validate();
 }

@@ -12,6 +12,7 @@
 #include "rescuemap/icp/icp.hpp"
 #include "rescuemap/mapping/pose_graph.hpp"
 #include "rescuemap/search/kdtree.hpp"
+#include "rescuemap/mapping/mapper_schema.hpp"
 
 namespace rescuemap {
 
@@ -37,24 +38,11 @@ std::pair<double, double> magnitude(const Transform& D) {
 }  // namespace
 
 void LoopClosureParams::validate() const {
-  require_in_range("loop.min_gap", min_gap, 1, 1e6);
-  require_in_range("loop.min_radius", min_radius, 0.0, 1e4);
+  config::check(loop_schema(), *this, "loop.");  // every range, drift and scan_context_ included
+  // Cross-field rules: the search radius grows from min_radius to max_radius, the
+  // verification distance shrinks from verify_max_dist to verify_min_dist.
   require_in_range("loop.max_radius", max_radius, min_radius, 1e4);
-  require_in_range("loop.sigma_factor", sigma_factor, 0.0, 100.0);
-  require_in_range("loop.max_candidates", max_candidates, 0, 100);
-  require_in_range("loop.descriptor_max_distance", descriptor_max_distance, 0.0, 1.0);
-  require_in_range("loop.submap_half_width", submap_half_width, 0, 100);
-  require_in_range("loop.verify_max_dist", verify_max_dist, 1e-6, 1e4);
   require_in_range("loop.verify_min_dist", verify_min_dist, 1e-6, verify_max_dist);
-  require_in_range("loop.verify_iterations", verify_iterations, 1, 10000);
-  require_in_range("loop.min_overlap", min_overlap, 0.0, 1.0);
-  require_in_range("loop.agree_m", agree_m, 0.0, 1e4);
-  require_in_range("loop.agree_deg", agree_deg, 0.0, 180.0);
-  require_in_range("loop.consistency_m", consistency_m, 0.0, 1e4);
-  require_in_range("loop.consistency_deg", consistency_deg, 0.0, 180.0);
-  require_in_range("loop.confirm_window", confirm_window, 1, 1e6);
-  drift.validate();
-  scan_context.validate();
 }
 
 LoopCloser::LoopCloser(LoopClosureParams params, IcpParams icp_base)

@@ -4,6 +4,7 @@
 
 #include "rescuemap/core/error.hpp"
 #include "rescuemap/core/units.hpp"
+#include "rescuemap/mapping/mapper_schema.hpp"
 
 namespace rescuemap {
 
@@ -15,12 +16,7 @@ Eigen::Matrix3d skew(const Eigen::Vector3d& v) {
 }
 }  // namespace
 
-void DriftModel::validate() const {
-  require_in_range("loop.drift_translation", drift_translation, 0.0, 1.0);
-  require_in_range("loop.floor_translation", floor_translation, 0.0, 10.0);
-  require_in_range("loop.drift_rotation_deg", drift_rotation_deg, 0.0, 90.0);
-  require_in_range("loop.floor_rotation_deg", floor_rotation_deg, 0.0, 90.0);
-}
+void DriftModel::validate() const { config::check(drift_schema(), *this, "loop."); }
 
 Matrix6d step_covariance(const Transform& Z, const DriftModel& m) {
   const double d = Z.translation().norm();

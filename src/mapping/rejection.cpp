@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "rescuemap/core/error.hpp"
+#include "rescuemap/mapping/mapper_schema.hpp"
 
 namespace rescuemap {
 
@@ -17,11 +18,7 @@ std::string describe(const char* what, double value, const char* op, double boun
 }
 }  // namespace
 
-void RejectionParams::validate() const {
-  require_in_range("rejection.max_jump_translation", max_jump_translation, 0.001, 1e6);
-  require_in_range("rejection.max_jump_rotation_deg", max_jump_rotation_deg, 0.001, 180.0);
-  require_in_range("rejection.min_inlier_ratio", min_inlier_ratio, 0.0, 1.0);
-}
+void RejectionParams::validate() const { config::check(rejection_schema(), *this, "rejection."); }
 
 std::optional<std::string> check_odometry_jump(const Transform& T_odom_prev, const Transform& T_odom_cur,
                                                const RejectionParams& params) {

@@ -5,15 +5,12 @@
 #include <numbers>
 
 #include "rescuemap/core/error.hpp"
+#include "rescuemap/mapping/mapper_schema.hpp"
 
 namespace rescuemap {
 
-void ScanContextParams::validate() const {
-  require_in_range("scan_context.num_rings", num_rings, 2, 200);
-  require_in_range("scan_context.num_sectors", num_sectors, 4, 720);
-  require_in_range("scan_context.max_radius", max_radius, 1e-6, 1e4);
-  require_in_range("scan_context.height_offset", height_offset, 0.0, 100.0);
-}
+// Named as the loop: section of a profile spells them (loop.scan_context_rings, ...).
+void ScanContextParams::validate() const { config::check(scan_context_schema(), *this, "loop.scan_context_"); }
 
 ScanContext make_scan_context(std::span<const Point3f> levelled, const ScanContextParams& p) {
   p.validate();

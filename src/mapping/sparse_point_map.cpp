@@ -7,6 +7,7 @@
 #include "rescuemap/core/error.hpp"
 #include "rescuemap/core/parallel.hpp"
 #include "rescuemap/core/voxel_key.hpp"
+#include "rescuemap/mapping/mapper_schema.hpp"
 
 namespace rescuemap {
 
@@ -61,7 +62,7 @@ auto* probe(Table& t, std::uint64_t tag) {
 }
 }  // namespace
 
-void SparseMapParams::validate() const { require_in_range("sparse_map.min_dist", min_dist, 1e-4, 10.0); }
+void SparseMapParams::validate() const { config::check(sparse_map_schema(), *this, "sparse_map."); }
 
 SparsePointMap::SparsePointMap(double min_dist) {
   require_in_range("sparse_map.min_dist", min_dist, 1e-4, 10.0);

@@ -6,10 +6,11 @@
 
 #include "rescuemap/core/error.hpp"
 #include "rescuemap/core/voxel_key.hpp"
+#include "rescuemap/mapping/mapper_schema.hpp"
 
 namespace rescuemap {
 
-void VoxelParams::validate() const { require_in_range("voxel.size", size, 0.0, 100.0); }
+void VoxelParams::validate() const { config::check(voxel_schema(), *this, "voxel."); }
 
 VoxelMode voxel_mode_from_name(const std::string& name) {
   if (name == "centroid") return VoxelMode::kCentroid;

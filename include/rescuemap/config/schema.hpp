@@ -327,16 +327,17 @@ class Schema {
   std::vector<Section> sections_;
 };
 
-// Range checks of every field: InvalidArgument "<key> = <value> is out of range
-// <range>" (the format of require_in_range, core/error.hpp). Cross-field rules
+// Range checks of every field: InvalidArgument "<prefix><key> = <value> is out
+// of range <range>" (the format of require_in_range, core/error.hpp); `prefix`
+// names where the struct sits in a profile ("rejection."). Cross-field rules
 // stay in the structs' validate().
 template <class T>
-void check(const Schema<T>& schema, const T& obj) {
+void check(const Schema<T>& schema, const T& obj, const std::string& prefix = "") {
   for (const Field& f : schema.fields()) {
     if (!f.range || !f.number) continue;
     const double v = f.number(&obj);
     if (!f.range->contains(v))
-      throw InvalidArgument(f.key + " = " + short_number(v) + " is out of range " + f.range->text() +
+      throw InvalidArgument(prefix + f.key + " = " + short_number(v) + " is out of range " + f.range->text() +
                             (f.unit.empty() ? "" : " (" + f.unit + ")"));
   }
 }

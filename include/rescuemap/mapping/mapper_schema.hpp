@@ -4,8 +4,9 @@
 // to_yaml(mapper_schema(), MapperParams{}) plus the map command's input:
 // section), the serve profile's mapper: section, the demo's profile and the
 // docs table (docs/config.md). Units: metres, degrees where a key says _deg.
-// Cross-field rules (max_radius >= min_radius, verify_min_dist <=
-// verify_max_dist, ...) stay in the structs' validate().
+// The structs' validate() check these ranges through the schema (naming the
+// field as a profile spells it); cross-field rules (max_radius >= min_radius,
+// verify_min_dist <= verify_max_dist, ...) stay written out there.
 
 #include <string>
 #include <utility>
@@ -122,7 +123,7 @@ inline const config::Schema<ScanContextParams>& scan_context_schema() {
     config::Schema<ScanContextParams> x;
     x.integer("rings", &P::num_rings, "", Range::closed(2, 200), "radial bins of the descriptor")
         .integer("sectors", &P::num_sectors, "", Range::closed(4, 720), "angular bins of the descriptor")
-        .num("max_radius", &P::max_radius, "m", Range::open_closed(0, 1e4), "points farther away are left out")
+        .num("max_radius", &P::max_radius, "m", Range::closed(1e-6, 1e4), "points farther away are left out")
         .num("height_offset", &P::height_offset, "m", Range::closed(0, 100),
              "below the scanner where heights start");
     return x;
@@ -149,9 +150,9 @@ inline const config::Schema<LoopClosureParams>& loop_schema() {
              "Scan Context distance a descriptor candidate needs")
         .integer("submap_half_width", &P::submap_half_width, "", Range::closed(0, 100),
                  "verification target: scans i-w .. i+w")
-        .num("verify_max_dist", &P::verify_max_dist, "m", Range::open_closed(0, 1e4),
+        .num("verify_max_dist", &P::verify_max_dist, "m", Range::closed(1e-6, 1e4),
              "first correspondence distance of the verification ICP")
-        .num("verify_min_dist", &P::verify_min_dist, "m", Range::open_closed(0, 1e4),
+        .num("verify_min_dist", &P::verify_min_dist, "m", Range::closed(1e-6, 1e4),
              "final one (<= verify_max_dist)")
         .integer("verify_iterations", &P::verify_iterations, "", Range::closed(1, 10000),
                  "ICP iterations of a verification")
