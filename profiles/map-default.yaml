@@ -8,11 +8,11 @@ strategy: metascan        # odometry | pairwise | pairwise-iterated | metascan
 threads: 1                # worker threads [1, 256]; poses are identical for every count
 min_points: 20            # a scan with fewer points after the voxel reduction is rejected [3, 1e9]
 search_backend: kdtree    # index over the previous scan for pairwise (brute, kdtree, nanoflann, ann, flann, ...)
-metascan_backend: incremental  # metascan index: incremental (grows per scan), or a backend above rebuilt per scan
+metascan_backend: kdtree  # metascan index: a backend above rebuilt per scan over the sparse map, or incremental (grows per scan)
 
 icp:                      # the ICP layer (SYSTEM.md §4); the first stopping rule that fires ends the loop
   minimizer: svd          # svd | ortho | quat | dualquat | plane | gicp
-  max_dist: 0.25          # m, correspondence distance of the first iteration (thesis fMaxDist) (0, 1e6]
+  max_dist: 0.0           # m, correspondence distance of the first iteration (thesis fMaxDist) [0, 1e6]; 0 = adaptive (section adaptive)
   shrink: 1.0             # factor on max_dist after each iteration, (0, 1]; 1 = fixed distance
   min_dist: 0.0           # m, lower bound of the shrinking distance
   max_iterations: 50      # thesis iErrorThreshold [1, 100000]
@@ -24,12 +24,25 @@ icp:                      # the ICP layer (SYSTEM.md §4); the first stopping ru
   kernel_scale: 0.0       # m, Huber threshold / Geman-McClure scale; 0 = estimated every iteration (1.4826 x median residual)
 
 voxel:                    # reduction of every scan before matching (one point per cube)
-  size: 0.0               # m, cube edge [0, 100]; 0 = off
+  size: 0.0               # m, cube edge [0, 100]; 0 = derived from the first scan (adaptive.voxel), or off
   mode: centroid          # centroid | first
 
 sparse_map:               # Holz & Behnke 2010: a point joins the map only if no map point is within min_dist
   enabled: true           # false = the metascan keeps every registered point
   min_dist: 0.01          # m, d_min [1e-4, 10] (thesis minDist = 10 mm)
+
+adaptive:                 # data-adaptive rules (mapping/adaptive.hpp, docs/mapping.md "Adaptive defaults")
+  initial_max_dist: 1.0   # m, correspondence distance before the first registered scan (0, 1e6]
+  min_max_dist: 0.0       # m, lower bound of the adaptive distance; 0 = min_voxels x the voxel size [0, 1e6]
+  min_voxels: 3.0         # lower bound in voxel edges when min_max_dist = 0 [0, 1000]
+  max_max_dist: 0.0       # m, upper bound; 0 = none [0, 1e6]
+  sigma_factor: 3.0       # distance = factor x sigma of the odometry's model deviation (KISS-ICP: 3) (0, 100]
+  min_motion: 0.0         # m, model deviations below this are not counted [0, 1e6]
+  range_quantile: 0.95    # the scan's range = this quantile of its point ranges (0, 1]
+  shrink_iterations: 10   # icp.shrink 1: the distance shrinks from 3 sigma to the lower bound in this many iterations; 0 = fixed
+  voxel: true             # voxel.size 0: derive it from the first scan; false = no reduction
+  voxel_fraction: 0.01    # voxel = fraction x the first scan's range (KISS-ICP: max_range / 100) (0, 1]
+  sparse_fraction: 0.5    # derived voxel: sparse_map.min_dist at least this share of it [0, 10]
 
 rejection:                # a rejected scan keeps its odometry pose and is not merged; the run goes on
   max_jump_translation: 5.0    # m, largest plausible odometry step between consecutive scans [0.001, 1e6]

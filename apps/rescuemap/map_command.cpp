@@ -490,6 +490,8 @@ int run_map(const MapCli& cli) {
                             {"start", r.start},
                             {"points", r.points},
                             {"reduced_points", r.reduced_points},
+                            {"voxel_size", r.voxel_size},
+                            {"max_dist", r.max_dist},
                             {"stamp", r.stamp},
                             {"T_map_scan", pose_json(mapper.pose(i))}});
   }
@@ -598,14 +600,16 @@ Action add_map_command(CLI::App& sub) {
                                                    d.input.min_range, d.input.max_range))
                             ->expected(2);
   o["--voxel"] = sub.add_option("--voxel", c.voxel, fmt::format("voxel edge (m) for reducing scans before "
-                                                                "matching; 0 = off (default {})",
+                                                                "matching; 0 = derived from the first scan's range (adaptive.voxel, "
+                                                                "false = off) (default {})",
                                                                 dm.voxel.size));
   o["--sparse"] = sub.add_option("--sparse", c.sparse,
                                  fmt::format("sparse point map d_min (m) for the metascan; 0 = keep every point "
                                              "(default {})",
                                              dm.sparse_map.enabled ? dm.sparse_map.min_dist : 0.0));
   o["--max-dist"] = sub.add_option("--max-dist", c.max_dist, fmt::format("ICP correspondence distance of the first "
-                                                                         "iteration (m, default {})",
+                                                                         "iteration (m); 0 = adaptive, from the odometry's "
+                                                                         "residual (default {})",
                                                                          dm.icp.max_dist));
   o["--shrink"] = sub.add_option("--shrink", c.shrink, fmt::format("factor per ICP iteration on the distance, (0, "
                                                                    "1]; 1 = fixed (default {})",

@@ -110,6 +110,22 @@ void relax_fields(P& r, F&& fn) {
   fn("outlier_deg", r.outlier_deg);
 }
 
+// The adaptive section's keys (adaptive.hpp), for reading and writing alike.
+template <class P, class F>
+void adaptive_fields(P& a, F&& fn) {
+  fn("initial_max_dist", a.initial_max_dist);
+  fn("min_max_dist", a.min_max_dist);
+  fn("min_voxels", a.min_voxels);
+  fn("max_max_dist", a.max_max_dist);
+  fn("sigma_factor", a.sigma_factor);
+  fn("min_motion", a.min_motion);
+  fn("range_quantile", a.range_quantile);
+  fn("shrink_iterations", a.shrink_iterations);
+  fn("voxel", a.voxel);
+  fn("voxel_fraction", a.voxel_fraction);
+  fn("sparse_fraction", a.sparse_fraction);
+}
+
 template <class P, class F>
 void loop_fields(P& l, F&& fn) {
   fn("enabled", l.enabled);
@@ -174,6 +190,11 @@ void apply_map_yaml(const YAML::Node& root, MapConfig& c, const std::string& sou
     Section s(top.child("sparse_map"), "sparse_map", source);
     s.get("enabled", m.sparse_map.enabled);
     s.get("min_dist", m.sparse_map.min_dist);
+    s.check_unknown();
+  }
+  {
+    Section s(top.child("adaptive"), "adaptive", source);
+    adaptive_fields(m.adaptive, [&](const char* key, auto& v) { s.get(key, v); });
     s.check_unknown();
   }
   {
@@ -295,6 +316,9 @@ std::string map_config_yaml(const MapConfig& c) {
   e << YAML::Key << "sparse_map" << YAML::Value << YAML::BeginMap;
   e << YAML::Key << "enabled" << YAML::Value << m.sparse_map.enabled;
   e << YAML::Key << "min_dist" << YAML::Value << m.sparse_map.min_dist;
+  e << YAML::EndMap;
+  e << YAML::Key << "adaptive" << YAML::Value << YAML::BeginMap;
+  adaptive_fields(m.adaptive, [&e](const char* key, const auto& v) { e << YAML::Key << key << YAML::Value << v; });
   e << YAML::EndMap;
   e << YAML::Key << "rejection" << YAML::Value << YAML::BeginMap;
   e << YAML::Key << "max_jump_translation" << YAML::Value << m.rejection.max_jump_translation;

@@ -10,6 +10,7 @@
 #include "rescuemap/core/error.hpp"
 #include "rescuemap/core/units.hpp"
 #include "rescuemap/core/rotation.hpp"
+#include "rescuemap/mapping/adaptive.hpp"
 #include "rescuemap/mapping/elch.hpp"
 #include "rescuemap/icp/icp.hpp"
 #include "rescuemap/icp/target_features.hpp"
@@ -75,13 +76,55 @@ struct Mapper::Impl {
   std::unique_ptr<NearestNeighborIndex> prev_index;
   int prev_index_scan = -1;
 
+  // The data-adaptive rules (adaptive.hpp). icp_run is params.icp with the
+  // correspondence distance of the next registration filled in; voxel and sparse_min_dist
+  // are the sizes in use (resolved from the first scan when derived).
+  bool adaptive_dist = false;
+  bool derive_voxel = false;
+  AdaptiveThreshold threshold;
+  IcpParams icp_run;
+  VoxelParams voxel;
+  double sparse_min_dist = 0.0;
+  std::vector<double> ranges;  // per scan: the reduced scan's range quantile (m)
+
   explicit Impl(MapperParams p) : params(std::move(p)) {
     params.validate();
     params.icp.threads = params.threads;
+    adaptive_dist = params.icp.max_dist == 0.0;
+    derive_voxel = params.voxel.size == 0.0 && params.adaptive.voxel;
+    icp_run = params.icp;
+    if (adaptive_dist) icp_run.max_dist = std::max(params.adaptive.initial_max_dist, params.icp.min_dist);
+    voxel = params.voxel;
+    sparse_min_dist = params.sparse_map.min_dist;
+    threshold = AdaptiveThreshold(params.adaptive, voxel.size);
     reset_map();
     if (params.loop.enabled &&
         (params.strategy == Strategy::kMetascan || params.strategy == Strategy::kPairwise))
-      loop.emplace(params.loop, params.icp);
+      loop.emplace(params.loop, icp_run);
+  }
+
+  // The correspondence distance of the next registration (adaptive.hpp): from the
+  // threshold's 3σ, shrinking to its lower bound when no schedule of the user's is set.
+  void set_adaptive_distance() {
+    const double start = std::max(threshold.max_dist(), params.icp.min_dist);
+    icp_run.max_dist = start;
+    const double floor = std::max(threshold.lower_bound(), params.icp.min_dist);
+    if (params.icp.shrink == 1.0 && params.adaptive.shrink_iterations > 0 && floor > 0.0 && start > floor) {
+      icp_run.min_dist = floor;
+      icp_run.shrink = std::pow(floor / start, 1.0 / params.adaptive.shrink_iterations);
+    }
+  }
+
+  // The first scan fixes a derived voxel size (and the sparse map's d_min with it).
+  void resolve_voxel(const PointCloud& first) {
+    if (!derive_voxel) return;
+    const double r = range_quantile(first.points, params.adaptive.range_quantile);
+    voxel.size = std::clamp(params.adaptive.voxel_fraction * r, 0.0, 100.0);
+    if (params.sparse_map.enabled)
+      sparse_min_dist = std::clamp(std::max(params.sparse_map.min_dist, params.adaptive.sparse_fraction * voxel.size),
+                                   1e-4, 10.0);
+    threshold = AdaptiveThreshold(params.adaptive, voxel.size);
+    reset_map();  // empty still; the sparse map takes the new d_min
   }
 
   std::vector<Transform> current_poses() const {
@@ -169,7 +212,7 @@ struct Mapper::Impl {
     // The map is rebuilt only when a merged scan moved by more than half the map's
     // point spacing (or 0.1°): smaller corrections are below what the map resolves,
     // and the rebuild is most of a closure's time.
-    const double tol_m = 0.5 * (params.sparse_map.enabled ? params.sparse_map.min_dist : 0.02);
+    const double tol_m = 0.5 * (params.sparse_map.enabled ? sparse_min_dist : 0.02);
     bool moved = false;
     for (std::size_t k = 0; k < before.size() && !moved; ++k) {
       if (!accepted[k]) continue;
@@ -195,7 +238,7 @@ struct Mapper::Impl {
     metascan.reset();
     metascan_static.reset();
     metascan_stale = true;
-    if (params.sparse_map.enabled) sparse.emplace(params.sparse_map.min_dist);
+    if (params.sparse_map.enabled) sparse.emplace(sparse_min_dist);
     if (params.strategy == Strategy::kMetascan) {
       metascan.emplace();
       // Fail early on an unknown backend name (the factory lists the known ones).
@@ -245,9 +288,9 @@ struct Mapper::Impl {
     RegistrationTarget target;
     target.index = &index;
     target.points = reduced[static_cast<std::size_t>(j)];
-    const TargetFeatures features = target_features(target.points, index, params.icp);  // normals / covariances
+    const TargetFeatures features = target_features(target.points, index, icp_run);  // normals / covariances
     features.attach(target);
-    return icp(target, reduced[static_cast<std::size_t>(i)], T_j_i_guess, params.icp);
+    return icp(target, reduced[static_cast<std::size_t>(i)], T_j_i_guess, icp_run);
   }
 
   IcpResult register_metascan(int i, const Transform& T_map_guess) {
@@ -263,9 +306,9 @@ struct Mapper::Impl {
       target.index = metascan_static.get();
       target.points = map_points();
     }
-    const TargetFeatures features = target_features(target.points, *target.index, params.icp);
+    const TargetFeatures features = target_features(target.points, *target.index, icp_run);
     features.attach(target);
-    return icp(target, reduced[static_cast<std::size_t>(i)], T_map_guess, params.icp);
+    return icp(target, reduced[static_cast<std::size_t>(i)], T_map_guess, icp_run);
   }
 
   const ScanReport& add_scan(ScanInput scan) {
@@ -278,8 +321,9 @@ struct Mapper::Impl {
     rep.index = i;
     rep.points = scan.cloud.size();
     rep.stamp = scan.stamp;
+    if (i == 0) resolve_voxel(scan.cloud);
     {
-      PointCloud r = voxel_reduce(scan.cloud, params.voxel);
+      PointCloud r = voxel_reduce(scan.cloud, voxel);
       std::vector<Point3f> finite;
       finite.reserve(r.size());
       for (const Point3f& p : r.points)
@@ -287,6 +331,10 @@ struct Mapper::Impl {
       reduced.push_back(std::move(finite));
     }
     rep.reduced_points = reduced.back().size();
+    ranges.push_back(range_quantile(reduced.back(), params.adaptive.range_quantile));
+    rep.voxel_size = voxel.size;
+    if (adaptive_dist) set_adaptive_distance();
+    rep.max_dist = icp_run.max_dist;
     rep.reduce_ms = ms_since(t0);
     const auto t_reg = std::chrono::steady_clock::now();
     odom.push_back(scan.T_odom_scan);
@@ -357,6 +405,9 @@ struct Mapper::Impl {
           else if (!res->T_target_source.matrix().allFinite()) reject = std::string("registration gave a non-finite pose");
           if (reject && jump) reject = *jump + ", and no registration passed (" + *reject + ")";
           if (!reject) T = res->T_target_source;
+          // The model deviation of a registration that started from the odometry feeds the
+          // adaptive distance (KISS-ICP eq. 5-7); after a jump the odometry was known wrong.
+          if (!reject && !jump) threshold.add(guess.inverse() * T, ranges.back());
         }
       }
       if (jump && params.strategy == Strategy::kOdometry) reject = jump;
@@ -471,9 +522,9 @@ struct Mapper::Impl {
       if (graph.edges()[k].type == EdgeType::kLumLink) edge_scale[k] = 0.0;
     relax_summary.loop_edges = 0;
     if (rp.link_dist <= 0.0) return;
-    IcpParams link_icp = params.icp;
+    IcpParams link_icp = icp_run;
     if (rp.link_iterations > 0) link_icp.max_iterations = rp.link_iterations;
-    std::swap(params.icp, link_icp);
+    std::swap(icp_run, link_icp);
     const int n = static_cast<int>(reports.size());
     for (int j = 0; j < n; ++j) {
       if (!reports[static_cast<std::size_t>(j)].accepted) continue;
@@ -498,7 +549,7 @@ struct Mapper::Impl {
         ++relax_summary.loop_edges;
       }
     }
-    std::swap(params.icp, link_icp);
+    std::swap(icp_run, link_icp);
     edge_scale.resize(graph.num_edges(), 1.0);
   }
 

@@ -44,7 +44,9 @@ void RelaxMapperParams::validate() const {
 
 void MapperParams::validate() const {
   try {
-    icp.validate();
+    IcpParams checked = icp;
+    if (checked.max_dist == 0.0) checked.max_dist = adaptive.initial_max_dist;  // 0 = adaptive
+    checked.validate();
   } catch (const InvalidArgument& e) {
     throw InvalidArgument(std::string("icp.") + e.what());  // name the field as the profile spells it
   }
@@ -54,6 +56,7 @@ void MapperParams::validate() const {
   iterate.validate();
   relax.validate();
   loop.validate();
+  adaptive.validate();
   require_in_range("min_points", min_points, 3, 1e9);
   require_in_range("threads", threads, 1, 256);
   if (metascan_backend.empty())

@@ -55,6 +55,10 @@ struct ScanReport {
   double loop_ms = 0.0;
   int loop_edges = 0;              // loop edges this scan added to the graph
   bool loop_closed = false;        // a correction ran after this scan (pose_version bumped)
+  // The sizes this scan was registered with (adaptive.hpp): the voxel edge (0 = none) and
+  // the first correspondence distance, the adaptive one when icp.max_dist = 0.
+  double voxel_size = 0.0;         // m
+  double max_dist = 0.0;           // m
   std::string start;               // how the registration started: "odometry", or the yaw hypothesis that won after an odometry jump
 };
 

@@ -5,6 +5,7 @@
 #include <string>
 
 #include "rescuemap/icp/icp_params.hpp"
+#include "rescuemap/mapping/adaptive.hpp"
 #include "rescuemap/mapping/loop_closure.hpp"
 #include "rescuemap/mapping/rejection.hpp"
 #include "rescuemap/mapping/sparse_point_map.hpp"
@@ -64,9 +65,19 @@ struct RelaxMapperParams {
 
 struct MapperParams {
   Strategy strategy = Strategy::kMetascan;
-  IcpParams icp;                   // the ICP layer's parameters (distance schedule: max_dist, shrink, min_dist)
-  VoxelParams voxel;               // reduction of every scan before matching (off by default)
+  // The ICP layer's parameters (distance schedule: max_dist, shrink, min_dist). In the
+  // mapper icp.max_dist = 0 (the default) means "adaptive": the first correspondence
+  // distance of every registration follows the odometry's residual (AdaptiveParams).
+  IcpParams icp = [] {
+    IcpParams p;
+    p.max_dist = 0.0;
+    return p;
+  }();
+  // Reduction of every scan before matching; voxel.size = 0 with adaptive.voxel (the
+  // default) derives the size from the first scan's range (AdaptiveParams).
+  VoxelParams voxel;
   SparseMapParams sparse_map;      // thinning of the metascan / map points
+  AdaptiveParams adaptive;         // the data-adaptive rules (adaptive.hpp)
   RejectionParams rejection;
   IterateParams iterate;
   RelaxMapperParams relax;
@@ -75,7 +86,7 @@ struct MapperParams {
   // The metascan's index: "incremental" (the search layer's IncrementalIndex, points
   // added per scan), or a search factory name (kdtree, nanoflann, ...) rebuilt over the
   // metascan before each registration that follows a merge.
-  std::string metascan_backend = "incremental";
+  std::string metascan_backend = "kdtree";
   int min_points = 20;             // a reduced scan with fewer points is rejected; [3, 1e9]
   int threads = 1;                 // explicit (TBB task_arena); poses are identical for every count; [1, 256]
   void validate() const;           // validates the sub-structs too, naming the field

@@ -1,0 +1,63 @@
+#include "rescuemap/mapping/adaptive.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+#include "rescuemap/core/error.hpp"
+
+namespace rescuemap {
+
+void AdaptiveParams::validate() const {
+  require_in_range("adaptive.initial_max_dist", initial_max_dist, 1e-9, 1e6);
+  require_in_range("adaptive.min_max_dist", min_max_dist, 0.0, 1e6);
+  require_in_range("adaptive.min_voxels", min_voxels, 0.0, 1000.0);
+  require_in_range("adaptive.max_max_dist", max_max_dist, 0.0, 1e6);
+  if (max_max_dist > 0.0 && max_max_dist < min_max_dist)
+    throw InvalidArgument("adaptive.max_max_dist must be at least adaptive.min_max_dist (or 0 = none)");
+  require_in_range("adaptive.sigma_factor", sigma_factor, 1e-9, 100.0);
+  require_in_range("adaptive.min_motion", min_motion, 0.0, 1e6);
+  require_in_range("adaptive.range_quantile", range_quantile, 1e-9, 1.0);
+  require_in_range("adaptive.shrink_iterations", shrink_iterations, 0, 100000);
+  require_in_range("adaptive.voxel_fraction", voxel_fraction, 1e-9, 1.0);
+  require_in_range("adaptive.sparse_fraction", sparse_fraction, 0.0, 10.0);
+}
+
+double model_deviation_m(const Transform& deviation, double range) {
+  const double theta = rotation_angle(deviation);
+  return 2.0 * range * std::sin(0.5 * theta) + translation_norm(deviation);
+}
+
+double range_quantile(std::span<const Point3f> points, double q) {
+  std::vector<float> r;
+  r.reserve(points.size());
+  for (const Point3f& p : points)
+    if (p.allFinite()) r.push_back(p.norm());
+  if (r.empty()) return 0.0;
+  const auto k = static_cast<std::size_t>(std::min(q, 1.0) * static_cast<double>(r.size() - 1));
+  std::nth_element(r.begin(), r.begin() + static_cast<std::ptrdiff_t>(k), r.end());
+  return static_cast<double>(r[k]);
+}
+
+AdaptiveThreshold::AdaptiveThreshold(const AdaptiveParams& params, double voxel) : params_(params) {
+  params_.validate();
+  lower_ = params_.min_max_dist > 0.0 ? params_.min_max_dist : params_.min_voxels * voxel;
+}
+
+void AdaptiveThreshold::add(const Transform& deviation, double range) {
+  const double d = model_deviation_m(deviation, range);
+  if (!std::isfinite(d) || d < params_.min_motion) return;
+  sum_sq_ += d * d;
+  ++samples_;
+}
+
+double AdaptiveThreshold::sigma() const { return samples_ == 0 ? 0.0 : std::sqrt(sum_sq_ / samples_); }
+
+double AdaptiveThreshold::max_dist() const {
+  double d = samples_ == 0 ? params_.initial_max_dist : params_.sigma_factor * sigma();
+  if (params_.max_max_dist > 0.0) d = std::min(d, params_.max_max_dist);
+  // The ICP layer needs a positive distance (noise-free data can give σ = 0).
+  return std::max({d, lower_, 1e-6});
+}
+
+}  // namespace rescuemap

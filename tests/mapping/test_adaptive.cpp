@@ -1,0 +1,154 @@
+// The data-adaptive rules of the mapper (adaptive.hpp): KISS-ICP's model
+// deviation and threshold on synthetic sequences with known deviations, the
+// range quantile, and the mapper using both (the sizes it reports).
+
+#include <cmath>
+#include <random>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "rescuemap/core/error.hpp"
+#include "rescuemap/core/rotation.hpp"
+#include "rescuemap/mapping/adaptive.hpp"
+#include "rescuemap/mapping/mapper.hpp"
+
+namespace rescuemap {
+namespace {
+
+Transform adaptive_yaw_shift(double yaw_deg, double tx) {
+  return make_transform(rotation_from_rotation_vector(Eigen::Vector3d(0, 0, yaw_deg * M_PI / 180.0)),
+                        Eigen::Vector3d(tx, 0, 0));
+}
+
+TEST(Adaptive, ModelDeviationIsChordAtRangePlusTranslation) {
+  // 2 r sin(θ/2) + ‖t‖: 1° at 30 m is a 0.5236 m chord; plus 0.2 m.
+  EXPECT_NEAR(model_deviation_m(adaptive_yaw_shift(1.0, 0.2), 30.0), 2 * 30.0 * std::sin(0.5 * M_PI / 180.0) + 0.2, 1e-12);
+  EXPECT_NEAR(model_deviation_m(Transform::Identity(), 30.0), 0.0, 1e-15);
+  EXPECT_NEAR(model_deviation_m(adaptive_yaw_shift(0.0, 0.3), 100.0), 0.3, 1e-12);
+}
+
+TEST(Adaptive, ThresholdIsThreeSigmaOfTheKnownDeviations) {
+  AdaptiveParams p;
+  p.initial_max_dist = 2.0;
+  p.min_max_dist = 0.05;
+  AdaptiveThreshold t(p, 0.0);
+  EXPECT_EQ(t.samples(), 0);
+  EXPECT_DOUBLE_EQ(t.max_dist(), 2.0);  // the initial value before any sample
+  // Pure translations 0.1, 0.2, ..., 0.5 m: mean of squares = 0.11, σ = 0.3317 m.
+  for (int k = 1; k <= 5; ++k) t.add(adaptive_yaw_shift(0.0, 0.1 * k), 20.0);
+  EXPECT_EQ(t.samples(), 5);
+  EXPECT_NEAR(t.sigma(), std::sqrt(0.11), 1e-12);
+  EXPECT_NEAR(t.max_dist(), 3.0 * std::sqrt(0.11), 1e-12);
+  // A rotation of 0.5° at 20 m adds its chord: δ = 2·20·sin(0.25°) = 0.17453 m.
+  t.add(adaptive_yaw_shift(0.5, 0.0), 20.0);
+  const double chord = 40.0 * std::sin(0.25 * M_PI / 180.0);
+  EXPECT_NEAR(t.sigma(), std::sqrt((0.55 + chord * chord) / 6.0), 1e-12);
+}
+
+TEST(Adaptive, ThresholdKeepsItsBoundsAndSkipsSmallMotions) {
+  AdaptiveParams p;
+  p.min_max_dist = 0.0;
+  p.min_voxels = 3.0;
+  p.max_max_dist = 1.5;
+  p.min_motion = 0.05;
+  AdaptiveThreshold t(p, 0.1);  // lower bound 3 voxels = 0.3 m
+  EXPECT_DOUBLE_EQ(t.lower_bound(), 0.3);
+  t.add(adaptive_yaw_shift(0.0, 0.01), 10.0);  // below min_motion: not counted
+  EXPECT_EQ(t.samples(), 0);
+  t.add(adaptive_yaw_shift(0.0, 0.06), 10.0);  // 3σ = 0.18 m < the lower bound
+  EXPECT_EQ(t.samples(), 1);
+  EXPECT_DOUBLE_EQ(t.max_dist(), 0.3);
+  t.add(adaptive_yaw_shift(0.0, 5.0), 10.0);  // a wild deviation: capped at max_max_dist
+  EXPECT_DOUBLE_EQ(t.max_dist(), 1.5);
+}
+
+TEST(Adaptive, RangeQuantileOfKnownRanges) {
+  std::vector<Point3f> pts;
+  for (int k = 1; k <= 101; ++k) pts.emplace_back(0.0f, static_cast<float>(k), 0.0f);  // ranges 1..101 m
+  pts.emplace_back(std::nanf(""), 0.0f, 0.0f);                                      // ignored
+  EXPECT_DOUBLE_EQ(range_quantile(pts, 0.5), 51.0);
+  EXPECT_DOUBLE_EQ(range_quantile(pts, 0.95), 96.0);
+  EXPECT_DOUBLE_EQ(range_quantile(pts, 1.0), 101.0);
+  EXPECT_DOUBLE_EQ(range_quantile({}, 0.95), 0.0);
+}
+
+TEST(Adaptive, BadParametersAreRefusedWithTheirName) {
+  AdaptiveParams p;
+  p.sigma_factor = 0.0;
+  try {
+    p.validate();
+    FAIL() << "expected InvalidArgument";
+  } catch (const InvalidArgument& e) {
+    EXPECT_NE(std::string(e.what()).find("adaptive.sigma_factor"), std::string::npos) << e.what();
+  }
+  AdaptiveParams q;
+  q.min_max_dist = 2.0;
+  q.max_max_dist = 1.0;
+  EXPECT_THROW(q.validate(), InvalidArgument);
+  MapperParams m;
+  m.icp.max_dist = -1.0;
+  EXPECT_THROW(m.validate(), InvalidArgument);
+}
+
+// A box room 10 x 8 x 3 m sampled on its walls, seen from near its centre.
+std::vector<Point3f> adaptive_room(unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<float> u(0.0f, 1.0f);
+  std::vector<Point3f> s;
+  auto plane = [&](Point3f o, Point3f a, Point3f b, int n) {
+    for (int i = 0; i < n; ++i) s.push_back(o + a * u(rng) + b * u(rng));
+  };
+  const Point3f X(1, 0, 0), Y(0, 1, 0), Z(0, 0, 1), o(-5, -4, -1);
+  plane(o, 10 * X, 8 * Y, 6000);
+  plane(o + 3 * Z, 10 * X, 8 * Y, 3000);
+  plane(o, 10 * X, 3 * Z, 2000);
+  plane(o + 8 * Y, 10 * X, 3 * Z, 2000);
+  plane(o, 8 * Y, 3 * Z, 2000);
+  plane(o + 10 * X, 8 * Y, 3 * Z, 2000);
+  plane(Point3f(1, 1, -1), 0.5f * X, 3 * Z, 600);  // a pillar breaks the symmetry
+  plane(Point3f(1, 1, -1), 0.5f * Y, 3 * Z, 600);
+  return s;
+}
+
+// The mapper derives the voxel from the first scan's range, and the distance from the
+// odometry's error: a known odometry error per step gives the distance it predicts.
+TEST(Adaptive, MapperDerivesVoxelAndDistanceFromTheData) {
+  const std::vector<Point3f> scene = adaptive_room(3);
+  MapperParams p;  // the defaults: icp.max_dist = 0, voxel.size = 0, adaptive.voxel
+  p.loop.enabled = false;
+  Mapper m(p);
+  std::vector<double> expected_dev;
+  for (int i = 0; i < 6; ++i) {
+    const Transform T_world_scan = adaptive_yaw_shift(2.0 * i, 0.3 * i);
+    // Odometry error: 10 cm along y per step, accumulating (the registration removes it).
+    const Transform T_odom = make_transform(Eigen::Matrix3d::Identity(), Eigen::Vector3d(0, 0.1 * i, 0)) * T_world_scan;
+    ScanInput in;
+    in.cloud.points = scene;
+    transform_in_place(T_world_scan.inverse(), in.cloud.points);
+    in.T_odom_scan = T_odom;
+    const ScanReport& r = m.add_scan(std::move(in));
+    ASSERT_TRUE(r.accepted) << i << ": " << r.reason;
+    if (i == 0) {
+      const double q = range_quantile(scene, p.adaptive.range_quantile);  // seen from the world origin
+      EXPECT_NEAR(r.voxel_size, p.adaptive.voxel_fraction * q, 1e-9);
+      EXPECT_LT(r.reduced_points, r.points);
+    }
+    if (i == 1) {
+      EXPECT_DOUBLE_EQ(r.max_dist, p.adaptive.initial_max_dist);
+    }
+    if (i >= 2) {
+      // Every step's model deviation is the 10 cm odometry error (the registration finds the
+      // truth to well under a millimetre), so the distance is 3 x 10 cm, or the voxel floor.
+      const double floor = p.adaptive.min_voxels * r.voxel_size;
+      EXPECT_NEAR(r.max_dist, std::max(3.0 * 0.1, floor), 3e-3) << i;
+    }
+  }
+  for (int i = 0; i < 6; ++i) {
+    const Transform d = adaptive_yaw_shift(2.0 * i, 0.3 * i).inverse() * m.pose(i);
+    EXPECT_LT(translation_norm(d), 0.01) << i;
+  }
+}
+
+}  // namespace
+}  // namespace rescuemap
