@@ -15,7 +15,7 @@ icp:                      # the ICP layer (SYSTEM.md §4); the first stopping ru
   max_dist: 0.0           # m, correspondence distance of the first iteration (thesis fMaxDist) [0, 1e6]; 0 = adaptive (section adaptive)
   shrink: 1.0             # factor on max_dist after each iteration, (0, 1]; 1 = fixed distance
   min_dist: 0.0           # m, lower bound of the shrinking distance
-  max_iterations: 50      # thesis iErrorThreshold [1, 100000]
+  max_iterations: 150     # thesis iErrorThreshold [1, 100000]
   epsilon: 0.0            # m^2, absolute rule: stop when the change of the MSE falls below; 0 = off
   relative_mse: 1.0e-06   # stop when |dMSE| < relative_mse x MSE (scale-free); 0 = off
   rotation_eps: 1.0e-06   # rad, stop when the last increment rotates less than this ...
@@ -34,14 +34,14 @@ sparse_map:               # Holz & Behnke 2010: a point joins the map only if no
 adaptive:                 # data-adaptive rules (mapping/adaptive.hpp, docs/mapping.md "Adaptive defaults")
   initial_max_dist: 1.0   # m, correspondence distance before the first registered scan (0, 1e6]
   min_max_dist: 0.0       # m, lower bound of the adaptive distance; 0 = min_voxels x the voxel size [0, 1e6]
-  min_voxels: 3.0         # lower bound in voxel edges when min_max_dist = 0 [0, 1000]
+  min_voxels: 1.0         # lower bound in voxel edges when min_max_dist = 0 [0, 1000]
   max_max_dist: 0.0       # m, upper bound; 0 = none [0, 1e6]
   sigma_factor: 3.0       # distance = factor x sigma of the odometry's model deviation (KISS-ICP: 3) (0, 100]
   min_motion: 0.0         # m, model deviations below this are not counted [0, 1e6]
   range_quantile: 0.95    # the scan's range = this quantile of its point ranges (0, 1]
   shrink_iterations: 10   # icp.shrink 1: the distance shrinks from 3 sigma to the lower bound in this many iterations; 0 = fixed
   voxel: true             # voxel.size 0: derive it from the first scan; false = no reduction
-  voxel_fraction: 0.01    # voxel = fraction x the first scan's range (KISS-ICP: max_range / 100) (0, 1]
+  voxel_points: 8000      # the derived voxel keeps about this many points of the first scan [100, 1e8]
   sparse_fraction: 0.5    # derived voxel: sparse_map.min_dist at least this share of it [0, 10]
 
 rejection:                # a rejected scan keeps its odometry pose and is not merged; the run goes on

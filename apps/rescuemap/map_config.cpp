@@ -122,7 +122,7 @@ void adaptive_fields(P& a, F&& fn) {
   fn("range_quantile", a.range_quantile);
   fn("shrink_iterations", a.shrink_iterations);
   fn("voxel", a.voxel);
-  fn("voxel_fraction", a.voxel_fraction);
+  fn("voxel_points", a.voxel_points);
   fn("sparse_fraction", a.sparse_fraction);
 }
 

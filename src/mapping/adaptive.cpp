@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "rescuemap/core/error.hpp"
+#include "rescuemap/mapping/voxel_reduce.hpp"
 
 namespace rescuemap {
 
@@ -19,7 +20,7 @@ void AdaptiveParams::validate() const {
   require_in_range("adaptive.min_motion", min_motion, 0.0, 1e6);
   require_in_range("adaptive.range_quantile", range_quantile, 1e-9, 1.0);
   require_in_range("adaptive.shrink_iterations", shrink_iterations, 0, 100000);
-  require_in_range("adaptive.voxel_fraction", voxel_fraction, 1e-9, 1.0);
+  require_in_range("adaptive.voxel_points", voxel_points, 100, 100000000);
   require_in_range("adaptive.sparse_fraction", sparse_fraction, 0.0, 10.0);
 }
 
@@ -37,6 +38,30 @@ double range_quantile(std::span<const Point3f> points, double q) {
   const auto k = static_cast<std::size_t>(std::min(q, 1.0) * static_cast<double>(r.size() - 1));
   std::nth_element(r.begin(), r.begin() + static_cast<std::ptrdiff_t>(k), r.end());
   return static_cast<double>(r[k]);
+}
+
+double voxel_size_for_points(const PointCloud& cloud, int target) {
+  if (cloud.size() <= static_cast<std::size_t>(target)) return 0.0;
+  PointCloud xyz;  // the points only: the count does not need intensities
+  xyz.points.reserve(cloud.size());
+  for (const Point3f& p : cloud.points)
+    if (p.allFinite()) xyz.points.push_back(p);
+  if (xyz.size() <= static_cast<std::size_t>(target)) return 0.0;
+  Point3f mn = xyz.points.front(), mx = xyz.points.front();
+  for (const Point3f& p : xyz.points) {
+    mn = mn.cwiseMin(p);
+    mx = mx.cwiseMax(p);
+  }
+  // Between 1e-6 of the extent (every point its own voxel) and the extent (one voxel).
+  double hi = std::max(static_cast<double>((mx - mn).maxCoeff()), 1e-9);
+  double lo = 1e-6 * hi;
+  VoxelParams vp;
+  for (int it = 0; it < 30 && hi / lo > 1.01; ++it) {
+    vp.size = std::sqrt(lo * hi);
+    if (voxel_reduce(xyz, vp).size() > static_cast<std::size_t>(target)) lo = vp.size;
+    else hi = vp.size;
+  }
+  return std::min(hi, 100.0);
 }
 
 AdaptiveThreshold::AdaptiveThreshold(const AdaptiveParams& params, double voxel) : params_(params) {

@@ -118,8 +118,7 @@ struct Mapper::Impl {
   // The first scan fixes a derived voxel size (and the sparse map's d_min with it).
   void resolve_voxel(const PointCloud& first) {
     if (!derive_voxel) return;
-    const double r = range_quantile(first.points, params.adaptive.range_quantile);
-    voxel.size = std::clamp(params.adaptive.voxel_fraction * r, 0.0, 100.0);
+    voxel.size = voxel_size_for_points(first, params.adaptive.voxel_points);
     if (params.sparse_map.enabled)
       sparse_min_dist = std::clamp(std::max(params.sparse_map.min_dist, params.adaptive.sparse_fraction * voxel.size),
                                    1e-4, 10.0);

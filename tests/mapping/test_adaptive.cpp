@@ -12,6 +12,7 @@
 #include "rescuemap/core/rotation.hpp"
 #include "rescuemap/mapping/adaptive.hpp"
 #include "rescuemap/mapping/mapper.hpp"
+#include "rescuemap/mapping/voxel_reduce.hpp"
 
 namespace rescuemap {
 namespace {
@@ -73,6 +74,23 @@ TEST(Adaptive, RangeQuantileOfKnownRanges) {
   EXPECT_DOUBLE_EQ(range_quantile({}, 0.95), 0.0);
 }
 
+// A 100 x 100 grid with 1 cm spacing: 2500 voxels are 2 x 2 blocks, so the size is
+// just over 2 cm (the smallest size at which the count falls to the target or below).
+TEST(Adaptive, VoxelSizeForPointsHitsTheTargetCount) {
+  PointCloud grid;
+  for (int x = 0; x < 100; ++x)
+    for (int y = 0; y < 100; ++y) grid.points.emplace_back(0.01f * x + 0.005f, 0.01f * y + 0.005f, 0.0f);
+  const double v = voxel_size_for_points(grid, 2500);
+  EXPECT_GT(v, 0.0199);
+  EXPECT_LT(v, 0.0215);
+  VoxelParams vp;
+  vp.size = v;
+  EXPECT_LE(voxel_reduce(grid, vp).size(), 2500u);
+  vp.size = v / 1.02;  // the bisection's resolution: a little finer keeps more than the target
+  EXPECT_GT(voxel_reduce(grid, vp).size(), 2500u);
+  EXPECT_DOUBLE_EQ(voxel_size_for_points(grid, 10000), 0.0);  // not more points than the target: no reduction
+}
+
 TEST(Adaptive, BadParametersAreRefusedWithTheirName) {
   AdaptiveParams p;
   p.sigma_factor = 0.0;
@@ -111,12 +129,16 @@ std::vector<Point3f> adaptive_room(unsigned seed) {
   return s;
 }
 
-// The mapper derives the voxel from the first scan's range, and the distance from the
-// odometry's error: a known odometry error per step gives the distance it predicts.
-TEST(Adaptive, MapperDerivesVoxelAndDistanceFromTheData) {
+// The mapper derives the distance from the odometry's error: a known odometry error
+// per step gives the distance it predicts (the voxel rule: the test above and the
+// hannover1 data test).
+TEST(Adaptive, MapperDerivesTheDistanceFromTheOdometryError) {
   const std::vector<Point3f> scene = adaptive_room(3);
   MapperParams p;  // the defaults: icp.max_dist = 0, voxel.size = 0, adaptive.voxel
   p.loop.enabled = false;
+  // The room's 18k points stay unreduced (fewer than the target), so the registration is
+  // exact on this noise-free scene and the deviations are the odometry's alone.
+  p.adaptive.voxel_points = 50000;
   Mapper m(p);
   std::vector<double> expected_dev;
   for (int i = 0; i < 6; ++i) {
@@ -129,11 +151,8 @@ TEST(Adaptive, MapperDerivesVoxelAndDistanceFromTheData) {
     in.T_odom_scan = T_odom;
     const ScanReport& r = m.add_scan(std::move(in));
     ASSERT_TRUE(r.accepted) << i << ": " << r.reason;
-    if (i == 0) {
-      const double q = range_quantile(scene, p.adaptive.range_quantile);  // seen from the world origin
-      EXPECT_NEAR(r.voxel_size, p.adaptive.voxel_fraction * q, 1e-9);
-      EXPECT_LT(r.reduced_points, r.points);
-    }
+    EXPECT_EQ(r.voxel_size, 0.0);
+    EXPECT_EQ(r.reduced_points, r.points);
     if (i == 1) {
       EXPECT_DOUBLE_EQ(r.max_dist, p.adaptive.initial_max_dist);
     }

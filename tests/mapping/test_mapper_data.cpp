@@ -130,6 +130,7 @@ TEST(MapperData, ThreeDtkDatAllStrategiesRun) {
     p.icp.max_dist = 0.25;
     p.icp.shrink = 0.9;
     p.icp.min_dist = 0.03;
+    p.icp.max_iterations = 50;
     p.rejection.min_inlier_ratio = 0.15;
     Mapper m(p);
     for (const auto& in : scans) m.add_scan(in);

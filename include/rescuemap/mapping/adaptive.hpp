@@ -16,10 +16,13 @@
 // eq. 7): a point of the next scan lies within it of its partner unless the
 // odometry errs by more than three standard deviations of what it erred so far.
 //
-// Voxel size: KISS-ICP derives it from the sensor's range (max_range / 100);
-// here from the first scan's range quantile, so the size follows the scene's
-// scale (and with it the point spacing of the far field), not the sensor's
-// point count.
+// Voxel size: KISS-ICP derives it from the sensor's range (max_range / 100).
+// A sensor's nominal range says little about the scene (a 30 m scanner in a
+// 5 m arena), so here the size is the one at which the first scan keeps about
+// voxel_points occupied voxels: every hand-tuned setting of this project lands
+// there (hannover1 20 cm: 8-10k, the simulated arena 5 cm: 6-8k, the bunny 2 mm:
+// ~8k points per scan), and the cost per registration stays bounded on dense
+// 100k-point scans. A first scan with fewer points is not reduced.
 
 #include <span>
 
@@ -34,7 +37,7 @@ struct AdaptiveParams {
   // --- correspondence distance (icp.max_dist = 0) ---
   double initial_max_dist = 1.0;   // m, before the first sample (KISS-ICP: initial_threshold) (0, 1e6]
   double min_max_dist = 0.0;       // m, lower bound; 0 = min_voxels x the voxel size [0, 1e6]
-  double min_voxels = 3.0;         // lower bound in voxel edges when min_max_dist = 0 [0, 1000]
+  double min_voxels = 1.0;         // lower bound in voxel edges when min_max_dist = 0 [0, 1000]
   double max_max_dist = 0.0;       // m, upper bound; 0 = none [0, 1e6]
   double sigma_factor = 3.0;       // distance = factor x sigma of the model deviation (KISS-ICP: 3) (0, 100]
   // A deviation smaller than this is not counted (KISS-ICP: min_motion_th = 0.1 m): a robot
@@ -47,7 +50,7 @@ struct AdaptiveParams {
   int shrink_iterations = 10;      // [0, 100000]
   // --- voxel size (voxel.size = 0) ---
   bool voxel = true;               // derive the voxel size from the first scan; false = no reduction
-  double voxel_fraction = 0.01;    // voxel = fraction x the first scan's range quantile (KISS-ICP: max_range / 100) (0, 1]
+  int voxel_points = 8000;         // the derived voxel keeps about this many points of the first scan [100, 1e8]
   // The sparse map's d_min when the voxel size is derived: at least this share of the
   // voxel edge (a finer map than the scans it is built from only costs time).
   double sparse_fraction = 0.5;    // [0, 10]
@@ -60,6 +63,10 @@ double model_deviation_m(const Transform& deviation, double range);
 // The q-quantile of the points' distances from the scan origin (m); 0 for no finite point.
 // Deterministic (a sort of a copy); points are in the scan's own frame.
 double range_quantile(std::span<const Point3f> points, double q);
+
+// The voxel edge (m) at which `cloud` keeps about `target` voxels (bisection in log
+// space, voxel_reduce's cells); 0 when the cloud has no more than `target` points.
+double voxel_size_for_points(const PointCloud& cloud, int target);
 
 // The running estimate of the correspondence distance.
 class AdaptiveThreshold {

@@ -68,9 +68,13 @@ struct MapperParams {
   // The ICP layer's parameters (distance schedule: max_dist, shrink, min_dist). In the
   // mapper icp.max_dist = 0 (the default) means "adaptive": the first correspondence
   // distance of every registration follows the odometry's residual (AdaptiveParams).
+  // At most 150 iterations (the ICP layer's 50 stop point-to-point ICP short in the
+  // arena's lanes, where it slides slowly; docs/mapping.md "Adaptive defaults"): the
+  // relative-MSE rule ends most registrations earlier.
   IcpParams icp = [] {
     IcpParams p;
     p.max_dist = 0.0;
+    p.max_iterations = 150;
     return p;
   }();
   // Reduction of every scan before matching; voxel.size = 0 with adaptive.voxel (the
