@@ -55,7 +55,7 @@ iterate:                  # pairwise-iterated ("Paarweise Registrierung II"): pa
   tolerance_deg: 0.01     # deg [0, 180]
 
 relax:                    # global relaxation in finish(), LUM-style (mapper_params.hpp): links + pose-graph LM, in rounds
-  enabled: false          # off by default: with online loop closing it gave hannover1 0.0007 m for 2.3x the CPU (docs/mapping.md)
+  enabled: false          # off by default: with the adaptive defaults it made hannover1 000-214 worse for 2x the CPU (docs/mapping.md)
   link_dist: 10.0         # m, link scans whose scanner positions are within this; 0 = only the graph's own edges [0, 1e4]
   link_min_gap: 2         # a link joins scans at least this many apart in the sequence (1 = consecutive too) [1, 1e6]
   link_max_per_scan: 4    # links per scan, nearest first [1, 1000]

@@ -2,6 +2,7 @@
 // real outdoor scans: hannover1 000-065 mapped with MapperParams{} as it is, no
 // per-data-set setting, against pairwise registration with the same defaults.
 
+#include <cstdio>
 #include <ctime>
 #include <string>
 #include <utility>
