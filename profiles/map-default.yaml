@@ -9,14 +9,14 @@ strategy: metascan             # odometry | pairwise | pairwise-iterated | metas
 threads: 1                     # worker threads (ICP, sparse map); poses are identical for every count [1, 256]
 min_points: 20                 # a scan with fewer points after the voxel reduction is rejected [3, 1e9]
 search_backend: kdtree         # index over the previous scan for pairwise (brute, kdtree, nanoflann, ann, flann, ...)
-metascan_backend: incremental  # metascan index: incremental (grows per scan), or a backend above rebuilt per scan
+metascan_backend: kdtree       # metascan index: incremental (grows per scan), or a backend above rebuilt per scan
 
 icp:                           # the ICP layer (SYSTEM.md section 4); the first stopping rule that fires ends the loop
   minimizer: svd               # svd | ortho | quat | dualquat | plane | gicp: closed-form step: Arun 1987, Horn 1988, Horn 1987, Walker 1991, point-to-plane, GICP
-  max_dist: 0.25               # m, correspondence distance of the first iteration (thesis fMaxDist) (0, 1e6]
+  max_dist: 0.0                # m, correspondence distance of the first iteration (thesis fMaxDist); 0 = adaptive (mapper: section adaptive) [0, 1e6]
   shrink: 1.0                  # factor on max_dist after each iteration; 1 = fixed distance (0, 1]
   min_dist: 0.0                # m, lower bound of the shrinking distance (at most max_dist; > 0 when shrink < 1) [0, 1e6]
-  max_iterations: 50           # thesis iErrorThreshold [1, 1e5]
+  max_iterations: 150          # thesis iErrorThreshold [1, 1e5]
   epsilon: 0.0                 # m^2, absolute rule: stop when the change of the MSE falls below; 0 = off [0, 1e6]
   relative_mse: 1.0e-06        # stop when |dMSE| < relative_mse x MSE (scale-free); 0 = off [0, 1]
   rotation_eps: 1.0e-06        # rad, stop when the last increment rotates less than this ... [0, 1]
@@ -25,12 +25,25 @@ icp:                           # the ICP layer (SYSTEM.md section 4); the first 
   kernel_scale: 0.0            # m, Huber threshold / Geman-McClure scale; 0 = estimated every iteration (1.4826 x median residual) [0, 1e6]
 
 voxel:                         # reduction of every scan before matching (one point per cube)
-  size: 0.0                    # m, cube edge; 0 = off [0, 100]
+  size: 0.0                    # m, cube edge; 0 = derived from the first scan (adaptive.voxel), or off [0, 100]
   mode: centroid               # centroid | first: the point a cube keeps: the centroid of its points, or the first
 
 sparse_map:                    # Holz & Behnke 2010: a point joins the map only if no map point is within min_dist
   enabled: true                # false = the metascan keeps every registered point
   min_dist: 0.01               # m, d_min (thesis minDist = 10 mm) [1e-4, 10]
+
+adaptive:                      # data-adaptive rules (mapping/adaptive.hpp, docs/mapping.md "Adaptive defaults")
+  initial_max_dist: 1.0        # m, correspondence distance before the first sample (KISS-ICP initial_threshold) (0, 1e6]
+  min_max_dist: 0.0            # m, lower bound; 0 = min_voxels x the voxel size [0, 1e6]
+  min_voxels: 1.0              # lower bound in voxel edges when min_max_dist = 0 [0, 1000]
+  max_max_dist: 0.0            # m, upper bound; 0 = none [0, 1e6]
+  sigma_factor: 3.0            # distance = factor x sigma of the model deviation (KISS-ICP: 3) (0, 100]
+  min_motion: 0.0              # m, a smaller model deviation is not counted (KISS-ICP min_motion_th) [0, 1e6]
+  range_quantile: 0.95         # quantile of the point ranges that stands for the scan's range (0, 1]
+  shrink_iterations: 10        # with icp.shrink = 1: iterations from the adaptive distance down to the lower bound; 0 = fixed [0, 1e5]
+  voxel: true                  # derive the voxel size from the first scan when voxel.size = 0; false = no reduction
+  voxel_points: 8000           # the derived voxel keeps about this many points of the first scan [100, 1e8]
+  sparse_fraction: 0.5         # with a derived voxel, the sparse map's d_min is at least this share of the voxel edge [0, 10]
 
 rejection:                     # a rejected scan keeps its odometry pose and is not merged; the run goes on
   max_jump_translation: 5.0    # m, largest plausible odometry step between consecutive scans [0.001, 1e6]

@@ -304,6 +304,8 @@ int run_map(const MapCli& cli) {
                             {"start", r.start},
                             {"points", r.points},
                             {"reduced_points", r.reduced_points},
+                            {"voxel_size", r.voxel_size},
+                            {"max_dist", r.max_dist},
                             {"stamp", r.stamp},
                             {"T_map_scan", pose_json(pose(i))}});
   }

@@ -31,11 +31,14 @@ void RelaxMapperParams::validate() const { config::check(relax_schema(), *this, 
 void MapperParams::validate() const {
   config::check(mapper_schema(), *this);  // every range of every section
   try {
-    icp.validate();  // its cross-field rules and what no profile sets (covariance, threads)
+    IcpParams checked = icp;
+    if (checked.max_dist == 0.0) checked.max_dist = adaptive.initial_max_dist;  // 0 = adaptive
+    checked.validate();  // its cross-field rules and what no profile sets (covariance, threads)
   } catch (const InvalidArgument& e) {
     throw InvalidArgument(std::string("icp.") + e.what());  // name the field as the profile spells it
   }
-  loop.validate();  // cross-field rules
+  loop.validate();      // cross-field rules
+  adaptive.validate();  // cross-field rules (max_max_dist >= min_max_dist)
   if (metascan_backend.empty())
     throw InvalidArgument("metascan_backend must be 'incremental' or a search backend name (e.g. kdtree)");
   if (search_backend.empty()) throw InvalidArgument("search_backend must name a search backend (e.g. kdtree)");

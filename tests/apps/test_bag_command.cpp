@@ -106,12 +106,16 @@ TEST_F(BagCommand, SpinningStyleBagMapsLikeTheFilesWithRealStamps) {
 TEST_F(BagCommand, NoddingScannerBagMapsLikeTheRawLog) {
   const CliTempDir& d = *dir_;
   ASSERT_EQ(python_writer("rawlog '" + (d / "sim/raw.rmlog").string() + "' '" + (d / "nod.bag").string() + "' --compression bz2"), 0);
+  // The reader is under test, not the defaults: fixed ICP settings. With the adaptive defaults
+  // (derived voxel, 3-sigma distance, 150 iterations) this 3-stop run's ICP ends at the iteration
+  // cap, and the float32 LaserScan angles' 1e-7 differences grow to 0.3-4 mm (docs/mapping.md).
+  const std::string fixed = " --max-dist 0.25 --max-iter 50 --set adaptive.voxel=false";
   auto raw = run_rescuemap(d, "map '" + (d / "sim/raw.rmlog").string() + "' --strategy metascan --trajectory '" +
-                                  (d / "raw.tum").string() + "' --quiet");
+                                  (d / "raw.tum").string() + "' --quiet" + fixed);
   ASSERT_EQ(raw.code, 0) << raw.err;
   auto bag = run_rescuemap(d, "map '" + (d / "nod.bag").string() + "' --scan-topic /scan --tilt-joint tilt_joint "
                                   "--tilt-latency 0.01 --strategy metascan --trajectory '" + (d / "nod.tum").string() +
-                                  "' --report '" + (d / "nod.json").string() + "' --quiet");
+                                  "' --report '" + (d / "nod.json").string() + "' --quiet" + fixed);
   ASSERT_EQ(bag.code, 0) << bag.err;
   const Trajectory a = read_trajectory(d / "raw.tum"), b = read_trajectory(d / "nod.tum");
   ASSERT_EQ(a.size(), 3u);

@@ -101,8 +101,8 @@ TEST(MapCommand, SchemaFlags) {
   EXPECT_EQ(run("map --print-config --max-iter many", &out), 2);
   EXPECT_NE(out.find("needs an integer"), std::string::npos) << out;
   EXPECT_EQ(run("map --help", &out), 0);
-  EXPECT_NE(out.find("icp.max_dist: correspondence distance of the first iteration (thesis fMaxDist) (m, (0, "
-                     "1e6], default 0.25)"),
+  EXPECT_NE(out.find("icp.max_dist: correspondence distance of the first iteration (thesis fMaxDist); 0 = adaptive "
+                     "(mapper: section adaptive) (m, [0, 1e6], default 0.0)"),
             std::string::npos)
       << out;
 }

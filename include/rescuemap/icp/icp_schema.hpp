@@ -20,8 +20,8 @@ inline const config::Schema<IcpParams>& icp_schema() {
                    MinimizerKind::kDualQuaternion, MinimizerKind::kPointToPlane, MinimizerKind::kGicp},
                   minimizer_name, minimizer_from_name,
                   "closed-form step: Arun 1987, Horn 1988, Horn 1987, Walker 1991, point-to-plane, GICP")
-        .num("max_dist", &P::max_dist, "m", Range::open_closed(0, 1e6),
-             "correspondence distance of the first iteration (thesis fMaxDist)")
+        .num("max_dist", &P::max_dist, "m", Range::closed(0, 1e6),
+             "correspondence distance of the first iteration (thesis fMaxDist); 0 = adaptive (mapper: section adaptive)")
         .num("shrink", &P::shrink, "", Range::open_closed(0, 1),
              "factor on max_dist after each iteration; 1 = fixed distance")
         .num("min_dist", &P::min_dist, "m", Range::closed(0, 1e6),

@@ -21,7 +21,8 @@ namespace rescuemap {
 inline const config::Schema<VoxelParams>& voxel_schema() {
   static const config::Schema<VoxelParams> s = [] {
     config::Schema<VoxelParams> x;
-    x.num("size", &VoxelParams::size, "m", config::Range::closed(0, 100), "cube edge; 0 = off")
+    x.num("size", &VoxelParams::size, "m", config::Range::closed(0, 100),
+          "cube edge; 0 = derived from the first scan (adaptive.voxel), or off")
         .enumeration("mode", &VoxelParams::mode, {VoxelMode::kCentroid, VoxelMode::kFirst}, voxel_mode_name,
                      voxel_mode_from_name, "the point a cube keeps: the centroid of its points, or the first");
     return x;
@@ -35,6 +36,34 @@ inline const config::Schema<SparseMapParams>& sparse_map_schema() {
     x.boolean("enabled", &SparseMapParams::enabled, "false = the metascan keeps every registered point")
         .num("min_dist", &SparseMapParams::min_dist, "m", config::Range::closed(1e-4, 10),
              "d_min (thesis minDist = 10 mm)");
+    return x;
+  }();
+  return s;
+}
+
+inline const config::Schema<AdaptiveParams>& adaptive_schema() {
+  using P = AdaptiveParams;
+  using config::Range;
+  static const config::Schema<AdaptiveParams> s = [] {
+    config::Schema<AdaptiveParams> x;
+    x.num("initial_max_dist", &P::initial_max_dist, "m", Range::open_closed(0, 1e6),
+          "correspondence distance before the first sample (KISS-ICP initial_threshold)")
+        .num("min_max_dist", &P::min_max_dist, "m", Range::closed(0, 1e6), "lower bound; 0 = min_voxels x the voxel size")
+        .num("min_voxels", &P::min_voxels, "", Range::closed(0, 1000), "lower bound in voxel edges when min_max_dist = 0")
+        .num("max_max_dist", &P::max_max_dist, "m", Range::closed(0, 1e6), "upper bound; 0 = none")
+        .num("sigma_factor", &P::sigma_factor, "", Range::open_closed(0, 100),
+             "distance = factor x sigma of the model deviation (KISS-ICP: 3)")
+        .num("min_motion", &P::min_motion, "m", Range::closed(0, 1e6),
+             "a smaller model deviation is not counted (KISS-ICP min_motion_th)")
+        .num("range_quantile", &P::range_quantile, "", Range::open_closed(0, 1),
+             "quantile of the point ranges that stands for the scan's range")
+        .integer("shrink_iterations", &P::shrink_iterations, "", Range::closed(0, 100000),
+                 "with icp.shrink = 1: iterations from the adaptive distance down to the lower bound; 0 = fixed")
+        .boolean("voxel", &P::voxel, "derive the voxel size from the first scan when voxel.size = 0; false = no reduction")
+        .integer("voxel_points", &P::voxel_points, "", Range::closed(100, 1e8),
+                 "the derived voxel keeps about this many points of the first scan")
+        .num("sparse_fraction", &P::sparse_fraction, "", Range::closed(0, 10),
+             "with a derived voxel, the sparse map's d_min is at least this share of the voxel edge");
     return x;
   }();
   return s;
@@ -193,6 +222,8 @@ inline const config::Schema<MapperParams>& mapper_schema() {
         .nest("voxel.", &P::voxel, voxel_schema(), "reduction of every scan before matching (one point per cube)")
         .nest("sparse_map.", &P::sparse_map, sparse_map_schema(),
               "Holz & Behnke 2010: a point joins the map only if no map point is within min_dist")
+        .nest("adaptive.", &P::adaptive, adaptive_schema(),
+              "data-adaptive rules (mapping/adaptive.hpp, docs/mapping.md \"Adaptive defaults\")")
         .nest("rejection.", &P::rejection, rejection_schema(),
               "a rejected scan keeps its odometry pose and is not merged; the run goes on")
         .nest("iterate.", &P::iterate, iterate_schema(),
