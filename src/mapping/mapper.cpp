@@ -11,15 +11,13 @@
 #include "rescuemap/core/units.hpp"
 #include "rescuemap/core/rotation.hpp"
 #include "rescuemap/mapping/adaptive.hpp"
+#include "detail/registration_strategy.hpp"
 #include "rescuemap/mapping/elch.hpp"
 #include "rescuemap/icp/icp.hpp"
-#include "rescuemap/icp/target_features.hpp"
 #include "rescuemap/mapping/pose_graph.hpp"
 #include "rescuemap/mapping/rejection.hpp"
-#include "rescuemap/mapping/sparse_point_map.hpp"
+#include "rescuemap/mapping/map_store.hpp"
 #include "rescuemap/mapping/voxel_reduce.hpp"
-#include "rescuemap/search/factory.hpp"
-#include "rescuemap/search/incremental_index.hpp"
 
 namespace rescuemap {
 
@@ -61,20 +59,11 @@ struct Mapper::Impl {
   // Per-edge factor for the relaxations (0 = switched off as an outlier), one per graph edge.
   std::vector<double> edge_scale;
 
-  // The map: sparse (density-bounded) or every merged point; the metascan's
-  // incremental index holds the same points for the ICP correspondence search.
-  std::optional<SparsePointMap> sparse;
-  std::vector<Point3f> dense;
-  std::optional<IncrementalIndex> metascan;
-  // metascan_backend != "incremental": a static index over the map's points (the
-  // metascan is the map), rebuilt when a merge has made it stale.
-  std::unique_ptr<NearestNeighborIndex> metascan_static;
-  bool metascan_stale = true;
-  bool use_incremental() const { return params.metascan_backend == "incremental"; }
-  std::size_t metascan_size() const { return use_incremental() ? metascan->size() : map_points().size(); }
-  // Pairwise: index over the last accepted scan (own frame).
-  std::unique_ptr<NearestNeighborIndex> prev_index;
-  int prev_index_scan = -1;
+  // The strategy (odometry, pairwise, pairwise-iterated, metascan: detail/registration_strategy.hpp)
+  // and the map it builds (map_store.hpp: points, index, cached target features).
+  std::unique_ptr<mapping_detail::RegistrationStrategy> strategy;
+  std::optional<MapStore> map;
+  mapping_detail::StrategyContext context() { return {reduced, graph, *map, params}; }
 
   // The data-adaptive rules (adaptive.hpp). icp_run is params.icp with the
   // correspondence distance of the next registration filled in; voxel and sparse_min_dist
@@ -97,10 +86,9 @@ struct Mapper::Impl {
     voxel = params.voxel;
     sparse_min_dist = params.sparse_map.min_dist;
     threshold = AdaptiveThreshold(params.adaptive, voxel.size);
+    strategy = mapping_detail::make_strategy(params);
     reset_map();
-    if (params.loop.enabled &&
-        (params.strategy == Strategy::kMetascan || params.strategy == Strategy::kPairwise))
-      loop.emplace(params.loop, icp_run);
+    if (params.loop.enabled && strategy->closes_loops()) loop.emplace(params.loop, icp_run);
   }
 
   // The correspondence distance of the next registration (adaptive.hpp): from the
@@ -221,93 +209,30 @@ struct Mapper::Impl {
     if (moved) rebuild_map();
   }
 
-  // Registers reduced scan i from the guess T_map_i⁰ with the strategy's target
-  // (metascan, or the partner scan for pairwise); the result is T_map_i.
-  IcpResult register_scan(int i, int partner, const Transform& guess) {
-    if (params.strategy == Strategy::kMetascan) return register_metascan(i, guess);
-    const Transform T_map_j = graph.node(partner).T_map_scan;
-    IcpResult res = register_pair(i, partner, T_map_j.inverse() * guess);
-    res.T_target_source = T_map_j * res.T_target_source;  // now T_map_i
-    return res;
-  }
-
   void reset_map() {
-    dense.clear();
-    sparse.reset();
-    metascan.reset();
-    metascan_static.reset();
-    metascan_stale = true;
-    if (params.sparse_map.enabled) sparse.emplace(sparse_min_dist);
-    if (params.strategy == Strategy::kMetascan) {
-      metascan.emplace();
-      // Fail early on an unknown backend name (the factory lists the known ones).
-      if (!use_incremental()) metascan_static = make_nn_index(params.metascan_backend, SearchParams{});
-    }
+    MapStoreParams mp;
+    mp.sparse = params.sparse_map.enabled;
+    mp.sparse_min_dist = sparse_min_dist;
+    mp.indexed = strategy->needs_map_index();
+    mp.backend = params.metascan_backend;
+    mp.threads = params.threads;
+    map.emplace(mp);
   }
 
-  std::span<const Point3f> map_points() const {
-    if (sparse) return sparse->points();
-    return dense;
-  }
+  std::span<const Point3f> map_points() const { return map->points(); }
 
-  // Adds scan i (reduced points, moved to the map) to the map and the metascan index.
+  // Adds scan i (reduced points, moved to the map) to the map and its index.
   void merge(int i, const Transform& T_map_scan) {
     std::vector<Point3f> moved = reduced[static_cast<std::size_t>(i)];
     transform_in_place(T_map_scan, moved);
-    std::span<const Point3f> added;
-    if (sparse) {
-      const SparseInsertResult r = sparse->insert(moved, params.threads);
-      added = sparse->points().subspan(r.first_index, r.added);
-    } else {
-      const std::size_t first = dense.size();
-      dense.insert(dense.end(), moved.begin(), moved.end());
-      added = std::span<const Point3f>(dense).subspan(first);
-    }
-    if (metascan && !added.empty()) {
-      if (use_incremental()) {
-        metascan->add(added);
-      } else {
-        metascan_stale = true;
-      }
-    }
+    map->merge(moved);
   }
 
-  const NearestNeighborIndex& index_over_scan(int j) {
-    if (prev_index_scan != j || !prev_index) {
-      prev_index = make_nn_index(params.search_backend, SearchParams{});
-      prev_index->build(reduced[static_cast<std::size_t>(j)]);
-      prev_index_scan = j;
-    }
-    return *prev_index;
+  IcpResult register_scan(int i, int partner, const Transform& guess) {
+    return strategy->register_scan(context(), i, partner, guess, icp_run);
   }
-
-  // Registers reduced scan i against scan j (own frames) from T_j_i guess.
-  IcpResult register_pair(int i, int j, const Transform& T_j_i_guess) {
-    const NearestNeighborIndex& index = index_over_scan(j);
-    RegistrationTarget target;
-    target.index = &index;
-    target.points = reduced[static_cast<std::size_t>(j)];
-    const TargetFeatures features = target_features(target.points, index, icp_run);  // normals / covariances
-    features.attach(target);
-    return icp(target, reduced[static_cast<std::size_t>(i)], T_j_i_guess, icp_run);
-  }
-
-  IcpResult register_metascan(int i, const Transform& T_map_guess) {
-    RegistrationTarget target;
-    if (use_incremental()) {
-      target.index = &*metascan;
-      target.points = metascan->points();
-    } else {
-      if (metascan_stale) {
-        metascan_static->build(map_points());
-        metascan_stale = false;
-      }
-      target.index = metascan_static.get();
-      target.points = map_points();
-    }
-    const TargetFeatures features = target_features(target.points, *target.index, icp_run);
-    features.attach(target);
-    return icp(target, reduced[static_cast<std::size_t>(i)], T_map_guess, icp_run);
+  IcpResult register_pair(int i, int j, const Transform& T_j_i_guess, const IcpParams& icp) {
+    return strategy->register_pair(context(), i, j, T_j_i_guess, icp);
   }
 
   const ScanReport& add_scan(ScanInput scan) {
@@ -362,17 +287,16 @@ struct Mapper::Impl {
       // spot. The scan is registered from the odometry guess and from yaw hypotheses
       // about its own z axis; the best of them must pass the overlap test.
       const std::optional<std::string> jump = reject;
-      if (jump && params.strategy != Strategy::kOdometry) reject.reset();
+      if (jump && strategy->registers()) reject.reset();
       rep.start = "odometry";
-      if (!reject && params.strategy != Strategy::kOdometry) {
+      if (!reject && strategy->registers()) {
         if (rep.reduced_points < static_cast<std::size_t>(params.min_points)) {
           reject = "too few points (" + std::to_string(rep.reduced_points) + " < " +
                    std::to_string(params.min_points) + ")";
-        } else if (params.strategy == Strategy::kMetascan && metascan_size() == 0) {
-          reject = std::string("empty metascan (no earlier scan was merged)");
+        } else if (auto why = strategy->unavailable(context())) {
+          reject = *why;
         } else {
-          icp_partner = params.strategy == Strategy::kMetascan ? last_accepted
-                                                               : (last_accepted >= 0 ? last_accepted : i - 1);
+          icp_partner = strategy->partner(i, last_accepted);
           // Yaw hypotheses (deg) about the scan's own z axis after a jump: every one is
           // registered and the one with the largest correspondence share wins (a wrong
           // minimum can still pass the share bound, so the first that passes is not enough).
@@ -409,7 +333,7 @@ struct Mapper::Impl {
           if (!reject && !jump) threshold.add(guess.inverse() * T, ranges.back());
         }
       }
-      if (jump && params.strategy == Strategy::kOdometry) reject = jump;
+      if (jump && !strategy->registers()) reject = jump;
     }
     rep.register_ms = ms_since(t_reg);
     graph.add_node(std::move(scan.cloud), T);
@@ -417,7 +341,7 @@ struct Mapper::Impl {
       graph.add_edge(i - 1, i, EdgeType::kOdometry, odom[static_cast<std::size_t>(i - 1)].inverse() * odom.back(),
                      kOdometryEdgeCost, odometry_information());
     if (res && !reject && icp_partner >= 0) {
-      const EdgeType type = params.strategy == Strategy::kMetascan ? EdgeType::kMetascanIcp : EdgeType::kPairwiseIcp;
+      const EdgeType type = strategy->edge_type();
       graph.add_edge(icp_partner, i, type, graph.node(icp_partner).T_map_scan.inverse() * T, kIcpEdgeCost,
                      icp_information(reduced.back(), res->rmse, res->inlier_ratio));
     }
@@ -490,7 +414,7 @@ struct Mapper::Impl {
         const Transform T_map_i_old = before[static_cast<std::size_t>(i)];
         // Start from the relative pose the last pass found (it carries the registration).
         const Transform T_j_i_guess = before[static_cast<std::size_t>(prev)].inverse() * T_map_i_old;
-        IcpResult r = register_pair(i, prev, T_j_i_guess);
+        IcpResult r = register_pair(i, prev, T_j_i_guess, icp_run);
         Transform T = T_map_j * T_j_i_guess;
         if (r.failure.empty() && r.T_target_source.matrix().allFinite()) {
           T = T_map_j * r.T_target_source;
@@ -523,7 +447,6 @@ struct Mapper::Impl {
     if (rp.link_dist <= 0.0) return;
     IcpParams link_icp = icp_run;
     if (rp.link_iterations > 0) link_icp.max_iterations = rp.link_iterations;
-    std::swap(icp_run, link_icp);
     const int n = static_cast<int>(reports.size());
     for (int j = 0; j < n; ++j) {
       if (!reports[static_cast<std::size_t>(j)].accepted) continue;
@@ -540,7 +463,7 @@ struct Mapper::Impl {
       for (const auto& [d, i] : cand) {
         ++relax_summary.loop_candidates;
         const Transform guess = graph.node(i).T_map_scan.inverse() * T_map_j;
-        const IcpResult r = register_pair(j, i, guess);
+        const IcpResult r = register_pair(j, i, guess, link_icp);
         if (!r.failure.empty() || !r.T_target_source.matrix().allFinite() || r.inlier_ratio < rp.link_min_overlap)
           continue;
         graph.add_edge(i, j, EdgeType::kLumLink, r.T_target_source, kIcpEdgeCost,
@@ -548,7 +471,6 @@ struct Mapper::Impl {
         ++relax_summary.loop_edges;
       }
     }
-    std::swap(icp_run, link_icp);
     edge_scale.resize(graph.num_edges(), 1.0);
   }
 
@@ -584,8 +506,8 @@ struct Mapper::Impl {
   void finish() {
     if (finished) return;
     finished = true;
-    const bool iterate = params.strategy == Strategy::kPairwiseIterated;
-    const bool relax_on = params.relax.enabled && params.strategy != Strategy::kOdometry;
+    const bool iterate = strategy->iterates_chain();
+    const bool relax_on = params.relax.enabled && strategy->registers();
     if ((!iterate && !relax_on) || reports.size() < 2) return;
     const std::vector<Transform> old = current_poses();
     if (iterate) iterate_chain();

@@ -1,0 +1,87 @@
+#pragma once
+// The map a Mapper registers against and builds: the merged points (a sparse
+// point map bounding the density, Holz & Behnke 2010, or every point), the
+// nearest-neighbour index over them (the search layer's IncrementalIndex, which
+// grows with each merge, or any backend rebuilt when a merge made it stale), and
+// the per-point attributes a minimiser needs of its target (normals for
+// point-to-plane, covariances for GICP), kept until the next merge so that the
+// registrations between two merges (yaw hypotheses, loop checks) share them.
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "rescuemap/core/point_cloud.hpp"
+#include "rescuemap/icp/icp.hpp"
+#include "rescuemap/icp/icp_params.hpp"
+#include "rescuemap/icp/target_features.hpp"
+#include "rescuemap/mapping/sparse_point_map.hpp"
+#include "rescuemap/search/incremental_index.hpp"
+#include "rescuemap/search/nn_index.hpp"
+
+namespace rescuemap {
+
+struct MapStoreParams {
+  bool sparse = true;              // bound the density (SparsePointMap), else keep every merged point
+  double sparse_min_dist = 0.01;   // m, the sparse map's d_min
+  bool indexed = true;             // keep an index for registrations against the map (metascan)
+  std::string backend = "incremental";  // "incremental", or a search factory name rebuilt when stale
+  int threads = 1;                 // sparse-map insertion
+};
+
+class MapStore {
+ public:
+  // Throws InvalidArgument for an unknown backend name (the factory lists the known ones).
+  explicit MapStore(MapStoreParams params);
+  MapStore(MapStore&&) noexcept;
+  MapStore& operator=(MapStore&&) noexcept;
+  ~MapStore();
+
+  void clear();
+  // Adds points (map frame); returns those that joined the map (all, or what the sparse map kept).
+  std::span<const Point3f> merge(std::span<const Point3f> points_map);
+  std::span<const Point3f> points() const;
+  // Points the index answers for (0 until the first merge): what a registration can match.
+  std::size_t size() const;
+  std::uint64_t version() const { return version_; }  // bumps with every change
+
+  // The registration target over the map for `icp`'s minimiser: index, points and the
+  // features it needs, valid until the next merge or clear. Requires params.indexed.
+  const RegistrationTarget& target(const IcpParams& icp);
+
+ private:
+  MapStoreParams params_;
+  std::optional<SparsePointMap> sparse_;
+  std::vector<Point3f> dense_;
+  std::optional<IncrementalIndex> incremental_;
+  std::unique_ptr<NearestNeighborIndex> rebuilt_;
+  bool rebuilt_stale_ = true;
+  std::uint64_t version_ = 0;
+  // The target of the current version, for one minimiser.
+  RegistrationTarget target_;
+  TargetFeatures features_;
+  std::uint64_t target_version_ = ~std::uint64_t{0};
+  MinimizerKind target_minimizer_ = MinimizerKind::kSvd;
+};
+
+// The target features of one scan's points (pairwise: the partner scan), with its index,
+// kept while the same scan and minimiser are asked for again.
+class ScanTargetCache {
+ public:
+  explicit ScanTargetCache(std::string backend) : backend_(std::move(backend)) {}
+  const RegistrationTarget& target(int scan, std::span<const Point3f> points, const IcpParams& icp);
+
+ private:
+  std::string backend_;
+  int scan_ = -1;
+  std::unique_ptr<NearestNeighborIndex> index_;
+  TargetFeatures features_;
+  RegistrationTarget target_;
+  bool have_features_ = false;
+  MinimizerKind minimizer_ = MinimizerKind::kSvd;
+};
+
+}  // namespace rescuemap

@@ -1,0 +1,105 @@
+#include "rescuemap/mapping/map_store.hpp"
+
+#include <utility>
+
+#include "rescuemap/core/error.hpp"
+#include "rescuemap/search/factory.hpp"
+
+namespace rescuemap {
+
+MapStore::MapStore(MapStoreParams params) : params_(std::move(params)) {
+  // Fail early on an unknown backend name (the factory lists the known ones).
+  if (params_.indexed && params_.backend != "incremental") make_nn_index(params_.backend, SearchParams{});
+  clear();
+}
+MapStore::MapStore(MapStore&&) noexcept = default;
+MapStore& MapStore::operator=(MapStore&&) noexcept = default;
+MapStore::~MapStore() = default;
+
+void MapStore::clear() {
+  dense_.clear();
+  sparse_.reset();
+  if (params_.sparse) sparse_.emplace(params_.sparse_min_dist);
+  incremental_.reset();
+  rebuilt_.reset();
+  rebuilt_stale_ = true;
+  if (params_.indexed) {
+    if (params_.backend == "incremental")
+      incremental_.emplace();
+    else
+      rebuilt_ = make_nn_index(params_.backend, SearchParams{});
+  }
+  ++version_;
+}
+
+std::span<const Point3f> MapStore::merge(std::span<const Point3f> points_map) {
+  std::span<const Point3f> added;
+  if (sparse_) {
+    const SparseInsertResult r = sparse_->insert(points_map, params_.threads);
+    added = sparse_->points().subspan(r.first_index, r.added);
+  } else {
+    const std::size_t first = dense_.size();
+    dense_.insert(dense_.end(), points_map.begin(), points_map.end());
+    added = std::span<const Point3f>(dense_).subspan(first);
+  }
+  if (!added.empty()) {
+    if (incremental_) incremental_->add(added);
+    rebuilt_stale_ = true;
+    ++version_;
+  }
+  return added;
+}
+
+std::span<const Point3f> MapStore::points() const {
+  if (sparse_) return sparse_->points();
+  return dense_;
+}
+
+std::size_t MapStore::size() const {
+  if (incremental_) return incremental_->size();
+  return points().size();
+}
+
+const RegistrationTarget& MapStore::target(const IcpParams& icp) {
+  if (!params_.indexed) throw std::logic_error("MapStore::target: the store keeps no index");
+  if (target_version_ == version_ && target_minimizer_ == icp.minimizer) return target_;
+  RegistrationTarget t;
+  if (incremental_) {
+    t.index = &*incremental_;
+    t.points = incremental_->points();
+  } else {
+    if (rebuilt_stale_) {
+      rebuilt_->build(points());
+      rebuilt_stale_ = false;
+    }
+    t.index = rebuilt_.get();
+    t.points = points();
+  }
+  features_ = target_features(t.points, *t.index, icp);  // normals / covariances, or nothing
+  features_.attach(t);
+  target_ = t;
+  target_version_ = version_;
+  target_minimizer_ = icp.minimizer;
+  return target_;
+}
+
+const RegistrationTarget& ScanTargetCache::target(int scan, std::span<const Point3f> points, const IcpParams& icp) {
+  if (scan != scan_ || !index_) {
+    index_ = make_nn_index(backend_, SearchParams{});
+    index_->build(points);
+    scan_ = scan;
+    have_features_ = false;
+  }
+  if (!have_features_ || minimizer_ != icp.minimizer) {
+    features_ = target_features(points, *index_, icp);
+    minimizer_ = icp.minimizer;
+    have_features_ = true;
+  }
+  target_ = RegistrationTarget{};
+  target_.index = index_.get();
+  target_.points = points;
+  features_.attach(target_);
+  return target_;
+}
+
+}  // namespace rescuemap
