@@ -68,6 +68,7 @@ path:
   settle_s: 1
   footprint_half_length: 0.25
   footprint_half_width: 0.2
+  laps: 1
 odometry:
   enabled: true
   trans_bias: 0.02

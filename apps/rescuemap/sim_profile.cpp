@@ -78,6 +78,7 @@ std::vector<Field> fields(SimulationParams& p) {
            {"footprint_half_length", &pa.footprint_half_length},
            {"footprint_half_width", &pa.footprint_half_width}})
     f.push_back({std::string("path.") + k, v});
+  f.push_back({"path.laps", &pa.laps});
   OdometryNoiseParams& o = p.odometry;
   f.push_back({"odometry.enabled", &o.enabled});
   for (auto [k, v] : std::initializer_list<std::pair<const char*, double*>>{

@@ -21,6 +21,7 @@ void OdometryNoiseParams::validate() const {
 void PathParams::validate() const {
   require_in_range("path.stop_spacing_m", stop_spacing_m, 0.1, 10.0);
   require_in_range("path.loops", loops, 0.0, 20.0);
+  require_in_range("path.laps", laps, 1, 50);
   require_in_range("path.lateral_jitter_m", lateral_jitter_m, 0.0, 0.2);
   require_in_range("path.yaw_jitter_deg", yaw_jitter_deg, 0.0, 45.0);
   require_in_range("path.speed_mps", speed_mps, 0.01, 10.0);

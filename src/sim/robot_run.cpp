@@ -64,7 +64,11 @@ RobotRun::RobotRun(SimulationParams params, std::uint64_t seed) : params_(std::m
   double perimeter = 0.0;
   for (std::size_t i = 0; i < arena.loop.size(); ++i)
     perimeter += (arena.loop[(i + 1) % arena.loop.size()] - arena.loop[i]).norm();
-  const auto n = static_cast<std::size_t>(std::floor(pp.loops * perimeter / pp.stop_spacing_m + 1e-9)) + 1;
+  // laps − 1 whole loops before the final `loops` (simulation_params.hpp). The stops
+  // lie on one continuous arc, so every random stream below is drawn stop by stop and
+  // the first stops of a longer run are those of a shorter one (laps = 1: as before).
+  const double loops_total = static_cast<double>(pp.laps - 1) + pp.loops;
+  const auto n = static_cast<std::size_t>(std::floor(loops_total * perimeter / pp.stop_spacing_m + 1e-9)) + 1;
 
   // Ground truth: stops along the centre line with seeded jitter.
   Rng path_rng = Rng::derived(seed_, kStreamPath);

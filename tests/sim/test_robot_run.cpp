@@ -1,6 +1,7 @@
 // The simulated robot run: determinism by seed, exact ground truth, odometry
 // error present and sized as configured.
 
+#include <algorithm>
 #include <cmath>
 
 #include <gtest/gtest.h>
@@ -41,6 +42,38 @@ TEST(RobotRun, DefaultRunIsOneLoopAndABit) {
   }
   // It closes the loop: stop 22 is back near stop 0 (21.6 m later).
   EXPECT_LT((run.true_pose(22).translation() - run.true_pose(0).translation()).norm(), 0.8);
+}
+
+TEST(RobotRun, LapsDriveRoundAgainAndStartWithTheShorterRun) {
+  const RobotRun one(small_params(), 7);
+  SimulationParams p = small_params();
+  p.path.laps = 3;
+  const RobotRun three(p, 7);
+  // 21.6 m loop × (2 + 1.15) at 1 m spacing: floor(68.04) + 1.
+  ASSERT_EQ(three.num_stops(), 69u);
+  // The first stops are those of the one-lap run, bit for bit (truth, odometry, IMU,
+  // stamps, scans): the random streams are drawn stop by stop.
+  for (std::size_t i = 0; i < one.num_stops(); ++i) {
+    EXPECT_TRUE(one.true_pose(i).isApprox(three.true_pose(i), 0.0)) << i;
+    EXPECT_TRUE(one.odometry_pose(i).isApprox(three.odometry_pose(i), 0.0)) << i;
+    EXPECT_EQ(one.stamp(i), three.stamp(i)) << i;
+  }
+  const SimulatedStop a = one.stop(24), b = three.stop(24);
+  ASSERT_EQ(a.cloud.size(), b.cloud.size());
+  for (std::size_t i = 0; i < a.cloud.size(); ++i) ASSERT_EQ(a.cloud.points[i], b.cloud.points[i]);
+  // Every stop of laps 2 and 3 stands within a stop spacing of a stop of lap 1 (the
+  // places are revisited), while the odometry's drift keeps growing lap by lap.
+  auto odo_error = [&](std::size_t i) {
+    return (three.odometry_pose(i).translation() - three.true_pose(i).translation()).head<2>().norm();
+  };
+  for (std::size_t j = 22; j < three.num_stops(); ++j) {
+    double nearest = 1e9;
+    for (std::size_t i = 0; i < 22; ++i)
+      nearest = std::min(nearest, (three.true_pose(j).translation() - three.true_pose(i).translation()).norm());
+    EXPECT_LT(nearest, 1.0) << j;
+  }
+  EXPECT_GT(odo_error(68), odo_error(24));
+  EXPECT_GT(odo_error(68), 0.5);  // metres off after three laps
 }
 
 TEST(RobotRun, DeterministicBySeedAndIndependentOfThreads) {
@@ -171,6 +204,9 @@ TEST(RobotRun, RefusesBadParams) {
   EXPECT_THROW(RobotRun(p, 1), InvalidArgument);
   p = SimulationParams{};
   p.odometry.slip_probability = 2.0;
+  EXPECT_THROW(RobotRun(p, 1), InvalidArgument);
+  p = SimulationParams{};
+  p.path.laps = 0;
   EXPECT_THROW(RobotRun(p, 1), InvalidArgument);
 }
 

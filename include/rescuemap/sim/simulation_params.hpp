@@ -10,6 +10,11 @@ namespace rescuemap {
 struct PathParams {
   double stop_spacing_m = 1.0;   // distance driven between stops
   double loops = 1.15;           // how far to drive, in loops of the lane centre line ("one loop and a bit")
+  // Laps of a long run (issue 12): the robot drives round the lane loop laps − 1 more
+  // times before the final `loops`, i.e. laps − 1 + loops loops in all, revisiting every
+  // place once per lap; drift and slip keep accumulating in the odometry. The stops of a
+  // run with more laps start with exactly the stops of one with fewer (same seed).
+  int laps = 1;                  // [1, 50]
   double lateral_jitter_m = 0.05;  // sigma of the offset from the centre line (clamped to 2 sigma)
   double yaw_jitter_deg = 3.0;     // sigma of the heading offset from the lane direction
   double speed_mps = 0.3;        // driving speed (for the stamps)
