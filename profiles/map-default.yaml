@@ -58,6 +58,8 @@ relax:                    # global relaxation in finish(), LUM-style (mapper_par
 loop:                     # online loop closing while mapping (loop_closure.hpp; metascan and pairwise)
   enabled: true
   min_gap: 30             # a loop candidate is at least this many scans back [1, 1e6]
+  excursion: true         # or fewer, when the run left the search radius in between (small places, laps)
+  min_excursion_gap: 10   # but at least this many scans back [1, 1e6]
   min_radius: 4.0         # m, search radius right after a closed loop [0, 1e4]
   max_radius: 30.0        # m, largest search radius [min_radius, 1e4]
   sigma_factor: 3.0       # search radius = factor x position sigma propagated along the graph [0, 100]

@@ -114,6 +114,8 @@ template <class P, class F>
 void loop_fields(P& l, F&& fn) {
   fn("enabled", l.enabled);
   fn("min_gap", l.min_gap);
+  fn("excursion", l.excursion);
+  fn("min_excursion_gap", l.min_excursion_gap);
   fn("min_radius", l.min_radius);
   fn("max_radius", l.max_radius);
   fn("sigma_factor", l.sigma_factor);

@@ -38,6 +38,7 @@ std::pair<double, double> magnitude(const Transform& D) {
 
 void LoopClosureParams::validate() const {
   require_in_range("loop.min_gap", min_gap, 1, 1e6);
+  require_in_range("loop.min_excursion_gap", min_excursion_gap, 1, 1e6);
   require_in_range("loop.min_radius", min_radius, 0.0, 1e4);
   require_in_range("loop.max_radius", max_radius, min_radius, 1e4);
   require_in_range("loop.sigma_factor", sigma_factor, 0.0, 100.0);
@@ -106,7 +107,7 @@ std::optional<LoopEdge> LoopCloser::verify(int i, int j, const LoopContext& ctx,
   std::vector<Point3f> target;
   for (int k = std::max(0, i - params_.submap_half_width); k <= std::min(n - 1, i + params_.submap_half_width); ++k) {
     // The submap stays in the old part of the run: scans near j would make j match itself.
-    if (!ctx.accepted[static_cast<std::size_t>(k)] || j - k < params_.min_gap) continue;
+    if (!ctx.accepted[static_cast<std::size_t>(k)] || !eligible_[static_cast<std::size_t>(k)]) continue;
     std::vector<Point3f> pts = ctx.reduced[static_cast<std::size_t>(k)];
     transform_in_place(T_i_map * ctx.poses[static_cast<std::size_t>(k)], pts);
     target.insert(target.end(), pts.begin(), pts.end());
@@ -194,12 +195,29 @@ std::vector<LoopEdge> LoopCloser::detect(int j, const LoopContext& ctx, bool* co
       ++it;
     }
   }
-  if (!params_.enabled || j < params_.min_gap || !ctx.accepted[static_cast<std::size_t>(j)]) return out;
+  if (!params_.enabled || !ctx.accepted[static_cast<std::size_t>(j)]) return out;
   const Transform& T_map_j = ctx.poses[static_cast<std::size_t>(j)];
   const double radius = search_radius(j);
+  // Which earlier scans may close a loop with j: at least min_gap scans back, or, in a
+  // small place where a loop is shorter than min_gap scans, a position candidate (within
+  // r_j) the run has left the search radius since (some scan between it and j lies farther
+  // than r_j from j): the robot went away and came back, so the two scans are not
+  // neighbours on the chain.
+  // min_excursion_gap scans at least keep the verification submap off j's own neighbours.
+  eligible_.assign(static_cast<std::size_t>(j) + 1, 0);
+  bool left = false;
+  int n_eligible = 0;
+  for (int k = j - 1; k >= 0; --k) {
+    const bool gap = j - k >= params_.min_gap;
+    const bool excursion = params_.excursion && left && j - k >= params_.min_excursion_gap;
+    eligible_[static_cast<std::size_t>(k)] = gap || excursion ? 1 : 0;
+    n_eligible += eligible_[static_cast<std::size_t>(k)];
+    left = left || (ctx.poses[static_cast<std::size_t>(k)].translation() - T_map_j.translation()).norm() > radius;
+  }
+  if (n_eligible == 0) return out;
   std::vector<std::pair<double, int>> near;
-  for (int i = 0; i + params_.min_gap <= j; ++i) {
-    if (!ctx.accepted[static_cast<std::size_t>(i)]) continue;
+  for (int i = 0; i < j; ++i) {
+    if (!eligible_[static_cast<std::size_t>(i)] || !ctx.accepted[static_cast<std::size_t>(i)]) continue;
     const double d = (ctx.poses[static_cast<std::size_t>(i)].translation() - T_map_j.translation()).norm();
     if (d <= radius) near.emplace_back(d, i);
   }
@@ -222,6 +240,9 @@ std::vector<LoopEdge> LoopCloser::detect(int j, const LoopContext& ctx, bool* co
   if (params_.descriptor && !tracking && !contexts_[static_cast<std::size_t>(j)].empty()) {
     // Preselect by ring key (rotation invariant), then the full column-shift match.
     std::vector<std::pair<double, int>> keyed;
+    // Descriptor candidates lie anywhere, so only the scan-gap rule applies to them: the
+    // excursion rule says something only for a scan within r_j (on a straight road every
+    // scan a few radii back has been "left").
     for (int i = 0; i + params_.min_gap <= j; ++i)
       if (ctx.accepted[static_cast<std::size_t>(i)] && !contexts_[static_cast<std::size_t>(i)].empty())
         keyed.emplace_back(ring_key_distance(contexts_[static_cast<std::size_t>(j)],

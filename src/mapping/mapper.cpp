@@ -57,6 +57,7 @@ struct Mapper::Impl {
   std::vector<char> accepted;        // per scan: merged into the map
   std::optional<LoopCloser> loop;    // online loop closing (metascan, pairwise)
   int closures = 0;
+  int loop_edges_unrelaxed = 0;      // loop edges added since the graph was last optimised
   // Per-edge factor for the relaxations (0 = switched off as an outlier), one per graph edge.
   std::vector<double> edge_scale;
 
@@ -163,6 +164,7 @@ struct Mapper::Impl {
     // Loop edges that the relaxed poses still contradict are switched off (a wrong
     // match can pass the pairwise consistency check in a symmetric place).
     optimise({EdgeType::kLoopClosure}, nullptr);
+    loop_edges_unrelaxed = 0;
     ++pose_version;
     ++closures;
     loop->loop_closed(e.i, e.j);
@@ -397,6 +399,7 @@ struct Mapper::Impl {
         for (const LoopEdge& e : edges)
           graph.add_edge(e.i, e.j, EdgeType::kLoopClosure, e.T_i_j, kIcpEdgeCost, e.information);
         rep.loop_edges = static_cast<int>(edges.size());
+        loop_edges_unrelaxed += rep.loop_edges;
         if (correct) {
           // The newest edge (this scan's) carries the correction.
           close_loop(edges.back());
@@ -536,9 +539,18 @@ struct Mapper::Impl {
     finished = true;
     const bool iterate = params.strategy == Strategy::kPairwiseIterated;
     const bool relax_on = params.relax.enabled && params.strategy != Strategy::kOdometry;
-    if ((!iterate && !relax_on) || reports.size() < 2) return;
+    // Loop edges that agreed with the poses when they were found were added to the
+    // graph without a correction; the last correction (if any) came before some of
+    // them. One more optimisation of the graph puts them to use (e.g. the revisits
+    // of a lap after the last closure), with the same outlier switch-off.
+    const bool loop_final = loop && loop_edges_unrelaxed > 0 && !relax_on;
+    if ((!iterate && !relax_on && !loop_final) || reports.size() < 2) return;
     const std::vector<Transform> old = current_poses();
     if (iterate) iterate_chain();
+    if (loop_final) {
+      optimise({EdgeType::kLoopClosure}, nullptr);
+      loop_edges_unrelaxed = 0;
+    }
     if (relax_on) relax();
     bool changed = false;
     for (std::size_t i = 0; i < reports.size(); ++i)

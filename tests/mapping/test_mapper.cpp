@@ -434,6 +434,10 @@ TEST(Mapper, OnlineLoopClosingCorrectsADriftedLoop) {
   Mapper drifted(p);
   p.loop.enabled = true;
   p.loop.min_gap = 15;
+  // This test pins the scan-gap rule (the first closure comes at scan 15 or later). The
+  // circle (2.5 m radius, every scan sees the whole scene) leaves the 4 m search radius
+  // and comes back within 11 scans, where the excursion rule would close it earlier.
+  p.loop.excursion = false;
   // The relaxation at the end re-registers the overlapping pairs with a full ICP, so
   // it can also undo the bias the sequential edges carry (online closing cannot).
   p.relax.enabled = true;

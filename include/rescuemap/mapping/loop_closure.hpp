@@ -5,9 +5,11 @@
 //  1. propagates the pose uncertainty along the sequential edge
 //     (pose_uncertainty.hpp), so the search radius grows with the drift since the
 //     last closed loop: r_j = clamp(sigma_factor · √trace Σ_pos, min_radius, max_radius);
-//  2. proposes candidates: earlier scans i (j − i >= min_gap) whose position lies
+//  2. proposes candidates: earlier scans i (j − i >= min_gap, or j − i >=
+//     min_excursion_gap when some scan between them lies beyond r_j from j) whose position lies
 //     within r_j, nearest first, and the best Scan Context match (scan_context.hpp,
-//     Kim & Kim 2018) among all earlier scans, which also finds revisits beyond r_j;
+//     Kim & Kim 2018) among all earlier scans with j − i >= min_gap, which also finds
+//     revisits beyond r_j;
 //  3. verifies each by coarse-to-fine ICP of scan j against a submap of scans
 //     i − w … i + w (in i's frame, current poses), from the relative pose of the
 //     current poses (position candidates) or from the descriptor's yaw at i's
@@ -45,7 +47,12 @@ namespace rescuemap {
 
 struct LoopClosureParams {
   bool enabled = true;             // search for loops while mapping
-  int min_gap = 30;                // scans between i and j at least [1, 1e6]
+  int min_gap = 30;                // scans between i and j at least [1, 1e6] ...
+  // ... or, with `excursion`, fewer when the run left the search radius of j between
+  // i and j (a loop shorter than min_gap scans, e.g. laps of a small arena), but at
+  // least min_excursion_gap scans.
+  bool excursion = true;
+  int min_excursion_gap = 10;      // [1, 1e6]
   double min_radius = 4.0;         // m, search radius right after a closed loop [0, 1e4]
   double max_radius = 30.0;        // m, largest search radius [min_radius, 1e4]
   double sigma_factor = 3.0;       // radius = factor · position σ [0, 100]
@@ -128,6 +135,7 @@ class LoopCloser {
   std::vector<LoopEdge> pending_;
   std::vector<LoopEvent> events_;
   int last_agreeing_ = -2;               // last scan that got a loop edge agreeing with its pose
+  std::vector<char> eligible_;           // per earlier scan: may close a loop with the scan in detect()
 };
 
 }  // namespace rescuemap

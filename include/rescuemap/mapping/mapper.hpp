@@ -82,7 +82,9 @@ class Mapper {
   // Registers and merges one scan; returns its report (valid until the next add_scan).
   const ScanReport& add_scan(ScanInput scan);
   // End of the sequence: pairwise-iterated refines the chain here, then (relax.enabled)
-  // loop closing and the global relaxation; the map is rebuilt from the new poses. Idempotent.
+  // loop closing and the global relaxation, or (relaxation off) one optimisation of the
+  // graph with the online loop edges added since the last correction; the map is
+  // rebuilt from the new poses. Idempotent.
   void finish();
 
   std::size_t num_scans() const;
