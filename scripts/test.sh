@@ -36,7 +36,9 @@ asan_skip+='|MapperData\.BunnyMetascanWithinSixTenthsDegreeAndTwoMillimetres'
 # Whole simulator runs mapped twice (4 min under ASan); the bag readers run under ASan in test_bag.
 asan_skip+='|BagCommand\.SpinningStyleBagMapsLikeTheFilesWithRealStamps|BagCommand\.NoddingScannerBagMapsLikeTheRawLog'
 # hannover1 000-214 mapped end to end with loop closing (about a minute in Release).
-asan_skip+='|EvalCommand\.Hannover214LoopsCloseOnTheRevisits)$'
+asan_skip+='|EvalCommand\.Hannover214LoopsCloseOnTheRevisits'
+# Three simulated laps mapped twice, with and without loop closing (about 40 s in Release).
+asan_skip+='|MapperSimLaps\.LoopClosingPullsThreeLapsOfDriftBackOntoTheRevisits)$'
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
   ctest --test-dir build/asan -j "$jobs" --output-on-failure --timeout 900 -E "$asan_skip"
 
