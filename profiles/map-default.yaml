@@ -71,7 +71,9 @@ relax:                         # global relaxation in finish(), LUM-style (mappe
 
 loop:                          # online loop closing while mapping (loop_closure.hpp; metascan and pairwise)
   enabled: true                # search for loops while mapping
-  min_gap: 30                  # a loop candidate is at least this many scans back [1, 1e6]
+  min_gap: 30                  # a loop candidate is at least this many scans back ... [1, 1e6]
+  excursion: true              # ... or fewer, when the run left the search radius in between (a loop shorter than min_gap scans)
+  min_excursion_gap: 10        # scans back at least for such a candidate (keeps the verification submap off its neighbours) [1, 1e6]
   min_radius: 4.0              # m, search radius right after a closed loop [0, 1e4]
   max_radius: 30.0             # m, largest search radius (>= min_radius) [0, 1e4]
   sigma_factor: 3.0            # search radius = factor x position sigma propagated along the graph [0, 100]

@@ -71,6 +71,7 @@ mount:                         # where the scanner sits on the robot
 
 path:                          # the robot's drive through the arena
   stop_spacing_m: 1.0          # m, distance driven between stops
+  laps: 1                      # laps of a long run: laps - 1 more loops before the final `loops`, revisiting every place
   loops: 1.15                  # how far to drive, in loops of the lane centre line
   lateral_jitter_m: 0.05       # m, sigma of the offset from the centre line
   yaw_jitter_deg: 3.0          # deg, sigma of the heading offset from the lane direction

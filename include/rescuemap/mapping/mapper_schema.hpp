@@ -167,7 +167,11 @@ inline const config::Schema<LoopClosureParams>& loop_schema() {
     config::Schema<LoopClosureParams> x;
     x.boolean("enabled", &P::enabled, "search for loops while mapping")
         .integer("min_gap", &P::min_gap, "", Range::closed(1, 1e6),
-                 "a loop candidate is at least this many scans back")
+                 "a loop candidate is at least this many scans back ...")
+        .boolean("excursion", &P::excursion,
+                 "... or fewer, when the run left the search radius in between (a loop shorter than min_gap scans)")
+        .integer("min_excursion_gap", &P::min_excursion_gap, "", Range::closed(1, 1e6),
+                 "scans back at least for such a candidate (keeps the verification submap off its neighbours)")
         .num("min_radius", &P::min_radius, "m", Range::closed(0, 1e4), "search radius right after a closed loop")
         .num("max_radius", &P::max_radius, "m", Range::closed(0, 1e4), "largest search radius (>= min_radius)")
         .num("sigma_factor", &P::sigma_factor, "", Range::closed(0, 100),

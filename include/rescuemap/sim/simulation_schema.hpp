@@ -97,6 +97,7 @@ inline const config::Schema<SimulationParams>& simulation_schema() {
         .nest("scanner_in_tilt.", &MountParams::scanner_in_tilt, pose6_schema(), "T_tilt_scanner");
     config::Schema<PathParams> p;
     p.num("stop_spacing_m", &Pa::stop_spacing_m, "m", {}, "distance driven between stops")
+        .integer("laps", &Pa::laps, "", {}, "laps of a long run: laps - 1 more loops before the final `loops`, revisiting every place")
         .num("loops", &Pa::loops, "", {}, "how far to drive, in loops of the lane centre line")
         .num("lateral_jitter_m", &Pa::lateral_jitter_m, "m", {}, "sigma of the offset from the centre line")
         .num("yaw_jitter_deg", &Pa::yaw_jitter_deg, "deg", {}, "sigma of the heading offset from the lane direction")
