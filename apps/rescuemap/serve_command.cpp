@@ -213,7 +213,20 @@ int run_serve(const ServeOptions& o, const BagCli& bag_cli) {
   pp.config_yaml = recorded_config(p);
   if (pp.resume && !pp.dump_dir.empty()) check_resume_settings(pp.dump_dir, pp.config_yaml);
   std::unique_ptr<ScanSource> source = make_source(p, bag_cli, bag_input);
-  if (!source->live()) pp.scan_period_s = p.pace == "real" ? 0.0 : pp.scan_period_s;  // recordings: as fast as possible unless paced explicitly
+  std::string pace_shown;
+  if (source->paced_by_stamps()) {
+    // A bag has its own clock: --pace real replays it as recorded, N times faster
+    // with a factor. Only --pace on the command line applies: a profile's pace is
+    // the simulated robot's (9 s a stop), and a bag without --pace runs at max.
+    pp.scan_period_s = 0.0;
+    if (!o.pace.empty() && o.pace != "max")
+      pp.stamp_speedup = o.pace == "real" ? 1.0 : kRealScanPeriodS / pace_period_s(o.pace);
+    if (pp.stamp_speedup > 0.0) pace_shown = fmt::format("the bag's clock x {:g}", pp.stamp_speedup);
+  } else if (!source->live()) {
+    pp.scan_period_s = p.pace == "real" ? 0.0 : pp.scan_period_s;  // recordings: as fast as possible unless paced explicitly
+  }
+  if (pace_shown.empty())
+    pace_shown = pp.scan_period_s > 0 ? fmt::format("{:.2f} s per scan", pp.scan_period_s) : std::string("max");
   MappingSession pipeline(std::move(source), make_mapper(p.mapper), pp);
 
   std::unique_ptr<HttpServer> http;
@@ -224,8 +237,7 @@ int run_serve(const ServeOptions& o, const BagCli& bag_cli) {
   }
   fmt::print("serve: source {}{}, pace {}, strategy {}\n", pipeline.source_description(),
              pipeline.resumed() ? fmt::format(" ({} scans resumed from {})", pipeline.resumed(), p.dump) : "",
-             pp.scan_period_s > 0 ? fmt::format("{:.2f} s per scan", pp.scan_period_s) : "max",
-             strategy_name(p.mapper.strategy));
+             pace_shown, strategy_name(p.mapper.strategy));
   std::fflush(stdout);
   if (http && p.open_viewer) open_viewer(http->url());
 
@@ -298,7 +310,9 @@ Action add_serve_command(CLI::App& app) {
                  ") if it exists, else a built-in page");
   app.add_option("--pace", o->pace,
                  "Pace of a live (simulated) source: real (9 s per scan), max, or a speed-up factor N (9/N s per "
-                 "scan); recordings run at max unless a factor is given; default from the profile");
+                 "scan); recordings run at max unless a factor is given; a ROS bag: real = at the bag's own "
+                 "clock (its stamps), N = N times faster, max or no --pace = as fast as possible; default from "
+                 "the profile");
   app.add_option("--strategy", o->strategy, "Mapping strategy: odometry, pairwise, pairwise-iterated, metascan");
   app.add_option("--threads", o->threads, "Mapper threads (default from the profile, 1)")->check(CLI::Range(1, 256));
   app.add_option("--http-nice", o->http_nice,

@@ -54,6 +54,7 @@ class BagSource final : public ScanSource {
            std::to_string(keep_.size()) + " scans)";
   }
   std::string kind() const override { return "bag-" + set_.kind; }
+  bool paced_by_stamps() const override { return true; }  // header stamps, the robot's clock
   const BagScanSet* bag() const override { return &set_; }
 
  private:

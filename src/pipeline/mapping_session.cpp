@@ -23,6 +23,7 @@ using Clock = std::chrono::steady_clock;
 void SessionParams::validate() const {
   require_in_range("queue_capacity", static_cast<double>(queue_capacity), 1, 64);
   require_in_range("scan_period_s", scan_period_s, 0.0, 3600.0);
+  require_in_range("stamp_speedup", stamp_speedup, 0.0, 1e6);
   for (const SessionObserver* o : observers)
     if (!o) throw InvalidArgument("SessionParams::observers: null observer");
 }
@@ -117,20 +118,30 @@ struct MappingSession::Impl {
       PaceClock& clock = *params.clock;
       auto next_time = clock.now();
       const auto period = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(params.scan_period_s));
+      const bool by_stamps = params.stamp_speedup > 0.0;
       bool first_live = true;
+      PaceClock::time_point t_first{};
+      double stamp_first = 0.0;
       while (!stop) {
         std::optional<SourceScan> s = source->next();
         if (!s) break;
-        if (!s->replay && params.scan_period_s > 0.0) {
+        if (!s->replay && (by_stamps || params.scan_period_s > 0.0)) {
           // Real pace: one scan per period on the wall clock (the time the
           // simulation itself took counts), interruptible by request_stop().
+          // A recording: scan k at (stamp_k - stamp_0) / speed-up after the first
+          // live scan, so time spent reading or mapping does not add up over the
+          // run (a stamp that goes back is handed at once).
           if (first_live) {
-            next_time = clock.now();
+            next_time = t_first = clock.now();
+            stamp_first = s->input.stamp;
             first_live = false;
+          } else if (by_stamps) {
+            next_time = t_first + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(
+                                      (s->input.stamp - stamp_first) / params.stamp_speedup));
           }
           std::unique_lock lock(pace_mutex);
           clock.wait_until(lock, pace_cv, next_time, [&] { return stop.load(); });
-          next_time += period;
+          if (!by_stamps) next_time += period;
         }
         if (stop || !scans.push(std::move(*s))) break;
       }
@@ -280,6 +291,9 @@ MappingSession::MappingSession(std::unique_ptr<ScanSource> source, std::unique_p
                                SessionParams params) {
   params.validate();
   if (!source || !builder) throw InvalidArgument("MappingSession: source and mapper are required");
+  if (params.stamp_speedup > 0.0 && !source->paced_by_stamps())
+    throw InvalidArgument(fmt::format("MappingSession: stamp_speedup = {} needs a recording with its own clock; {} has none",
+                                      params.stamp_speedup, source->describe()));
   impl_ = std::make_unique<Impl>(params.queue_capacity);
   impl_->params = std::move(params);
   if (!impl_->params.clock) impl_->params.clock = std::make_shared<SteadyPaceClock>();

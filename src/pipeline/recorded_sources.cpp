@@ -19,8 +19,9 @@ namespace {
 
 class MemorySource final : public ScanSource {
  public:
-  MemorySource(std::vector<DumpScan> scans, std::string name, std::string kind)
-      : scans_(std::move(scans)), name_(std::move(name)), kind_(std::move(kind)) {}
+  MemorySource(std::vector<DumpScan> scans, std::string name, std::string kind, bool paced_by_stamps)
+      : scans_(std::move(scans)), name_(std::move(name)), kind_(std::move(kind)), paced_by_stamps_(paced_by_stamps) {}
+  bool paced_by_stamps() const override { return paced_by_stamps_; }
   std::optional<SourceScan> next() override {
     if (next_ >= scans_.size()) return std::nullopt;
     DumpScan& d = scans_[next_];
@@ -46,6 +47,7 @@ class MemorySource final : public ScanSource {
  private:
   std::vector<DumpScan> scans_;
   std::string name_, kind_;
+  bool paced_by_stamps_ = false;
   std::size_t next_ = 0;
 };
 
@@ -102,6 +104,7 @@ class ChainedSource final : public ScanSource {
   std::string describe() const override { return fmt::format("{}, then {}", a_->describe(), b_->describe()); }
   std::string kind() const override { return b_->kind(); }
   bool live() const override { return b_->live(); }
+  bool paced_by_stamps() const override { return b_->paced_by_stamps(); }
   Eigen::Vector3d origin() const override { return b_->origin(); }
   const BagScanSet* bag() const override { return b_->bag(); }
 
@@ -119,7 +122,7 @@ std::unique_ptr<ScanSource> open_dump_source(const std::filesystem::path& dump, 
   for (DumpScan& s : c.scans)
     if (!((o.start >= 0 && s.index < o.start) || (o.end >= 0 && s.index > o.end))) keep.push_back(std::move(s));
   if (o.max_scans > 0 && keep.size() > o.max_scans) keep.resize(o.max_scans);
-  return std::make_unique<MemorySource>(std::move(keep), fmt::format("dump {}", c.file.string()), "dump");
+  return std::make_unique<MemorySource>(std::move(keep), fmt::format("dump {}", c.file.string()), "dump", false);
 }
 
 std::unique_ptr<ScanSource> open_raw_log_source(const std::filesystem::path& log, const SourceOptions& o) {
@@ -128,8 +131,8 @@ std::unique_ptr<ScanSource> open_raw_log_source(const std::filesystem::path& log
 
 }  // namespace detail
 
-std::unique_ptr<ScanSource> make_memory_source(std::vector<DumpScan> scans, std::string name) {
-  return std::make_unique<MemorySource>(std::move(scans), std::move(name), "dump");
+std::unique_ptr<ScanSource> make_memory_source(std::vector<DumpScan> scans, std::string name, bool paced_by_stamps) {
+  return std::make_unique<MemorySource>(std::move(scans), std::move(name), "dump", paced_by_stamps);
 }
 
 std::unique_ptr<ScanSource> make_chained_source(std::unique_ptr<ScanSource> first, std::unique_ptr<ScanSource> second,

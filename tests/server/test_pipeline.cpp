@@ -214,6 +214,48 @@ TEST(MappingSession, PacesALiveSourceAndStopEndsAWaitMidPeriod) {
   EXPECT_EQ(live.num_scans(), r.scans);
 }
 
+// A recording at its own clock: scan k waits for (stamp_k - stamp_0) / speed-up after
+// the first, whatever the gaps (irregular here), on simulated time.
+TEST(MappingSession, PacesARecordingByItsStamps) {
+  auto clock = std::make_shared<ManualClock>();
+  SessionParams p;
+  p.stamp_speedup = 2.0;
+  p.scan_period_s = 5.0;  // the stamps win over a fixed period
+  p.clock = clock;
+  LiveMap live;
+  LiveMapObserver pipe_observer(live);
+  p.observers.push_back(&pipe_observer);
+  std::vector<DumpScan> scans = make_scans(5);
+  const double stamps[] = {1.7e9 + 0.0, 1.7e9 + 0.5, 1.7e9 + 1.7, 1.7e9 + 2.0, 1.7e9 + 4.0};
+  for (std::size_t i = 0; i < scans.size(); ++i) scans[i].stamp = stamps[i];
+  MappingSession pipe(make_memory_source(std::move(scans), "bag-like", true), std::make_unique<FakeMapper>(), p);
+  pipe.start();
+  // Scan 0 at once, scan 1 at 0.5 s / 2.
+  ASSERT_TRUE(eventually([&] { return clock->waiting_for() == 250ms; }));
+  EXPECT_TRUE(eventually([&] { return live.num_scans() == 1; }));
+  EXPECT_EQ(live.num_scans(), 1u);
+  clock->advance(300ms);  // 0.30 s: scan 1 goes, scan 2 waits for 1.7 s / 2
+  ASSERT_TRUE(eventually([&] { return clock->waiting_for() == 850ms; }));
+  EXPECT_TRUE(eventually([&] { return live.num_scans() == 2; }));
+  clock->advance(800ms);  // 1.10 s: scans 2 (0.85 s) and 3 (1.0 s) go, scan 4 waits for 2.0 s
+  ASSERT_TRUE(eventually([&] { return clock->waiting_for() == 2000ms; }));
+  ASSERT_TRUE(eventually([&] { return live.num_scans() == 4; }));
+  clock->advance(900ms);  // 2.00 s
+  const SessionResult r = pipe.wait();
+  EXPECT_FALSE(r.stopped);
+  EXPECT_EQ(r.scans, 5u);
+}
+
+TEST(MappingSession, StampPacingNeedsASourceWithItsOwnClock) {
+  SessionParams p;
+  p.stamp_speedup = 1.0;
+  EXPECT_THROW(MappingSession(make_memory_source(make_scans(3), "x"), std::make_unique<FakeMapper>(), p),
+               InvalidArgument);
+  p.stamp_speedup = -1.0;
+  EXPECT_THROW(MappingSession(make_memory_source(make_scans(3), "x", true), std::make_unique<FakeMapper>(), p),
+               InvalidArgument);
+}
+
 TEST(MappingSession, BadParamsAreRefused) {
   SessionParams p;
   p.queue_capacity = 0;

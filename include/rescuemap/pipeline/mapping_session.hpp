@@ -39,7 +39,8 @@
 
 namespace rescuemap::pipeline {
 
-// The clock that paces a live source (SessionParams::scan_period_s). The
+// The clock that paces a live source (SessionParams::scan_period_s) or a
+// recording by its stamps (SessionParams::stamp_speedup). The
 // steady clock by default; tests inject a manual one, so that pacing and a stop
 // during a wait are checked on simulated time instead of sleeps.
 class PaceClock {
@@ -56,6 +57,12 @@ class PaceClock {
 struct SessionParams {
   std::size_t queue_capacity = 2;   // scans waiting between stages [1, 64]
   double scan_period_s = 0.0;       // pace of a live source: seconds between scans; 0 = as fast as possible [0, 3600]
+  // Pace of a recording by its own clock (a source with paced_by_stamps()): scan k
+  // is handed to the mapper (stamp_k - stamp_0) / stamp_speedup after the first
+  // live scan, on `clock`; 1 = the recording's real pace, N = N times faster,
+  // 0 = off (scan_period_s applies). A source without stamps of its own is refused
+  // rather than paced some other way. Wins over scan_period_s. [0, 1e6]
+  double stamp_speedup = 0.0;
   std::filesystem::path dump_dir;   // dump sink (io/dump.hpp); empty = off
   bool resume = true;               // continue from a dump found in dump_dir
   std::filesystem::path map_dir;    // final map writer: map.ply + trajectory.tum at the end; empty = off

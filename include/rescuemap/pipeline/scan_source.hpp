@@ -40,6 +40,10 @@ class ScanSource {
   virtual std::string kind() const = 0;
   // Whether the source is a live robot (paced like one by default).
   virtual bool live() const { return false; }
+  // Whether the scans' stamps are the clock of a recording (a ROS bag: header
+  // stamps in s since the epoch), so that a session can replay them at the
+  // recording's own pace (SessionParams::stamp_speedup) instead of a fixed period.
+  virtual bool paced_by_stamps() const { return false; }
   // Georeferenced input (docs/io.md, "Double precision"): the run's origin in the
   // file's frame (m, double; whole metres), subtracted from every point and
   // conjugated into every pose, so the mapper works near zero in float. The

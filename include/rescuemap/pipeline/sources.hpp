@@ -33,8 +33,10 @@ std::unique_ptr<ScanSource> open_scan_source(const std::filesystem::path& input,
 // actuator readings through 3D assembly. max_scans 0 = all stops.
 std::unique_ptr<ScanSource> make_simulated_source(const SimulationParams& params, std::uint64_t seed,
                                                   std::size_t max_scans = 0, bool raw = false);
-// The scans of a dump already in memory (resume).
-std::unique_ptr<ScanSource> make_memory_source(std::vector<DumpScan> scans, std::string name);
+// The scans of a dump already in memory (resume). paced_by_stamps: their stamps are a
+// recording's clock (ScanSource::paced_by_stamps; tests of stamp pacing).
+std::unique_ptr<ScanSource> make_memory_source(std::vector<DumpScan> scans, std::string name,
+                                               bool paced_by_stamps = false);
 // `first` then `second` from second_start on: a resumed run (recovered dump, then the live source).
 std::unique_ptr<ScanSource> make_chained_source(std::unique_ptr<ScanSource> first,
                                                 std::unique_ptr<ScanSource> second, std::size_t second_start);
