@@ -58,6 +58,8 @@ if /usr/bin/python3 -c 'import rosbag' 2>/dev/null; then
   /usr/bin/python3 tests/bag/fixtures/write_ros1_bag.py synthetic "$seeds/fuzz_ros1_bag/bz2.bag" --compression bz2
 fi
 printf '\x01\x00\x01\x00\x00\x01\x00\x00\x00\x02\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00' > "$seeds/fuzz_ros_msg/cdr_header.bin"
+# sensor_msgs/Imu, CDR little-endian (type byte 5 << 1 | 1): identity orientation, zero covariances.
+python3 -c 'import struct,sys; sys.stdout.buffer.write(b"\x0b\x00\x01\x00\x00" + struct.pack("<iII", 7, 0, 1) + b"\x00" + b"\x00" * 3 + struct.pack("<4d", 0, 0, 0, 1) + struct.pack("<33d", *([0.0] * 33)))' > "$seeds/fuzz_ros_msg/imu_cdr.bin"
 if [[ -d "$data" ]]; then
   head -n 40 "$data/3dtk_dat/scan000.3d" > "$seeds/fuzz_uos/scan000_head.3d"
   head -n 30 "$data/hannover1_scans000-065/scan000.asc" > "$seeds/fuzz_uos/hannover_head.asc"

@@ -44,3 +44,7 @@ if ((${#missing[@]})); then
 else
   echo "install-deps: all ${#want[@]} packages present"
 fi
+# The MCAP reader the bag tests check our MCAP writer with (@mcap/core, tests/bag/fixtures).
+if [[ "${1:-}" == "--test" && ! -d "$(dirname "$0")/../tests/bag/fixtures/node_modules/@mcap/core" ]]; then
+  (cd "$(dirname "$0")/../tests/bag/fixtures" && npm ci --no-audit --no-fund)
+fi

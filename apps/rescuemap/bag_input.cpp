@@ -24,6 +24,8 @@ BagScanSourceParams BagCli::params() const {
   p.cloud_topic = cloud_topic;
   p.scan_topic = scan_topic;
   p.tilt_joint = tilt_joint;
+  p.tilt_frame = tilt_frame;
+  p.imu_topic = imu_topic;
   p.odom_topic = odom_topic;
   p.base_frame = base_frame;
   p.odom_frame = odom_frame;
@@ -41,6 +43,12 @@ void add_bag_flags(CLI::App& sub, BagCli& c) {
                                                "into one 3D scan per nod")->group(g);
   sub.add_option("--tilt-joint", c.tilt_joint, "bag: sensor_msgs/JointState joint with the tilt angle (rad; default: "
                                                "the only joint)")->group(g);
+  sub.add_option("--imu-topic", c.imu_topic, "bag: sensor_msgs/Imu topic: roll and pitch of the pose guesses from its "
+                                             "orientation (slerped to each scan), yaw and position from odometry")
+      ->group(g);
+  sub.add_option("--tilt-frame", c.tilt_frame, "bag: the tilt link's frame: the tilt angle from /tf parent -> FRAME "
+                                               "(T_robot_tilt * Ry(angle)) instead of a JointState")
+      ->group(g);
   sub.add_option("--odom-topic", c.odom_topic, "bag: nav_msgs/Odometry topic for the pose guesses (default: the only "
                                                "one; none: identity)")->group(g);
   sub.add_option("--base-frame", c.base_frame, "bag: robot frame (default: the odometry's child_frame_id)")->group(g);

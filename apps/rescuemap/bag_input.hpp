@@ -13,14 +13,14 @@
 namespace rescuemap::app {
 
 struct BagCli {
-  std::string cloud_topic, scan_topic, tilt_joint, odom_topic, base_frame, odom_frame;
+  std::string cloud_topic, scan_topic, tilt_joint, tilt_frame, imu_topic, odom_topic, base_frame, odom_frame;
   double start_time = -1.0, end_time = -1.0;  // s after the bag's first message
   double tilt_latency = 0.0;                  // s, the tilt readings' latency (AssemblyParams)
 
   BagScanSourceParams params() const;
 };
 
-// --cloud-topic, --scan-topic, --tilt-joint, --odom-topic, --base-frame, --odom-frame,
+// --cloud-topic, --scan-topic, --tilt-joint, --tilt-frame, --imu-topic, --odom-topic, --base-frame, --odom-frame,
 // --start-time, --end-time, --tilt-latency.
 void add_bag_flags(CLI::App& sub, BagCli& c);
 

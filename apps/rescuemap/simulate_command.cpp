@@ -13,6 +13,7 @@
 
 #include "command.hpp"
 #include "rescuemap/core/error.hpp"
+#include "rescuemap/io/bag/bag_writer.hpp"
 #include "rescuemap/io/cloud_io.hpp"
 #include "rescuemap/io/pose_io.hpp"
 #include "rescuemap/io/raw_log.hpp"
@@ -35,6 +36,7 @@ struct SimulateOptions {
   int threads = 0;
   int stops = 0;
   bool print_profile = false;
+  std::string bag;
 };
 
 std::string scan_name(std::size_t i) { return fmt::format("scan{:03d}", i); }
@@ -49,6 +51,7 @@ int run_simulate(const SimulateOptions& o) {
     return kExitOk;
   }
   if (o.out.empty()) throw InvalidArgument("--out DIR is required");
+  if (!o.bag.empty()) (void)bag_write_format_for(o.bag);  // a bad extension before minutes of simulation
   const auto t0 = std::chrono::steady_clock::now();
   const RobotRun run(params, o.seed);
   std::size_t n = run.num_stops();
@@ -75,11 +78,17 @@ int run_simulate(const SimulateOptions& o) {
     odometry.stamps.push_back(r.stamp);
     odometry.poses.push_back(T_odom);
     odometry.names.push_back(name);
-    if (o.raw) raw.push_back(std::move(r));
+    if (o.raw || !o.bag.empty()) raw.push_back(std::move(r));
   }
   write_tum(dir / "truth.tum", truth);
   write_tum(dir / "odometry.tum", odometry);
   if (o.raw) write_raw_log(dir / "raw.rmlog", raw);
+  if (!o.bag.empty()) {
+    const BagWriteResult b = write_nodding_bag(o.bag, raw);
+    fmt::print("wrote {} ({} messages: /scan LaserScan, /joint_states JointState tilt_joint, /odom Odometry; "
+               "clock +{} s)\n",
+               o.bag, b.messages, NoddingBagParams{}.clock_offset_s);
+  }
   {
     // The effective parameters, so the dataset can be regenerated.
     const std::string yaml = fmt::format("# rescuemap simulate --seed {}\n{}", o.seed, simulation_profile_yaml(params));
@@ -113,6 +122,10 @@ Action add_simulate_command(CLI::App& app) {
                  "defaults)")
       ->check(CLI::ExistingFile);
   app.add_flag("--ply", o->ply, "Also write each 3D scan as scanNNN.ply (robot frame, metres)");
+  app.add_option("--bag", o->bag,
+                 "Also write the raw recording as a ROS bag: FILE.bag (ROS 1), FILE.mcap, FILE.db3 or a directory "
+                 "(rosbag2 sqlite3 with metadata.yaml); uncompressed. Topics /scan, /joint_states (tilt_joint), "
+                 "/odom; stamps are the simulator's + 1000 s (docs/ros.md)");
   app.add_flag("!--no-raw", o->raw, "Do not write the raw 2D log raw.rmlog (about 0.5 MB per stop)");
   app.add_option("--threads", o->threads, "Ray-casting threads (default: the profile's threads, 2)")
       ->check(CLI::Range(1, 256));

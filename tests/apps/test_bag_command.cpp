@@ -137,6 +137,107 @@ TEST(BagCommandServe, ServesAnMcapBag) {
   EXPECT_NEAR(t.poses[1].translation().x(), 0.2 * 0.55 + 0.1 * std::cos(0.1 * 0.55), 1e-6);
 }
 
+// --pace N on a bag replays it at N times its own clock (the timing itself is
+// checked on a manual clock in tests/server/test_pipeline.cpp, PacesARecordingByItsStamps).
+TEST(BagCommandServe, PacesABagByItsOwnClock) {
+  const CliTempDir d("bagpace");
+  const std::string mcap = (fs::path(RESCUEMAP_SOURCE_DIR) / "tests/bag/fixtures/synthetic_zstd_le.mcap").string();
+  auto r = run_rescuemap(d, "serve --input '" + mcap + "' --strategy odometry --pace 1000 --port 0 --exit-when-done "
+                             "--map-out '" + (d / "out").string() + "'");
+  ASSERT_EQ(r.code, 0) << r.out << r.err;
+  EXPECT_NE(r.out.find("pace the bag's clock x 1000"), std::string::npos) << r.out;
+  EXPECT_EQ(read_trajectory(d / "out/trajectory.tum").size(), 3u);
+  r = run_rescuemap(d, "serve --input '" + mcap + "' --strategy odometry --port 0 --exit-when-done");
+  ASSERT_EQ(r.code, 0) << r.out << r.err;
+  EXPECT_NE(r.out.find("pace max"), std::string::npos) << r.out;  // no --pace: as fast as possible
+}
+
+// `simulate --bag` (io/bag/bag_writer.hpp) read by readers we did not write:
+// python3-rosbag for the ROS 1 bag, @mcap/core + @foxglove/cdr for the MCAP
+// (tests/bag/fixtures/read_mcap.mjs); the rosbag2 directory by sqlite3 through our
+// reader. Each bag must map like the raw log the same run wrote.
+TEST(BagCommandSimulate, SimulateWritesBagsThatMapLikeTheRawLog) {
+  const CliTempDir d("simbag");
+  const std::vector<std::string> bags = {"run.bag", "run.mcap", "run_db3"};
+  for (const std::string& b : bags) {
+    // Same seed, same run: each call rewrites the same raw.rmlog.
+    auto r = run_rescuemap(d, "simulate --out '" + (d / "sim").string() + "' --stops 3 --threads 2 --bag '" +
+                                  (d / b).string() + "'");
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_NE(r.out.find("wrote " + (d / b).string()), std::string::npos) << r.out;
+  }
+  EXPECT_TRUE(fs::exists(d / "run_db3/metadata.yaml"));
+  EXPECT_TRUE(fs::exists(d / "run_db3/run_db3_0.db3"));
+
+  // python3-rosbag: the indexed ROS 1 reader deserialises every message with the
+  // definitions from our connection headers.
+  testing::write_text(d / "read.py",
+                      "import json, sys, rosbag\n"
+                      "b = rosbag.Bag(sys.argv[1])\n"
+                      "n = {}; scan = None; joint = None; odom = None\n"
+                      "for topic, m, t in b.read_messages():\n"
+                      "    n[topic] = n.get(topic, 0) + 1\n"
+                      "    if topic == '/scan' and scan is None:\n"
+                      "        scan = [m.header.frame_id, len(m.ranges), m.header.stamp.to_sec(), t.to_sec()]\n"
+                      "    if topic == '/joint_states' and joint is None: joint = [list(m.name), list(m.position)]\n"
+                      "    if topic == '/odom' and odom is None: odom = [m.header.frame_id, m.child_frame_id]\n"
+                      "print(json.dumps({'counts': n, 'types': {k: v.msg_type for k, v in "
+                      "b.get_type_and_topic_info().topics.items()}, 'scan': scan, 'joint': joint, 'odom': odom}))\n");
+  ASSERT_EQ(std::system(("/usr/bin/python3 '" + (d / "read.py").string() + "' '" + (d / "run.bag").string() +
+                         "' > '" + (d / "py.json").string() + "'")
+                            .c_str()),
+            0)
+      << "needs python3-rosbag (scripts/install-deps.sh --test)";
+  const auto py = nlohmann::json::parse(testing::slurp(d / "py.json"));
+  EXPECT_EQ(py["types"]["/scan"], "sensor_msgs/LaserScan");
+  EXPECT_EQ(py["types"]["/joint_states"], "sensor_msgs/JointState");
+  EXPECT_EQ(py["types"]["/odom"], "nav_msgs/Odometry");
+  EXPECT_EQ(py["counts"]["/odom"], 3);
+  EXPECT_GT(py["counts"]["/scan"].get<int>(), 100);
+  EXPECT_EQ(py["scan"][0], "laser");
+  EXPECT_GT(py["scan"][1].get<int>(), 100);
+  EXPECT_NEAR(py["scan"][2].get<double>(), py["scan"][3].get<double>(), 1e-9);  // header stamp = record time
+  EXPECT_EQ(py["joint"][0][0], "tilt_joint");
+  EXPECT_EQ(py["odom"][0], "odom");
+  EXPECT_EQ(py["odom"][1], "base_link");
+
+  // @mcap/core (CRCs validated where present) + @foxglove/cdr.
+  const fs::path reader = fs::path(RESCUEMAP_SOURCE_DIR) / "tests/bag/fixtures/read_mcap.mjs";
+  ASSERT_EQ(std::system(("node '" + reader.string() + "' '" + (d / "run.mcap").string() + "' > '" +
+                         (d / "mcap.json").string() + "'")
+                            .c_str()),
+            0)
+      << "needs node and the npm packages of tests/bag/fixtures (scripts/install-deps.sh --test)";
+  const auto mc = nlohmann::json::parse(testing::slurp(d / "mcap.json"));
+  EXPECT_TRUE(mc["footer"].get<bool>());
+  EXPECT_EQ(mc["topics"]["/scan"]["type"], "sensor_msgs/msg/LaserScan");
+  EXPECT_EQ(mc["topics"]["/scan"]["encoding"], "cdr");
+  EXPECT_EQ(mc["topics"]["/scan"]["count"], py["counts"]["/scan"]);
+  EXPECT_EQ(mc["topics"]["/joint_states"]["count"], py["counts"]["/joint_states"]);
+  EXPECT_EQ(mc["topics"]["/odom"]["count"], 3);
+  EXPECT_EQ(mc["scan"]["frame_id"], "laser");
+  EXPECT_EQ(mc["scan"]["n"], py["scan"][1]);
+  EXPECT_NEAR(mc["scan"]["stamp"].get<double>(), py["scan"][2].get<double>(), 1e-6);
+  EXPECT_EQ(mc["joint"]["names"][0], "tilt_joint");
+
+  auto raw = run_rescuemap(d, "map '" + (d / "sim/raw.rmlog").string() + "' --strategy metascan --trajectory '" +
+                                  (d / "raw.tum").string() + "' --quiet");
+  ASSERT_EQ(raw.code, 0) << raw.err;
+  const Trajectory a = read_trajectory(d / "raw.tum");
+  ASSERT_EQ(a.size(), 3u);
+  for (const std::string& b : bags) {
+    const fs::path tum = d / (b + ".tum");
+    auto r = run_rescuemap(d, "map '" + (d / b).string() + "' --tilt-latency 0.01 --strategy metascan --trajectory '" +
+                                  tum.string() + "' --quiet");
+    ASSERT_EQ(r.code, 0) << b << ": " << r.err;
+    const Trajectory t = read_trajectory(tum);
+    ASSERT_EQ(t.size(), 3u) << b;
+    // float32 LaserScan angles and ns stamps: the same map to well under a millimetre.
+    EXPECT_LT(max_pose_diff(a, t), 1e-4) << b;
+    EXPECT_NEAR(t.stamps[0], 1000.0 + a.stamps[0], 1e-6) << b;  // the bag's clock: the simulator's + 1000 s
+  }
+}
+
 TEST(BagCommandErrors, BadBagsExitTwoNamingFileAndPlace) {
   const CliTempDir d("bagerr");
   ASSERT_EQ(python_writer("synthetic '" + (d / "syn.bag").string() + "' --compression lz4 --chunk-threshold 3000"), 0);

@@ -10,6 +10,7 @@
 #include "rescuemap/core/error.hpp"
 #include "rescuemap/io/bag/bag_reader.hpp"
 #include "rescuemap/io/bag/ros_messages.hpp"
+#include "rescuemap/sensor/pose6.hpp"
 
 namespace rescuemap {
 namespace {
@@ -225,6 +226,40 @@ TEST(BagBadInput, MalformedCdrMessageNamesTheByte) {
   d.insert(d.end(), {1, 2, 3, 4, 5, 6, 7, 8});
   m.data = d;
   EXPECT_NE(error_of([&] { decode_point_cloud2(m, "w"); }).find("does not match"), std::string::npos);
+}
+
+// --imu-topic: roll and pitch of the guesses from the Imu (slerped between its
+// 100 Hz samples, which fall between the clouds' stamps), yaw and position from the
+// flat odometry; the Imu's own yaw (1 rad, drifting) is not used.
+TEST(BagImuPrior, RollAndPitchComeFromTheImuYawAndPositionFromOdometry) {
+  const TempDir dir("bagimu");
+  const auto path = testing::write_ros1_fixture(dir, "imu", "imu.bag");
+  auto bag = open_bag(path);
+  BagScanSourceParams p;
+  const BagScanSet flat = read_bag_scans(*bag, p);
+  p.imu_topic = "/imu";
+  const BagScanSet set = read_bag_scans(*bag, p);
+  ASSERT_EQ(set.scans.size(), 3u);
+  EXPECT_NE(set.pose_source.find("Imu /imu"), std::string::npos) << set.pose_source;
+  const Transform T_base_velodyne = testing::yaw_pose(0.1, 0, 0.5, M_PI / 2);
+  for (int s = 0; s < 3; ++s) {
+    const double t = testing::kSynCloudT[s];
+    const Pose6 got = pose6_from_transform(set.scans[s].T_odom_scan * T_base_velodyne.inverse());
+    EXPECT_NEAR(got.roll, 0.1 * std::sin(2 * t), 2e-5) << "scan " << s;
+    EXPECT_NEAR(got.pitch, 0.05 + 0.04 * t, 2e-5) << "scan " << s;
+    EXPECT_NEAR(got.yaw, 0.1 * t, 1e-9) << "scan " << s;
+    EXPECT_NEAR(got.x, 0.2 * t, 1e-9);
+    EXPECT_NEAR(got.y, 0.0, 1e-9);
+    EXPECT_NEAR(got.z, 0.0, 1e-9);
+    // Without the Imu the guess is the flat odometry.
+    const Pose6 f = pose6_from_transform(flat.scans[s].T_odom_scan * T_base_velodyne.inverse());
+    EXPECT_NEAR(f.roll, 0.0, 1e-9);
+    EXPECT_NEAR(f.pitch, 0.0, 1e-9);
+  }
+  p.imu_topic = "/odom";  // not an Imu
+  EXPECT_THROW(read_bag_scans(*bag, p), ParseError);
+  p.imu_topic = "/no_imu";
+  EXPECT_THROW(read_bag_scans(*bag, p), ParseError);
 }
 
 }  // namespace

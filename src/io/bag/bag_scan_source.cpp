@@ -10,6 +10,9 @@
 #include "rescuemap/core/error.hpp"
 #include "rescuemap/io/bag/ros_messages.hpp"
 #include "rescuemap/io/bag/tf_tree.hpp"
+#include "rescuemap/sensor/pose6.hpp"
+
+#include <Eigen/Geometry>
 
 namespace rescuemap {
 
@@ -126,6 +129,26 @@ BagScanSet read_bag_scans(BagReader& bag, const BagScanSourceParams& p) {
   std::map<std::string, OdomTrack> odoms;           // by topic
   std::map<std::string, std::vector<TiltSample>> joints;  // by joint name
   std::int64_t first_ns = INT64_MAX;
+  // --tilt-frame: the angle of parent -> tilt link about the mount's tilt axis (y):
+  // R_rel = R_robot_tilt^T · R_parent_link = Ry(θ); anything off that axis by more
+  // than 1 degree means the frame is not the tilt link as mounted.
+  PoseSeries imu;  // rotation only
+  std::int64_t imu_last_ns = INT64_MIN;
+  std::vector<TiltSample> tf_tilt;
+  std::string tilt_parent;
+  const Eigen::Matrix3d R_robot_tilt = to_transform(p.mount.tilt_in_robot).rotation();
+  auto tilt_from_link = [&](const DecodedTransform& t, const std::string& where) {
+    if (tilt_parent.empty()) tilt_parent = t.header.frame_id;
+    const Eigen::Matrix3d R = R_robot_tilt.transpose() * t.T_parent_child.rotation();
+    const double theta = std::atan2(R(0, 2), R(0, 0));
+    const Eigen::Matrix3d Ry = Eigen::AngleAxisd(theta, Eigen::Vector3d::UnitY()).toRotationMatrix();
+    const double off = (R - Ry).cwiseAbs().maxCoeff();
+    if (!(off <= std::sin(kRadPerDeg)))
+      throw ParseError(where, ParseError::Where::kNone, 0,
+                       "tf " + t.header.frame_id + " -> " + t.child_frame_id +
+                           " is not a rotation about the mount's tilt axis (y; off by " + std::to_string(off) + ")");
+    return theta;
+  };
   bag.read([&](const BagMessageView& m) {
     first_ns = std::min(first_ns, m.stamp_ns);
     const BagConnection& c = *m.connection;
@@ -146,8 +169,21 @@ BagScanSet read_bag_scans(BagReader& bag, const BagScanSourceParams& p) {
     } else if (c.type == kTfMessageType && (c.topic == "/tf" || c.topic == "/tf_static" || c.topic == "tf" ||
                                             c.topic == "tf_static")) {
       const bool is_static = c.topic.find("static") != std::string::npos;
-      for (const DecodedTransform& t : decode_tf_message(m, describe_message(file, m)))
+      for (const DecodedTransform& t : decode_tf_message(m, describe_message(file, m))) {
         tf.add(t.header.frame_id, t.child_frame_id, t.header.stamp_ns, t.T_parent_child, is_static);
+        if (!p.tilt_frame.empty() && t.child_frame_id == p.tilt_frame && !is_static)
+          tf_tilt.push_back({t.header.stamp_ns, tilt_from_link(t, describe_message(file, m))});
+      }
+    } else if (c.type == kImuType && !p.imu_topic.empty() && c.topic == p.imu_topic) {
+      const std::string where = describe_message(file, m);
+      const DecodedImu u = decode_imu(m, where);
+      if (u.header.stamp_ns <= imu_last_ns)
+        throw ParseError(where, ParseError::Where::kNone, 0, "Imu clock goes backwards or repeats (" +
+                                                                 std::to_string(u.header.stamp_ns) + " ns)");
+      imu_last_ns = u.header.stamp_ns;
+      Transform R = Transform::Identity();
+      R.linear() = u.orientation.toRotationMatrix();
+      imu.add(u.header.stamp_ns, R);
     } else if (c.type == kJointStateType && (p.cloud_topic.empty() || !p.scan_topic.empty())) {
       const std::string where = describe_message(file, m);
       DecodedJointState j = decode_joint_state(m, where);
@@ -183,7 +219,18 @@ BagScanSet read_bag_scans(BagReader& bag, const BagScanSourceParams& p) {
   const std::string& odom_child = track.child;
   out.odom_frame = track.frame;
   std::vector<TiltSample> tilt;
-  if (!scan_topic.empty()) {
+  if (!scan_topic.empty() && !p.tilt_frame.empty()) {
+    std::stable_sort(tf_tilt.begin(), tf_tilt.end(),
+                     [](const TiltSample& a, const TiltSample& b) { return a.stamp_ns < b.stamp_ns; });
+    for (std::size_t i = 1; i < tf_tilt.size(); ++i)
+      if (tf_tilt[i].stamp_ns == tf_tilt[i - 1].stamp_ns)
+        bag_fail(file, "tf of the tilt link " + p.tilt_frame + " repeats stamp " + std::to_string(tf_tilt[i].stamp_ns) + " ns");
+    joint_name = "tf " + tilt_parent + " -> " + p.tilt_frame;
+    tilt = std::move(tf_tilt);
+    if (tilt.size() < 2)
+      bag_fail(file, "has " + std::to_string(tilt.size()) + " /tf transforms to the tilt link " + p.tilt_frame +
+                         " (--tilt-frame): a nodding scanner needs its tilt");
+  } else if (!scan_topic.empty()) {
     if (!p.tilt_joint.empty()) {
       joint_name = p.tilt_joint;
     } else if (joints.size() > 1) {
@@ -213,10 +260,30 @@ BagScanSet read_bag_scans(BagReader& bag, const BagScanSourceParams& p) {
     out.pose_source = "none";
   }
   out.base_frame = base;
+  const bool have_pose = out.pose_source != "none";
+  if (!p.imu_topic.empty()) {
+    (void)pick_topic(file, conns, p.imu_topic, kImuType, "--imu-topic", true);
+    if (imu.empty()) bag_fail(file, "Imu topic " + p.imu_topic + " has no messages");
+    out.pose_source += " + roll/pitch from Imu " + p.imu_topic;
+  }
   const std::int64_t max_gap = to_ns(p.max_pose_gap_s);
+  // Roll and pitch of the Imu at t (slerp between its bracketing samples) with
+  // the yaw and position of T: R = Rz(yaw_odom) · Ry(pitch_imu) · Rx(roll_imu).
+  auto with_imu_tilt = [&](const Transform& T, std::int64_t t, const std::string& where) -> Transform {
+    const std::optional<Transform> Ri = imu.at(t, max_gap);
+    if (!Ri)
+      throw ParseError(where, ParseError::Where::kNone, 0,
+                       "no Imu orientation on " + p.imu_topic + " within " + std::to_string(p.max_pose_gap_s) +
+                           " s of the scan");
+    const Pose6 odo = pose6_from_transform(T), att = pose6_from_transform(*Ri);
+    Pose6 g = odo;
+    g.roll = att.roll;
+    g.pitch = att.pitch;
+    return to_transform(g);
+  };
   // T_odom_base at t, or an error naming the scan.
   auto base_pose = [&](std::int64_t t, const std::string& where) -> Transform {
-    if (out.pose_source == "none") return Transform::Identity();
+    if (!have_pose) return Transform::Identity();
     std::optional<Transform> T;
     std::string why;
     if (!p.odom_frame.empty()) {
@@ -233,6 +300,10 @@ BagScanSet read_bag_scans(BagReader& bag, const BagScanSourceParams& p) {
     }
     if (!T) throw ParseError(where, ParseError::Where::kNone, 0, "no pose guess: " + why);
     return *T;
+  };
+  auto base_guess = [&](std::int64_t t, const std::string& where) -> Transform {
+    const Transform T = base_pose(t, where);
+    return p.imu_topic.empty() ? T : with_imu_tilt(T, t, where);
   };
   auto in_window = [&](std::int64_t t) {
     const double rel = static_cast<double>(stamp_diff(t, first_ns)) * 1e-9;
@@ -257,8 +328,8 @@ BagScanSet read_bag_scans(BagReader& bag, const BagScanSourceParams& p) {
       if (!in_window(t)) return true;
       const std::string frame = d.header.frame_id;
       if (out.sensor_frame.empty()) out.sensor_frame = frame;
-      Transform T = base_pose(t, where);
-      if (out.pose_source != "none" && !frame.empty() && !base.empty() && frame != base) {
+      Transform T = base_guess(t, where);
+      if (have_pose && !frame.empty() && !base.empty() && frame != base) {
         std::string why;
         auto T_base_sensor = tf.lookup(base, frame, t, max_gap, &why);
         if (!T_base_sensor)
@@ -347,7 +418,7 @@ BagScanSet read_bag_scans(BagReader& bag, const BagScanSourceParams& p) {
         ts.push_back({static_cast<double>(stamp_diff(r.stamp_ns, first_ns)) * 1e-9, r.angle});
     AssemblyResult a = assemble_scan(pn.scans, *geom, ts, p.mount, p.assembly);
     const std::int64_t t0 = pn.first_ns;
-    out.scans.push_back(BagScan{std::move(a.cloud), base_pose(t0, pn.first_where), static_cast<double>(t0) * 1e-9,
+    out.scans.push_back(BagScan{std::move(a.cloud), base_guess(t0, pn.first_where), static_cast<double>(t0) * 1e-9,
                                 base.empty() ? std::string("base_link") : base, pn.first_index});
   }
   if (out.scans.empty()) bag_fail(file, "no nod of the tilt joint holds " + std::to_string(p.min_scans_per_nod) + " scans of " + scan_topic);

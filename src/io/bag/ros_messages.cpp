@@ -331,6 +331,25 @@ DecodedJointState decode_joint_state(const BagMessageView& m, const std::string&
   return j;
 }
 
+DecodedImu decode_imu(const BagMessageView& m, const std::string& where) {
+  MsgReader r(m, where, kImuType);
+  DecodedImu o;
+  o.header = r.header();
+  double q[4];
+  for (double& v : q) v = r.get<double>("orientation");
+  const Eigen::Quaterniond Q(q[3], q[0], q[1], q[2]);
+  const double n = Q.norm();
+  const double cov0 = r.get<double>("orientation_covariance");
+  r.skip_doubles(8, "orientation_covariance");
+  r.skip_doubles(3 + 9 + 3 + 9, "angular_velocity, linear_acceleration");
+  r.finish();
+  if (cov0 == -1.0) r.fail("no orientation estimate (orientation_covariance[0] = -1)");
+  if (!std::isfinite(n) || std::abs(n - 1.0) > 1e-3)
+    r.fail("orientation is not a unit quaternion (|q| = " + std::to_string(n) + ")");
+  o.orientation = Q.normalized();
+  return o;
+}
+
 std::string ros1_md5sum(const std::string& type) {
   // genmsg md5sums of the standard definitions (as rosmsg md5 prints them).
   if (type == kPointCloud2Type) return "1158d486dd51d683ce2f1be655c3c181";
@@ -338,6 +357,7 @@ std::string ros1_md5sum(const std::string& type) {
   if (type == kTfMessageType) return "94810edda583a504dfda3829e70d7eec";
   if (type == kLaserScanType) return "90c7ef2dc6895d81024acba2ac42f369";
   if (type == kJointStateType) return "3066dcd76a6cfaef579bd0f34173e9fd";
+  if (type == kImuType) return "6a62c6daae103f4ff57a132d6f95cec2";
   return {};
 }
 

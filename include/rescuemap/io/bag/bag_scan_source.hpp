@@ -2,7 +2,7 @@
 // The 3D scans of a bag with their odometry pose guesses, as the mapper takes
 // them: either one sensor_msgs/PointCloud2 message per scan (stop-and-go or
 // spinning scanners), or the nodding scanner's sensor_msgs/LaserScan stream
-// plus the tilt joint's sensor_msgs/JointState, assembled into one 3D scan per
+// plus the tilt joint's sensor_msgs/JointState (or the tilt link's /tf), assembled into one 3D scan per
 // nod with sensor/assembly.hpp. Pose guesses come from nav_msgs/Odometry or
 // from /tf (odom_frame -> base_frame), interpolated to each scan's stamp and
 // chained through /tf and /tf_static to the scanner's frame.
@@ -23,9 +23,19 @@ struct BagScanSourceParams {
   std::string cloud_topic;  // PointCloud2 topic; "" = the only one (unless scan_topic is set)
   std::string scan_topic;   // LaserScan topic of a nodding scanner
   std::string tilt_joint;   // JointState joint carrying the tilt angle (rad); "" = the only joint
+  // The tilt link's frame: the tilt angle from the /tf transforms parent -> tilt_frame
+  // instead of a JointState, taken as T_robot_tilt · Ry(θ) (sensor/mount.hpp; the
+  // frame robot_state_publisher publishes for the tilt joint). "" = from JointState.
+  std::string tilt_frame;
   std::string odom_topic;   // Odometry topic; "" = the only one, if any (unless odom_frame is set)
   std::string odom_frame;   // with base_frame: pose guesses from /tf instead of an Odometry topic
   std::string base_frame;   // robot frame; default: the Odometry's child_frame_id
+  // sensor_msgs/Imu topic: the pose guess's roll and pitch from its orientation,
+  // slerped to the scan's stamp; yaw and position stay the odometry's (an IMU
+  // without a magnetometer drifts in yaw, and wheels do not see roll and pitch:
+  // Robbie's guess, SYSTEM.md §2). The Imu's frame is taken as the base frame (no
+  // mount rotation is applied). "" = off.
+  std::string imu_topic;
   double start_s = -1.0;    // s after the bag's first message; scans before are skipped (-1 = open)
   double end_s = -1.0;      // s after the bag's first message; scans after are skipped (-1 = open)
   double max_pose_gap_s = 0.5;     // a scan further than this from any pose sample is an error

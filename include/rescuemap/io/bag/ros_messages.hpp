@@ -14,6 +14,8 @@
 #include <string>
 #include <vector>
 
+#include <Eigen/Geometry>
+
 #include "rescuemap/core/point_cloud.hpp"
 #include "rescuemap/core/transform.hpp"
 #include "rescuemap/io/bag/bag_reader.hpp"
@@ -64,12 +66,18 @@ struct DecodedJointState {
   std::vector<double> position;
 };
 
+struct DecodedImu {
+  RosHeader header;
+  Eigen::Quaterniond orientation = Eigen::Quaterniond::Identity();  // of header.frame_id in a world frame
+};
+
 // The type names each decoder accepts (after BagConnection's normalisation).
 inline constexpr const char* kPointCloud2Type = "sensor_msgs/PointCloud2";
 inline constexpr const char* kOdometryType = "nav_msgs/Odometry";
 inline constexpr const char* kTfMessageType = "tf2_msgs/TFMessage";
 inline constexpr const char* kLaserScanType = "sensor_msgs/LaserScan";
 inline constexpr const char* kJointStateType = "sensor_msgs/JointState";
+inline constexpr const char* kImuType = "sensor_msgs/Imu";
 
 // `where` names the message in errors (describe_message()). Throw ParseError for a
 // connection of the wrong type or encoding and for malformed data.
@@ -79,6 +87,9 @@ DecodedOdometry decode_odometry(const BagMessageView& m, const std::string& wher
 std::vector<DecodedTransform> decode_tf_message(const BagMessageView& m, const std::string& where);
 DecodedLaserScan decode_laser_scan(const BagMessageView& m, const std::string& where);
 DecodedJointState decode_joint_state(const BagMessageView& m, const std::string& where);
+// An Imu without an orientation estimate (orientation_covariance[0] = -1, REP 145)
+// is an error: the only thing read from it is the orientation.
+DecodedImu decode_imu(const BagMessageView& m, const std::string& where);
 
 // ROS 1 md5sums of the types above (genmsg), checked against a ROS 1 connection's
 // md5sum so that a different definition under the same name is refused; empty for unknown types.
