@@ -226,7 +226,8 @@ TEST(MappingSession, PacesARecordingByItsStamps) {
   LiveMapObserver pipe_observer(live);
   p.observers.push_back(&pipe_observer);
   std::vector<DumpScan> scans = make_scans(5);
-  const double stamps[] = {1.7e9 + 0.0, 1.7e9 + 0.5, 1.7e9 + 1.7, 1.7e9 + 2.0, 1.7e9 + 4.0};
+  // Epoch-sized stamps whose differences are exact in double (quarters of a second).
+  const double stamps[] = {1.7e9 + 0.0, 1.7e9 + 0.5, 1.7e9 + 1.75, 1.7e9 + 2.0, 1.7e9 + 4.0};
   for (std::size_t i = 0; i < scans.size(); ++i) scans[i].stamp = stamps[i];
   MappingSession pipe(make_memory_source(std::move(scans), "bag-like", true), std::make_unique<FakeMapper>(), p);
   pipe.start();
@@ -234,10 +235,10 @@ TEST(MappingSession, PacesARecordingByItsStamps) {
   ASSERT_TRUE(eventually([&] { return clock->waiting_for() == 250ms; }));
   EXPECT_TRUE(eventually([&] { return live.num_scans() == 1; }));
   EXPECT_EQ(live.num_scans(), 1u);
-  clock->advance(300ms);  // 0.30 s: scan 1 goes, scan 2 waits for 1.7 s / 2
-  ASSERT_TRUE(eventually([&] { return clock->waiting_for() == 850ms; }));
+  clock->advance(300ms);  // 0.30 s: scan 1 goes, scan 2 waits for 1.75 s / 2
+  ASSERT_TRUE(eventually([&] { return clock->waiting_for() == 875ms; }));
   EXPECT_TRUE(eventually([&] { return live.num_scans() == 2; }));
-  clock->advance(800ms);  // 1.10 s: scans 2 (0.85 s) and 3 (1.0 s) go, scan 4 waits for 2.0 s
+  clock->advance(800ms);  // 1.10 s: scans 2 (0.875 s) and 3 (1.0 s) go, scan 4 waits for 2.0 s
   ASSERT_TRUE(eventually([&] { return clock->waiting_for() == 2000ms; }));
   ASSERT_TRUE(eventually([&] { return live.num_scans() == 4; }));
   clock->advance(900ms);  // 2.00 s
