@@ -22,7 +22,12 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   m.data = std::span<const std::uint8_t>(data + 1, size - 1);
   try {
     switch ((data[0] >> 1) % 6) {
-      case 0: (void)decode_point_cloud2(m, "fuzz"); break;
+      case 0: {
+        PointCloud2Params pc;
+        pc.keep_time = (data[0] & 0x80) != 0;  // the per-point time field too (--deskew)
+        (void)decode_point_cloud2(m, "fuzz", pc);
+        break;
+      }
       case 1: (void)decode_odometry(m, "fuzz"); break;
       case 2: (void)decode_tf_message(m, "fuzz"); break;
       case 3: (void)decode_laser_scan(m, "fuzz"); break;

@@ -26,6 +26,7 @@ BagScanSourceParams BagCli::params() const {
   p.tilt_joint = tilt_joint;
   p.tilt_frame = tilt_frame;
   p.imu_topic = imu_topic;
+  p.deskew = deskew;
   p.odom_topic = odom_topic;
   p.base_frame = base_frame;
   p.odom_frame = odom_frame;
@@ -45,6 +46,9 @@ void add_bag_flags(CLI::App& sub, BagCli& c) {
                                                "the only joint)")->group(g);
   sub.add_option("--imu-topic", c.imu_topic, "bag: sensor_msgs/Imu topic: roll and pitch of the pose guesses from its "
                                              "orientation (slerped to each scan), yaw and position from odometry")
+      ->group(g);
+  sub.add_flag("--deskew", c.deskew, "bag: move each PointCloud2 point to the cloud's stamp with the odometry at its "
+                                     "per-point time (field time, t, timestamp or offset_time)")
       ->group(g);
   sub.add_option("--tilt-frame", c.tilt_frame, "bag: the tilt link's frame: the tilt angle from /tf parent -> FRAME "
                                                "(T_robot_tilt * Ry(angle)) instead of a JointState")

@@ -14,6 +14,7 @@ namespace rescuemap::app {
 
 struct BagCli {
   std::string cloud_topic, scan_topic, tilt_joint, tilt_frame, imu_topic, odom_topic, base_frame, odom_frame;
+  bool deskew = false;
   double start_time = -1.0, end_time = -1.0;  // s after the bag's first message
   double tilt_latency = 0.0;                  // s, the tilt readings' latency (AssemblyParams)
 

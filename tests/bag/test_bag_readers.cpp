@@ -262,5 +262,37 @@ TEST(BagImuPrior, RollAndPitchComeFromTheImuYawAndPositionFromOdometry) {
   EXPECT_THROW(read_bag_scans(*bag, p), ParseError);
 }
 
+// --deskew: a wall measured by a spinning LiDAR moving at 2 m/s and turning at
+// 1 rad/s over a 0.1 s revolution is straight (x = 5 m in odom) to < 1 cm after
+// de-skewing by the per-point time (float32 s, then uint32 ns), and 20 cm off without.
+TEST(BagDeskew, AWallIsStraightAfterDeskewingAndBentBefore) {
+  const TempDir dir("bagskew");
+  const auto path = testing::write_ros1_fixture(dir, "skew", "skew.bag");
+  auto bag = open_bag(path);
+  BagScanSourceParams p;
+  auto wall_error = [&](const BagScanSet& set, std::size_t s) {
+    double worst = 0;
+    for (const Point3f& q : set.scans[s].cloud.points) {
+      const Eigen::Vector3d w = set.scans[s].T_odom_scan * q.cast<double>();
+      worst = std::max({worst, std::abs(w.x() - 5.0), std::abs(w.z() - 0.3)});
+    }
+    return worst;
+  };
+  const BagScanSet skewed = read_bag_scans(*bag, p);
+  p.deskew = true;
+  const BagScanSet fixed = read_bag_scans(*bag, p);
+  ASSERT_EQ(skewed.scans.size(), 2u);
+  ASSERT_EQ(fixed.scans.size(), 2u);
+  for (std::size_t s = 0; s < 2; ++s) {
+    ASSERT_EQ(fixed.scans[s].cloud.size(), 200u);
+    EXPECT_GT(wall_error(skewed, s), 0.1) << "scan " << s;
+    EXPECT_LT(wall_error(fixed, s), 0.01) << "scan " << s;
+  }
+  // A cloud without a time field cannot be de-skewed: an error, not the skewed cloud.
+  const auto plain = testing::write_ros1_fixture(dir, "synthetic", "syn.bag");
+  auto bag2 = open_bag(plain);
+  EXPECT_THROW(read_bag_scans(*bag2, p), ParseError);
+}
+
 }  // namespace
 }  // namespace rescuemap

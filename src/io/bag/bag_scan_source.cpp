@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <optional>
 
@@ -315,6 +316,8 @@ BagScanSet read_bag_scans(BagReader& bag, const BagScanSourceParams& p) {
     out.scan_topic = cloud_topic;
     PointCloud2Params pc;
     pc.keep_intensity = p.keep_intensity;
+    pc.keep_time = p.deskew;
+    if (p.deskew && !have_pose) bag_fail(file, "--deskew needs odometry (an Odometry topic or --odom-frame)");
     std::int64_t last = INT64_MIN;
     bag.read([&](const BagMessageView& m) {
       if (m.connection->topic != cloud_topic) return true;
@@ -329,12 +332,39 @@ BagScanSet read_bag_scans(BagReader& bag, const BagScanSourceParams& p) {
       const std::string frame = d.header.frame_id;
       if (out.sensor_frame.empty()) out.sensor_frame = frame;
       Transform T = base_guess(t, where);
+      Transform T_bs = Transform::Identity();
       if (have_pose && !frame.empty() && !base.empty() && frame != base) {
         std::string why;
         auto T_base_sensor = tf.lookup(base, frame, t, max_gap, &why);
         if (!T_base_sensor)
           throw ParseError(where, ParseError::Where::kNone, 0, "cloud frame " + frame + " is not linked to " + base + ": " + why);
-        T = T * (*T_base_sensor);
+        T_bs = *T_base_sensor;
+        T = T * T_bs;
+      }
+      if (p.deskew && !d.cloud.empty()) {
+        if (d.time_s.size() != d.cloud.size())
+          throw ParseError(where, ParseError::Where::kNone, 0,
+                           "--deskew needs a per-point time field (time, t, timestamp or offset_time); the cloud has none");
+        // p_scan = (T_odom_sensor(t))^-1 · T_odom_sensor(t + τ) · p: the odometry's
+        // motion between the stamp and each point's time (the mount is rigid over
+        // one revolution). Points of one firing share τ: one transform per run.
+        const Transform T_inv = (base_pose(t, where) * T_bs).inverse();
+        double last_tau = std::numeric_limits<double>::quiet_NaN();
+        Eigen::Matrix3f R = Eigen::Matrix3f::Identity();
+        Eigen::Vector3f x = Eigen::Vector3f::Zero();
+        for (std::size_t i = 0; i < d.cloud.size(); ++i) {
+          const double tau = d.time_s[i];
+          if (!std::isfinite(tau) || std::abs(tau) > 10.0)
+            throw ParseError(where, ParseError::Where::kNone, 0,
+                             "point " + std::to_string(i) + ": time " + std::to_string(tau) + " s is not within 10 s of the stamp");
+          if (tau != last_tau) {
+            const Transform M = T_inv * base_pose(t + to_ns(tau), where) * T_bs;
+            R = M.rotation().cast<float>();
+            x = M.translation().cast<float>();
+            last_tau = tau;
+          }
+          d.cloud.points[i] = R * d.cloud.points[i] + x;
+        }
       }
       out.dropped_points += d.dropped;
       out.payload_bytes += d.payload_bytes;

@@ -199,7 +199,7 @@ DecodedPointCloud2 decode_point_cloud2(const BagMessageView& m, const std::strin
   const std::uint32_t height = r.get<std::uint32_t>("height");
   const std::uint32_t width = r.get<std::uint32_t>("width");
   const std::uint32_t nfields = r.length(9, "fields");
-  Field x, y, z, inten;
+  Field x, y, z, inten, tfield;
   for (std::uint32_t i = 0; i < nfields; ++i) {
     const std::string name = r.string("fields.name");
     Field f;
@@ -213,6 +213,10 @@ DecodedPointCloud2 decode_point_cloud2(const BagMessageView& m, const std::strin
     else if (name == "y") y = f;
     else if (name == "z") z = f;
     else if (name == "intensity" || name == "i") inten = f;
+    else if ((name == "time" || name == "t" || name == "timestamp" || name == "offset_time") && !tfield.present) {
+      tfield = f;
+      out.time_field = name;
+    }
   }
   const bool big = r.get<std::uint8_t>("is_bigendian") != 0;
   const std::uint32_t point_step = r.get<std::uint32_t>("point_step");
@@ -222,7 +226,7 @@ DecodedPointCloud2 decode_point_cloud2(const BagMessageView& m, const std::strin
   r.finish();
 
   if (!x.present || !y.present || !z.present) r.fail("no x, y and z fields");
-  for (const Field* f : {&x, &y, &z, &inten})
+  for (const Field* f : {&x, &y, &z, &inten, &tfield})
     if (f->present && static_cast<std::uint64_t>(f->offset) + field_size(f->type) > point_step)
       r.fail("a field at offset " + std::to_string(f->offset) + " lies beyond point_step " + std::to_string(point_step));
   for (const Field* f : {&x, &y, &z})
@@ -238,6 +242,10 @@ DecodedPointCloud2 decode_point_cloud2(const BagMessageView& m, const std::strin
   out.payload_bytes = data.size();
   out.xyz_double = x.type == kFloat64;
   const bool want_i = params.keep_intensity && inten.present;
+  const bool want_t = params.keep_time && tfield.present;
+  const double t_unit = tfield.type == kFloat32 || tfield.type == kFloat64 ? 1.0 : 1e-9;
+  if (want_t) out.time_s.reserve(static_cast<std::size_t>(width) * height);
+  if (!want_t) out.time_field.clear();
   const std::size_t n = static_cast<std::size_t>(width) * height;
   out.cloud.points.reserve(n);
   if (want_i) out.cloud.intensity.reserve(n);
@@ -261,6 +269,7 @@ DecodedPointCloud2 decode_point_cloud2(const BagMessageView& m, const std::strin
       }
       out.cloud.points.push_back(q);
       if (want_i) out.cloud.intensity.push_back(to_float(load_field(p + inten.offset, inten.type, big)));
+      if (want_t) out.time_s.push_back(load_field(p + tfield.offset, tfield.type, big) * t_unit);
     }
   }
   return out;

@@ -36,6 +36,12 @@ struct BagScanSourceParams {
   // Robbie's guess, SYSTEM.md §2). The Imu's frame is taken as the base frame (no
   // mount rotation is applied). "" = off.
   std::string imu_topic;
+  // PointCloud2 with a per-point time field (ros_messages.hpp, PointCloud2Params::
+  // keep_time): move every point into the sensor frame at the cloud's stamp with
+  // the odometry at the point's time (constant velocity between the bracketing
+  // samples, the interpolation of the pose guesses), undoing the motion during a
+  // spinning LiDAR's revolution. Needs odometry or tf poses and the time field.
+  bool deskew = false;
   double start_s = -1.0;    // s after the bag's first message; scans before are skipped (-1 = open)
   double end_s = -1.0;      // s after the bag's first message; scans after are skipped (-1 = open)
   double max_pose_gap_s = 0.5;     // a scan further than this from any pose sample is an error

@@ -30,6 +30,10 @@ struct RosHeader {
 struct PointCloud2Params {
   bool drop_non_finite = true;  // NaN/inf points (organised clouds' "no return") are dropped
   bool keep_intensity = true;   // fill cloud.intensity from an "intensity" field when there is one
+  // Fill time_s from a per-point time field (time, t, timestamp or offset_time, the
+  // first present): relative to header.stamp, in s for float32/float64 fields and
+  // in ns for integer ones (Ouster's t, Livox's offset_time).
+  bool keep_time = false;
 };
 
 struct DecodedPointCloud2 {
@@ -39,6 +43,8 @@ struct DecodedPointCloud2 {
   std::size_t dropped = 0;    // non-finite points dropped
   std::size_t payload_bytes = 0;  // the data[] array's size
   bool xyz_double = false;    // x/y/z were float64
+  std::vector<double> time_s; // keep_time: per kept point, s after header.stamp; empty without a time field
+  std::string time_field;     // the time field's name ("" = none)
 };
 
 struct DecodedOdometry {
