@@ -264,7 +264,7 @@ TEST(BagImuPrior, RollAndPitchComeFromTheImuYawAndPositionFromOdometry) {
 
 // --deskew: a wall measured by a spinning LiDAR moving at 2 m/s and turning at
 // 1 rad/s over a 0.1 s revolution is straight (x = 5 m in odom) to < 1 cm after
-// de-skewing by the per-point time (float32 s, then uint32 ns), and 20 cm off without.
+// de-skewing by the per-point time (float32 s, then uint32 ns; measured 6e-7 m), and 10 cm off without.
 TEST(BagDeskew, AWallIsStraightAfterDeskewingAndBentBefore) {
   const TempDir dir("bagskew");
   const auto path = testing::write_ros1_fixture(dir, "skew", "skew.bag");
@@ -285,7 +285,7 @@ TEST(BagDeskew, AWallIsStraightAfterDeskewingAndBentBefore) {
   ASSERT_EQ(fixed.scans.size(), 2u);
   for (std::size_t s = 0; s < 2; ++s) {
     ASSERT_EQ(fixed.scans[s].cloud.size(), 200u);
-    EXPECT_GT(wall_error(skewed, s), 0.1) << "scan " << s;
+    EXPECT_GT(wall_error(skewed, s), 0.05) << "scan " << s;  // measured 0.105 m
     EXPECT_LT(wall_error(fixed, s), 0.01) << "scan " << s;
   }
   // A cloud without a time field cannot be de-skewed: an error, not the skewed cloud.

@@ -84,7 +84,10 @@ TEST_P(BagWriterEncoding, MessagesDecodeToWhatWasWritten) {
 }
 
 INSTANTIATE_TEST_SUITE_P(BothSerialisations, BagWriterEncoding,
-                         ::testing::Values(MessageEncoding::kRos1, MessageEncoding::kCdr));
+                         ::testing::Values(MessageEncoding::kRos1, MessageEncoding::kCdr),
+                         [](const ::testing::TestParamInfo<MessageEncoding>& i) {
+                           return std::string(i.param == MessageEncoding::kRos1 ? "ros1" : "cdr");
+                         });
 
 TEST(BagWriter, FormatIsChosenByThePath) {
   EXPECT_EQ(bag_write_format_for("a/run.bag"), BagWriteFormat::kRos1);
