@@ -199,7 +199,7 @@ DecodedPointCloud2 decode_point_cloud2(const BagMessageView& m, const std::strin
   const std::uint32_t height = r.get<std::uint32_t>("height");
   const std::uint32_t width = r.get<std::uint32_t>("width");
   const std::uint32_t nfields = r.length(9, "fields");
-  Field x, y, z, inten;
+  Field x, y, z, inten, tfield;
   for (std::uint32_t i = 0; i < nfields; ++i) {
     const std::string name = r.string("fields.name");
     Field f;
@@ -213,6 +213,10 @@ DecodedPointCloud2 decode_point_cloud2(const BagMessageView& m, const std::strin
     else if (name == "y") y = f;
     else if (name == "z") z = f;
     else if (name == "intensity" || name == "i") inten = f;
+    else if ((name == "time" || name == "t" || name == "timestamp" || name == "offset_time") && !tfield.present) {
+      tfield = f;
+      out.time_field = name;
+    }
   }
   const bool big = r.get<std::uint8_t>("is_bigendian") != 0;
   const std::uint32_t point_step = r.get<std::uint32_t>("point_step");
@@ -222,7 +226,7 @@ DecodedPointCloud2 decode_point_cloud2(const BagMessageView& m, const std::strin
   r.finish();
 
   if (!x.present || !y.present || !z.present) r.fail("no x, y and z fields");
-  for (const Field* f : {&x, &y, &z, &inten})
+  for (const Field* f : {&x, &y, &z, &inten, &tfield})
     if (f->present && static_cast<std::uint64_t>(f->offset) + field_size(f->type) > point_step)
       r.fail("a field at offset " + std::to_string(f->offset) + " lies beyond point_step " + std::to_string(point_step));
   for (const Field* f : {&x, &y, &z})
@@ -238,6 +242,10 @@ DecodedPointCloud2 decode_point_cloud2(const BagMessageView& m, const std::strin
   out.payload_bytes = data.size();
   out.xyz_double = x.type == kFloat64;
   const bool want_i = params.keep_intensity && inten.present;
+  const bool want_t = params.keep_time && tfield.present;
+  const double t_unit = tfield.type == kFloat32 || tfield.type == kFloat64 ? 1.0 : 1e-9;
+  if (want_t) out.time_s.reserve(static_cast<std::size_t>(width) * height);
+  if (!want_t) out.time_field.clear();
   const std::size_t n = static_cast<std::size_t>(width) * height;
   out.cloud.points.reserve(n);
   if (want_i) out.cloud.intensity.reserve(n);
@@ -261,6 +269,7 @@ DecodedPointCloud2 decode_point_cloud2(const BagMessageView& m, const std::strin
       }
       out.cloud.points.push_back(q);
       if (want_i) out.cloud.intensity.push_back(to_float(load_field(p + inten.offset, inten.type, big)));
+      if (want_t) out.time_s.push_back(load_field(p + tfield.offset, tfield.type, big) * t_unit);
     }
   }
   return out;
@@ -331,6 +340,25 @@ DecodedJointState decode_joint_state(const BagMessageView& m, const std::string&
   return j;
 }
 
+DecodedImu decode_imu(const BagMessageView& m, const std::string& where) {
+  MsgReader r(m, where, kImuType);
+  DecodedImu o;
+  o.header = r.header();
+  double q[4];
+  for (double& v : q) v = r.get<double>("orientation");
+  const Eigen::Quaterniond Q(q[3], q[0], q[1], q[2]);
+  const double n = Q.norm();
+  const double cov0 = r.get<double>("orientation_covariance");
+  r.skip_doubles(8, "orientation_covariance");
+  r.skip_doubles(3 + 9 + 3 + 9, "angular_velocity, linear_acceleration");
+  r.finish();
+  if (cov0 == -1.0) r.fail("no orientation estimate (orientation_covariance[0] = -1)");
+  if (!std::isfinite(n) || std::abs(n - 1.0) > 1e-3)
+    r.fail("orientation is not a unit quaternion (|q| = " + std::to_string(n) + ")");
+  o.orientation = Q.normalized();
+  return o;
+}
+
 std::string ros1_md5sum(const std::string& type) {
   // genmsg md5sums of the standard definitions (as rosmsg md5 prints them).
   if (type == kPointCloud2Type) return "1158d486dd51d683ce2f1be655c3c181";
@@ -338,6 +366,7 @@ std::string ros1_md5sum(const std::string& type) {
   if (type == kTfMessageType) return "94810edda583a504dfda3829e70d7eec";
   if (type == kLaserScanType) return "90c7ef2dc6895d81024acba2ac42f369";
   if (type == kJointStateType) return "3066dcd76a6cfaef579bd0f34173e9fd";
+  if (type == kImuType) return "6a62c6daae103f4ff57a132d6f95cec2";
   return {};
 }
 
