@@ -224,15 +224,18 @@ TEST(BagCommandSimulate, SimulateWritesBagsThatMapLikeTheRawLog) {
   EXPECT_NEAR(mc["scan"]["stamp"].get<double>(), py["scan"][2].get<double>(), 1e-6);
   EXPECT_EQ(mc["joint"]["names"][0], "tilt_joint");
 
+  // Fixed ICP settings, as in NoddingScannerBagMapsLikeTheRawLog: the writers and readers are under
+  // test, and with the adaptive defaults this 3-stop run's ICP ends at its iteration cap.
+  const std::string fixed = " --max-dist 0.25 --max-iter 50 --set adaptive.voxel=false";
   auto raw = run_rescuemap(d, "map '" + (d / "sim/raw.rmlog").string() + "' --strategy metascan --trajectory '" +
-                                  (d / "raw.tum").string() + "' --quiet");
+                                  (d / "raw.tum").string() + "' --quiet" + fixed);
   ASSERT_EQ(raw.code, 0) << raw.err;
   const Trajectory a = read_trajectory(d / "raw.tum");
   ASSERT_EQ(a.size(), 3u);
   for (const std::string& b : bags) {
     const fs::path tum = d / (b + ".tum");
     auto r = run_rescuemap(d, "map '" + (d / b).string() + "' --tilt-latency 0.01 --strategy metascan --trajectory '" +
-                                  tum.string() + "' --quiet");
+                                  tum.string() + "' --quiet" + fixed);
     ASSERT_EQ(r.code, 0) << b << ": " << r.err;
     const Trajectory t = read_trajectory(tum);
     ASSERT_EQ(t.size(), 3u) << b;
