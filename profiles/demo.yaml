@@ -16,6 +16,10 @@ icp:
   shrink: 0.93
   min_dist: 0.05
   max_iterations: 150
+  # Point-to-plane (Chen & Medioni 1992): the arena is walls, floor and ramps, planes that
+  # point-to-point ICP slides along. Seeds 1-5, metascan: ATE 1.3-1.7 cm and 0.21-0.28 deg
+  # with it, 1.7-2.5 cm and 0.37-0.60 deg with svd (docs/simulator.md).
+  minimizer: plane
 
 voxel:
   size: 0.05
