@@ -37,6 +37,9 @@ asan_skip+='|MapperData\.BunnyMetascanWithinSixTenthsDegreeAndTwoMillimetres'
 asan_skip+='|BagCommand\.SpinningStyleBagMapsLikeTheFilesWithRealStamps|BagCommand\.NoddingScannerBagMapsLikeTheRawLog'
 # hannover1 000-214 mapped end to end with loop closing (about a minute in Release).
 asan_skip+='|EvalCommand\.Hannover214LoopsCloseOnTheRevisits'
+# hannover1 000-065 mapped twice with the adaptive defaults (79 s under ASan); its CPU-time bound is a
+# Release figure. The mapper code it runs is in the synthetic mapper tests under the sanitizers too.
+asan_skip+='|AdaptiveData\.HannoverPrefixWithDefaultsIsAsConsistentAsPairwiseAndTheProfile'
 # Three simulated laps mapped twice, with and without loop closing (about 40 s in Release).
 asan_skip+='|MapperSimLaps\.LoopClosingPullsThreeLapsOfDriftBackOntoTheRevisits)$'
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
