@@ -20,6 +20,7 @@ class MapperBuilder final : public MapBuilder {
   const PointCloud& scan_cloud(int index) const override { return mapper_.scan_cloud(index); }
   std::span<const Point3f> map_points() const override { return mapper_.map_points(); }
   std::uint64_t pose_version() const override { return mapper_.pose_version(); }
+  double stamp(int index) const override { return mapper_.stamp(index); }
   std::string strategy() const override { return strategy_; }
 
  private:

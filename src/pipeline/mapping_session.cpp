@@ -250,7 +250,7 @@ struct MappingSession::Impl {
     fs::rename(ply_tmp, ply);
     Trajectory t;
     for (std::size_t i = 0; i < builder->num_scans(); ++i) {
-      t.stamps.push_back(static_cast<double>(i));
+      t.stamps.push_back(builder->stamp(static_cast<int>(i)));  // the input's clock (a bag's), else the index
       t.poses.push_back(shift_pose_out_of_origin(builder->pose(static_cast<int>(i)), origin));
     }
     const fs::path tum = params.map_dir / "trajectory.tum", tum_tmp = params.map_dir / "trajectory.tmp.tum";

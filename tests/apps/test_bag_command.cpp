@@ -137,8 +137,15 @@ TEST(BagCommandServe, ServesAnMcapBag) {
   EXPECT_NE(r.out.find("bag "), std::string::npos) << r.out;
   const Trajectory t = read_trajectory(d / "out/trajectory.tum");
   ASSERT_EQ(t.size(), 3u);
-  // Odometry strategy: the poses are the bag's guesses (the server's trajectory.tum numbers its scans).
+  // Odometry strategy: the poses are the bag's guesses.
   EXPECT_NEAR(t.poses[1].translation().x(), 0.2 * 0.55 + 0.1 * std::cos(0.1 * 0.55), 1e-6);
+  // The stamps are the bag's clock, as `map --trajectory` writes them (not the scan numbers).
+  r = run_rescuemap(d, "map '" + mcap + "' --strategy odometry --quiet --trajectory '" + (d / "map.tum").string() + "'");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const Trajectory m = read_trajectory(d / "map.tum");
+  ASSERT_EQ(m.size(), 3u);
+  for (std::size_t i = 0; i < 3; ++i) EXPECT_DOUBLE_EQ(t.stamps[i], m.stamps[i]) << i;
+  EXPECT_NE(t.stamps[1], 1.0);
 }
 
 // --pace N on a bag replays it at N times its own clock (the timing itself is

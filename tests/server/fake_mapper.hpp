@@ -25,6 +25,7 @@ class FakeMapper final : public pipeline::MapBuilder {
       ++version_;
     }
     poses_.push_back(scan.T_odom_scan);
+    stamps_.push_back(scan.stamp);
     clouds_.push_back(std::move(scan.cloud));
     reports_.push_back(r);
     return reports_.back();
@@ -40,11 +41,13 @@ class FakeMapper final : public pipeline::MapBuilder {
     return map_;
   }
   std::uint64_t pose_version() const override { return version_; }
+  double stamp(int i) const override { return stamps_.at(static_cast<std::size_t>(i)); }
   std::string strategy() const override { return "fake"; }
   bool finished() const { return finished_; }
 
  private:
   std::vector<Transform> poses_;
+  std::vector<double> stamps_;
   std::vector<PointCloud> clouds_;
   std::vector<ScanReport> reports_;
   mutable std::vector<Point3f> map_;

@@ -21,6 +21,7 @@ class MapBuilder {
   virtual void finish() = 0;
   virtual std::size_t num_scans() const = 0;
   virtual Transform pose(int index) const = 0;
+  virtual double stamp(int index) const = 0;  // s: the input's stamp (a bag's clock), or the scan index
   virtual const PointCloud& scan_cloud(int index) const = 0;
   virtual std::span<const Point3f> map_points() const = 0;
   virtual std::uint64_t pose_version() const = 0;
