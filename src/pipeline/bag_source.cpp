@@ -5,6 +5,7 @@
 #include <memory>
 #include <utility>
 
+#include "detail/cloud_loader.hpp"
 #include "rescuemap/io/bag/bag_reader.hpp"
 #include "rescuemap/io/bag/bag_scan_source.hpp"
 #include "rescuemap/pipeline/sources.hpp"
@@ -15,7 +16,7 @@ namespace {
 
 class BagSource final : public ScanSource {
  public:
-  BagSource(const std::filesystem::path& path, const SourceOptions& o) : load_(o.load) {
+  BagSource(const std::filesystem::path& path, const SourceOptions& o) : read_(detail::read_options(o.load)) {
     auto bag = open_bag(path);
     set_ = read_bag_scans(*bag, o.bag);
     for (std::size_t k = 0; k < set_.scans.size(); ++k)
@@ -31,19 +32,9 @@ class BagSource final : public ScanSource {
     s.number = static_cast<int>(keep_[next_]);
     s.name = scan_name(s.number);
     s.input = ScanInput{std::move(b.cloud), b.T_odom_scan, b.stamp};
-    // The load options a file reader applies (the bag reader has dropped non-finite points).
-    PointCloud& c = s.input.cloud;
-    std::vector<bool> k(c.size());
-    for (std::size_t j = 0; j < k.size(); ++j) {
-      const Point3f& p = c.points[j];
-      const float r = p.norm();
-      const bool zero = p.isZero(0.0f);
-      const bool bounded = load_.max_abs_coordinate <= 0.0 ||
-                           p.cast<double>().cwiseAbs().maxCoeff() <= load_.max_abs_coordinate;
-      k[j] = !(load_.drop_zero && zero) && bounded && r >= load_.min_range &&
-             (load_.max_range <= 0.0 || r <= load_.max_range);
-    }
-    c.filter(k);
+    // The load options a file reader applies, by the readers' own filter (io/cloud_io.hpp).
+    ReadStats st;
+    apply_read_filters(s.input.cloud, read_, st);
     ++next_;
     return s;
   }
@@ -58,7 +49,7 @@ class BagSource final : public ScanSource {
   const BagScanSet* bag() const override { return &set_; }
 
  private:
-  ScanLoadOptions load_;
+  ReadOptions read_;
   BagScanSet set_;
   std::vector<std::size_t> keep_;
   std::size_t next_ = 0;

@@ -17,17 +17,21 @@ void ScanLoadOptions::validate() const {
 
 namespace detail {
 
-CloudLoader::CloudLoader(const ScanLoadOptions& options) : options_(options) {
-  options_.validate();
-  read_.min_range = options.min_range;
-  read_.max_range = options.max_range;
-  read_.drop_zero = options.drop_zero;
-  read_.drop_non_finite = true;
-  read_.max_abs_coordinate = options.max_abs_coordinate;
-  read_.columns = options.columns;
-  read_.bin_layout = options.bin_layout;
-  read_.validate();
+ReadOptions read_options(const ScanLoadOptions& options) {
+  options.validate();
+  ReadOptions r;
+  r.min_range = options.min_range;
+  r.max_range = options.max_range;
+  r.drop_zero = options.drop_zero;
+  r.drop_non_finite = true;
+  r.max_abs_coordinate = options.max_abs_coordinate;
+  r.columns = options.columns;
+  r.bin_layout = options.bin_layout;
+  r.validate();
+  return r;
 }
+
+CloudLoader::CloudLoader(const ScanLoadOptions& options) : options_(options), read_(read_options(options)) {}
 
 PointCloud CloudLoader::load(const std::filesystem::path& file) {
   ReadOptions ro = read_;

@@ -12,6 +12,9 @@
 
 namespace rescuemap::pipeline::detail {
 
+// The reader's options for ScanLoadOptions (filters, bound, columns, layout; no shift).
+ReadOptions read_options(const ScanLoadOptions& options);
+
 class CloudLoader {
  public:
   explicit CloudLoader(const ScanLoadOptions& options);
