@@ -299,6 +299,7 @@ int run_map(const MapCli& cli) {
                             {"register_ms", r.register_ms},
                             {"merge_ms", r.merge_ms},
                             {"loop_ms", r.loop_ms},
+                            {"loop_correct_ms", r.loop_correct_ms},
                             {"loop_edges", r.loop_edges},
                             {"loop_closed", r.loop_closed},
                             {"start", r.start},

@@ -1,5 +1,6 @@
 #include "rescuemap/mapping/map_store.hpp"
 
+#include <string>
 #include <utility>
 
 #include "rescuemap/core/error.hpp"
@@ -18,6 +19,7 @@ MapStore::~MapStore() = default;
 
 void MapStore::clear() {
   dense_.clear();
+  owners_.clear();
   sparse_.reset();
   if (params_.sparse) sparse_.emplace(params_.sparse_min_dist);
   incremental_.reset();
@@ -32,7 +34,8 @@ void MapStore::clear() {
   ++version_;
 }
 
-std::span<const Point3f> MapStore::merge(std::span<const Point3f> points_map) {
+std::span<const Point3f> MapStore::merge(std::span<const Point3f> points_map, int owner) {
+  if (owner < 0) throw InvalidArgument("MapStore::merge: owner " + std::to_string(owner) + " < 0");
   std::span<const Point3f> added;
   if (sparse_) {
     const SparseInsertResult r = sparse_->insert(points_map, params_.threads);
@@ -42,12 +45,47 @@ std::span<const Point3f> MapStore::merge(std::span<const Point3f> points_map) {
     dense_.insert(dense_.end(), points_map.begin(), points_map.end());
     added = std::span<const Point3f>(dense_).subspan(first);
   }
+  owners_.insert(owners_.end(), added.size(), owner);
   if (!added.empty()) {
     if (incremental_) incremental_->add(added);
     rebuilt_stale_ = true;
     ++version_;
   }
   return added;
+}
+
+void MapStore::move_points(std::span<const Transform> correction_by_owner) {
+  std::vector<Eigen::Matrix3f> R(correction_by_owner.size());
+  std::vector<Eigen::Vector3f> t(correction_by_owner.size());
+  for (std::size_t k = 0; k < correction_by_owner.size(); ++k) {
+    if (!correction_by_owner[k].matrix().allFinite())
+      throw InvalidArgument("MapStore::move_points: the correction of scan " + std::to_string(k) + " is not finite");
+    R[k] = correction_by_owner[k].linear().cast<float>();
+    t[k] = correction_by_owner[k].translation().cast<float>();
+  }
+  const std::span<const Point3f> old = points();
+  std::vector<Point3f> moved(old.size());
+  for (std::size_t k = 0; k < old.size(); ++k) {
+    const auto o = static_cast<std::size_t>(owners_[k]);
+    if (o >= R.size())
+      throw InvalidArgument("MapStore::move_points: no correction for scan " + std::to_string(o) + " (" +
+                            std::to_string(R.size()) + " given)");
+    moved[k] = R[o] * old[k] + t[o];
+  }
+  if (sparse_) {
+    // A fresh table over the moved points, in the same order (owners_ stays aligned:
+    // every moved point is finite, so append_unchecked keeps all of them).
+    sparse_.emplace(params_.sparse_min_dist);
+    sparse_->append_unchecked(moved);
+  } else {
+    dense_ = std::move(moved);
+  }
+  if (incremental_) {
+    incremental_->clear();
+    if (!points().empty()) incremental_->add(points());
+  }
+  rebuilt_stale_ = true;
+  ++version_;
 }
 
 std::span<const Point3f> MapStore::points() const {

@@ -57,6 +57,7 @@ struct Mapper::Impl {
   std::optional<LoopCloser> loop;    // online loop closing (metascan, pairwise)
   int closures = 0;
   int loop_edges_unrelaxed = 0;      // loop edges added since the graph was last optimised
+  bool map_moved = false;            // a closure moved the map's points (no density test since)
   // Per-edge factor for the relaxations (0 = switched off as an outlier), one per graph edge.
   std::vector<double> edge_scale;
 
@@ -126,6 +127,7 @@ struct Mapper::Impl {
   // add_scan includes the scan being added.
   void rebuild_map() {
     reset_map();
+    map_moved = false;
     for (std::size_t i = 0; i < accepted.size(); ++i)
       if (accepted[i]) merge(static_cast<int>(i), graph.node(static_cast<int>(i)).T_map_scan);
   }
@@ -198,17 +200,15 @@ struct Mapper::Impl {
     ++pose_version;
     ++closures;
     loop->loop_closed(e.i, e.j);
-    // The map is rebuilt only when a merged scan moved by more than half the map's
-    // point spacing (or 0.1°): smaller corrections are below what the map resolves,
-    // and the rebuild is most of a closure's time.
-    const double tol_m = 0.5 * (params.sparse_map.enabled ? sparse_min_dist : 0.02);
-    bool moved = false;
-    for (std::size_t k = 0; k < before.size() && !moved; ++k) {
-      if (!accepted[k]) continue;
-      const Transform d = before[k].inverse() * graph.node(static_cast<int>(k)).T_map_scan;
-      moved = translation_norm(d) > tol_m || rotation_angle(d) / kDeg > 0.1;
-    }
-    if (moved) rebuild_map();
+    // The map follows the corrected poses: each point moves with the scan it came from
+    // (MapStore::move_points), O(points), instead of re-merging every scan, whose
+    // density tests were most of a closure's time on a long run. finish() rebuilds the
+    // map from scratch once at the end.
+    std::vector<Transform> correction(before.size());
+    for (std::size_t k = 0; k < before.size(); ++k)
+      correction[k] = graph.node(static_cast<int>(k)).T_map_scan * before[k].inverse();
+    map->move_points(correction);
+    map_moved = true;
   }
 
   void reset_map() {
@@ -227,7 +227,7 @@ struct Mapper::Impl {
   void merge(int i, const Transform& T_map_scan) {
     std::vector<Point3f> moved = reduced[static_cast<std::size_t>(i)];
     transform_in_place(T_map_scan, moved);
-    map->merge(moved);
+    map->merge(moved, i);
   }
 
   IcpResult register_scan(int i, int partner, const Transform& guess) {
@@ -376,7 +376,9 @@ struct Mapper::Impl {
         loop_edges_unrelaxed += rep.loop_edges;
         if (correct) {
           // The newest edge (this scan's) carries the correction.
+          const auto t_correct = std::chrono::steady_clock::now();
           close_loop(edges.back());
+          rep.loop_correct_ms = ms_since(t_correct);
           rep.loop_closed = true;
           rep.T_map_scan = graph.node(i).T_map_scan;
         }
@@ -516,7 +518,10 @@ struct Mapper::Impl {
     // them. One more optimisation of the graph puts them to use (e.g. the revisits
     // of a lap after the last closure), with the same outlier switch-off.
     const bool loop_final = loop && loop_edges_unrelaxed > 0 && !relax_on;
-    if ((!iterate && !relax_on && !loop_final) || reports.size() < 2) return;
+    if ((!iterate && !relax_on && !loop_final) || reports.size() < 2) {
+      if (map_moved) rebuild_map();  // the density bound over the moved points again
+      return;
+    }
     const std::vector<Transform> old = current_poses();
     if (iterate) iterate_chain();
     if (loop_final) {
@@ -527,9 +532,8 @@ struct Mapper::Impl {
     bool changed = false;
     for (std::size_t i = 0; i < reports.size(); ++i)
       changed = changed || !(graph.node(static_cast<int>(i)).T_map_scan.matrix() == old[i].matrix());
-    if (!changed) return;
-    ++pose_version;
-    rebuild_map();  // from the refined poses
+    if (changed) ++pose_version;
+    if (changed || map_moved) rebuild_map();  // from the refined poses
   }
 };
 

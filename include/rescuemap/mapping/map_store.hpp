@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "rescuemap/core/point_cloud.hpp"
+#include "rescuemap/core/transform.hpp"
 #include "rescuemap/icp/icp.hpp"
 #include "rescuemap/icp/icp_params.hpp"
 #include "rescuemap/icp/target_features.hpp"
@@ -41,9 +42,20 @@ class MapStore {
   ~MapStore();
 
   void clear();
-  // Adds points (map frame); returns those that joined the map (all, or what the sparse map kept).
-  std::span<const Point3f> merge(std::span<const Point3f> points_map);
+  // Adds points (map frame) of scan `owner` (>= 0); returns those that joined the map
+  // (all, or what the sparse map kept). Each kept point remembers its owner.
+  std::span<const Point3f> merge(std::span<const Point3f> points_map, int owner);
+  // Moves every point with the correction of the scan it came from,
+  //   p ← D[owner] · p,   D[k] = T_map_k(new) · T_map_k(old)⁻¹,
+  // after a loop closure changed the poses: O(points), where re-merging every scan
+  // costs the sparse map's density test for each of their points again (most of a
+  // closure's time on a long run). The density bound is not re-applied: where the
+  // correction brings two visits of a place together, both keep their points until a
+  // full rebuild (the mapper's finish()); later merges are tested against all of them.
+  // Throws InvalidArgument when an owner has no correction or one is not finite.
+  void move_points(std::span<const Transform> correction_by_owner);
   std::span<const Point3f> points() const;
+  std::span<const std::int32_t> owners() const { return owners_; }  // per point of points()
   // Points the index answers for (0 until the first merge): what a registration can match.
   std::size_t size() const;
   std::uint64_t version() const { return version_; }  // bumps with every change
@@ -56,6 +68,7 @@ class MapStore {
   MapStoreParams params_;
   std::optional<SparsePointMap> sparse_;
   std::vector<Point3f> dense_;
+  std::vector<std::int32_t> owners_;  // scan index per point of points()
   std::optional<IncrementalIndex> incremental_;
   std::unique_ptr<NearestNeighborIndex> rebuilt_;
   bool rebuilt_stale_ = true;

@@ -53,6 +53,7 @@ struct ScanReport {
   // verifications, and when a loop closed, the correction (error distribution,
   // relaxation, map rebuild). Included in time_ms.
   double loop_ms = 0.0;
+  double loop_correct_ms = 0.0;    // of which the correction (ELCH, relaxation, moving the map), 0 without one
   int loop_edges = 0;              // loop edges this scan added to the graph
   bool loop_closed = false;        // a correction ran after this scan (pose_version bumped)
   // The sizes this scan was registered with (adaptive.hpp): the voxel edge (0 = none) and

@@ -1,0 +1,112 @@
+// The map store: which scan each point came from, and moving the points with their
+// scans after a loop closure (MapStore::move_points) against the definition
+// p' = T_new · T_old⁻¹ · p for every kept point; the index answers for the moved points.
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "rescuemap/core/error.hpp"
+#include "rescuemap/core/rotation.hpp"
+#include "rescuemap/mapping/map_store.hpp"
+
+namespace rescuemap {
+namespace {
+
+std::vector<Point3f> store_test_scan(std::mt19937& rng, std::size_t n) {
+  std::uniform_real_distribution<float> u(-2.0f, 2.0f);
+  std::vector<Point3f> pts(n);
+  for (auto& p : pts) p = Point3f(u(rng), u(rng), 0.2f * u(rng));
+  return pts;
+}
+
+std::vector<Point3f> moved_by(const Transform& T, std::vector<Point3f> pts) {
+  transform_in_place(T, pts);
+  return pts;
+}
+
+class MapStoreMove : public ::testing::TestWithParam<bool> {};  // sparse or dense
+
+TEST_P(MapStoreMove, PointsFollowTheirScansCorrection) {
+  std::mt19937 rng(3);
+  MapStoreParams mp;
+  mp.sparse = GetParam();
+  mp.sparse_min_dist = 0.05;
+  mp.backend = "kdtree";
+  MapStore store(mp);
+  const int n_scans = 4;
+  std::vector<std::vector<Point3f>> scans;
+  std::vector<Transform> old_pose, new_pose;
+  for (int k = 0; k < n_scans; ++k) {
+    scans.push_back(store_test_scan(rng, 3000));
+    old_pose.push_back(make_transform(rotation_from_rpy(0, 0, 0.1 * k), Eigen::Vector3d(0.5 * k, 0, 0)));
+    // A loop correction: the later the scan, the more it moves.
+    new_pose.push_back(make_transform(rotation_from_rpy(0.01 * k, 0, 0.1 * k - 0.02 * k),
+                                      Eigen::Vector3d(0.5 * k - 0.1 * k, 0.05 * k, 0.01 * k)));
+    store.merge(moved_by(old_pose[static_cast<std::size_t>(k)], scans.back()), k);
+  }
+  const std::vector<Point3f> before(store.points().begin(), store.points().end());
+  const std::vector<std::int32_t> owners(store.owners().begin(), store.owners().end());
+  ASSERT_EQ(owners.size(), before.size());
+  if (!GetParam()) EXPECT_EQ(before.size(), 4u * 3000u);
+  else EXPECT_LT(before.size(), 4u * 3000u);  // the density test dropped some
+  for (int k = 0; k < n_scans; ++k)
+    EXPECT_GT(std::count(owners.begin(), owners.end(), k), 0) << "scan " << k << " kept no point";
+
+  std::vector<Transform> correction;
+  for (int k = 0; k < n_scans; ++k)
+    correction.push_back(new_pose[static_cast<std::size_t>(k)] * old_pose[static_cast<std::size_t>(k)].inverse());
+  const std::uint64_t version = store.version();
+  store.move_points(correction);
+  EXPECT_GT(store.version(), version);
+  ASSERT_EQ(store.points().size(), before.size());
+  ASSERT_EQ(store.owners().size(), before.size());
+  double worst = 0.0;
+  for (std::size_t i = 0; i < before.size(); ++i) {
+    EXPECT_EQ(store.owners()[i], owners[i]);
+    const Eigen::Vector3d expect = correction[static_cast<std::size_t>(owners[i])] * before[i].cast<double>();
+    worst = std::max(worst, (store.points()[i].cast<double>() - expect).norm());
+  }
+  EXPECT_LT(worst, 1e-5);
+
+  // The index is over the moved points: each one finds itself.
+  IcpParams icp;
+  const RegistrationTarget& t = store.target(icp);
+  ASSERT_EQ(t.points.size(), before.size());
+  for (std::size_t i = 0; i < before.size(); i += 97) {
+    const Neighbor nb = t.index->nearest(store.points()[i], 1.0f);
+    ASSERT_TRUE(nb.found());
+    EXPECT_LT(nb.sq_dist, 1e-12f);
+  }
+
+  // A later merge is tested against the moved points (sparse: nothing joins on top of them).
+  const std::size_t size_before = store.points().size();
+  const std::span<const Point3f> added = store.merge(std::vector<Point3f>(store.points().begin(),
+                                                                          store.points().begin() + 100), 9);
+  if (GetParam()) EXPECT_TRUE(added.empty());
+  else EXPECT_EQ(added.size(), 100u);
+  EXPECT_EQ(store.owners().size(), store.points().size());
+  EXPECT_GE(store.points().size(), size_before);
+}
+
+INSTANTIATE_TEST_SUITE_P(SparseAndDense, MapStoreMove, ::testing::Bool());
+
+TEST(MapStore, MoveRefusesAMissingOrNonFiniteCorrection) {
+  MapStoreParams mp;
+  mp.backend = "kdtree";
+  MapStore store(mp);
+  std::mt19937 rng(5);
+  store.merge(store_test_scan(rng, 100), 0);
+  store.merge(store_test_scan(rng, 100), 3);
+  EXPECT_THROW(store.move_points(std::vector<Transform>(2, Transform::Identity())), InvalidArgument);
+  std::vector<Transform> bad(4, Transform::Identity());
+  bad[1].matrix()(0, 3) = std::nan("");
+  EXPECT_THROW(store.move_points(bad), InvalidArgument);
+  EXPECT_THROW(store.merge(store_test_scan(rng, 10), -1), InvalidArgument);
+}
+
+}  // namespace
+}  // namespace rescuemap
