@@ -6,20 +6,23 @@
 // of each lap (the lap's last stop relative to stop 0, no alignment).
 //
 //   bench_sim_laps [laps=3] [seeds=3] [first_seed=1] [threads=2] [strategy=metascan|pairwise]
-//                  [scanner=full|coarse]
-//   (default arena and noise; "coarse": 1° steps at 10 Hz, about 20k beams per stop instead
-//   of 120k, the scanner of tests/mapping's multi-lap test)
+//                  [scanner=full|coarse] [arena=default|long]
+//   (default noise; "coarse": 1° steps at 10 Hz, about 20k beams per stop instead of 120k,
+//   the scanner of tests/mapping's multi-lap test; "long": blocks 7.2 m long instead of
+//   2.4 m, a 41 m lane loop of long corridors that the 5.6 m scanner sees only a part of,
+//   so that the metascan, too, drifts along a lap)
 //
 // Prints one block per seed and the medians over the seeds (docs/mapping.md,
 // "Simulated multi-lap run"); BENCH_LOOP_EVENTS=1 also lists every loop candidate
 // of the run with closing and what became of it. The mapper settings are the demo's
-// (apps/rescuemap/demo_command.cpp), loop closing at its defaults.
+// (profiles/demo.yaml), loop closing at its defaults.
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
 #include <cstdint>
+#include <filesystem>
 #include <string>
 #include <vector>
 
@@ -32,6 +35,7 @@
 #include "rescuemap/eval/trajectory_error.hpp"
 #include "rescuemap/mapping/mapper.hpp"
 #include "rescuemap/sim/robot_run.hpp"
+#include "map_config.hpp"
 
 using namespace rescuemap;
 
@@ -89,17 +93,12 @@ LapsResult evaluate(const std::vector<Transform>& est, const std::vector<Transfo
   return r;
 }
 
+// The demo's mapper settings, read from the profile the demo carries (profiles/demo.yaml).
 MapperParams demo_mapper(Strategy strategy, int threads, bool loop) {
-  MapperParams mp;
+  app::MapConfig c;
+  app::load_map_profile(std::filesystem::path(RESCUEMAP_PROFILES_DIR) / "demo.yaml", c);
+  MapperParams mp = c.mapper;
   mp.strategy = strategy;
-  mp.voxel.size = 0.05;
-  mp.icp.max_dist = 0.25;
-  mp.icp.shrink = 0.93;
-  mp.icp.min_dist = 0.05;
-  mp.icp.max_iterations = 150;
-  mp.icp.threads = threads;
-  mp.rejection.max_jump_rotation_deg = 120.0;
-  mp.sparse_map.min_dist = 0.03;
   mp.threads = threads;
   mp.loop.enabled = loop;
   mp.validate();
@@ -125,7 +124,10 @@ int main(int argc, char** argv) {
   const Strategy strategy = strategy_from_name(strategy_name_arg);
   const std::string scanner = argc > 6 ? argv[6] : "full";
   if (scanner != "full" && scanner != "coarse") bench::usage_error("scanner = '" + scanner + "' must be full or coarse");
+  const std::string arena = argc > 7 ? argv[7] : "default";
+  if (arena != "default" && arena != "long") bench::usage_error("arena = '" + arena + "' must be default or long");
   SimulationParams sim;
+  if (arena == "long") sim.arena.block_length = 7.2;
   if (scanner == "coarse") {
     sim.sensor.scanner.step_deg = 1.0;
     sim.sensor.scanner.scan_rate_hz = 10.0;

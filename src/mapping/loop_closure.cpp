@@ -10,6 +10,7 @@
 #include "rescuemap/core/rotation.hpp"
 #include "rescuemap/core/units.hpp"
 #include "rescuemap/icp/icp.hpp"
+#include "rescuemap/icp/target_features.hpp"
 #include "rescuemap/mapping/pose_graph.hpp"
 #include "rescuemap/search/kdtree.hpp"
 #include "rescuemap/mapping/mapper_schema.hpp"
@@ -145,14 +146,36 @@ std::optional<LoopEdge> LoopCloser::verify(int i, int j, const LoopContext& ctx,
     events_.push_back(ev);
     return std::nullopt;
   }
-  events_.push_back(ev);  // the outcome is filled in by detect()
   LoopEdge e;
   e.i = i;
   e.j = j;
   e.T_i_j = r.T_target_source;
   e.inlier_ratio = r.inlier_ratio;
   e.rmse = r.rmse;
-  e.information = icp_information(ctx.reduced[static_cast<std::size_t>(j)], r.rmse, r.inlier_ratio);
+  if (params_.refine && ctx.registration != nullptr) {
+    const IcpParams& reg = *ctx.registration;
+    // The mapper's final distance: the floor of its schedule, or its fixed distance.
+    const double fine = reg.shrink < 1.0 ? std::max(reg.min_dist, 1e-6) : reg.max_dist;
+    if (fine < params_.verify_min_dist) {
+      IcpParams q = reg;
+      q.max_dist = params_.verify_min_dist;
+      q.min_dist = fine;
+      q.shrink = std::pow(fine / params_.verify_min_dist, 1.0 / 10.0);  // at the final distance after 10 iterations
+      q.max_iterations = std::max(params_.verify_iterations, 20);
+      const TargetFeatures features = target_features(tgt.points, tree, q);
+      features.attach(tgt);
+      const std::vector<Point3f>& all = ctx.reduced[static_cast<std::size_t>(j)];
+      const IcpResult f = icp(tgt, all, r.T_target_source, q);
+      if (f.failure.empty() && f.T_target_source.matrix().allFinite()) {
+        e.T_i_j = f.T_target_source;
+        e.rmse = f.rmse;
+        std::tie(ev.correction_m, ev.correction_deg) = magnitude(f.T_target_source.inverse() * T_cur);
+        ev.rmse = f.rmse;
+      }
+    }
+  }
+  events_.push_back(ev);  // the outcome is filled in by detect()
+  e.information = icp_information(ctx.reduced[static_cast<std::size_t>(j)], e.rmse, e.inlier_ratio);
   return e;
 }
 

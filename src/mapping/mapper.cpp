@@ -367,7 +367,7 @@ struct Mapper::Impl {
       loop->add_scan(i, reduced.back(), T, prev, T_prev_i);
       if (rep.accepted) {
         const std::vector<Transform> poses = current_poses();
-        const LoopContext ctx{reduced, poses, accepted};
+        const LoopContext ctx{reduced, poses, accepted, &icp_run};
         bool correct = false;
         const std::vector<LoopEdge> edges = loop->detect(i, ctx, &correct);
         for (const LoopEdge& e : edges)

@@ -14,7 +14,8 @@
 //     i − w … i + w (in i's frame, current poses), from the relative pose of the
 //     current poses (position candidates) or from the descriptor's yaw at i's
 //     position (descriptor candidates); accepted only with an inlier share of
-//     at least min_overlap at the final distance. While the run follows an old
+//     at least min_overlap at the final distance, then (refine) registered once more
+//     with the mapper's minimiser down to its final distance. While the run follows an old
 //     path whose loop edges agree (the previous scan got one), only the nearest
 //     position candidate is verified;
 //  4. checks consistency: a verified edge that agrees with the current poses
@@ -64,6 +65,12 @@ struct LoopClosureParams {
   double verify_min_dist = 0.3;    // m, final one (0, verify_max_dist]
   int verify_iterations = 40;      // [1, 10000]
   double min_overlap = 0.5;        // inlier share at the final distance a loop edge needs [0, 1]
+  // A verified edge is registered once more from the verification's result with the
+  // mapper's own minimiser and down to its final correspondence distance, when that is
+  // finer than verify_min_dist: the verification's 0.3 m point-to-point only tells a match
+  // from a non-match, and an edge placed to a few cm would bend a map registered to 1-2 cm
+  // (a small arena) instead of closing it.
+  bool refine = true;
   double agree_m = 0.3;            // an edge within this of the current poses is taken at once (m) [0, 1e4]
   double agree_deg = 1.5;          // deg [0, 180]
   double consistency_m = 0.5;      // cycle check of two pending edges (m) [0, 1e4]
@@ -99,6 +106,9 @@ struct LoopContext {
   std::span<const std::vector<Point3f>> reduced;  // per scan, own frame
   std::span<const Transform> poses;               // current T_map_scan per scan
   std::span<const char> accepted;                 // per scan: merged into the map
+  // The mapper's registration settings for scan j (minimiser, final correspondence
+  // distance): a verified edge is refined with them (LoopClosureParams::refine); nullptr = not.
+  const IcpParams* registration = nullptr;
 };
 
 class LoopCloser {

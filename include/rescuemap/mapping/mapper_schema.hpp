@@ -191,6 +191,8 @@ inline const config::Schema<LoopClosureParams>& loop_schema() {
                  "ICP iterations of a verification")
         .num("min_overlap", &P::min_overlap, "", Range::closed(0, 1),
              "inlier share at the final distance a loop edge needs")
+        .boolean("refine", &P::refine,
+                 "register a verified edge again with the mapper's minimiser down to its final distance")
         .num("agree_m", &P::agree_m, "m", Range::closed(0, 1e4),
              "an edge this close to the current poses is taken at once")
         .num("agree_deg", &P::agree_deg, "deg", Range::closed(0, 180), "the same in rotation")
