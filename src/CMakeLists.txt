@@ -13,6 +13,9 @@ rescuemap_layer(core     DEPS Eigen3::Eigen PRIVATE_DEPS TBB::tbb)
 # then uses unaligned loads, which cost nothing on aligned data on these CPUs.
 target_compile_definitions(rescuemap_core_impl PUBLIC EIGEN_MAX_ALIGN_BYTES=16)
 
+# config: the reflected parameter schemas (include/rescuemap/config/, header-only, on core);
+# each layer spells its structs' schema next to them (icp_schema.hpp, mapper_schema.hpp, ...).
+rescuemap_layer(config   DEPS rescuemap::core)
 # The search layer's peer backends (ANN, FLANN) are compiled in only when found
 # (cmake/RescuemapPeers.cmake); the factory reports the others as not built.
 set(search_excluded)
@@ -27,13 +30,10 @@ if(RESCUEMAP_HAVE_FLANN)
 else()
   list(APPEND search_excluded backends/flann_index.cpp)
 endif()
-rescuemap_layer(search   DEPS rescuemap::core TBB::tbb PRIVATE_DEPS nanoflann::nanoflann ${search_peers}
+rescuemap_layer(search   DEPS rescuemap::core rescuemap::config TBB::tbb PRIVATE_DEPS nanoflann::nanoflann ${search_peers}
                 EXCLUDE ${search_excluded})
 target_compile_definitions(rescuemap_search_impl PRIVATE
   RESCUEMAP_HAVE_ANN=$<BOOL:${RESCUEMAP_HAVE_ANN}> RESCUEMAP_HAVE_FLANN=$<BOOL:${RESCUEMAP_HAVE_FLANN}>)
-# config: the reflected parameter schemas (include/rescuemap/config/, header-only, on core);
-# each layer spells its structs' schema next to them (icp_schema.hpp, mapper_schema.hpp, ...).
-rescuemap_layer(config   DEPS rescuemap::core)
 rescuemap_layer(icp      DEPS rescuemap::search rescuemap::config)
 rescuemap_layer(mapping  DEPS rescuemap::icp)
 rescuemap_layer(sensor   DEPS rescuemap::core)

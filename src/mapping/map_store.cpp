@@ -8,8 +8,9 @@
 namespace rescuemap {
 
 MapStore::MapStore(MapStoreParams params) : params_(std::move(params)) {
-  // Fail early on an unknown backend name (the factory lists the known ones).
-  if (params_.indexed && params_.backend != "incremental") make_nn_index(params_.backend, SearchParams{});
+  // Fail early on an unknown backend name or bad settings, without building an index.
+  params_.search.validate();
+  if (params_.indexed) require_nn_backend(params_.backend);
   clear();
 }
 MapStore::MapStore(MapStore&&) noexcept = default;
@@ -20,14 +21,16 @@ void MapStore::clear() {
   dense_.clear();
   sparse_.reset();
   if (params_.sparse) sparse_.emplace(params_.sparse_min_dist);
-  incremental_.reset();
-  rebuilt_.reset();
-  rebuilt_stale_ = true;
+  rebuilt_stale_ = true;  // the next target() builds the (kept) index over the new points
   if (params_.indexed) {
-    if (params_.backend == "incremental")
-      incremental_.emplace();
-    else
-      rebuilt_ = make_nn_index(params_.backend, SearchParams{});
+    if (params_.backend == "incremental") {
+      if (incremental_)
+        incremental_->clear();
+      else
+        incremental_.emplace(incremental_index_params(params_.search));
+    } else if (!rebuilt_) {
+      rebuilt_ = make_nn_index(params_.backend, params_.search);
+    }
   }
   ++version_;
 }
@@ -85,7 +88,7 @@ const RegistrationTarget& MapStore::target(const IcpParams& icp) {
 
 const RegistrationTarget& ScanTargetCache::target(int scan, std::span<const Point3f> points, const IcpParams& icp) {
   if (scan != scan_ || !index_) {
-    index_ = make_nn_index(backend_, SearchParams{});
+    index_ = make_nn_index(backend_, search_);
     index_->build(points);
     scan_ = scan;
     have_features_ = false;

@@ -217,8 +217,14 @@ struct Mapper::Impl {
     mp.sparse_min_dist = sparse_min_dist;
     mp.indexed = strategy->needs_map_index();
     mp.backend = params.metascan_backend;
+    mp.search = params.search;
     mp.threads = params.threads;
-    map.emplace(mp);
+    // A rebuild (loop closure) empties the store and keeps its index object; a new
+    // store only when the settings changed (the derived voxel's d_min).
+    if (map && map->params() == mp)
+      map->clear();
+    else
+      map.emplace(mp);
   }
 
   std::span<const Point3f> map_points() const { return map->points(); }

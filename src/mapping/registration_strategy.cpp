@@ -14,7 +14,7 @@ namespace {
 
 class OdometryStrategy final : public RegistrationStrategy {
  public:
-  explicit OdometryStrategy(const MapperParams& p) : RegistrationStrategy(p.search_backend) {}
+  explicit OdometryStrategy(const MapperParams& p) : RegistrationStrategy(p) {}
   bool registers() const override { return false; }
   EdgeType edge_type() const override { return EdgeType::kOdometry; }
   int partner(int, int) const override { return -1; }
@@ -26,7 +26,7 @@ class OdometryStrategy final : public RegistrationStrategy {
 // Pairwise (and pairwise-iterated): against the last accepted scan, else the previous one.
 class PairwiseStrategy final : public RegistrationStrategy {
  public:
-  PairwiseStrategy(const MapperParams& p, bool iterated) : RegistrationStrategy(p.search_backend), iterated_(iterated) {}
+  PairwiseStrategy(const MapperParams& p, bool iterated) : RegistrationStrategy(p), iterated_(iterated) {}
   bool closes_loops() const override { return !iterated_; }
   bool iterates_chain() const override { return iterated_; }
   EdgeType edge_type() const override { return EdgeType::kPairwiseIcp; }
@@ -46,7 +46,7 @@ class PairwiseStrategy final : public RegistrationStrategy {
 // Metascan: against every merged scan at once (the map store's index).
 class MetascanStrategy final : public RegistrationStrategy {
  public:
-  explicit MetascanStrategy(const MapperParams& p) : RegistrationStrategy(p.search_backend) {}
+  explicit MetascanStrategy(const MapperParams& p) : RegistrationStrategy(p) {}
   bool closes_loops() const override { return true; }
   bool needs_map_index() const override { return true; }
   EdgeType edge_type() const override { return EdgeType::kMetascanIcp; }

@@ -1,6 +1,7 @@
 #include "rescuemap/search/factory.hpp"
 
 #include <algorithm>
+#include <stdexcept>
 
 #include "rescuemap/core/error.hpp"
 #include "rescuemap/search/backends/brute_force.hpp"
@@ -13,14 +14,12 @@
 #endif
 #include "rescuemap/search/incremental_index.hpp"
 #include "rescuemap/search/kdtree.hpp"
+#include "rescuemap/search/search_schema.hpp"
 
 namespace rescuemap {
 
-void SearchParams::validate() const {
-  require_in_range("search.leaf_size", leaf_size, 0, 256);
-  require_in_range("search.trees", trees, 1, 64);
-  require_in_range("search.checks", checks, 1, 1e6);
-}
+// The ranges are the schema's (search_schema.hpp), named as a map profile spells them.
+void SearchParams::validate() const { config::check(search_schema(), *this, "search."); }
 
 namespace {
 bool is_ann(const std::string& name) { return name == "ann" || name == "ann-bd"; }
@@ -46,8 +45,26 @@ std::vector<std::string> nn_backend_names() {
   return out;
 }
 
+void require_nn_backend(const std::string& name) {
+  if (nn_backend_available(name)) return;
+  if (is_ann(name) || is_flann(name))
+    throw Unavailable("nearest-neighbour backend '" + name + "' is not built into this rescuemap: " +
+                      (is_ann(name) ? "ANN (Debian libann-dev)" : "FLANN (Debian libflann-dev)") +
+                      " was not found or was switched off when it was configured");
+  std::string valid;
+  for (const auto& n : nn_backend_names()) valid += (valid.empty() ? "" : ", ") + n;
+  throw InvalidArgument("unknown nearest-neighbour backend '" + name + "' (valid: " + valid + ")");
+}
+
+IncrementalIndexParams incremental_index_params(const SearchParams& p) {
+  IncrementalIndexParams ip;
+  if (p.leaf_size > 0) ip.leaf_size = p.leaf_size;
+  return ip;
+}
+
 std::unique_ptr<NearestNeighborIndex> make_nn_index(const std::string& name, const SearchParams& p) {
   p.validate();
+  require_nn_backend(name);
   auto leaf = [&](int fallback) { return p.leaf_size > 0 ? p.leaf_size : fallback; };
   if (name == "brute") return std::make_unique<BruteForceIndex>();
   if (name == "kdtree") {
@@ -60,10 +77,6 @@ std::unique_ptr<NearestNeighborIndex> make_nn_index(const std::string& name, con
     np.leaf_size = leaf(np.leaf_size);
     return std::make_unique<NanoflannIndex>(np);
   }
-  if ((is_ann(name) || is_flann(name)) && !nn_backend_available(name))
-    throw Unavailable("nearest-neighbour backend '" + name + "' is not built into this rescuemap: " +
-                      (is_ann(name) ? "ANN (Debian libann-dev)" : "FLANN (Debian libflann-dev)") +
-                      " was not found or was switched off when it was configured");
 #if RESCUEMAP_HAVE_ANN
   if (is_ann(name)) {
     AnnParams ap;
@@ -81,14 +94,8 @@ std::unique_ptr<NearestNeighborIndex> make_nn_index(const std::string& name, con
                                         fp);
   }
 #endif
-  if (name == "incremental") {
-    IncrementalIndexParams ip;
-    if (p.leaf_size > 0) ip.leaf_size = p.leaf_size;
-    return std::make_unique<IncrementalIndex>(ip);
-  }
-  std::string valid;
-  for (const auto& n : nn_backend_names()) valid += (valid.empty() ? "" : ", ") + n;
-  throw InvalidArgument("unknown nearest-neighbour backend '" + name + "' (valid: " + valid + ")");
+  if (name == "incremental") return std::make_unique<IncrementalIndex>(incremental_index_params(p));
+  throw std::logic_error("make_nn_index: backend '" + name + "' passed require_nn_backend but has no constructor");
 }
 
 }  // namespace rescuemap

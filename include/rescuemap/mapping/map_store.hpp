@@ -19,6 +19,7 @@
 #include "rescuemap/icp/icp_params.hpp"
 #include "rescuemap/icp/target_features.hpp"
 #include "rescuemap/mapping/sparse_point_map.hpp"
+#include "rescuemap/search/factory.hpp"
 #include "rescuemap/search/incremental_index.hpp"
 #include "rescuemap/search/nn_index.hpp"
 
@@ -29,18 +30,24 @@ struct MapStoreParams {
   double sparse_min_dist = 0.01;   // m, the sparse map's d_min
   bool indexed = true;             // keep an index for registrations against the map (metascan)
   std::string backend = "incremental";  // "incremental", or a search factory name rebuilt when stale
+  SearchParams search;             // the index's settings (leaf size, ...; MapperParams::search)
   int threads = 1;                 // sparse-map insertion
+  bool operator==(const MapStoreParams&) const = default;
 };
 
 class MapStore {
  public:
-  // Throws InvalidArgument for an unknown backend name (the factory lists the known ones).
+  // Throws InvalidArgument for an unknown backend name (the factory lists the known ones)
+  // and for search settings out of range; builds nothing yet.
   explicit MapStore(MapStoreParams params);
   MapStore(MapStore&&) noexcept;
   MapStore& operator=(MapStore&&) noexcept;
   ~MapStore();
 
+  // Empties the map and its index, keeping the index object (a rebuild after a loop
+  // closure merges every scan again into the same store).
   void clear();
+  const MapStoreParams& params() const { return params_; }
   // Adds points (map frame); returns those that joined the map (all, or what the sparse map kept).
   std::span<const Point3f> merge(std::span<const Point3f> points_map);
   std::span<const Point3f> points() const;
@@ -71,11 +78,12 @@ class MapStore {
 // kept while the same scan and minimiser are asked for again.
 class ScanTargetCache {
  public:
-  explicit ScanTargetCache(std::string backend) : backend_(std::move(backend)) {}
+  ScanTargetCache(std::string backend, SearchParams search) : backend_(std::move(backend)), search_(search) {}
   const RegistrationTarget& target(int scan, std::span<const Point3f> points, const IcpParams& icp);
 
  private:
   std::string backend_;
+  SearchParams search_;
   int scan_ = -1;
   std::unique_ptr<NearestNeighborIndex> index_;
   TargetFeatures features_;

@@ -10,6 +10,7 @@
 #include "rescuemap/mapping/rejection.hpp"
 #include "rescuemap/mapping/sparse_point_map.hpp"
 #include "rescuemap/mapping/voxel_reduce.hpp"
+#include "rescuemap/search/factory.hpp"
 
 namespace rescuemap {
 
@@ -91,6 +92,9 @@ struct MapperParams {
   // added per scan), or a search factory name (kdtree, nanoflann, ...) rebuilt over the
   // metascan before each registration that follows a merge.
   std::string metascan_backend = "kdtree";
+  // Settings of both indexes above (leaf size; flann-rand's trees and checks): the
+  // defaults are each backend's tuned ones (search_schema.hpp).
+  SearchParams search;
   int min_points = 20;             // a reduced scan with fewer points is rejected; [3, 1e9]
   int threads = 1;                 // explicit (TBB task_arena); poses are identical for every count; [1, 256]
   void validate() const;           // validates the sub-structs too, naming the field

@@ -15,6 +15,7 @@
 #include "rescuemap/config/schema.hpp"
 #include "rescuemap/icp/icp_schema.hpp"
 #include "rescuemap/mapping/mapper_params.hpp"
+#include "rescuemap/search/search_schema.hpp"
 
 namespace rescuemap {
 
@@ -221,6 +222,8 @@ inline const config::Schema<MapperParams>& mapper_schema() {
               "index over the previous scan for pairwise (brute, kdtree, nanoflann, ann, flann, ...)")
         .text("metascan_backend", &P::metascan_backend,
               "metascan index: incremental (grows per scan), or a backend above rebuilt per scan")
+        .nest("search.", &P::search, search_schema(),
+              "settings of both indexes (search_backend, metascan_backend): leaf size; flann-rand accuracy")
         .nest("icp.", &P::icp, icp_schema(),
               "the ICP layer (SYSTEM.md section 4); the first stopping rule that fires ends the loop")
         .nest("voxel.", &P::voxel, voxel_schema(), "reduction of every scan before matching (one point per cube)")

@@ -8,15 +8,18 @@
 #include <string>
 #include <vector>
 
+#include "rescuemap/search/incremental_index.hpp"
 #include "rescuemap/search/nn_index.hpp"
 
 namespace rescuemap {
 
+// Ranges and help: search_schema.hpp (validate() checks through it).
 struct SearchParams {
-  int leaf_size = 0;            // bucket size for the tree backends; 0 = each backend's tuned default; [0, 256]
-  int trees = 4;                // flann-rand: randomised trees, [1, 64]
-  int checks = 64;              // flann-rand: leaves checked per query, [1, 1e6]
-  void validate() const;
+  int leaf_size = 0;            // bucket size for the tree backends; 0 = each backend's tuned default
+  int trees = 4;                // flann-rand: randomised trees
+  int checks = 64;              // flann-rand: leaves checked per query
+  void validate() const;        // InvalidArgument "search.<key> = v is out of range [..]"
+  bool operator==(const SearchParams&) const = default;
 };
 
 // Throws InvalidArgument listing the valid names for an unknown name, and
@@ -25,5 +28,10 @@ std::unique_ptr<NearestNeighborIndex> make_nn_index(const std::string& name, con
 std::vector<std::string> nn_backend_names();        // the backends built into this library
 std::vector<std::string> nn_backend_known_names();  // every name, built or not
 bool nn_backend_available(const std::string& name); // built into this library (false for unknown names)
+// The refusals of make_nn_index for a name, without building anything: InvalidArgument
+// listing the valid names for an unknown one, Unavailable naming the missing library.
+void require_nn_backend(const std::string& name);
+// The IncrementalIndex settings `params` stand for (leaf_size; its own cell size).
+IncrementalIndexParams incremental_index_params(const SearchParams& params);
 
 }  // namespace rescuemap

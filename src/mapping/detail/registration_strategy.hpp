@@ -56,7 +56,7 @@ class RegistrationStrategy {
                           const IcpParams& icp);
 
  protected:
-  explicit RegistrationStrategy(const std::string& search_backend) : pair_target_(search_backend) {}
+  explicit RegistrationStrategy(const MapperParams& p) : pair_target_(p.search_backend, p.search) {}
 
  private:
   ScanTargetCache pair_target_;
