@@ -11,6 +11,11 @@ min_points: 20                 # a scan with fewer points after the voxel reduct
 search_backend: kdtree         # index over the previous scan for pairwise (brute, kdtree, nanoflann, ann, flann, ...)
 metascan_backend: kdtree       # metascan index: incremental (grows per scan), or a backend above rebuilt per scan
 
+search:                        # settings of both indexes (search_backend, metascan_backend): leaf size; flann-rand accuracy
+  leaf_size: 0                 # bucket size of the tree backends (kdtree, nanoflann, ann, flann, incremental); 0 = each backend's tuned default [0, 256]
+  trees: 4                     # flann-rand: randomised trees (Muja & Lowe 2009) [1, 64]
+  checks: 64                   # flann-rand: leaves checked per query [1, 1e6]
+
 icp:                           # the ICP layer (SYSTEM.md section 4); the first stopping rule that fires ends the loop
   minimizer: svd               # svd | ortho | quat | dualquat | plane | gicp: closed-form step: Arun 1987, Horn 1988, Horn 1987, Walker 1991, point-to-plane, GICP
   max_dist: 0.0                # m, correspondence distance of the first iteration (thesis fMaxDist); 0 = adaptive (mapper: section adaptive) [0, 1e6]
@@ -22,7 +27,7 @@ icp:                           # the ICP layer (SYSTEM.md section 4); the first 
   rotation_eps: 1.0e-06        # rad, stop when the last increment rotates less than this ... [0, 1]
   translation_eps: 0.0         # m, ... and translates less than this; 0 = rotation_eps x RMS radius of the scan [0, 1e6]
   kernel: none                 # none | huber | geman-mcclure: robust weights of the residuals
-  kernel_scale: 0.0            # m, Huber threshold / Geman-McClure scale; 0 = estimated every iteration (1.4826 x median residual) [0, 1e6]
+  kernel_scale: 0.0            # m, Huber threshold / Geman-McClure scale; 0 = estimated every iteration (1.4826 x median residual) [1e-9, 1e6] or 0 = estimated
 
 voxel:                         # reduction of every scan before matching (one point per cube)
   size: 0.0                    # m, cube edge; 0 = derived from the first scan (adaptive.voxel), or off [0, 100]

@@ -5,28 +5,28 @@
 threads: 2                     # threads for the ray casting [1, 256]
 
 arena:                         # the NIST-style arena (SYSTEM.md section 8)
-  path_width: 1.2              # m, lane between blocks and outer walls
-  block_length: 2.4            # m, each block along x
-  block_width: 2.4             # m, blocks along y (= middle region width)
-  stepfield_length: 1.2        # m, between the blocks
-  wall_height: 1.2             # m, height of every wall
-  wall_thickness: 0.05         # m, thickness of every wall
-  ramp_deg: 15.0               # deg, slope of the sideways and ridge ramps
-  ramp_length: 1.2             # m, one ramp panel along the lane
-  steep_ramp_deg: 30.0         # deg, slope of the steep ridge
-  stepfield_cell: 0.2          # m, post size of the stepfield
-  stepfield_max_height: 0.3    # m, tallest stepfield post
-  fiducial_size: 0.1           # m, fiducial cube edge
+  path_width: 1.2              # m, lane between blocks and outer walls [0.6, 5]
+  block_length: 2.4            # m, each block along x [0.5, 20]
+  block_width: 2.4             # m, blocks along y (= middle region width) [0.5, 20]
+  stepfield_length: 1.2        # m, between the blocks [0.2, 10]
+  wall_height: 1.2             # m, height of every wall [0.3, 5]
+  wall_thickness: 0.05         # m, thickness of every wall [0.01, 0.5]
+  ramp_deg: 15.0               # deg, slope of the sideways and ridge ramps [1, 35]
+  ramp_length: 1.2             # m, one ramp panel along the lane [0.3, 5]
+  steep_ramp_deg: 30.0         # deg, slope of the steep ridge [1, 45]
+  stepfield_cell: 0.2          # m, post size of the stepfield [0.05, 1]
+  stepfield_max_height: 0.3    # m, tallest stepfield post [0, 1]
+  fiducial_size: 0.1           # m, fiducial cube edge [0.02, 0.5]
   sideways_ramps: true         # sideways ramps on the south side
   ridge_ramps: true            # north side: four ramps meeting pairwise
   steep_ramps: false           # a steep ridge on the east side
   stairs: false                # stairs instead of the stepfield, up to the east block's roof
   second_level: false          # railing and objects on the east block's roof
   pit_and_step: false          # west lane: a pit against the outer wall and a stair step across the lane
-  pit_depth: 0.3               # m, depth of the pit
-  stair_step_height: 0.1       # m, a platform the robot climbs up and down
-  clutter_boxes: 24            # boxes against the walls, seeded
-  fiducials: 8                 # cubes on the walls, seeded
+  pit_depth: 0.3               # m, depth of the pit [0.02, 2]
+  stair_step_height: 0.1       # m, a platform the robot climbs up and down [0.01, 0.5]
+  clutter_boxes: 24            # boxes against the walls, seeded [0, 1000]
+  fiducials: 8                 # cubes on the walls, seeded [0, 1000]
 
 scanner:                       # the 2D laser scanner (Hokuyo URG-04LX by default)
   fov_deg: 240.0               # deg, total field of view, centred on the scanner's x axis
@@ -70,26 +70,26 @@ mount:                         # where the scanner sits on the robot
     yaw_deg: 0.0               # deg, rotation about z
 
 path:                          # the robot's drive through the arena
-  stop_spacing_m: 1.0          # m, distance driven between stops
-  laps: 1                      # laps of a long run: laps - 1 more loops before the final `loops`, revisiting every place
-  loops: 1.15                  # how far to drive, in loops of the lane centre line
-  lateral_jitter_m: 0.05       # m, sigma of the offset from the centre line
-  yaw_jitter_deg: 3.0          # deg, sigma of the heading offset from the lane direction
-  speed_mps: 0.3               # m/s, driving speed (for the stamps)
-  settle_s: 1.0                # s, pause before each sweep
-  footprint_half_length: 0.25  # m, wheel contact points for the ground pose
-  footprint_half_width: 0.2    # m, wheel contact points for the ground pose
+  stop_spacing_m: 1.0          # m, distance driven between stops [0.1, 10]
+  laps: 1                      # laps of a long run: laps - 1 more loops before the final `loops`, revisiting every place [1, 50]
+  loops: 1.15                  # how far to drive, in loops of the lane centre line [0, 20]
+  lateral_jitter_m: 0.05       # m, sigma of the offset from the centre line [0, 0.2]
+  yaw_jitter_deg: 3.0          # deg, sigma of the heading offset from the lane direction [0, 45]
+  speed_mps: 0.3               # m/s, driving speed (for the stamps) [0.01, 10]
+  settle_s: 1.0                # s, pause before each sweep [0, 60]
+  footprint_half_length: 0.25  # m, wheel contact points for the ground pose [0.05, 1]
+  footprint_half_width: 0.2    # m, wheel contact points for the ground pose [0.05, 1]
 
 odometry:                      # the odometry and IMU error model
   enabled: true                # false: odometry = planar truth, IMU exact
-  trans_bias: 0.02             # systematic distance over-read, fraction of distance
-  trans_noise: 0.03            # sigma, fraction of distance
-  lateral_noise: 0.01          # m/m, sigma per m driven
-  rot_noise: 0.03              # rad/rad, sigma per rad turned
-  rot_noise_per_m_deg: 0.3     # deg/m, sigma per m driven
-  heading_drift_deg_per_m: 0.6 # deg/m, systematic, per m driven
-  slip_probability: 0.03       # per step on flat floor
-  slip_probability_rough: 0.4  # per step touching a rough zone
-  slip_trans_m: 0.12           # m, largest extra distance of a slip event
-  slip_yaw_deg: 4.0            # deg, largest heading error of a slip event
-  imu_sigma_deg: 0.15          # deg, roll/pitch noise
+  trans_bias: 0.02             # systematic distance over-read, fraction of distance [-0.5, 0.5]
+  trans_noise: 0.03            # sigma, fraction of distance [0, 0.5]
+  lateral_noise: 0.01          # m/m, sigma per m driven [0, 0.5]
+  rot_noise: 0.03              # rad/rad, sigma per rad turned [0, 0.5]
+  rot_noise_per_m_deg: 0.3     # deg/m, sigma per m driven [0, 20]
+  heading_drift_deg_per_m: 0.6 # deg/m, systematic, per m driven [-20, 20]
+  slip_probability: 0.03       # per step on flat floor [0, 1]
+  slip_probability_rough: 0.4  # per step touching a rough zone [0, 1]
+  slip_trans_m: 0.12           # m, largest extra distance of a slip event [0, 2]
+  slip_yaw_deg: 4.0            # deg, largest heading error of a slip event [0, 45]
+  imu_sigma_deg: 0.15          # deg, roll/pitch noise [0, 10]

@@ -5,6 +5,7 @@
 #include <utility>
 
 #include "rescuemap/core/error.hpp"
+#include "rescuemap/icp/icp_schema.hpp"
 
 namespace rescuemap {
 
@@ -20,19 +21,19 @@ constexpr std::array<std::pair<MinimizerKind, const char*>, 6> kNames{{
 }  // namespace
 
 void IcpParams::validate() const {
-  require_in_range("max_dist", max_dist, 1e-9, 1e6);
-  require_in_range("shrink", shrink, 1e-9, 1.0);
+  config::check(icp_schema(), *this);  // the ranges of every profile key (icp_schema.hpp)
+  // The schema admits max_dist = 0 because the mapper reads it as "adaptive" and fills
+  // in a distance before every registration; the loop itself needs one.
+  if (!(max_dist > 0.0))
+    throw InvalidArgument("max_dist = " + config::short_number(max_dist) +
+                          " is out of range (0, 1e6] (m) for the ICP loop (0 = adaptive is the mapper's)");
+  // Cross-field rules.
   require_in_range("min_dist", min_dist, 0.0, max_dist);
   // A shrinking distance needs a floor: without one it would reach zero and
   // leave no correspondences; convergence is only tested once the floor is reached.
   if (shrink < 1.0 && !(min_dist > 0.0))
     throw InvalidArgument("min_dist = 0 is out of range (0, max_dist] when shrink < 1 (a shrinking distance needs a floor)");
-  require_in_range("max_iterations", max_iterations, 1, 100000);
-  require_in_range("relative_mse", relative_mse, 0.0, 1.0);
-  require_in_range("rotation_eps", rotation_eps, 0.0, 1.0);
-  require_in_range("translation_eps", translation_eps, 0.0, 1e6);
-  require_in_range("epsilon", epsilon, 0.0, 1e6);
-  if (kernel_scale != 0.0) require_in_range("kernel_scale", kernel_scale, 1e-9, 1e6);  // 0 = estimated
+  // What no profile sets: the per-point covariances' settings and the thread count (the mapper's).
   covariance.validate();
   require_in_range("threads", threads, 1, 1024);
 }

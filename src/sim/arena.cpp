@@ -7,6 +7,7 @@
 #include "rescuemap/core/error.hpp"
 #include "rescuemap/sensor/rng.hpp"
 #include "rescuemap/core/units.hpp"
+#include "rescuemap/sim/simulation_schema.hpp"
 
 namespace rescuemap {
 
@@ -51,22 +52,8 @@ Rect box_at_face(const Face& f, double u, double along, double depth) {
 }  // namespace
 
 void ArenaParams::validate() const {
-  require_in_range("arena.path_width", path_width, 0.6, 5.0);
-  require_in_range("arena.block_length", block_length, 0.5, 20.0);
-  require_in_range("arena.block_width", block_width, 0.5, 20.0);
-  require_in_range("arena.stepfield_length", stepfield_length, 0.2, 10.0);
-  require_in_range("arena.wall_height", wall_height, 0.3, 5.0);
-  require_in_range("arena.wall_thickness", wall_thickness, 0.01, 0.5);
-  require_in_range("arena.ramp_deg", ramp_deg, 1.0, 35.0);
-  require_in_range("arena.ramp_length", ramp_length, 0.3, 5.0);
-  require_in_range("arena.steep_ramp_deg", steep_ramp_deg, 1.0, 45.0);
-  require_in_range("arena.stepfield_cell", stepfield_cell, 0.05, 1.0);
-  require_in_range("arena.stepfield_max_height", stepfield_max_height, 0.0, 1.0);
-  require_in_range("arena.clutter_boxes", clutter_boxes, 0, 1000);
-  require_in_range("arena.fiducials", fiducials, 0, 1000);
-  require_in_range("arena.fiducial_size", fiducial_size, 0.02, 0.5);
-  require_in_range("arena.pit_depth", pit_depth, 0.02, 2.0);
-  require_in_range("arena.stair_step_height", stair_step_height, 0.01, 0.5);
+  config::check(arena_schema(), *this, "arena.");  // the ranges (simulation_schema.hpp)
+  // Cross-field rules: the features need room in the lanes and blocks.
   if (pit_and_step && (path_width < 1.0 || block_width < 2.0))
     throw InvalidArgument("arena: pit_and_step needs path_width >= 1 m and block_width >= 2 m");
   if (ridge_ramps && middle_length() < 4.0 * ramp_length + 1.0)

@@ -1,9 +1,12 @@
 #include <cmath>
+#include <string>
 
 #include <gtest/gtest.h>
 
+#include "common/schema_ranges.hpp"
 #include "rescuemap/core/error.hpp"
 #include "rescuemap/sim/arena.hpp"
+#include "rescuemap/sim/simulation_schema.hpp"
 #include "rescuemap/core/units.hpp"
 
 using namespace rescuemap;
@@ -92,4 +95,37 @@ TEST(Arena, FiducialScoreCountsPointsOnTheFrontFace) {
   EXPECT_EQ(s.seen, 1u);
   // The face point lies on the arena.
   EXPECT_LT(distance_to_arena(a, f.front_center.cast<float>()), 1e-5);
+}
+
+// The simulator's ranges are spelled once, in simulation_schema.hpp: validate() refuses
+// a value beyond either end of every ranged key of the arena, path and odometry
+// sections naming the key as a profile spells it; the cross-field rules stay.
+TEST(SimParams, RangesComeFromTheSchema) {
+  int checked = 0;
+  rescuemap::testing::for_each_value_beyond_range(simulation_schema(), SimulationParams{},
+                                       [&](const config::Field& f, const SimulationParams& p) {
+                                         try {
+                                           p.validate();
+                                           ADD_FAILURE() << f.key << " accepted out of range";
+                                         } catch (const InvalidArgument& e) {
+                                           EXPECT_NE(std::string(e.what()).find(f.key + " = "), std::string::npos)
+                                               << f.key << ": " << e.what();
+                                           ++checked;
+                                         }
+                                       });
+  EXPECT_GE(checked, 60);  // arena 16, path 9, odometry 11 keys, two ends each (less the unbounded ones)
+  ArenaParams a;
+  a.path_width = 0.1;
+  try {
+    a.validate();
+    FAIL();
+  } catch (const InvalidArgument& e) {
+    EXPECT_NE(std::string(e.what()).find("arena.path_width = 0.1 is out of range [0.6, 5] (m)"), std::string::npos)
+        << e.what();
+  }
+  a = ArenaParams{};
+  a.pit_and_step = true;
+  a.path_width = 0.8;  // in range, too narrow for the pit: the cross-field rule
+  EXPECT_THROW(a.validate(), InvalidArgument);
+  EXPECT_NO_THROW(SimulationParams{}.validate());
 }

@@ -2,8 +2,9 @@
 // The schema of IcpParams (rescuemap/config/schema.hpp): the keys of a
 // profile's icp: section, with unit, range and help. The loop's own settings
 // (threads: set by the mapper from MapperParams::threads; covariance, trace)
-// are not profile keys. Cross-field rules (min_dist <= max_dist, a floor when
-// shrink < 1) stay in IcpParams::validate().
+// are not profile keys. IcpParams::validate() checks these ranges through the
+// schema; the cross-field rules (min_dist <= max_dist, a floor when shrink < 1)
+// and max_dist > 0 for the loop itself (0 = adaptive is the mapper's) stay there.
 
 #include "rescuemap/config/schema.hpp"
 #include "rescuemap/icp/icp_params.hpp"
@@ -37,7 +38,7 @@ inline const config::Schema<IcpParams>& icp_schema() {
              "... and translates less than this; 0 = rotation_eps x RMS radius of the scan")
         .enumeration("kernel", &P::kernel, {RobustKernel::kNone, RobustKernel::kHuber, RobustKernel::kGemanMcClure},
                      robust_kernel_name, robust_kernel_from_name, "robust weights of the residuals")
-        .num("kernel_scale", &P::kernel_scale, "m", Range::closed(0, 1e6),
+        .num("kernel_scale", &P::kernel_scale, "m", Range::closed(1e-9, 1e6).or_special(0, "estimated"),
              "Huber threshold / Geman-McClure scale; 0 = estimated every iteration (1.4826 x median residual)");
     return x;
   }();

@@ -2,9 +2,11 @@
 // The schema of SimulationParams (rescuemap/config/schema.hpp): the keys of a
 // simulator profile (profiles/sim-*.yaml; sim-default.yaml is the defaults as
 // `rescuemap simulate --print-profile` writes them). Mount angles are degrees
-// in the file (roll_deg, pitch_deg, yaw_deg) and radians in Pose6. Ranges are
-// checked by the structs' validate() (ArenaParams, LaserScannerParams, ...),
-// which the simulator calls; the schema carries units and help.
+// in the file (roll_deg, pitch_deg, yaw_deg) and radians in Pose6. The ranges of
+// the simulator's own structs (arena, path, odometry, threads) are spelled here
+// and checked through the schema by their validate() (src/sim/), which keeps only
+// the cross-field rules; the sensor layer's structs (scanner, tilt, mount) keep
+// their ranges in their own validate() (src/sensor/, below this layer).
 
 #include <string>
 
@@ -28,37 +30,84 @@ inline const config::Schema<Pose6>& pose6_schema() {
   return s;
 }
 
+inline const config::Schema<ArenaParams>& arena_schema() {
+  using config::Range;
+  using P = ArenaParams;
+  static const config::Schema<ArenaParams> s = [] {
+    config::Schema<ArenaParams> x;
+    x.num("path_width", &P::path_width, "m", Range::closed(0.6, 5), "lane between blocks and outer walls")
+        .num("block_length", &P::block_length, "m", Range::closed(0.5, 20), "each block along x")
+        .num("block_width", &P::block_width, "m", Range::closed(0.5, 20), "blocks along y (= middle region width)")
+        .num("stepfield_length", &P::stepfield_length, "m", Range::closed(0.2, 10), "between the blocks")
+        .num("wall_height", &P::wall_height, "m", Range::closed(0.3, 5), "height of every wall")
+        .num("wall_thickness", &P::wall_thickness, "m", Range::closed(0.01, 0.5), "thickness of every wall")
+        .num("ramp_deg", &P::ramp_deg, "deg", Range::closed(1, 35), "slope of the sideways and ridge ramps")
+        .num("ramp_length", &P::ramp_length, "m", Range::closed(0.3, 5), "one ramp panel along the lane")
+        .num("steep_ramp_deg", &P::steep_ramp_deg, "deg", Range::closed(1, 45), "slope of the steep ridge")
+        .num("stepfield_cell", &P::stepfield_cell, "m", Range::closed(0.05, 1), "post size of the stepfield")
+        .num("stepfield_max_height", &P::stepfield_max_height, "m", Range::closed(0, 1), "tallest stepfield post")
+        .num("fiducial_size", &P::fiducial_size, "m", Range::closed(0.02, 0.5), "fiducial cube edge")
+        .boolean("sideways_ramps", &P::sideways_ramps, "sideways ramps on the south side")
+        .boolean("ridge_ramps", &P::ridge_ramps, "north side: four ramps meeting pairwise")
+        .boolean("steep_ramps", &P::steep_ramps, "a steep ridge on the east side")
+        .boolean("stairs", &P::stairs, "stairs instead of the stepfield, up to the east block's roof")
+        .boolean("second_level", &P::second_level, "railing and objects on the east block's roof")
+        .boolean("pit_and_step", &P::pit_and_step,
+                 "west lane: a pit against the outer wall and a stair step across the lane")
+        .num("pit_depth", &P::pit_depth, "m", Range::closed(0.02, 2), "depth of the pit")
+        .num("stair_step_height", &P::stair_step_height, "m", Range::closed(0.01, 0.5), "a platform the robot climbs up and down")
+        .integer("clutter_boxes", &P::clutter_boxes, "", Range::closed(0, 1000), "boxes against the walls, seeded")
+        .integer("fiducials", &P::fiducials, "", Range::closed(0, 1000), "cubes on the walls, seeded");
+    return x;
+  }();
+  return s;
+}
+
+inline const config::Schema<PathParams>& path_schema() {
+  using config::Range;
+  using P = PathParams;
+  static const config::Schema<PathParams> s = [] {
+    config::Schema<PathParams> x;
+    x.num("stop_spacing_m", &P::stop_spacing_m, "m", Range::closed(0.1, 10), "distance driven between stops")
+        .integer("laps", &P::laps, "", Range::closed(1, 50), "laps of a long run: laps - 1 more loops before the final `loops`, revisiting every place")
+        .num("loops", &P::loops, "", Range::closed(0, 20), "how far to drive, in loops of the lane centre line")
+        .num("lateral_jitter_m", &P::lateral_jitter_m, "m", Range::closed(0, 0.2), "sigma of the offset from the centre line")
+        .num("yaw_jitter_deg", &P::yaw_jitter_deg, "deg", Range::closed(0, 45), "sigma of the heading offset from the lane direction")
+        .num("speed_mps", &P::speed_mps, "m/s", Range::closed(0.01, 10), "driving speed (for the stamps)")
+        .num("settle_s", &P::settle_s, "s", Range::closed(0, 60), "pause before each sweep")
+        .num("footprint_half_length", &P::footprint_half_length, "m", Range::closed(0.05, 1), "wheel contact points for the ground pose")
+        .num("footprint_half_width", &P::footprint_half_width, "m", Range::closed(0.05, 1), "wheel contact points for the ground pose");
+    return x;
+  }();
+  return s;
+}
+
+inline const config::Schema<OdometryNoiseParams>& odometry_noise_schema() {
+  using config::Range;
+  using P = OdometryNoiseParams;
+  static const config::Schema<OdometryNoiseParams> s = [] {
+    config::Schema<OdometryNoiseParams> x;
+    x.boolean("enabled", &P::enabled, "false: odometry = planar truth, IMU exact")
+        .num("trans_bias", &P::trans_bias, "", Range::closed(-0.5, 0.5), "systematic distance over-read, fraction of distance")
+        .num("trans_noise", &P::trans_noise, "", Range::closed(0, 0.5), "sigma, fraction of distance")
+        .num("lateral_noise", &P::lateral_noise, "m/m", Range::closed(0, 0.5), "sigma per m driven")
+        .num("rot_noise", &P::rot_noise, "rad/rad", Range::closed(0, 0.5), "sigma per rad turned")
+        .num("rot_noise_per_m_deg", &P::rot_noise_per_m_deg, "deg/m", Range::closed(0, 20), "sigma per m driven")
+        .num("heading_drift_deg_per_m", &P::heading_drift_deg_per_m, "deg/m", Range::closed(-20, 20), "systematic, per m driven")
+        .num("slip_probability", &P::slip_probability, "", Range::closed(0, 1), "per step on flat floor")
+        .num("slip_probability_rough", &P::slip_probability_rough, "", Range::closed(0, 1), "per step touching a rough zone")
+        .num("slip_trans_m", &P::slip_trans_m, "m", Range::closed(0, 2), "largest extra distance of a slip event")
+        .num("slip_yaw_deg", &P::slip_yaw_deg, "deg", Range::closed(0, 45), "largest heading error of a slip event")
+        .num("imu_sigma_deg", &P::imu_sigma_deg, "deg", Range::closed(0, 10), "roll/pitch noise");
+    return x;
+  }();
+  return s;
+}
+
 inline const config::Schema<SimulationParams>& simulation_schema() {
-  using A = ArenaParams;
   using L = LaserScannerParams;
   using T = TiltActuatorParams;
-  using Pa = PathParams;
-  using O = OdometryNoiseParams;
   static const config::Schema<SimulationParams> s = [] {
-    config::Schema<ArenaParams> a;
-    a.num("path_width", &A::path_width, "m", {}, "lane between blocks and outer walls")
-        .num("block_length", &A::block_length, "m", {}, "each block along x")
-        .num("block_width", &A::block_width, "m", {}, "blocks along y (= middle region width)")
-        .num("stepfield_length", &A::stepfield_length, "m", {}, "between the blocks")
-        .num("wall_height", &A::wall_height, "m", {}, "height of every wall")
-        .num("wall_thickness", &A::wall_thickness, "m", {}, "thickness of every wall")
-        .num("ramp_deg", &A::ramp_deg, "deg", {}, "slope of the sideways and ridge ramps")
-        .num("ramp_length", &A::ramp_length, "m", {}, "one ramp panel along the lane")
-        .num("steep_ramp_deg", &A::steep_ramp_deg, "deg", {}, "slope of the steep ridge")
-        .num("stepfield_cell", &A::stepfield_cell, "m", {}, "post size of the stepfield")
-        .num("stepfield_max_height", &A::stepfield_max_height, "m", {}, "tallest stepfield post")
-        .num("fiducial_size", &A::fiducial_size, "m", {}, "fiducial cube edge")
-        .boolean("sideways_ramps", &A::sideways_ramps, "sideways ramps on the south side")
-        .boolean("ridge_ramps", &A::ridge_ramps, "north side: four ramps meeting pairwise")
-        .boolean("steep_ramps", &A::steep_ramps, "a steep ridge on the east side")
-        .boolean("stairs", &A::stairs, "stairs instead of the stepfield, up to the east block's roof")
-        .boolean("second_level", &A::second_level, "railing and objects on the east block's roof")
-        .boolean("pit_and_step", &A::pit_and_step,
-                 "west lane: a pit against the outer wall and a stair step across the lane")
-        .num("pit_depth", &A::pit_depth, "m", {}, "depth of the pit")
-        .num("stair_step_height", &A::stair_step_height, "m", {}, "a platform the robot climbs up and down")
-        .integer("clutter_boxes", &A::clutter_boxes, "", {}, "boxes against the walls, seeded")
-        .integer("fiducials", &A::fiducials, "", {}, "cubes on the walls, seeded");
     config::Schema<LaserScannerParams> l;
     l.num("fov_deg", &L::fov_deg, "deg", {}, "total field of view, centred on the scanner's x axis")
         .num("step_deg", &L::step_deg, "deg", {}, "angular resolution")
@@ -95,39 +144,16 @@ inline const config::Schema<SimulationParams>& simulation_schema() {
     config::Schema<MountParams> m;
     m.nest("tilt_in_robot.", &MountParams::tilt_in_robot, pose6_schema(), "T_robot_tilt")
         .nest("scanner_in_tilt.", &MountParams::scanner_in_tilt, pose6_schema(), "T_tilt_scanner");
-    config::Schema<PathParams> p;
-    p.num("stop_spacing_m", &Pa::stop_spacing_m, "m", {}, "distance driven between stops")
-        .integer("laps", &Pa::laps, "", {}, "laps of a long run: laps - 1 more loops before the final `loops`, revisiting every place")
-        .num("loops", &Pa::loops, "", {}, "how far to drive, in loops of the lane centre line")
-        .num("lateral_jitter_m", &Pa::lateral_jitter_m, "m", {}, "sigma of the offset from the centre line")
-        .num("yaw_jitter_deg", &Pa::yaw_jitter_deg, "deg", {}, "sigma of the heading offset from the lane direction")
-        .num("speed_mps", &Pa::speed_mps, "m/s", {}, "driving speed (for the stamps)")
-        .num("settle_s", &Pa::settle_s, "s", {}, "pause before each sweep")
-        .num("footprint_half_length", &Pa::footprint_half_length, "m", {}, "wheel contact points for the ground pose")
-        .num("footprint_half_width", &Pa::footprint_half_width, "m", {}, "wheel contact points for the ground pose");
-    config::Schema<OdometryNoiseParams> o;
-    o.boolean("enabled", &O::enabled, "false: odometry = planar truth, IMU exact")
-        .num("trans_bias", &O::trans_bias, "", {}, "systematic distance over-read, fraction of distance")
-        .num("trans_noise", &O::trans_noise, "", {}, "sigma, fraction of distance")
-        .num("lateral_noise", &O::lateral_noise, "m/m", {}, "sigma per m driven")
-        .num("rot_noise", &O::rot_noise, "rad/rad", {}, "sigma per rad turned")
-        .num("rot_noise_per_m_deg", &O::rot_noise_per_m_deg, "deg/m", {}, "sigma per m driven")
-        .num("heading_drift_deg_per_m", &O::heading_drift_deg_per_m, "deg/m", {}, "systematic, per m driven")
-        .num("slip_probability", &O::slip_probability, "", {}, "per step on flat floor")
-        .num("slip_probability_rough", &O::slip_probability_rough, "", {}, "per step touching a rough zone")
-        .num("slip_trans_m", &O::slip_trans_m, "m", {}, "largest extra distance of a slip event")
-        .num("slip_yaw_deg", &O::slip_yaw_deg, "deg", {}, "largest heading error of a slip event")
-        .num("imu_sigma_deg", &O::imu_sigma_deg, "deg", {}, "roll/pitch noise");
     config::Schema<NoddingScannerParams> sensor;
     sensor.nest("scanner.", &NoddingScannerParams::scanner, l, "the 2D laser scanner (Hokuyo URG-04LX by default)")
         .nest("tilt.", &NoddingScannerParams::tilt, t, "the tilt actuator that nods the scanner")
         .nest("mount.", &NoddingScannerParams::mount, m, "where the scanner sits on the robot");
     config::Schema<SimulationParams> x;
     x.integer("threads", &SimulationParams::threads, "", config::Range::closed(1, 256), "threads for the ray casting")
-        .nest("arena.", &SimulationParams::arena, a, "the NIST-style arena (SYSTEM.md section 8)")
+        .nest("arena.", &SimulationParams::arena, arena_schema(), "the NIST-style arena (SYSTEM.md section 8)")
         .nest("", &SimulationParams::sensor, sensor)
-        .nest("path.", &SimulationParams::path, p, "the robot's drive through the arena")
-        .nest("odometry.", &SimulationParams::odometry, o, "the odometry and IMU error model");
+        .nest("path.", &SimulationParams::path, path_schema(), "the robot's drive through the arena")
+        .nest("odometry.", &SimulationParams::odometry, odometry_noise_schema(), "the odometry and IMU error model");
     return x;
   }();
   return s;
