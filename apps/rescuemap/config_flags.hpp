@@ -3,7 +3,7 @@
 // help of each flag shows the key, unit, range and the default taken from the
 // struct, and a given flag's value is set through the schema (parsed and
 // range-checked there, refused with the key and range: exit 2). `--set
-// KEY=VALUE` reaches every key of the schema. Front ends (map, demo) keep their
+// KEY=VALUE` reaches every key of the schema. Front ends (map, demo, serve, simulate) keep their
 // flag names; only the spelling of what a flag means lives in the schema.
 
 #include <deque>
@@ -37,7 +37,8 @@ class ConfigFlags {
       tail += (tail.empty() ? "" : ", ") + names;
     }
     if (f.range) tail += (tail.empty() ? "" : ", ") + f.range->text();
-    tail += (tail.empty() ? "" : ", ") + std::string("default ") + f.get(&defaults_);
+    const std::string v = f.get(&defaults_);
+    tail += (tail.empty() ? "" : ", ") + std::string("default ") + (v.empty() ? "\"\"" : v);
     return d + " (" + tail + ")";
   }
 

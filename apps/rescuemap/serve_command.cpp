@@ -13,6 +13,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -22,6 +23,7 @@
 #include <fmt/core.h>
 
 #include "bag_input.hpp"
+#include "config_flags.hpp"
 #include "robot_profile_yaml.hpp"
 #include "rescuemap/core/error.hpp"
 #include "map_config.hpp"
@@ -51,13 +53,17 @@ using namespace rescuemap::pipeline;
 
 struct ServeOptions {
   std::string profile = "mapping3DServer";
-  std::string input, pace, strategy, listen, token, web_root, dump, map_out;
-  int port = -1, threads = 0, http_threads = 2, max_connections = 1024, http_nice = HttpServerParams{}.io_nice;
+  // The profile's settings as flags (config_flags.hpp): --input, --pace, --port, ... are
+  // keys of serve_profile_schema(), parsed and range-checked there, applied over the profile.
+  ConfigFlags<ServeProfile> profile_flags{serve_profile_schema(), ServeProfile{}};
+  CLI::Option* pace_flag = nullptr;  // a bag replays at its own clock only when --pace is given
+  bool print_profile = false, profile_docs = false;
+  // Not profile settings: the HTTP server's resources and the terrain layer.
+  std::string token, web_root;
+  int http_threads = 2, max_connections = 1024, http_nice = HttpServerParams{}.io_nice;
   std::string robot;          // robot profile of the terrain layer (profiles/robot-*.yaml); empty = the defaults
   bool no_terrain = false;
   double terrain_cell = LiveTerrainParams{}.elevation.cell_size;
-  long long seed = -1, max_scans = -1;
-  bool exit_when_done = false, open_viewer = false, no_resume = false;
 };
 
 // Runs `prog url` detached; true if it could be started and did not fail at once.
@@ -183,25 +189,23 @@ void check_resume_settings(const fs::path& dir, const std::string& config_text) 
 }
 
 int run_serve(const ServeOptions& o, const BagCli& bag_cli) {
+  if (o.profile_docs) {
+    std::fputs(serve_profile_table().c_str(), stdout);
+    return kExitOk;
+  }
   const fs::path profile_file = find_profile(o.profile);
   ServeProfile p = load_profile(profile_file);
   for (const std::string& w : p.warnings) fmt::print(stderr, "warning: {}\n", w);
-  if (!o.input.empty()) p.input = o.input;
-  if (!o.pace.empty()) p.pace = o.pace;
-  if (!o.strategy.empty()) p.mapper.strategy = strategy_from_name(o.strategy);
-  if (o.threads > 0) p.mapper.threads = o.threads;  // the mapper sets icp.threads from it
-  if (!o.listen.empty()) p.listen = o.listen;
-  if (o.port >= 0) p.port = o.port;
-  if (o.seed >= 0) p.seed = static_cast<std::uint64_t>(o.seed);
-  if (o.max_scans >= 0) p.max_scans = static_cast<std::size_t>(o.max_scans);
-  if (!o.dump.empty()) p.dump = o.dump;
-  if (!o.map_out.empty()) p.map_out = o.map_out;
-  if (o.no_resume) p.resume = false;
-  if (o.exit_when_done) p.exit_when_done = true;
-  if (o.open_viewer) p.open_viewer = true;
+  o.profile_flags.apply(p);  // flags and --set over the profile
+  // Only --pace on the command line paces a bag (see below), not a profile's.
+  const std::string cli_pace = o.pace_flag->count() > 0 ? p.pace : std::string();
   const bool bag_input = !p.input.empty() && is_bag_path(p.input);  // a ROS bag (its profile's source kind does not apply)
   if (!bag_input) p.source = infer_source(p);
   p.validate();
+  if (o.print_profile) {
+    std::fputs(serve_profile_yaml(p).c_str(), stdout);
+    return kExitOk;
+  }
 
   HttpServerParams hp;
   hp.listen = p.listen;
@@ -244,8 +248,8 @@ int run_serve(const ServeOptions& o, const BagCli& bag_cli) {
     // with a factor. Only --pace on the command line applies: a profile's pace is
     // the simulated robot's (9 s a stop), and a bag without --pace runs at max.
     pp.scan_period_s = 0.0;
-    if (!o.pace.empty() && o.pace != "max")
-      pp.stamp_speedup = o.pace == "real" ? 1.0 : kRealScanPeriodS / pace_period_s(o.pace);
+    if (!cli_pace.empty() && cli_pace != "max")
+      pp.stamp_speedup = cli_pace == "real" ? 1.0 : kRealScanPeriodS / pace_period_s(cli_pace);
     if (pp.stamp_speedup > 0.0) pace_shown = fmt::format("the bag's clock x {:g}", pp.stamp_speedup);
   } else if (!source->live()) {
     pp.scan_period_s = p.pace == "real" ? 0.0 : pp.scan_period_s;  // recordings: as fast as possible unless paced explicitly
@@ -327,27 +331,27 @@ Action add_serve_command(CLI::App& app) {
   app.add_option("--profile", o->profile,
                  "Profile NAME (profiles/NAME.yaml: mapping3DServer, mapping3DServerAlone, mapping3DPlayback, "
                  "mapping3DDump, mapping3DDumpPlayback) or a YAML FILE; default mapping3DServer");
-  app.add_option("--input", o->input,
-                 "Source: a dump (directory or .rmd), a raw 2D log (.rmlog), a directory of scans or a ROS bag "
-                 "(.bag .db3 .mcap, docs/ros.md); "
-                 "default: the profile's source (the simulated robot in the default arena)");
-  app.add_option("--port", o->port, "TCP port of the HTTP server (0 = any free port); default from the profile (8080)")
-      ->check(CLI::Range(0, 65535));
-  app.add_option("--listen", o->listen,
-                 "Address to listen on; default 127.0.0.1. Anything but loopback requires a token");
+  ConfigFlags<ServeProfile>& f = o->profile_flags;
+  f.option(app, "--input", {"source.input"},
+           "Source: a dump (directory or .rmd), a raw 2D log (.rmlog), a directory of scans or a ROS bag "
+           "(.bag .db3 .mcap, docs/ros.md); default: the profile's source (the simulated robot in the default "
+           "arena). " + f.describe("source.input"))
+      ->type_name("PATH");
+  f.option(app, "--port", {"server.port"});
+  f.option(app, "--listen", {"server.listen"});
   app.add_option("--token", o->token,
                  "Access token for every request (Authorization: Bearer TOKEN or ?token=TOKEN); generated and "
                  "printed when --listen is not loopback and none is given");
   app.add_option("--web-root", o->web_root,
                  "Directory with the viewer's files; default the build's web/dist (" RESCUEMAP_DEFAULT_WEB_ROOT_DIR
                  ") if it exists, else a built-in page");
-  app.add_option("--pace", o->pace,
-                 "Pace of a live (simulated) source: real (9 s per scan), max, or a speed-up factor N (9/N s per "
-                 "scan); recordings run at max unless a factor is given; a ROS bag: real = at the bag's own "
-                 "clock (its stamps), N = N times faster, max or no --pace = as fast as possible; default from "
-                 "the profile");
-  app.add_option("--strategy", o->strategy, "Mapping strategy: odometry, pairwise, pairwise-iterated, metascan");
-  app.add_option("--threads", o->threads, "Mapper threads (default from the profile, 1)")->check(CLI::Range(1, 256));
+  o->pace_flag = f.option(app, "--pace", {"source.pace"},
+                          "Pace of a live (simulated) source: real (9 s per scan), max, or a speed-up factor N (9/N "
+                          "s per scan); recordings run at max unless a factor is given; a ROS bag: real = at the "
+                          "bag's own clock (its stamps), N = N times faster, max or no --pace = as fast as possible. " +
+                              f.describe("source.pace"));
+  f.option(app, "--strategy", {"mapper.strategy"});
+  f.option(app, "--threads", {"mapper.threads"});
   app.add_option("--robot", o->robot,
                  "Robot profile (profiles/robot-*.yaml) the live terrain layer judges traversability for; default "
                  "the RobotProfile defaults (docs/terrain.md)")
@@ -366,15 +370,27 @@ Action add_serve_command(CLI::App& app) {
   app.add_option("--max-connections", o->max_connections,
                  "Open HTTP connections at once (SSE streams included); more are answered 503; default 1024")
       ->check(CLI::Range(8, 100000));
-  app.add_option("--seed", o->seed, "Simulation seed (default from the profile, 1)")->check(CLI::NonNegativeNumber);
-  app.add_option("--max-scans", o->max_scans, "Map at most this many scans (0 = all)")->check(CLI::NonNegativeNumber);
-  app.add_option("--dump", o->dump,
-                 "Dump sink directory (all 3D scans and pose changes, io/dump.hpp); a dump already there is resumed");
-  app.add_flag("--no-resume", o->no_resume, "Start a fresh dump even if --dump holds one");
-  app.add_option("--map-out", o->map_out, "Write the final map (map.ply) and trajectory (trajectory.tum) here");
-  app.add_flag("--exit-when-done", o->exit_when_done,
-               "Stop serving and exit when mapping is done (default: keep serving the finished map until Ctrl-C)");
-  app.add_flag("--open", o->open_viewer, "Open the viewer in a local browser (xdg-open, chromium)");
+  f.option(app, "--seed", {"source.seed"});
+  f.option(app, "--max-scans", {"source.max_scans"});
+  f.option(app, "--dump", {"sinks.dump"},
+           "Dump sink directory (all 3D scans and pose changes, io/dump.hpp); a dump already there is resumed. " +
+               f.describe("sinks.dump"))
+      ->type_name("DIR");
+  f.flag(app, "--resume,!--no-resume", "sinks.resume",
+         "--no-resume: start a fresh dump even if --dump holds one. " + f.describe("sinks.resume"));
+  f.option(app, "--map-out", {"sinks.map"},
+           "Write the final map (map.ply) and trajectory (trajectory.tum) here. " + f.describe("sinks.map"))
+      ->type_name("DIR");
+  f.flag(app, "--exit-when-done", "server.exit_when_done");
+  f.flag(app, "--open", "server.open_viewer");
+  f.set_option(app);
+  app.add_flag("--print-profile", o->print_profile,
+               "Print the effective profile (--profile, then the flags) as YAML and exit");
+  app.add_flag("--profile-docs", o->profile_docs, "Print the serve profile's key table (docs/server.md) and exit");
+  app.footer("Flags override the profile. The defaults shown are the parameter structs'; a profile may set others "
+             "(mapping3DServer: the simulated robot at real pace on 127.0.0.1:8080): --print-profile shows the "
+             "effective values. --set KEY=VALUE reaches every profile key (docs/server.md, docs/config.md: "
+             "mapper.KEY).");
   auto bag_cli = std::make_shared<BagCli>();
   add_bag_flags(app, *bag_cli);
   return [o, bag_cli] { return run_serve(*o, *bag_cli); };

@@ -12,6 +12,7 @@
 #include <fmt/core.h>
 
 #include "command.hpp"
+#include "config_flags.hpp"
 #include "rescuemap/core/error.hpp"
 #include "rescuemap/io/bag/bag_writer.hpp"
 #include "rescuemap/io/cloud_io.hpp"
@@ -19,6 +20,7 @@
 #include "rescuemap/io/raw_log.hpp"
 #include "rescuemap/io/trajectory_io.hpp"
 #include "rescuemap/sim/robot_run.hpp"
+#include "rescuemap/sim/simulation_schema.hpp"
 #include "sim_profile.hpp"
 
 namespace rescuemap::app {
@@ -33,7 +35,9 @@ struct SimulateOptions {
   std::string profile;
   bool ply = false;
   bool raw = true;
-  int threads = 0;
+  // The profile's settings as flags (config_flags.hpp): --threads and --set KEY=VALUE,
+  // parsed and range-checked by simulation_schema(), applied over the profile.
+  ConfigFlags<SimulationParams> profile_flags{simulation_schema(), SimulationParams{}};
   int stops = 0;
   bool print_profile = false;
   std::string bag;
@@ -44,7 +48,7 @@ std::string scan_name(std::size_t i) { return fmt::format("scan{:03d}", i); }
 int run_simulate(const SimulateOptions& o) {
   SimulationParams params;
   if (!o.profile.empty()) load_simulation_profile(o.profile, params);
-  if (o.threads > 0) params.threads = o.threads;
+  o.profile_flags.apply(params);
   params.validate();
   if (o.print_profile) {
     fmt::print("{}", simulation_profile_yaml(params));
@@ -127,8 +131,10 @@ Action add_simulate_command(CLI::App& app) {
                  "(rosbag2 sqlite3 with metadata.yaml); uncompressed. Topics /scan, /joint_states (tilt_joint), "
                  "/odom; stamps are the simulator's + 1000 s (docs/ros.md)");
   app.add_flag("!--no-raw", o->raw, "Do not write the raw 2D log raw.rmlog (about 0.5 MB per stop)");
-  app.add_option("--threads", o->threads, "Ray-casting threads (default: the profile's threads, 2)")
-      ->check(CLI::Range(1, 256));
+  o->profile_flags.option(app, "--threads", {"threads"});
+  o->profile_flags.set_option(app)->description(
+      "KEY=VALUE: set any simulator profile key (docs/config.md, \"Simulator profile\"), e.g. --set "
+      "path.loops=2; after --profile and --threads");
   app.add_option("--stops", o->stops, "Simulate only the first N stops (0 = the whole run)")
       ->check(CLI::Range(0, 100000))
       ->capture_default_str();

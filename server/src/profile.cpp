@@ -2,11 +2,9 @@
 
 #include <cmath>
 #include <fstream>
-#include <set>
 #include <sstream>
 
 #include <fmt/core.h>
-#include <yaml-cpp/yaml.h>
 
 #include "rescuemap/config/yaml.hpp"
 #include "rescuemap/core/error.hpp"
@@ -17,12 +15,10 @@ namespace rescuemap::server {
 namespace fs = std::filesystem;
 
 SourceKind source_kind_from_name(const std::string& n) {
-  if (n == "simulation") return SourceKind::kSimulation;
-  if (n == "simulation_raw") return SourceKind::kSimulationRaw;
-  if (n == "raw_log") return SourceKind::kRawLog;
-  if (n == "dump") return SourceKind::kDump;
-  if (n == "directory") return SourceKind::kDirectory;
-  throw InvalidArgument(fmt::format("source = {} is not one of simulation, simulation_raw, raw_log, dump, directory", n));
+  for (SourceKind k : {SourceKind::kSimulation, SourceKind::kSimulationRaw, SourceKind::kRawLog, SourceKind::kDump,
+                       SourceKind::kDirectory})
+    if (n == source_kind_name(k)) return k;
+  throw InvalidArgument(fmt::format("must be one of simulation, simulation_raw, raw_log, dump, directory, not '{}'", n));
 }
 
 const char* source_kind_name(SourceKind k) {
@@ -51,95 +47,105 @@ double pace_period_s(const std::string& pace) {
   return kRealScanPeriodS / factor;
 }
 
-void ServeProfile::validate() const {
-  (void)pace_period_s(pace);
-  require_in_range("port", port, 0, 65535);
-  require_in_range("max_scans", static_cast<double>(max_scans), 0, 1e9);
-  if ((source == SourceKind::kRawLog || source == SourceKind::kDump || source == SourceKind::kDirectory) &&
-      input.empty())
-    throw InvalidArgument(fmt::format("source = {} needs an input path (--input)", source_kind_name(source)));
-  mapper.validate();
-}
-
 namespace {
 
-[[noreturn]] void fail_at(const std::string& file, const YAML::Node& n, const std::string& what) {
-  throw ParseError(file, ParseError::Where::kLine, static_cast<std::size_t>(n.Mark().line + 1), what);
+using config::Range;
+using P = ServeProfile;
+
+// The sections of a serve profile around mapper:, in file order.
+void add_profile_and_source(config::Schema<ServeProfile>& x) {
+  x.text("profile", &P::name, "the profile's name (printed when serve starts)")
+      .section("source", "where the scans come from")
+      .enumeration_fn("source.type", &P::source,
+                      {SourceKind::kSimulation, SourceKind::kSimulationRaw, SourceKind::kRawLog, SourceKind::kDump,
+                       SourceKind::kDirectory},
+                      source_kind_name, source_kind_from_name,
+                      "the simulated robot (clouds, or raw 2D scans through 3D assembly), a raw log, a dump, a "
+                      "directory of scans; a simulation kind becomes the input's kind when an input is given")
+      .text("source.input", &P::input, "path of a raw log, dump, scan directory or ROS bag (\"\" = none)")
+      .text("source.pace", &P::pace,
+            "real (9 s per scan, the thesis robot), max, or a speed-up factor N in (0, 1e6] (9/N s per scan)",
+            [](const std::string& v) {
+              try {
+                (void)pace_period_s(v);
+              } catch (const InvalidArgument&) {
+                throw InvalidArgument("needs real, max or a speed-up factor in (0, 1e6], not '" + v + "'");
+              }
+            })
+      .count("source.seed", &P::seed, "", {}, "simulation seed: same seed, same run")
+      .count("source.max_scans", &P::max_scans, "", Range::closed(0, 1e9), "map at most this many scans; 0 = all");
 }
 
-void check_keys(const std::string& file, const YAML::Node& map, const std::set<std::string>& allowed,
-                const std::string& section) {
-  if (!map.IsMap()) fail_at(file, map, section + " must be a mapping");
-  for (const auto& kv : map) {
-    const std::string key = kv.first.as<std::string>();
-    if (!allowed.count(key)) {
-      std::string list;
-      for (const auto& a : allowed) list += fmt::format("{}{}", list.empty() ? "" : ", ", a);
-      fail_at(file, kv.first, fmt::format("unknown key '{}' in {} (allowed: {})", key, section, list));
-    }
-  }
+void add_sinks_and_server(config::Schema<ServeProfile>& x) {
+  x.section("sinks", "where the results go")
+      .boolean("sinks.publish", &P::publish, "live map publisher (HTTP + Server-Sent Events)")
+      .text("sinks.dump", &P::dump, "dump sink directory: every 3D scan and pose change (\"\" = off)")
+      .boolean("sinks.resume", &P::resume, "resume from a dump found in sinks.dump")
+      .text("sinks.map", &P::map_out, "directory for map.ply + trajectory.tum at the end (\"\" = off)")
+      .section("server", "the HTTP server")
+      .text("server.listen", &P::listen, "address to listen on; anything but loopback needs a token")
+      .integer("server.port", &P::port, "", Range::closed(0, 65535), "TCP port; 0 = any free port")
+      .boolean("server.open_viewer", &P::open_viewer, "open the viewer in a local browser (xdg-open, chromium)")
+      .boolean("server.exit_when_done", &P::exit_when_done,
+               "stop serving when mapping is done (false: serve the finished map until Ctrl-C)");
 }
 
-template <class T>
-T get(const std::string& file, const YAML::Node& n, const char* key) {
-  try {
-    return n.as<T>();
-  } catch (const YAML::Exception&) {
-    fail_at(file, n, fmt::format("'{}' has a value of the wrong type", key));
-  }
+// The old flat mapper keys, spelled from the profile's root.
+config::ReadOptions profile_read_options() {
+  config::ReadOptions opt;
+  for (const auto& [old_key, new_key] : legacy_mapper_aliases())
+    opt.aliases.emplace_back("mapper." + old_key, "mapper." + new_key);
+  opt.ignore = {"description"};
+  return opt;
 }
 
 }  // namespace
 
+const config::Schema<ServeProfile>& serve_profile_schema() {
+  static const config::Schema<ServeProfile> s = [] {
+    config::Schema<ServeProfile> x;
+    add_profile_and_source(x);
+    x.nest("mapper.", &P::mapper, mapper_schema(), "the keys of a map profile (profiles/map-default.yaml, docs/config.md)");
+    add_sinks_and_server(x);
+    return x;
+  }();
+  return s;
+}
+
+const config::Schema<ServeProfile>& serve_settings_schema() {
+  static const config::Schema<ServeProfile> s = [] {
+    config::Schema<ServeProfile> x;
+    add_profile_and_source(x);
+    add_sinks_and_server(x);
+    return x;
+  }();
+  return s;
+}
+
+std::string serve_profile_yaml(const ServeProfile& p) {
+  return config::to_yaml(serve_profile_schema(), p,
+                         "# rescuemap serve profile (rescuemap serve --profile FILE). Every key is optional; omitted\n"
+                         "# keys keep the defaults (server/src/profile.cpp's schema; docs/server.md is the table).\n"
+                         "# Flags override a profile; `rescuemap serve --print-profile [--profile P] [flags]` prints\n"
+                         "# the effective profile in this form.\n\n");
+}
+
+std::string serve_profile_table() { return config::markdown_table(serve_settings_schema(), ServeProfile{}); }
+
+void ServeProfile::validate() const {
+  config::check(serve_profile_schema(), *this);  // port, max_scans and the mapper's ranges
+  (void)pace_period_s(pace);
+  if ((source == SourceKind::kRawLog || source == SourceKind::kDump || source == SourceKind::kDirectory) &&
+      input.empty())
+    throw InvalidArgument(fmt::format("source = {} needs an input path (--input)", source_kind_name(source)));
+  mapper.validate();  // the mapper's cross-field rules
+}
+
 ServeProfile parse_profile(const std::string& yaml, const std::string& file) {
-  YAML::Node root;
-  try {
-    root = YAML::Load(yaml);
-  } catch (const YAML::ParserException& e) {
-    throw ParseError(file, ParseError::Where::kLine, static_cast<std::size_t>(e.mark.line + 1), e.msg);
-  }
   ServeProfile p;
-  if (root.IsNull()) return p;
-  check_keys(file, root, {"profile", "description", "source", "mapper", "sinks", "server"}, "the profile");
-  if (root["profile"]) p.name = get<std::string>(file, root["profile"], "profile");
-  if (const YAML::Node s = root["source"]) {
-    check_keys(file, s, {"type", "input", "pace", "seed", "max_scans"}, "source");
-    try {
-      if (s["type"]) p.source = source_kind_from_name(get<std::string>(file, s["type"], "type"));
-      if (s["pace"]) {
-        p.pace = get<std::string>(file, s["pace"], "pace");
-        (void)pace_period_s(p.pace);
-      }
-    } catch (const InvalidArgument& e) {
-      fail_at(file, s, e.what());
-    }
-    if (s["input"]) p.input = get<std::string>(file, s["input"], "input");
-    if (s["seed"]) p.seed = get<std::uint64_t>(file, s["seed"], "seed");
-    if (s["max_scans"]) p.max_scans = get<std::size_t>(file, s["max_scans"], "max_scans");
-  }
-  if (const YAML::Node m = root["mapper"]) {
-    // The whole map profile schema (docs/config.md): shrink, rejection, loop, ... as in a map
-    // profile; the old flat keys (voxel, max_dist, max_iterations) with a deprecation warning.
-    config::ReadOptions opt;
-    opt.aliases = legacy_mapper_aliases();
-    opt.display_prefix = "mapper.";
-    const config::ReadResult r = config::read_yaml(mapper_schema(), m, p.mapper, file, opt);
-    p.warnings.insert(p.warnings.end(), r.warnings.begin(), r.warnings.end());
-  }
-  if (const YAML::Node s = root["sinks"]) {
-    check_keys(file, s, {"publish", "dump", "resume", "map"}, "sinks");
-    if (s["publish"]) p.publish = get<bool>(file, s["publish"], "publish");
-    if (s["dump"] && !s["dump"].IsNull()) p.dump = get<std::string>(file, s["dump"], "dump");
-    if (s["resume"]) p.resume = get<bool>(file, s["resume"], "resume");
-    if (s["map"] && !s["map"].IsNull()) p.map_out = get<std::string>(file, s["map"], "map");
-  }
-  if (const YAML::Node s = root["server"]) {
-    check_keys(file, s, {"listen", "port", "open_viewer", "exit_when_done"}, "server");
-    if (s["listen"]) p.listen = get<std::string>(file, s["listen"], "listen");
-    if (s["port"]) p.port = get<int>(file, s["port"], "port");
-    if (s["open_viewer"]) p.open_viewer = get<bool>(file, s["open_viewer"], "open_viewer");
-    if (s["exit_when_done"]) p.exit_when_done = get<bool>(file, s["exit_when_done"], "exit_when_done");
-  }
+  const config::ReadResult r = config::read_yaml(serve_profile_schema(), config::parse_yaml_text(yaml, file), p, file,
+                                                 profile_read_options());
+  p.warnings = r.warnings;
   try {
     // Inputs are checked once the command line had its say (serve --input).
     ServeProfile q = p;

@@ -78,6 +78,36 @@ TEST(SimulateCommand, ProfileErrorsNameTheLine) {
   EXPECT_NE(q.err.find("tilt.sweep_time_s"), std::string::npos) << q.err;
 }
 
+// --threads and --set are bound to the simulator's schema: parsed and range-checked
+// there (the range spelled once, also for a profile's line), applied over --profile.
+TEST(SimulateCommand, FlagsAreTheSchemasKeys) {
+  SimTempDir dir;
+  std::ofstream(dir / "p.yaml") << "threads: 3\npath:\n  loops: 2\n";
+  const CliResult r = rescuemap_cli(dir, "simulate --print-profile --profile '" + (dir / "p.yaml").string() +
+                                       "' --set path.laps=4 --set arena.fiducials=5");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("threads: 3 "), std::string::npos);
+  EXPECT_NE(r.out.find("  loops: 2.0 "), std::string::npos);
+  EXPECT_NE(r.out.find("  laps: 4 "), std::string::npos);
+  EXPECT_NE(r.out.find("  fiducials: 5 "), std::string::npos);
+  const CliResult over = rescuemap_cli(dir, "simulate --print-profile --threads 1 --profile '" +
+                                            (dir / "p.yaml").string() + "'");
+  EXPECT_NE(over.out.find("threads: 1 "), std::string::npos) << over.out;  // the flag over the profile
+  const CliResult bad = rescuemap_cli(dir, "simulate --print-profile --set path.loops=50");
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_NE(bad.err.find("path.loops = 50 is out of range [0, 20]"), std::string::npos) << bad.err;
+  const CliResult threads = rescuemap_cli(dir, "simulate --print-profile --threads 0");
+  EXPECT_EQ(threads.code, 2);
+  EXPECT_NE(threads.err.find("threads = 0 is out of range [1, 256]"), std::string::npos) << threads.err;
+  std::ofstream(dir / "arena.yaml") << "arena:\n  path_width: 0.1\n";
+  const CliResult line = rescuemap_cli(dir, "simulate --print-profile --profile '" + (dir / "arena.yaml").string() + "'");
+  EXPECT_EQ(line.code, 2);
+  EXPECT_NE(line.err.find("arena.yaml:2"), std::string::npos) << line.err;
+  EXPECT_NE(line.err.find("arena.path_width = 0.1 is out of range [0.6, 5] (m)"), std::string::npos) << line.err;
+  const CliResult help = rescuemap_cli(dir, "simulate --help");
+  EXPECT_NE(help.out.find("threads: threads for the ray casting ([1, 256], default 2)"), std::string::npos) << help.out;
+}
+
 TEST(SimulateCommand, ShippedDefaultProfileIsTheDefaults) {
   SimTempDir dir;
   const CliResult r = rescuemap_cli(dir, "simulate --print-profile");

@@ -1,7 +1,12 @@
-// Serve profiles: the shipped files parse, bad keys and values name the line.
+// Serve profiles: the shipped files parse, bad keys and values name the line, the
+// schema writes what it reads and docs/server.md carries its table.
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <utility>
 
 #include "rescuemap/core/error.hpp"
 #include "rescuemap/server/profile.hpp"
@@ -117,4 +122,113 @@ TEST(Profile, MapperSectionIsAFullMapProfile) {
               std::string::npos)
         << e.what();
   }
+}
+
+// The profile's own sections (source:, sinks:, server:) come from the schema as the
+// mapper: section does: every setting is written and read back, refusals name the
+// key, the line and the range, and docs/server.md holds the generated table.
+TEST(Profile, SchemaWritesWhatItReads) {
+  ServeProfile p;
+  p.name = "round";
+  p.source = SourceKind::kDump;
+  p.input = "some dir/run.rmd";
+  p.pace = "2.5";
+  p.seed = 18446744073709551615ULL;  // the whole range of a std::uint64_t seed
+  p.max_scans = 7;
+  p.mapper.search.leaf_size = 12;
+  p.mapper.icp.shrink = 0.9;
+  p.mapper.icp.min_dist = 0.05;
+  p.publish = false;
+  p.dump = "d";
+  p.resume = false;
+  p.map_out = "m";
+  p.listen = "0.0.0.0";
+  p.port = 0;
+  p.open_viewer = true;
+  p.exit_when_done = true;
+  const std::string text = serve_profile_yaml(p);
+  const ServeProfile q = parse_profile(text, "printed.yaml");
+  EXPECT_EQ(serve_profile_yaml(q), text);
+  EXPECT_EQ(q.name, "round");
+  EXPECT_EQ(q.source, SourceKind::kDump);
+  EXPECT_EQ(q.input, "some dir/run.rmd");
+  EXPECT_EQ(q.pace, "2.5");
+  EXPECT_EQ(q.seed, p.seed);
+  EXPECT_EQ(q.max_scans, 7u);
+  EXPECT_EQ(q.mapper.search.leaf_size, 12);
+  EXPECT_EQ(q.mapper.icp.shrink, 0.9);
+  EXPECT_FALSE(q.publish);
+  EXPECT_EQ(q.dump, "d");
+  EXPECT_FALSE(q.resume);
+  EXPECT_EQ(q.map_out, "m");
+  EXPECT_EQ(q.listen, "0.0.0.0");
+  EXPECT_EQ(q.port, 0);
+  EXPECT_TRUE(q.open_viewer);
+  EXPECT_TRUE(q.exit_when_done);
+  // The defaults print as the defaults, and the print of a shipped profile reads back to it.
+  EXPECT_EQ(serve_profile_yaml(parse_profile(serve_profile_yaml(ServeProfile{}), "d.yaml")),
+            serve_profile_yaml(ServeProfile{}));
+  const ServeProfile shipped =
+      load_profile(std::filesystem::path(RESCUEMAP_SOURCE_DIR) / "profiles" / "mapping3DDump.yaml");
+  EXPECT_EQ(serve_profile_yaml(parse_profile(serve_profile_yaml(shipped), "s.yaml")), serve_profile_yaml(shipped));
+  // Every settings key is a key of the whole profile's schema, under the same name.
+  for (const config::Field& f : serve_settings_schema().fields())
+    EXPECT_NE(serve_profile_schema().find(f.key), nullptr) << f.key;
+}
+
+TEST(Profile, RefusalsComeFromTheSchema) {
+  const auto refusal = [](const std::string& yaml) -> std::pair<std::size_t, std::string> {
+    try {
+      parse_profile(yaml, "p.yaml");
+    } catch (const ParseError& e) {
+      return {e.position(), e.what()};
+    }
+    return {0, "accepted"};
+  };
+  auto r = refusal("profile: x\nserver:\n  port: 70000\n");
+  EXPECT_EQ(r.first, 3u);
+  EXPECT_NE(r.second.find("server.port = 70000 is out of range [0, 65535]"), std::string::npos) << r.second;
+  r = refusal("source:\n  type: magic\n");
+  EXPECT_EQ(r.first, 2u);
+  EXPECT_NE(r.second.find("'source.type'"), std::string::npos) << r.second;
+  EXPECT_NE(r.second.find("simulation_raw"), std::string::npos) << r.second;  // the names it takes
+  r = refusal("source:\n  max_scans: -3\n");
+  EXPECT_EQ(r.first, 2u);
+  EXPECT_NE(r.second.find("'source.max_scans' needs a whole number"), std::string::npos) << r.second;
+  r = refusal("source:\n  pace: 0\n");
+  EXPECT_EQ(r.first, 2u);
+  EXPECT_NE(r.second.find("'source.pace' needs real, max or a speed-up factor"), std::string::npos) << r.second;
+  r = refusal("sinks:\n  mapp: out\n");
+  EXPECT_EQ(r.first, 2u);
+  EXPECT_NE(r.second.find("unknown key 'sinks.mapp'"), std::string::npos) << r.second;
+  EXPECT_NE(r.second.find("map"), std::string::npos) << r.second;
+  // An empty value of a path is "off", as "" is.
+  const ServeProfile empty = parse_profile("sinks:\n  dump: ~\n  map:\n", "p.yaml");
+  EXPECT_TRUE(empty.dump.empty());
+  EXPECT_TRUE(empty.map_out.empty());
+  // validate() checks the same ranges for a profile built in code.
+  ServeProfile p;
+  p.port = -1;
+  try {
+    p.validate();
+    FAIL() << "port -1 accepted";
+  } catch (const InvalidArgument& e) {
+    EXPECT_NE(std::string(e.what()).find("server.port = -1 is out of range [0, 65535]"), std::string::npos)
+        << e.what();
+  }
+}
+
+TEST(Profile, DocsTableIsGenerated) {
+  // Regenerate the block of docs/server.md between the two markers with: rescuemap serve --profile-docs
+  std::ifstream in(std::filesystem::path(RESCUEMAP_SOURCE_DIR) / "docs" / "server.md", std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  const std::string md = ss.str();
+  const std::string begin = "<!-- serve-profile-keys: generated by `rescuemap serve --profile-docs` -->\n";
+  const std::string end = "<!-- end serve-profile-keys -->";
+  const auto b = md.find(begin);
+  const auto e = md.find(end);
+  ASSERT_NE(b, std::string::npos);
+  ASSERT_NE(e, std::string::npos);
+  EXPECT_EQ(md.substr(b + begin.size(), e - b - begin.size()), serve_profile_table());
 }

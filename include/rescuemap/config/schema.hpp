@@ -23,6 +23,7 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 #include <utility>
 #include <vector>
 
@@ -228,6 +229,25 @@ class Schema {
     };
     return push(std::move(f));
   }
+  // An unsigned count (std::size_t, std::uint64_t: seeds, scan limits); type kInt.
+  template <class U>
+    requires std::is_unsigned_v<U>
+  Schema& count(std::string key, U T::*m, std::string unit, std::optional<Range> range, std::string help) {
+    Field f = base(std::move(key), Type::kInt, std::move(unit), std::move(help));
+    f.range = std::move(range);
+    f.get = [m](const void* p) { return std::to_string(static_cast<const T*>(p)->*m); };
+    f.number = [m](const void* p) { return static_cast<double>(static_cast<const T*>(p)->*m); };
+    f.set = [m](void* p, const std::string& s) {
+      bool digits = !s.empty();
+      for (char c : s) digits = digits && c >= '0' && c <= '9';
+      errno = 0;
+      const unsigned long long v = digits ? std::strtoull(s.c_str(), nullptr, 10) : 0;
+      if (!digits || errno != 0 || v > std::numeric_limits<U>::max())
+        throw InvalidArgument("needs a whole number >= 0, not '" + s + "'");
+      static_cast<T*>(p)->*m = static_cast<U>(v);
+    };
+    return push(std::move(f));
+  }
   Schema& boolean(std::string key, bool T::*m, std::string help) {
     Field f = base(std::move(key), Type::kBool, "", std::move(help));
     f.choices = {"true", "false"};
@@ -239,10 +259,16 @@ class Schema {
     };
     return push(std::move(f));
   }
-  Schema& text(std::string key, std::string T::*m, std::string help) {
+  // `check` (optional) refuses a malformed text with InvalidArgument("needs ..."), as
+  // a number field refuses a word: a pace "real | max | N" is text with a rule.
+  Schema& text(std::string key, std::string T::*m, std::string help,
+               std::function<void(const std::string&)> check = {}) {
     Field f = base(std::move(key), Type::kString, "", std::move(help));
     f.get = [m](const void* p) { return static_cast<const T*>(p)->*m; };
-    f.set = [m](void* p, const std::string& s) { static_cast<T*>(p)->*m = s; };
+    f.set = [m, check](void* p, const std::string& s) {
+      if (check) check(s);
+      static_cast<T*>(p)->*m = s;
+    };
     return push(std::move(f));
   }
   // An enum spelled by name; from_name throws InvalidArgument listing the names.
@@ -456,8 +482,9 @@ std::string markdown_table(const Schema<T>& schema, const T& defaults) {
       for (const std::string& n : f.choices) allowed += (allowed.empty() ? "" : ", ") + n;
     }
     const std::string& help = f.help;
-    out += "| `" + f.key + "` | `" + f.get(&defaults) + "` | " + f.unit + " | " + markdown_escape(allowed) + " | " +
-           markdown_escape(help) + " |\n";
+    const std::string v = f.get(&defaults);
+    out += "| `" + f.key + "` | `" + (v.empty() ? "\"\"" : v) + "` | " + f.unit + " | " + markdown_escape(allowed) +
+           " | " + markdown_escape(help) + " |\n";
   }
   return out;
 }

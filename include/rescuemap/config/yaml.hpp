@@ -103,9 +103,11 @@ inline void read_node(const std::vector<Field>& fields, void* obj, const YAML::N
     if (field == nullptr)
       fail_yaml(source, kv.first.Mark(),
                 "unknown key '" + dp + path + "' (known here: " + known_below(fields, prefix) + ")");
-    if (!value.IsScalar()) fail_yaml(source, value.Mark(), "'" + dp + path + "' needs a single value");
+    // "dump:" or "dump: ~" with nothing: an empty text (a path that is off).
+    const bool empty_text = value.IsNull() && field->type == Type::kString;
+    if (!value.IsScalar() && !empty_text) fail_yaml(source, value.Mark(), "'" + dp + path + "' needs a single value");
     try {
-      field->set(obj, value.Scalar());
+      field->set(obj, empty_text ? std::string() : value.Scalar());
     } catch (const InvalidArgument& e) {
       fail_yaml(source, value.Mark(), value_error(dp + path, e));
     }

@@ -1,7 +1,10 @@
 #pragma once
 // Serve profiles: which pipeline stages run, as the thesis's framework listed
 // its modules in configuration files (../shared/docs/SYSTEM.md §7). The shipped
-// profiles are profiles/mapping3D*.yaml; docs/server.md documents every key.
+// profiles are profiles/mapping3D*.yaml. Every key is spelled once, in
+// serve_profile_schema() (rescuemap/config/schema.hpp): parsing, the range
+// checks of validate(), `serve --print-profile`, serve's flags and the key table
+// of docs/server.md (a test checks it) come from it.
 
 #include <cstddef>
 #include <cstdint>
@@ -9,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "rescuemap/config/schema.hpp"
 #include "rescuemap/mapping/mapper_params.hpp"
 
 namespace rescuemap::server {
@@ -50,12 +54,22 @@ struct ServeProfile {
   void validate() const;  // InvalidArgument naming the field and range
 };
 
+// The schema of a serve profile: profile, source:, mapper: (the keys of a map
+// profile, mapper_schema.hpp, docs/config.md), sinks:, server:.
+const config::Schema<ServeProfile>& serve_profile_schema();
+// The same without mapper: (the table of docs/server.md; docs/config.md has the mapper's keys).
+const config::Schema<ServeProfile>& serve_settings_schema();
+// The profile as YAML with every key's comment; parse_profile reads it back to an equal profile.
+std::string serve_profile_yaml(const ServeProfile& profile);
+// The key table of docs/server.md (`rescuemap serve --profile-docs`).
+std::string serve_profile_table();
+
 // Seconds between scans for a pace string: real -> 9, max -> 0, N -> 9 / N.
 double pace_period_s(const std::string& pace);
 inline constexpr double kRealScanPeriodS = 9.0;  // one 3D scan per stop on the thesis robot
 
-// Parses a profile (YAML). Unknown keys and bad values throw ParseError with the
-// file name and the 1-based line.
+// Parses a profile (YAML) through the schema. Unknown keys and bad values throw
+// ParseError with the file name and the 1-based line (out-of-range values with the range).
 ServeProfile parse_profile(const std::string& yaml, const std::string& file_name);
 ServeProfile load_profile(const std::filesystem::path& file);
 // A profile file path, or a NAME looked up as NAME.yaml in ./profiles and in the
