@@ -20,8 +20,7 @@
 #include "rescuemap/core/error.hpp"
 #include "rescuemap/core/transform.hpp"
 #include "rescuemap/io/cloud_io.hpp"
-#include "rescuemap/io/pose_io.hpp"
-#include "rescuemap/io/scan_directory.hpp"
+#include "rescuemap/pipeline/sources.hpp"
 
 namespace rescuemap::app {
 
@@ -36,6 +35,7 @@ struct InfoOptions {
   double min_range = 0.0, max_range = 0.0;
   bool drop_zero = false, drop_non_finite = false, raw = false;
   int start = -1, end = -1;
+  std::string poses;
   InputFormatFlags format;
 };
 
@@ -109,14 +109,21 @@ json info_file(const InfoOptions& o, const ReadOptions& ro) {
 }
 
 json info_directory(const InfoOptions& o, const ReadOptions& ro) {
-  const auto scans = list_scan_directory(o.input, o.start, o.end);
+  // The scans and poses as every mapping front end sees them (pipeline/sources.hpp),
+  // each placed by its final pose: .frames (last line) before .pose, or --poses.
+  pipeline::SourceOptions so;
+  so.start = o.start;
+  so.end = o.end;
+  so.poses = o.poses;
+  so.pose_rule = pipeline::PoseRule::kRegistered;
+  const std::vector<pipeline::DirectoryScan> scans = pipeline::list_directory_scans(o.input, so);
   json list = json::array();
   std::size_t points = 0, read = 0;
   ReadStats total;
   BoundingBox bb;
   bool any = false;
   std::vector<float> r;
-  for (const ScanEntry& e : scans) {
+  for (const pipeline::DirectoryScan& e : scans) {
     ReadStats st;
     PointCloud c = read_cloud(e.cloud, ro, &st);
     print_read_warnings(st);
@@ -129,11 +136,9 @@ json info_directory(const InfoOptions& o, const ReadOptions& ro) {
     total.dropped_out_of_bound += st.dropped_out_of_bound;
     json j{{"number", e.number}, {"cloud", e.cloud.filename().string()}, {"format", to_string(st.format)},
            {"points", c.size()}, {"dropped", st.dropped()}};
-    // The map extent: each scan placed by its final pose (.frames last line, else .pose).
-    const fs::path& pose_file = !e.frames.empty() ? e.frames : e.pose;
-    if (!pose_file.empty()) {
-      const Transform T = read_pose(pose_file);
-      j["pose_file"] = pose_file.filename().string();
+    if (!e.pose_file.empty()) {
+      const Transform& T = e.T_odom_scan;
+      j["pose_file"] = e.pose_file.filename().string();
       j["position"] = vec(T.translation());
       j["rotation_deg"] = rotation_angle(T) * 180.0 / std::numbers::pi;
       transform_in_place(T, c.points);
@@ -214,6 +219,10 @@ Action add_info_command(CLI::App& app) {
   o->format.add_to(app);
   app.add_option("-s,--start", o->start, "Directory: first scan number, inclusive (-1 = from the first)")->default_val(-1);
   app.add_option("-e,--end", o->end, "Directory: last scan number, inclusive (-1 = to the last)")->default_val(-1);
+  app.add_option("--poses", o->poses,
+                 "Directory: the poses from a TUM / KITTI trajectory or a bun.conf instead of the scans' .frames / "
+                 ".pose files (the pose rule of docs/io.md, \"Scan sources\")")
+      ->type_name("FILE");
   return [o]() {
     if (is_bag_path(o->input)) {
       const json b = bag_info_json(o->input);

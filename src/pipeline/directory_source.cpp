@@ -23,21 +23,13 @@ namespace {
 
 namespace fs = std::filesystem;
 
-struct PlannedScan {
-  fs::path cloud;
-  int number = 0;
-  std::string name;
-  Transform T_odom_scan = Transform::Identity();  // in the file's frame (before the origin shift)
-  double stamp = 0.0;
-};
-
 class CloudListSource final : public ScanSource {
  public:
-  CloudListSource(std::vector<PlannedScan> scans, std::string kind, std::string what, const ScanLoadOptions& load)
+  CloudListSource(std::vector<DirectoryScan> scans, std::string kind, std::string what, const ScanLoadOptions& load)
       : scans_(std::move(scans)), kind_(std::move(kind)), what_(std::move(what)), loader_(load) {}
   std::optional<SourceScan> next() override {
     if (next_ >= scans_.size()) return std::nullopt;
-    const PlannedScan& p = scans_[next_];
+    const DirectoryScan& p = scans_[next_];
     SourceScan s;
     s.source_index = next_;
     s.number = p.number;
@@ -55,7 +47,7 @@ class CloudListSource final : public ScanSource {
   Eigen::Vector3d origin() const override { return loader_.origin(); }
 
  private:
-  std::vector<PlannedScan> scans_;
+  std::vector<DirectoryScan> scans_;
   std::string kind_, what_;
   detail::CloudLoader loader_;
   std::size_t next_ = 0;
@@ -64,8 +56,8 @@ class CloudListSource final : public ScanSource {
 bool selected(int k, const SourceOptions& o) { return !((o.start >= 0 && k < o.start) || (o.end >= 0 && k > o.end)); }
 
 // bun.conf: the sequence is the file's order; clouds found by name beside it.
-std::unique_ptr<ScanSource> bun_conf_source(const fs::path& dir, const Trajectory& traj, const SourceOptions& o) {
-  std::vector<PlannedScan> plan;
+std::vector<DirectoryScan> bun_conf_plan(const fs::path& dir, const Trajectory& traj, const SourceOptions& o) {
+  std::vector<DirectoryScan> plan;
   for (std::size_t k = 0; k < traj.size(); ++k) {
     if (!selected(static_cast<int>(k), o)) continue;
     fs::path f = dir / traj.names[k];
@@ -74,11 +66,11 @@ std::unique_ptr<ScanSource> bun_conf_source(const fs::path& dir, const Trajector
       throw ParseError(o.poses.string(), ParseError::Where::kNone, 0,
                        "names a scan that is not in " + dir.string() + ": " + f.filename().string());
     plan.push_back({f, static_cast<int>(k), fs::path(traj.names[k]).stem().string(),
-                    o.ignore_poses ? Transform::Identity() : traj.poses[k], static_cast<double>(k)});
+                    o.ignore_poses ? Transform::Identity() : traj.poses[k], static_cast<double>(k),
+                    o.ignore_poses ? fs::path() : o.poses});
   }
   if (o.max_scans > 0 && plan.size() > o.max_scans) plan.resize(o.max_scans);
-  return std::make_unique<CloudListSource>(std::move(plan), "bun.conf",
-                                           fmt::format("clouds of {} in {}", o.poses.string(), dir.string()), o.load);
+  return plan;
 }
 
 // Rule 1 of sources.hpp for a TUM/KITTI trajectory: by stamp = scan number when every scan
@@ -112,46 +104,64 @@ std::vector<std::size_t> trajectory_rows(const Trajectory& traj, const std::vect
                                traj.size(), entries.size(), entries.empty() ? 0 : entries.front().number));
 }
 
-Transform pose_from_files(const ScanEntry& e, PoseRule rule) {
+// The pose file rule 2 picks (empty: none beside the cloud).
+const fs::path& pose_file_of(const ScanEntry& e, PoseRule rule) {
   const fs::path& first = rule == PoseRule::kOdometry ? e.pose : e.frames;
   const fs::path& second = rule == PoseRule::kOdometry ? e.frames : e.pose;
-  if (!first.empty()) return read_pose(first);  // a .frames file: its last line
-  if (!second.empty()) return read_pose(second);
-  return Transform::Identity();
+  return !first.empty() ? first : second;
 }
+
+std::optional<Trajectory> trajectory_of(const SourceOptions& o) {
+  std::optional<Trajectory> traj = o.trajectory;
+  if (!traj && !o.poses.empty()) traj = read_trajectory(o.poses);
+  return traj;
+}
+
+bool is_bun_conf(const std::optional<Trajectory>& traj) { return traj && !traj->names.empty(); }
 
 }  // namespace
 
-namespace detail {
-
-std::unique_ptr<ScanSource> open_directory_source(const fs::path& dir, const SourceOptions& o) {
-  std::optional<Trajectory> traj = o.trajectory;
-  if (!traj && !o.poses.empty()) traj = read_trajectory(o.poses);
-  if (traj && !traj->names.empty()) return bun_conf_source(dir, *traj, o);
+std::vector<DirectoryScan> list_directory_scans(const fs::path& dir, const SourceOptions& o) {
+  const std::optional<Trajectory> traj = trajectory_of(o);
+  if (is_bun_conf(traj)) return bun_conf_plan(dir, *traj, o);
 
   std::vector<ScanEntry> entries = list_scan_directory(dir, o.start, o.end);
   if (o.max_scans > 0 && entries.size() > o.max_scans) entries.resize(o.max_scans);
   std::vector<std::size_t> rows;
   if (traj && !o.ignore_poses) rows = trajectory_rows(*traj, entries, o.poses);
-  std::vector<PlannedScan> plan;
+  std::vector<DirectoryScan> plan;
   for (std::size_t i = 0; i < entries.size(); ++i) {
     const ScanEntry& e = entries[i];
-    PlannedScan p{e.cloud, e.number, scan_name(e.number), Transform::Identity(), static_cast<double>(e.number)};
+    DirectoryScan p{e.cloud, e.number, scan_name(e.number), Transform::Identity(), static_cast<double>(e.number), {}};
     // A time-stamped name keeps its time; an index is the stamp otherwise.
     if (std::isfinite(e.stamp_s)) p.stamp = e.stamp_s;
     if (o.ignore_poses) {
     } else if (traj) {
       p.T_odom_scan = traj->poses[rows[i]];
       p.stamp = traj->stamps[rows[i]];
+      p.pose_file = o.poses;
     } else {
       if (o.require_poses && e.pose.empty() && e.frames.empty())
         throw ParseError(e.cloud.string(), ParseError::Where::kNone, 0,
                          "has no .pose or .frames file beside it; give the trajectory with --poses");
-      p.T_odom_scan = pose_from_files(e, o.pose_rule);
+      p.pose_file = pose_file_of(e, o.pose_rule);
+      if (!p.pose_file.empty()) p.T_odom_scan = read_pose(p.pose_file);  // a .frames file: its last line
     }
     plan.push_back(std::move(p));
   }
-  return std::make_unique<CloudListSource>(std::move(plan), traj ? "clouds+trajectory" : "3dtk",
+  return plan;
+}
+
+namespace detail {
+
+std::unique_ptr<ScanSource> open_directory_source(const fs::path& dir, const SourceOptions& o) {
+  SourceOptions with_traj = o;
+  with_traj.trajectory = trajectory_of(o);  // read once
+  std::vector<DirectoryScan> plan = list_directory_scans(dir, with_traj);
+  if (is_bun_conf(with_traj.trajectory))
+    return std::make_unique<CloudListSource>(std::move(plan), "bun.conf",
+                                             fmt::format("clouds of {} in {}", o.poses.string(), dir.string()), o.load);
+  return std::make_unique<CloudListSource>(std::move(plan), with_traj.trajectory ? "clouds+trajectory" : "3dtk",
                                            fmt::format("scan directory {}", dir.string()), o.load);
 }
 

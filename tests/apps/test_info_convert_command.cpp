@@ -77,6 +77,35 @@ TEST(InfoCommand, DirectoryListsScansAndPoses) {
   EXPECT_NEAR(j["scans"][1]["position"][0].get<double>(), 1.57, 0.05);
 }
 
+// info lists a directory by the pipeline's rule (the scans and poses a mapper reads):
+// numbered clouds placed by a TUM trajectory given with --poses.
+TEST(InfoCommand, DirectoryWithATrajectory) {
+  Tmp t;
+  const fs::path dir = t / "scans";
+  fs::create_directories(dir);
+  Trajectory traj;
+  for (int k = 0; k < 2; ++k) {
+    PointCloud c;
+    for (int i = 0; i < 4; ++i) c.points.emplace_back(1.0f + static_cast<float>(i), 0.0f, 0.0f);
+    write_cloud(dir / (k == 0 ? "scan000.ply" : "scan001.ply"), c);
+    Transform T = Transform::Identity();
+    T.translation() = Eigen::Vector3d(10.0 * k, 0.0, 0.0);
+    traj.stamps.push_back(k);
+    traj.poses.push_back(T);
+  }
+  write_tum(t / "poses.tum", traj);
+  const testing::CliRun r = run_cli("info '" + dir.string() + "' --json --poses '" + (t / "poses.tum").string() + "'", t);
+  ASSERT_EQ(r.code, 0) << r.err;
+  const json j = json::parse(r.out);
+  ASSERT_EQ(j["scans"].size(), 2u);
+  EXPECT_EQ(j["scans"][1]["pose_file"], "poses.tum");
+  EXPECT_NEAR(j["scans"][1]["position"][0].get<double>(), 10.0, 1e-6);
+  EXPECT_NEAR(j["bbox_max"][0].get<double>(), 14.0, 1e-5);  // scan001 placed by its pose
+  const testing::CliRun plain = run_cli("info '" + dir.string() + "' --json", t);
+  ASSERT_EQ(plain.code, 0) << plain.err;
+  EXPECT_TRUE(json::parse(plain.out)["scans"][1]["pose_file"].is_null());
+}
+
 TEST(InfoCommand, BadInputExitsTwoWithFileAndLine) {
   Tmp t;
   write(t / "bad.3d", "1 2 3\n4 five 6\n");

@@ -97,6 +97,41 @@ TEST(ScanSources, PoseFileRuleDependsOnWhatThePoseIsFor) {
   EXPECT_TRUE(near(s[0].input.T_odom_scan, Transform::Identity()));
 }
 
+// The listing the sources read (and `rescuemap info` shows): the same scans and poses
+// as the source, and which file each pose came from.
+TEST(ScanSources, DirectoryListingIsWhatTheSourceReads) {
+  TempDir tmp("src_list");
+  write_scans(tmp.path(), 3);
+  write_pose_3dtk(tmp / "scan000.pose", moved(1.0));
+  write_frames(tmp / "scan000.frames", {FramesEntry{moved(7.0), 1}, FramesEntry{moved(2.0), 1}});
+  write_frames(tmp / "scan001.frames", {FramesEntry{moved(3.0), 1}});
+  for (const PoseRule rule : {PoseRule::kOdometry, PoseRule::kRegistered}) {
+    SourceOptions o;
+    o.pose_rule = rule;
+    const std::vector<DirectoryScan> list = list_directory_scans(tmp.path(), o);
+    const std::vector<SourceScan> read = all(tmp.path(), o);
+    ASSERT_EQ(list.size(), read.size());
+    for (std::size_t i = 0; i < list.size(); ++i) {
+      EXPECT_EQ(list[i].number, read[i].number);
+      EXPECT_EQ(list[i].name, read[i].name);
+      EXPECT_TRUE(near(list[i].T_odom_scan, read[i].input.T_odom_scan));
+    }
+    EXPECT_EQ(list[0].pose_file.filename(), rule == PoseRule::kOdometry ? "scan000.pose" : "scan000.frames");
+    EXPECT_EQ(list[1].pose_file.filename(), "scan001.frames");
+    EXPECT_TRUE(list[2].pose_file.empty());  // identity
+    EXPECT_EQ(list[2].cloud.filename(), "scan002.ply");
+  }
+  SourceOptions ranged;
+  ranged.start = 1;
+  ranged.poses = tmp / "t.tum";
+  write_tum_file(ranged.poses, {0, 1, 2});
+  const std::vector<DirectoryScan> by_traj = list_directory_scans(tmp.path(), ranged);
+  ASSERT_EQ(by_traj.size(), 2u);
+  EXPECT_EQ(by_traj[0].number, 1);
+  EXPECT_EQ(by_traj[0].pose_file, ranged.poses);
+  EXPECT_TRUE(near(by_traj[0].T_odom_scan, moved(1.0), 1e-6));  // the pose stamped 1
+}
+
 TEST(ScanSources, TrajectoryByScanNumberByNameTimeOrByOrderElseRefused) {
   TempDir tmp("src_traj");
   write_scans(tmp / "d", 3, 10);  // scans 10, 11, 12

@@ -41,6 +41,21 @@ std::unique_ptr<ScanSource> make_memory_source(std::vector<DumpScan> scans, std:
 std::unique_ptr<ScanSource> make_chained_source(std::unique_ptr<ScanSource> first,
                                                 std::unique_ptr<ScanSource> second, std::size_t second_start);
 
+// One scan of a directory as the pose rule above plans it, before anything is read.
+struct DirectoryScan {
+  std::filesystem::path cloud;
+  int number = 0;
+  std::string name;                               // "scan045", a bun.conf stem
+  Transform T_odom_scan = Transform::Identity();  // in the file's frame (before any origin shift)
+  double stamp = 0.0;
+  std::filesystem::path pose_file;                // where the pose came from (empty: identity)
+};
+// The scans of a directory (3DTK, numbered or time-stamped clouds, bun.conf) in
+// sequence order with their poses by the rule above: what open_scan_source reads,
+// for front ends that inspect the files themselves (rescuemap info). Throws
+// ParseError as open_scan_source does.
+std::vector<DirectoryScan> list_directory_scans(const std::filesystem::path& dir, const SourceOptions& options = {});
+
 // Every remaining scan of a source, in order (benchmarks and tests that need the whole run in memory).
 std::vector<SourceScan> read_all(ScanSource& source);
 
