@@ -28,6 +28,10 @@ std::vector<Point3f> random_cloud(unsigned seed, std::size_t n) {
   return pts;
 }
 
+// The one call of MapStore::merge (scan 0's points): the loop-closure work on main
+// gives merge() an owner argument, which is then added here only.
+void merge_scan(MapStore& store, const std::vector<Point3f>& points) { store.merge(points); }
+
 // Index and distance of the nearest map point for each query.
 std::vector<std::pair<std::uint32_t, float>> answers(const RegistrationTarget& t, const std::vector<Point3f>& queries) {
   std::vector<std::pair<std::uint32_t, float>> out;
@@ -77,13 +81,13 @@ TEST(MapStore, ClearedStoreMergedAgainAnswersAsANewOne) {
       p.sparse = sparse;
       p.sparse_min_dist = 0.05;
       MapStore fresh(p);
-      fresh.merge(a);
-      fresh.merge(b);
+      merge_scan(fresh, a);
+      merge_scan(fresh, b);
       const auto want = answers(fresh.target(icp), q);
       const std::size_t want_size = fresh.size();
 
       MapStore reused(p);
-      reused.merge(b);  // other contents first
+      merge_scan(reused, b);  // other contents first
       (void)reused.target(icp);
       const std::uint64_t v = reused.version();
       const NearestNeighborIndex* index_before = reused.target(icp).index;
@@ -91,8 +95,8 @@ TEST(MapStore, ClearedStoreMergedAgainAnswersAsANewOne) {
       EXPECT_EQ(reused.size(), 0u) << backend;
       EXPECT_TRUE(reused.points().empty()) << backend;
       EXPECT_GT(reused.version(), v) << backend;  // targets of the old contents are stale
-      reused.merge(a);
-      reused.merge(b);
+      merge_scan(reused, a);
+      merge_scan(reused, b);
       const RegistrationTarget& t = reused.target(icp);
       EXPECT_EQ(t.index, index_before) << backend << ": clear() keeps the index object";
       EXPECT_EQ(reused.size(), want_size) << backend << " sparse " << sparse;
@@ -121,19 +125,19 @@ TEST(MapStore, MapperSearchSettingsReachTheIndex) {
   p.backend = "kdtree";
   p.search = mp.search;
   MapStore kd(p);
-  kd.merge(a);
+  merge_scan(kd, a);
   const auto* tree = dynamic_cast<const KdTree*>(kd.target(IcpParams{}).index);
   ASSERT_NE(tree, nullptr);
   EXPECT_EQ(tree->params().leaf_size, 7);
   p.backend = "incremental";
   MapStore inc(p);
-  inc.merge(a);
+  merge_scan(inc, a);
   const auto* grid = dynamic_cast<const IncrementalIndex*>(inc.target(IcpParams{}).index);
   ASSERT_NE(grid, nullptr);
   EXPECT_EQ(grid->params().leaf_size, 7);
   p.search = {};  // 0 = each backend's own default
   MapStore inc_default(p);
-  inc_default.merge(a);
+  merge_scan(inc_default, a);
   EXPECT_EQ(dynamic_cast<const IncrementalIndex*>(inc_default.target(IcpParams{}).index)->params().leaf_size,
             IncrementalIndexParams{}.leaf_size);
   // The pairwise index too (ScanTargetCache).
