@@ -156,7 +156,10 @@ std::optional<LoopEdge> LoopCloser::verify(int i, int j, const LoopContext& ctx,
     const IcpParams& reg = *ctx.registration;
     // The mapper's final distance: the floor of its schedule, or its fixed distance.
     const double fine = reg.shrink < 1.0 ? std::max(reg.min_dist, 1e-6) : reg.max_dist;
-    if (fine < params_.verify_min_dist) {
+    // Only where the mapper resolves at least twice finer than the verification: a
+    // second registration to about the same distance only adds another local step
+    // (hannover1's 0.2 m floor against 0.3 m made its revisits 4 mm worse).
+    if (fine <= 0.5 * params_.verify_min_dist) {
       IcpParams q = reg;
       q.max_dist = params_.verify_min_dist;
       q.min_dist = fine;

@@ -67,7 +67,7 @@ struct LoopClosureParams {
   double min_overlap = 0.5;        // inlier share at the final distance a loop edge needs [0, 1]
   // A verified edge is registered once more from the verification's result with the
   // mapper's own minimiser and down to its final correspondence distance, when that is
-  // finer than verify_min_dist: the verification's 0.3 m point-to-point only tells a match
+  // at most half of verify_min_dist: the verification's 0.3 m point-to-point only tells a match
   // from a non-match, and an edge placed to a few cm would bend a map registered to 1-2 cm
   // (a small arena) instead of closing it.
   bool refine = true;
