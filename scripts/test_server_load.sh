@@ -10,12 +10,17 @@
 #   6. SIGTERM: clean exit, dump and map complete
 #   7. --listen 0.0.0.0 needs the token (401 without)
 #   8. attacks (issue 15, tests/server/attack.py): 200-socket slowloris, 300-client
-#      SSE churn, header bomb: /api/status p99 < 200 ms and no errors during each,
-#      RSS growth < 20 MB and back near the baseline after, mapper pace vs unloaded
+#      SSE churn, header bomb: (a) /api/status p99 < 200 ms and no errors during each,
+#      RSS growth < 20 MB and back near the baseline after; (b) the mapper's pace
+#      during each attack within ATTACK_MAX_SLOWDOWN (1.10) of unloaded runs
+#      interleaved with the attacked ones
 # Usage: scripts/test_server_load.sh [BUILD_DIR]   (default build/release)
+#   STEPS="1 8" runs only those steps (default all; step 0, the dump of steps 1-8(a), always runs)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 BUILD="${1:-${BUILD:-build/release}}"
+STEPS="${STEPS:-1 2 3 4 5 6 7 8}"
+want() { [[ " $STEPS " == *" $1 "* ]]; }
 EXE="$BUILD/apps/rescuemap/rescuemap"
 WRK_SECONDS="${WRK_SECONDS:-30}"
 # Target 1.10 (issue 7). The viewers run on the operator's laptop in the field, not on
@@ -28,10 +33,16 @@ MAX_SLOWDOWN="${MAX_SLOWDOWN:-1.5}"
 TARGET_SLOWDOWN=1.10
 SCANS="${SCANS:-6}"
 ATTACK_SECONDS="${ATTACK_SECONDS:-12}"
-# Mapper time under an attack / unloaded (best of 2 each): the issue's bound is 1.10;
-# the run fails above ATTACK_MAX_SLOWDOWN (two unloaded runs differ by up to ~20 %
-# on this shared machine, see docs/server.md) and reports against 1.10.
-ATTACK_MAX_SLOWDOWN="${ATTACK_MAX_SLOWDOWN:-1.35}"
+# Step 8(b), the mapper's pace during an attack (issue 15's bound: within 10 % of the
+# unloaded pace): a dump of the whole simulated arena (25 scans, ~5-7 s of mapping per
+# playback) played back ATTACK_ROUNDS times per attack, unloaded runs interleaved
+# (U S C H U S C H ... U). Each attacked run's mapper time over the scans that started
+# after its attack was established is divided by the mean of the two unloaded runs
+# around it over the same scans; the step fails when the median of these ratios for
+# an attack exceeds ATTACK_MAX_SLOWDOWN (docs/server.md, "Tests").
+ATTACK_SCANS="${ATTACK_SCANS:-20}"
+ATTACK_ROUNDS="${ATTACK_ROUNDS:-3}"
+ATTACK_MAX_SLOWDOWN="${ATTACK_MAX_SLOWDOWN:-1.10}"
 [[ -x "$EXE" ]] || { echo "test_server_load: $EXE not built" >&2; exit 1; }
 tmp="$(mktemp -d)"
 pids=()
@@ -58,7 +69,7 @@ echo "== 0. a dump of $SCANS simulated scans (input of the timed steps)"
 timeout 600 "$EXE" serve --pace max --max-scans "$SCANS" --dump "$tmp/run" --port 0 --exit-when-done \
   > "$tmp/0.log" 2>&1 || { cat "$tmp/0.log"; fail "serve with dump"; }
 [[ -f "$tmp/run/dump.rmd" ]] || fail "no complete dump after a finished run"
-
+if want 1; then
 echo "== 1. API smoke test"
 port=$(free_port)
 "$EXE" serve --profile mapping3DDumpPlayback --input "$tmp/run" --port "$port" > "$tmp/1.log" 2>&1 & pids+=($!)
@@ -75,7 +86,9 @@ grep -qi "^X-Point-Count: $n" "$tmp/h" || fail "X-Point-Count != $n"
 code=$(curl -s -o /dev/null -w '%{http_code}' --path-as-is "http://127.0.0.1:$port/../../etc/passwd")
 [[ $code == 400 || $code == 404 ]] || fail "traversal got $code"
 kill "${pids[-1]}"; wait "${pids[-1]}" || true
+fi
 
+if want 2; then
 echo "== 2. mapper throughput: 10 viewers vs none (dump playback at max pace, 2 runs each)"
 declare -a t_none t_view
 for run in 1 2; do
@@ -105,7 +118,9 @@ print(f"mapper time, no viewers: {a} s; 10 viewers: {b} s; ratio of the best run
       f"(target {target}: {'met' if r <= target else 'MISSED'}; fails above {lim})")
 sys.exit(0 if r <= lim else 1)
 PY
+fi
 
+if want 3; then
 echo "== 3. wrk: 50 connections for $WRK_SECONDS s while mapping at 3 s per scan"
 port=$(free_port)
 "$EXE" serve --profile mapping3DDumpPlayback --input "$tmp/run" --port "$port" --pace 3 > "$tmp/3.log" 2>&1 &
@@ -123,7 +138,9 @@ expect=$(( WRK_SECONDS / 3 )); left=$(( SCANS - s0 )); (( expect > left )) && ex
 echo "scans during the load: $(( s1 - s0 )) (paced: $expect)"
 (( s1 - s0 >= expect - 1 )) || fail "mapping fell behind under load: $(( s1 - s0 )) < $expect - 1"
 kill "$sp"; wait "$sp" || true
+fi
 
+if want 4; then
 echo "== 4. stalled clients (read nothing): bounded RSS, server still answers"
 port=$(free_port)
 "$EXE" serve --profile mapping3DDumpPlayback --input "$tmp/run" --port "$port" > "$tmp/4.log" 2>&1 & sp=$!; pids+=($sp)
@@ -143,7 +160,9 @@ echo "RSS before ${rss0} kB, peak with 90 stalled connections ${peak} kB, status
 (( peak - rss0 < 200000 )) || fail "RSS grew by $(( peak - rss0 )) kB with stalled clients"
 (( dt < 3000 )) || fail "status took $dt ms while clients stall"
 kill "$sp"; wait "$sp" || true
+fi
 
+if want 5; then
 echo "== 5. kill -9 mid-run, restart with the same dump: completed scans kept"
 port=$(free_port)
 "$EXE" serve --profile mapping3DDump --pace max --max-scans 20 --dump "$tmp/k" --map-out "$tmp/k/map" --port "$port" > "$tmp/5a.log" 2>&1 &
@@ -162,7 +181,9 @@ echo "scans published before the kill: $before; resumed from the dump: $resumed;
 (( resumed >= before - 1 )) || fail "lost completed scans: resumed $resumed < $before - 1"
 [[ $total == 20 ]] || fail "resumed run did not complete 20 scans"
 [[ -f "$tmp/k/dump.rmd" && ! -e "$tmp/k/dump.rmd.resume" ]] || fail "dump not complete after resume"
+fi
 
+if want 6; then
 echo "== 6. SIGTERM mid-run: clean exit, dump and map complete"
 port=$(free_port)
 "$EXE" serve --pace max --max-scans 50 --dump "$tmp/t" --map-out "$tmp/t/map" --port "$port" > "$tmp/6.log" 2>&1 &
@@ -174,7 +195,9 @@ rc=0; timeout 120 tail --pid="$sp" -f /dev/null || rc=$?
 wait "$sp" || fail "serve exited $? after SIGTERM: $(tail -5 "$tmp/6.log")"
 [[ -f "$tmp/t/dump.rmd" && -f "$tmp/t/map/map.ply" && -f "$tmp/t/map/trajectory.tum" ]] || fail "dump/map incomplete after SIGTERM"
 grep -q "mapping stopped" "$tmp/6.log" || fail "no clean stop message"
+fi
 
+if want 7; then
 echo "== 7. --listen 0.0.0.0 requires the token"
 port=$(free_port)
 "$EXE" serve --profile mapping3DDumpPlayback --input "$tmp/run" --listen 0.0.0.0 --port "$port" > "$tmp/7.log" 2>&1 &
@@ -187,15 +210,26 @@ for _ in $(seq 1 100); do curl -s -o /dev/null "http://127.0.0.1:$port/" && brea
 [[ $(curl -s -o /dev/null -w '%{http_code}' -H "Authorization: Bearer $token" "http://127.0.0.1:$port/api/status") == 200 ]] || fail "token refused"
 [[ $(curl -s -o /dev/null -w '%{http_code}' "http://127.0.0.1:$port/api/status?token=$token") == 200 ]] || fail "?token= refused"
 kill "$sp"; wait "$sp" || true
+fi
 
-echo "== 8. attacks: slowloris (200 sockets), SSE churn (300 clients), header bomb (8 x 1 M headers)"
+if want 8; then
+echo "== 8. attacks: slowloris (200 sockets), SSE churn (300 clients), header bomb (1 M header lines, 4 at a time)"
 rss_of() { awk '/VmRSS/ {print $2}' "/proc/$1/status"; }
-attack() {  # name port seconds: the attack process, niced (it stands for other machines)
+# name port seconds [--ready=FILE]: the attack process (exec: $! is its pid, so a kill
+# reaches it), niced by 19 once established: it stands for other machines (docs/server.md,
+# "Where the server spends CPU during an attack"). The header
+# bomb sends one bomb after the other (4 at a time) until its time is up, so that it
+# lasts as long as the probe and the pace runs that measure during it.
+attack() {
   case $1 in
-    slowloris) nice -n 19 python3 tests/server/attack.py slowloris "$2" "$3" 200 3 ;;
-    sse-churn) nice -n 19 python3 tests/server/attack.py sse-churn "$2" "$3" 300 ;;
-    header-bomb) nice -n 19 python3 tests/server/attack.py header-bomb "$2" "$3" 8 1000000 ;;
+    slowloris) exec python3 tests/server/attack.py slowloris "$2" "$3" 200 3 --nice=19 "${@:4}" ;;
+    sse-churn) exec python3 tests/server/attack.py sse-churn "$2" "$3" 300 --nice=19 "${@:4}" ;;
+    header-bomb) exec python3 tests/server/attack.py header-bomb "$2" "$3" 1000000 1000000 --nice=19 "${@:4}" ;;
   esac
+}
+wait_file() {  # file seconds what
+  for _ in $(seq 1 $(( $2 * 10 ))); do [[ -s $1 ]] && return 0; sleep 0.1; done
+  fail "$3 within $2 s"
 }
 for a in slowloris sse-churn header-bomb; do
   # (a) latency and memory against a finished map
@@ -204,8 +238,9 @@ for a in slowloris sse-churn header-bomb; do
   wait_up "$port" 30
   for _ in $(seq 1 300); do [[ $(status "$port" | json 'd["state"]') == done ]] && break; sleep 0.2; done
   sleep 0.5; rss0=$(rss_of "$sp"); peak=$rss0
-  attack "$a" "$port" "$ATTACK_SECONDS" > "$tmp/attack.out" 2>&1 & ap=$!
-  sleep 1
+  rm -f "$tmp/ready"
+  attack "$a" "$port" "$ATTACK_SECONDS" --ready="$tmp/ready" > "$tmp/attack.out" 2>&1 & ap=$!
+  wait_file "$tmp/ready" 10 "$a: the attack was not established"
   python3 tests/server/attack.py probe "$port" $(( ATTACK_SECONDS - 2 )) 0.05 > "$tmp/probe.out" 2>&1 & pp=$!
   while kill -0 "$ap" 2>/dev/null; do r=$(rss_of "$sp"); (( r > peak )) && peak=$r; sleep 0.2; done
   arc=0; wait "$ap" || arc=$?
@@ -222,31 +257,97 @@ for a in slowloris sse-churn header-bomb; do
   (( rss1 - rss0 < 4096 )) || fail "$a: RSS stayed $(( rss1 - rss0 )) kB above the baseline after the attack"
   kill "$sp"; wait "$sp" || true
 done
-# (b) the mapper's pace during each attack vs unloaded: dump playback at max pace,
-# the attack starting as soon as the server listens (before the first scan is done).
-declare -A t_att
-for run in 1 2; do
-  for a in none slowloris sse-churn header-bomb; do
-    port=$(free_port)
-    "$EXE" serve --profile mapping3DDumpPlayback --input "$tmp/run" --port "$port" --exit-when-done \
-      > "$tmp/8b.log" 2>&1 & sp=$!; pids+=($sp)
-    [[ $a != none ]] && { attack "$a" "$port" 60 > /dev/null 2>&1 & ap=$!; }
-    wait "$sp" || fail "serve (attack pace run) failed: $(cat "$tmp/8b.log")"
-    [[ $a != none ]] && { kill "$ap" 2>/dev/null || true; wait "$ap" 2>/dev/null || true; }
-    s=$(mapper_seconds "$tmp/8b.log"); [[ -n $s ]] || fail "no mapper time in $(cat "$tmp/8b.log")"
-    t_att[$a]="${t_att[$a]:-} $s"
-  done
+
+# (b) the mapper's pace during each attack vs unloaded: playback of a dump of the whole
+# arena at max pace. An attacked run's timed scans are those that started after its
+# attack was established (attack.py --ready): the first timed scan is the number of
+# scans published then + 1, and the unloaded runs around it are timed over the same
+# scans. Per scan: the mapper's wall time of add_scan (time_ms of /api/status, the
+# sum of which is SessionResult::mapping_s).
+timeout 600 "$EXE" serve --pace max --max-scans "$ATTACK_SCANS" --dump "$tmp/run8" --port 0 --exit-when-done \
+  > "$tmp/8d.log" 2>&1 || { cat "$tmp/8d.log"; fail "serve with dump (step 8)"; }
+grep -q "mapping done: $ATTACK_SCANS scans" "$tmp/8d.log" || fail "step 8's dump has not $ATTACK_SCANS scans: $(tail -2 "$tmp/8d.log")"
+# CPU seconds (user + system) of the server's HTTP threads (the niced ones) and of all
+# the others, exited ones included (the mapper, the dump reader, main).
+cpu_of() {
+  python3 - "$1" <<'PY'
+import os, sys
+pid = sys.argv[1]; hz = os.sysconf("SC_CLK_TCK")
+f = lambda path: open(path).read().rsplit(")", 1)[1].split()
+total = sum(int(x) for x in f(f"/proc/{pid}/stat")[11:13])
+http = sum(int(v[11]) + int(v[12]) for v in (f(f"/proc/{pid}/task/{t}/stat") for t in os.listdir(f"/proc/{pid}/task")) if int(v[16]) > 0)
+print(f"{http / hz:.2f} {(total - http) / hz:.2f}")
+PY
+}
+: > "$tmp/8b.runs"
+pace_run() {  # mode round
+  local a=$1 r=$2 port first=0 ap=
+  port=$(free_port)
+  "$EXE" serve --profile mapping3DDumpPlayback --input "$tmp/run8" --port "$port" > "$tmp/8b.log" 2>&1 & sp=$!; pids+=($sp)
+  if [[ $a != none ]]; then
+    rm -f "$tmp/ready"
+    attack "$a" "$port" 600 --ready="$tmp/ready" > "$tmp/8b.attack" 2>&1 & ap=$!
+    wait_file "$tmp/ready" 30 "$a (pace run $r): the attack was not established"
+    first=$(( $(status "$port" | json 'd["scans"]') + 1 ))
+  fi
+  for _ in $(seq 1 1200); do grep -q "mapping done" "$tmp/8b.log" && break; sleep 0.1; done
+  grep -q "mapping done: $ATTACK_SCANS scans" "$tmp/8b.log" || fail "pace run $a $r did not map $ATTACK_SCANS scans: $(tail -3 "$tmp/8b.log")"
+  [[ -z $ap ]] || kill -0 "$ap" 2>/dev/null || fail "pace run $a $r: the attack ended before the mapping: $(cat "$tmp/8b.attack")"
+  status "$port" > "$tmp/8b.$a.$r.json" || fail "pace run $a $r: no final status"
+  local cpu; cpu=$(cpu_of "$sp")
+  local said=-
+  if [[ -n $ap ]]; then
+    kill -TERM "$ap" 2>/dev/null || true; wait "$ap" 2>/dev/null || true
+    said=$(tail -1 "$tmp/8b.attack" | tr ' ' ','); said=${said:-no-output}
+  fi
+  kill "$sp"; wait "$sp" || true
+  echo "$a $r $first $cpu $tmp/8b.$a.$r.json $said" >> "$tmp/8b.runs"
+}
+order=(none)
+for r in $(seq 1 "$ATTACK_ROUNDS"); do order+=(slowloris sse-churn header-bomb none); done
+k=0
+for a in "${order[@]}"; do
+  [[ $a == none ]] && k=$(( k + 1 ))
+  pace_run "$a" "$k"
 done
-python3 - "$ATTACK_MAX_SLOWDOWN" "${t_att[none]}" "${t_att[slowloris]}" "${t_att[sse-churn]}" "${t_att[header-bomb]}" <<'PY' || fail "an attack slowed the mapper beyond $ATTACK_MAX_SLOWDOWN"
-import sys
-lim = float(sys.argv[1]); runs = [list(map(float, a.split())) for a in sys.argv[2:]]
-base = min(runs[0]); ok = True
-print(f"mapper time unloaded {runs[0]} s")
-for name, t in zip(["slowloris", "sse-churn", "header-bomb"], runs[1:]):
-    r = min(t) / base; ok &= r <= lim
-    print(f"mapper time during {name}: {t} s; ratio of the best runs {r:.3f} "
-          f"(bound 1.10: {'met' if r <= 1.10 else 'MISSED'}; fails above {lim})")
+# ATTACK_RUNS_OUT=DIR keeps every run's /api/status and the run list (docs/server.md's figures).
+[[ -n ${ATTACK_RUNS_OUT:-} ]] && { mkdir -p "$ATTACK_RUNS_OUT"; cp "$tmp"/8b.* "$ATTACK_RUNS_OUT"/; }
+python3 - "$ATTACK_MAX_SLOWDOWN" "$tmp/8b.runs" <<'PY' || fail "an attack slowed the mapper beyond $ATTACK_MAX_SLOWDOWN (median of the runs)"
+import json, statistics, sys
+lim = float(sys.argv[1]); runs = []
+for line in open(sys.argv[2]):
+    mode, rnd, first, http_cpu, other_cpu, path, said = line.split()
+    reports = json.load(open(path))["scan_reports"]
+    runs.append(dict(mode=mode, rnd=int(rnd), first=int(first), http=float(http_cpu), cpu=float(other_cpu),
+                     t=[r["time_ms"] / 1000 for r in sorted(reports, key=lambda r: r["index"])],
+                     said=said.replace(",", " ")))
+n = len(runs[0]["t"])
+unloaded = {r["rnd"]: r for r in runs if r["mode"] == "none"}
+print(f"{n} scans per run; unloaded mapper time {[round(sum(u['t']), 2) for u in unloaded.values()]} s "
+      f"(CPU of the mapper and the rest {[u['cpu'] for u in unloaded.values()]} s)")
+ok = True
+for name in ["slowloris", "sse-churn", "header-bomb"]:
+    ratios = []
+    for r in (x for x in runs if x["mode"] == name):
+        w = max(r["first"], 1)  # scan 0 has nothing to match: no mapper work to time
+        if w > n // 2:
+            print(f"  {name} run {r['rnd']}: the attack was established only at scan {w} of {n}")
+            ok = False
+            continue
+        before, after = unloaded[r["rnd"]], unloaded[r["rnd"] + 1]  # the unloaded runs around it
+        base = (sum(before["t"][w:]) + sum(after["t"][w:])) / 2
+        t = sum(r["t"][w:]); ratios.append(t / base)
+        cpu_base = (before["cpu"] + after["cpu"]) / 2
+        print(f"  {name} run {r['rnd']}: scans {w}-{n - 1}: {t:.2f} s vs {base:.2f} s unloaded (mean of "
+              f"{sum(before['t'][w:]):.2f}, {sum(after['t'][w:]):.2f}): ratio {t / base:.3f}; CPU of the "
+              f"mapper and the rest {r['cpu']:.2f} s vs {cpu_base:.2f} s, of the HTTP threads {r['http']:.2f} s; "
+              f"{r['said']}")
+    if ratios:
+        m = statistics.median(ratios); ok &= m <= lim
+        print(f"mapper time during {name} / unloaded: median {m:.3f} of {[round(x, 3) for x in ratios]} "
+              f"(bound {lim}: {'met' if m <= lim else 'MISSED'})")
 sys.exit(0 if ok else 1)
 PY
+fi
 
 echo "test_server_load: all steps passed"

@@ -145,6 +145,30 @@ std::string sse_frame(const MapEvent& e) {
 // One HTTP/1.1 chunk of the event stream's chunked body.
 std::string chunk(const std::string& payload) { return fmt::format("{:x}\r\n{}\r\n", payload.size(), payload); }
 
+// Beast's request parser with the header-field count enforced while parsing: the
+// stock parser stores every field of the head (a 16 KiB head of short lines is ~900
+// inserts into its field index, most of a header bomb's CPU) before the count could be
+// checked. This one refuses field max + 1 and stores nothing after it.
+class CountingRequestParser final : public http::request_parser<http::empty_body> {
+ public:
+  explicit CountingRequestParser(std::size_t max_fields) : max_fields_(max_fields) {}
+  bool too_many_fields() const { return too_many_; }
+
+ private:
+  void on_field_impl(http::field name, beast::string_view name_string, beast::string_view value,
+                     beast::error_code& ec) override {
+    if (++fields_ > max_fields_) {
+      too_many_ = true;
+      ec = http::error::header_limit;
+      return;
+    }
+    get().insert(name, name_string, value);
+  }
+  std::size_t max_fields_;
+  std::size_t fields_ = 0;
+  bool too_many_ = false;
+};
+
 // What a handler answers: a complete response, or "start an event stream".
 struct Reply {
   http::status status = http::status::ok;
@@ -311,7 +335,7 @@ struct HttpServer::Impl::Session : std::enable_shared_from_this<HttpServer::Impl
   net::steady_timer deadline;  // request or write deadline; closes the socket when it passes
   net::steady_timer poll;      // SSE: next look at the event log
   beast::flat_buffer buffer;
-  std::optional<http::request_parser<http::empty_body>> parser;
+  std::optional<CountingRequestParser> parser;
   std::size_t served = 0;
   bool closed = false;
   // SSE state
@@ -372,7 +396,7 @@ struct HttpServer::Impl::Session : std::enable_shared_from_this<HttpServer::Impl
 
   void read_request() {
     if (closed || server->stopping) return close();
-    parser.emplace();
+    parser.emplace(server->params.max_header_count);
     parser->header_limit(static_cast<std::uint32_t>(server->params.max_header_bytes));
     arm(server->params.request_timeout_s);
     http::async_read(socket, buffer, *parser,
@@ -381,6 +405,11 @@ struct HttpServer::Impl::Session : std::enable_shared_from_this<HttpServer::Impl
 
   void on_read(beast::error_code ec) {
     if (closed) return;
+    if (ec == http::error::header_limit && parser->too_many_fields()) {
+      ++server->header_too_large;
+      return reply_and_close(http::status::request_header_fields_too_large,
+                             fmt::format("more than {} header fields", server->params.max_header_count));
+    }
     if (ec == http::error::header_limit || ec == http::error::buffer_overflow) {
       ++server->header_too_large;
       // A request line that alone fills the limit is a long URI (RFC 9110 15.5.15).
@@ -397,12 +426,6 @@ struct HttpServer::Impl::Session : std::enable_shared_from_this<HttpServer::Impl
       return close();
     if (ec) return reply_and_close(http::status::bad_request, "bad request");
     const auto& req = parser->get();
-    const std::size_t fields = static_cast<std::size_t>(std::distance(req.begin(), req.end()));
-    if (fields > server->params.max_header_count) {
-      ++server->header_too_large;
-      return reply_and_close(http::status::request_header_fields_too_large,
-                             fmt::format("more than {} header fields", server->params.max_header_count));
-    }
     Reply r;
     try {
       r = server->handle(req.base());
@@ -452,11 +475,18 @@ struct HttpServer::Impl::Session : std::enable_shared_from_this<HttpServer::Impl
     drain(0);
   }
 
+  // Reads into the request buffer's own storage (up to max_header_bytes + 16 KiB, already
+  // there after a header bomb), not the 512-byte discard array, and at most 64 KiB: the
+  // answer has long reached a client by then, and a header bomb that keeps streaming its
+  // 15 MB head cost the HTTP threads ~2,000 reads for a 1 MiB linger (docs/server.md,
+  // "Where the server spends CPU during an attack").
   void drain(std::size_t total) {
     if (closed) return;
-    constexpr std::size_t kMaxDrain = 1 << 20;
+    constexpr std::size_t kMaxDrain = 64 << 10;
     if (total > kMaxDrain) return close();
-    socket.async_read_some(net::buffer(discard), [self = shared_from_this(), total](beast::error_code ec, std::size_t n) {
+    buffer.clear();
+    const auto room = buffer.prepare(std::max(buffer.capacity(), discard.size()));
+    socket.async_read_some(room, [self = shared_from_this(), total](beast::error_code ec, std::size_t n) {
       if (ec || self->closed) return self->close();
       self->drain(total + n);
     });

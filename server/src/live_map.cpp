@@ -261,7 +261,9 @@ std::optional<PointBuffer> LiveMap::points(std::size_t index, std::size_t stride
 
 EventBatch LiveMap::events_after(std::uint64_t since, std::size_t max_events, std::chrono::milliseconds wait) const {
   std::unique_lock lock(mutex_);
-  changed_.wait_for(lock, wait, [&] { return closed_ || seq_ > since; });
+  // No wait asked (the event loop's polls): a condition-variable wait with a zero timeout
+  // still unlocks, calls futex and relocks, once per idle stream and poll.
+  if (wait.count() > 0) changed_.wait_for(lock, wait, [&] { return closed_ || seq_ > since; });
   EventBatch batch;
   batch.last_seq = seq_;
   batch.closed = closed_;

@@ -13,10 +13,39 @@ stdlib only, loopback (127.0.0.1) only, each ending by itself after SECONDS.
        GET /api/status on a fresh connection every PERIOD s; prints the latency
        percentiles and fails (exit 1) on any error or non-200 answer.
 
-Every attack prints one line "attack=... key=value ..." with what it did."""
-import random, selectors, socket, sys, threading, time
+Options (anywhere after the mode): --ready=FILE writes FILE once the attack is
+established (slowloris: all N sockets open; sse-churn: all N streams open;
+header-bomb: the first 4 bombs answered), so a timed measurement can start after it;
+--nice=N lowers the attack's priority by N from then on (the attacker stands for
+other machines; its start is not niced so that it is established at once on a busy
+machine). SIGTERM ends an attack early, still printing its line.
+
+Every attack prints one line "attack=... key=value ... seconds=S" with what it did."""
+import os, random, selectors, signal, socket, sys, threading, time
 
 HOST = "127.0.0.1"  # never any other address (workplace rule: loopback only)
+READY_FILE = None
+NICE = 0
+STOP = threading.Event()  # set by SIGTERM
+
+
+def running(end):
+    return not STOP.is_set() and time.time() < end
+
+
+def ready():
+    """The attack is established: lower its priority (threads started from here on
+    inherit it; on Linux the nice value is per thread), then tell the load script.
+    Called once, from the main thread."""
+    global READY_FILE, NICE
+    if NICE:
+        os.nice(NICE)
+        NICE = 0
+    if READY_FILE:
+        with open(READY_FILE + ".tmp", "w") as f:
+            f.write("%.3f\n" % time.time())
+        os.rename(READY_FILE + ".tmp", READY_FILE)
+        READY_FILE = None
 
 
 def connect(port, timeout=5.0):
@@ -47,9 +76,11 @@ def slowloris(port, seconds, n=200, period=3.0):
         socks[s] = time.time() + random.uniform(0, period)
         sel.register(s, selectors.EVENT_READ)
 
+    t0 = time.time()
     for _ in range(n):
         open_one()
-    while time.time() < end:
+    ready()
+    while running(end):
         for key, _ in sel.select(timeout=0.05):
             s = key.fileobj
             try:
@@ -73,7 +104,8 @@ def slowloris(port, seconds, n=200, period=3.0):
                 socks[s] = now + period
     for s in socks:
         s.close()
-    print("attack=slowloris sockets=%d opened=%d cut_by_server=%d header_lines=%d" % (n, opened, cut, lines))
+    print("attack=slowloris sockets=%d opened=%d cut_by_server=%d header_lines=%d seconds=%.1f"
+          % (n, opened, cut, lines, time.time() - t0))
 
 
 def sse_churn(port, seconds, n=300):
@@ -99,9 +131,11 @@ def sse_churn(port, seconds, n=300):
         del socks[s]
         s.close()
 
+    t0 = time.time()
     for _ in range(n):
         open_one()
-    while time.time() < end:
+    ready()
+    while running(end):
         for key, _ in sel.select(timeout=0.02):
             s = key.fileobj
             try:
@@ -121,8 +155,8 @@ def sse_churn(port, seconds, n=300):
                 open_one()
     for s in list(socks):
         s.close()
-    print("attack=sse-churn clients=%d streams_opened=%d events=%d bytes=%d connect_failures=%d"
-          % (n, streams, events, bytes_in, failed))
+    print("attack=sse-churn clients=%d streams_opened=%d events=%d bytes=%d connect_failures=%d seconds=%.1f"
+          % (n, streams, events, bytes_in, failed, time.time() - t0))
     return 0
 
 
@@ -133,6 +167,8 @@ def header_bomb(port, seconds, n=8, headers=1000000):
     block = b"".join(b"X-Bomb-%07d: y\r\n" % i for i in range(10000))  # ~200 kB, sent over and over
 
     def one(k):
+        if not running(end):
+            return  # no time left to send a head over the limit: not an attack request
         code = "none"
         try:
             s = socket.create_connection((HOST, port), timeout=5)
@@ -149,7 +185,9 @@ def header_bomb(port, seconds, n=8, headers=1000000):
             s.sendall(b"GET /api/status HTTP/1.1\r\nHost: x\r\n")
             sent = 0
             try:
-                while sent < headers and time.time() < end:
+                # The first block (~200 kB) always goes: a started request is a bomb over
+                # any header limit, even when the time ends or SIGTERM comes meanwhile.
+                while sent == 0 or (sent < headers and running(end)):
                     s.sendall(block)
                     sent += 10000
                 s.sendall(b"\r\n")  # a complete head: the server must not have parsed it all
@@ -164,23 +202,26 @@ def header_bomb(port, seconds, n=8, headers=1000000):
         with lock:
             answers[code] = answers.get(code, 0) + 1
 
+    t0 = time.time()
     done = 0
-    while done < n and time.time() < end:
+    while done < n and running(end):
         batch = [threading.Thread(target=one, args=(done + i,)) for i in range(min(4, n - done))]
         for t in batch:
             t.start()
         for t in batch:
             t.join()
         done += len(batch)
-    print("attack=header-bomb requests=%d headers_each=%d answers=%s"
-          % (done, headers, ",".join("%s:%d" % kv for kv in sorted(answers.items()))))
+        ready()
+    done = sum(answers.values())  # requests started after a SIGTERM are not sent
+    print("attack=header-bomb requests=%d headers_each=%d answers=%s seconds=%.1f"
+          % (done, headers, ",".join("%s:%d" % kv for kv in sorted(answers.items())), time.time() - t0))
     return 0 if set(answers) == {"431"} else 1
 
 
 def probe(port, seconds, period=0.05):
     end = time.time() + seconds
     lat, errors = [], []
-    while time.time() < end:
+    while running(end):
         t0 = time.time()
         try:
             s = socket.create_connection((HOST, port), timeout=5)
@@ -211,7 +252,7 @@ def probe(port, seconds, period=0.05):
 def wait_port(port, limit=30.0):
     """The server may still be starting: the attack begins as soon as it listens."""
     end = time.time() + limit
-    while time.time() < end:
+    while running(end):
         try:
             socket.create_connection((HOST, port), timeout=1).close()
             return
@@ -221,8 +262,17 @@ def wait_port(port, limit=30.0):
 
 
 if __name__ == "__main__":
-    mode, port, seconds = sys.argv[1], int(sys.argv[2]), float(sys.argv[3])
-    extra = [float(a) for a in sys.argv[4:]]
+    signal.signal(signal.SIGTERM, lambda *_: STOP.set())
+    args = [a for a in sys.argv[1:] if not a.startswith("--")]
+    for a in sys.argv[1:]:
+        if a.startswith("--ready="):
+            READY_FILE = a[len("--ready="):]
+        elif a.startswith("--nice="):
+            NICE = int(a[len("--nice="):])
+        elif a.startswith("--"):
+            sys.exit("attack: unknown option " + a)
+    mode, port, seconds = args[0], int(args[1]), float(args[2])
+    extra = [float(a) for a in args[3:]]
     wait_port(port)
     if mode == "slowloris":
         slowloris(port, seconds, int(extra[0]) if extra else 200, extra[1] if len(extra) > 1 else 3.0)

@@ -138,6 +138,32 @@ TEST_F(HardeningTest, HeaderLimitsAnswer431) {
   EXPECT_EQ(server_->stats().header_too_large, 3u);
 }
 
+// Item 12: the field count is enforced while the head is parsed: field max + 1 is
+// answered 431 at once, though the head is neither complete nor over the byte limit
+// (a parser that stores every field first and counts after the head's end kept the
+// connection, and stored ~900 fields of a bomb, until the request deadline).
+TEST_F(HardeningTest, HeaderCountIsRefusedBeforeTheHeadEnds) {
+  HttpServerParams p;
+  p.max_header_count = 50;
+  p.request_timeout_s = 10.0;
+  start(p);
+  std::string head = "GET /api/status HTTP/1.1\r\nHost: x\r\n";
+  for (int i = 0; i < 80; ++i) head += "X-" + std::to_string(i) + ": 1\r\n";  // no blank line: not complete
+  ASSERT_LT(head.size(), p.max_header_bytes);
+  const int fd = connect_loopback(port_);
+  ASSERT_GE(fd, 0);
+  const auto t0 = Clock::now();
+  ASSERT_TRUE(send_all(fd, head));
+  const std::string answer = read_some(fd, 5000ms, "header fields");  // the end of the 431's body
+  const double ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+  ::close(fd);
+  EXPECT_EQ(status_of(answer), 431) << answer;
+  EXPECT_NE(answer.find("more than 50 header fields"), std::string::npos) << answer;
+  EXPECT_LT(ms, 2000.0) << "the refusal waited for the head's end or a deadline";
+  EXPECT_EQ(server_->stats().header_too_large, 1u);
+  EXPECT_EQ(server_->stats().timed_out, 0u);
+}
+
 // Item 12: a head of a million header lines (~20 MB, the bomb) costs the
 // server nothing lasting: it answers 431 after max_header_bytes and closes.
 TEST_F(HardeningTest, HeaderBombIsRefusedWithoutMemoryGrowth) {
