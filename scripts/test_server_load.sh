@@ -38,11 +38,15 @@ ATTACK_SECONDS="${ATTACK_SECONDS:-12}"
 # playback) played back ATTACK_ROUNDS times per attack, unloaded runs interleaved
 # (U S C H U S C H ... U). Each attacked run's mapper time over the scans that started
 # after its attack was established is divided by the mean of the two unloaded runs
-# around it over the same scans; the step fails when the median of these ratios for
-# an attack exceeds ATTACK_MAX_SLOWDOWN (docs/server.md, "Tests").
+# around it over the same scans (tests/server/attack_pace.py). The step fails when the
+# median of these ratios for an attack exceeds ATTACK_MAX_SLOWDOWN, provided the
+# unloaded runs agree with each other within it (else the machine is too busy with
+# other sessions' work to resolve 10 %: the verdict says NOT RESOLVED and the step
+# fails above ATTACK_PATHOLOGY, a mapper that waits on clients; docs/server.md, "Tests").
 ATTACK_SCANS="${ATTACK_SCANS:-20}"
 ATTACK_ROUNDS="${ATTACK_ROUNDS:-3}"
 ATTACK_MAX_SLOWDOWN="${ATTACK_MAX_SLOWDOWN:-1.10}"
+ATTACK_PATHOLOGY="${ATTACK_PATHOLOGY:-1.5}"
 [[ -x "$EXE" ]] || { echo "test_server_load: $EXE not built" >&2; exit 1; }
 tmp="$(mktemp -d)"
 pids=()
@@ -312,42 +316,8 @@ for a in "${order[@]}"; do
 done
 # ATTACK_RUNS_OUT=DIR keeps every run's /api/status and the run list (docs/server.md's figures).
 [[ -n ${ATTACK_RUNS_OUT:-} ]] && { mkdir -p "$ATTACK_RUNS_OUT"; cp "$tmp"/8b.* "$ATTACK_RUNS_OUT"/; }
-python3 - "$ATTACK_MAX_SLOWDOWN" "$tmp/8b.runs" <<'PY' || fail "an attack slowed the mapper beyond $ATTACK_MAX_SLOWDOWN (median of the runs)"
-import json, statistics, sys
-lim = float(sys.argv[1]); runs = []
-for line in open(sys.argv[2]):
-    mode, rnd, first, http_cpu, other_cpu, path, said = line.split()
-    reports = json.load(open(path))["scan_reports"]
-    runs.append(dict(mode=mode, rnd=int(rnd), first=int(first), http=float(http_cpu), cpu=float(other_cpu),
-                     t=[r["time_ms"] / 1000 for r in sorted(reports, key=lambda r: r["index"])],
-                     said=said.replace(",", " ")))
-n = len(runs[0]["t"])
-unloaded = {r["rnd"]: r for r in runs if r["mode"] == "none"}
-print(f"{n} scans per run; unloaded mapper time {[round(sum(u['t']), 2) for u in unloaded.values()]} s "
-      f"(CPU of the mapper and the rest {[u['cpu'] for u in unloaded.values()]} s)")
-ok = True
-for name in ["slowloris", "sse-churn", "header-bomb"]:
-    ratios = []
-    for r in (x for x in runs if x["mode"] == name):
-        w = max(r["first"], 1)  # scan 0 has nothing to match: no mapper work to time
-        if w > n // 2:
-            print(f"  {name} run {r['rnd']}: the attack was established only at scan {w} of {n}")
-            ok = False
-            continue
-        before, after = unloaded[r["rnd"]], unloaded[r["rnd"] + 1]  # the unloaded runs around it
-        base = (sum(before["t"][w:]) + sum(after["t"][w:])) / 2
-        t = sum(r["t"][w:]); ratios.append(t / base)
-        cpu_base = (before["cpu"] + after["cpu"]) / 2
-        print(f"  {name} run {r['rnd']}: scans {w}-{n - 1}: {t:.2f} s vs {base:.2f} s unloaded (mean of "
-              f"{sum(before['t'][w:]):.2f}, {sum(after['t'][w:]):.2f}): ratio {t / base:.3f}; CPU of the "
-              f"mapper and the rest {r['cpu']:.2f} s vs {cpu_base:.2f} s, of the HTTP threads {r['http']:.2f} s; "
-              f"{r['said']}")
-    if ratios:
-        m = statistics.median(ratios); ok &= m <= lim
-        print(f"mapper time during {name} / unloaded: median {m:.3f} of {[round(x, 3) for x in ratios]} "
-              f"(bound {lim}: {'met' if m <= lim else 'MISSED'})")
-sys.exit(0 if ok else 1)
-PY
+python3 tests/server/attack_pace.py "$tmp/8b.runs" "$ATTACK_MAX_SLOWDOWN" "$ATTACK_PATHOLOGY" ||
+  fail "an attack slowed the mapper beyond its bound (median of the runs, see above)"
 fi
 
 echo "test_server_load: all steps passed"
