@@ -32,6 +32,15 @@ void merge_into(SurfacePatch& a, const SurfacePatch& b, float band) {
     a.top_sum += b.top_sum;
     a.top_count += b.top_count;
   }
+  // The bottom layer, mirrored: it belongs to the lower patch.
+  if (b.lo < a.lo) {
+    const bool keep = a.lo <= b.lo + band;
+    a.base_sum = b.base_sum + (keep ? a.base_sum : 0.0f);
+    a.base_count = b.base_count + (keep ? a.base_count : 0);
+  } else if (b.lo <= a.lo + band) {
+    a.base_sum += b.base_sum;
+    a.base_count += b.base_count;
+  }
   a.lo = std::min(a.lo, b.lo);
   a.hi = std::max(a.hi, b.hi);
 }
@@ -52,6 +61,8 @@ void ElevationMapParams::validate() const {
   require_in_range("elevation.max_above_sensor", max_above_sensor, 0.0, 1000.0);
   require_in_range("elevation.max_patches", max_patches, 1, 4);
   require_in_range("elevation.min_top_points", min_top_points, 1, 1000);
+  require_in_range("elevation.min_layer_share", min_layer_share, 0.0, 1.0);
+  require_in_range("elevation.leak_ratio", leak_ratio, 1.0, 1000.0);
   require_in_range("elevation.max_extent", max_extent, 1.0, 1e6);
   if (max_extent / cell_size > 1e9)
     throw InvalidArgument("elevation.max_extent / elevation.cell_size must stay below 1e9 cells");
@@ -127,8 +138,8 @@ void ElevationMap::add_point(ElevationCell& c, float z) {
     SurfacePatch p;
     p.lo = p.hi = p.mean = z;
     p.count = 1;
-    p.top_sum = z;
-    p.top_count = 1;
+    p.top_sum = p.base_sum = z;
+    p.top_count = p.base_count = 1;
     c.patches[static_cast<std::size_t>(at)] = p;
     ++c.used;
     return;
@@ -149,6 +160,14 @@ void ElevationMap::add_point(ElevationCell& c, float z) {
   } else if (z >= std::max(p.hi, z) - band) {
     p.top_sum += z;
     ++p.top_count;
+  }
+  // The bottom layer, mirrored (the floor under stray returns, ElevationMap::grid).
+  if (z < p.lo - band) {
+    p.base_sum = z;
+    p.base_count = 1;
+  } else if (z <= std::min(p.lo, z) + band) {
+    p.base_sum += z;
+    ++p.base_count;
   }
   p.lo = std::min(p.lo, z);
   p.hi = std::max(p.hi, z);
@@ -209,6 +228,42 @@ const ElevationCell* ElevationMap::cell_at(double x, double y) const {
   return it == cells_.end() ? nullptr : &it->second;
 }
 
+std::uint32_t ElevationMap::elevated_points(std::int32_t ix, std::int32_t iy) const {
+  const auto it = cells_.find(key(ix, iy));
+  if (it == cells_.end() || it->second.used == 0) return 0;
+  const SurfacePatch& p = it->second.ground();
+  return p.count - std::min(p.count, p.base_count);
+}
+
+double ElevationMap::surface_height(std::int32_t ix, std::int32_t iy) const {
+  const SurfacePatch& p = cells_.at(key(ix, iy)).ground();
+  const auto min_pts = static_cast<std::uint32_t>(params_.min_top_points);
+  // Cells with few points keep their top layer: there is no majority to outvote it.
+  if (p.count < 4u * min_pts) return p.height();
+  const double n = static_cast<double>(p.count), share = params_.min_layer_share;
+  // The top layer is the surface when it holds enough of the patch's points, and
+  // whenever the bottom layer does not (then the points are spread over the height
+  // of a face in the cell: a wall, a box side, an obstacle as high as its top).
+  if (p.top_count >= min_pts && static_cast<double>(p.top_count) >= share * n) return p.height();
+  if (p.base_count < min_pts || static_cast<double>(p.base_count) < share * n) return p.height();
+  // A thin top over a well-populated bottom layer. A top of fewer than min_top_points
+  // is stray returns (mixed pixels, grazing-angle noise): the floor below stands.
+  if (p.top_count < min_pts) return p.base_height();
+  // Otherwise the points above the floor are either a face in this cell or the tail
+  // of a face next door: range noise (1 cm, 1 % beyond 1 m) strews a wall's returns
+  // 5-10 cm into the lane, thinning out away from the face. A neighbour holding
+  // leak_ratio times as many points above its floor holds the face: here the floor
+  // stands. A face on the edge between two cells leaves both about equal: both keep
+  // their top, as the face belongs to both.
+  const std::uint32_t own = p.count - std::min(p.count, p.base_count);
+  for (int dj = -1; dj <= 1; ++dj)
+    for (int di = -1; di <= 1; ++di)
+      if ((di != 0 || dj != 0) &&
+          static_cast<double>(elevated_points(ix + di, iy + dj)) >= params_.leak_ratio * static_cast<double>(own))
+        return p.base_height();
+  return p.height();
+}
+
 ElevationGrid ElevationMap::grid(int pad) const {
   const double c = params_.cell_size;
   if (cells_.empty()) return ElevationGrid::unknown(c, 0.0, 0.0, 1, 1);
@@ -228,14 +283,14 @@ ElevationGrid ElevationMap::grid(double x0, double y0, int nx, int ny) const {
       const Eigen::Vector2d ctr = g.center(i, j);
       const ElevationCell* cell = cell_at(ctr.x(), ctr.y());
       if (cell == nullptr || cell->used == 0) continue;
+      // The cell's index exactly as cell_at() computed it (x · (1/c), not x / c: they
+      // can round apart on a cell edge).
+      const double inv = 1.0 / c;
+      const auto ix = static_cast<std::int32_t>(std::floor(ctr.x() * inv));
+      const auto iy = static_cast<std::int32_t>(std::floor(ctr.y() * inv));
       const SurfacePatch& p = cell->ground();
       const std::size_t k = g.index(i, j);
-      // A top layer of only a few points in a cell of many is most likely stray
-      // returns (mixed pixels at edges, noise at grazing angles): then the
-      // patch mean stands for the surface. Cells with few points keep their top.
-      const bool stray = p.top_count < static_cast<std::uint32_t>(params_.min_top_points) &&
-                         p.count >= 4u * static_cast<std::uint32_t>(params_.min_top_points);
-      g.height[k] = stray ? p.mean : static_cast<float>(p.height());
+      g.height[k] = static_cast<float>(surface_height(ix, iy));
       g.min[k] = p.lo;
       g.max[k] = p.hi;
       g.mean[k] = p.mean;

@@ -171,23 +171,116 @@ TEST(ElevationMap, ParametersOutOfRangeAreRefusedWithTheRange) {
 }
 
 TEST(ElevationMap, AFewStrayPointsAboveManyDoNotMakeTheHeight) {
-  // 40 floor points within 1 cm and two stray returns chained up a face to
+  // 40 floor points within 1 mm and two stray returns chained up a face to
   // 0.45 m: fewer than min_top_points (3) in the top layer of a 42-point patch,
-  // so the height is the patch mean, not the stray top.
+  // so the height is the floor under them (the bottom layer: the points within
+  // the 4 cm band of the lowest), not the stray top and not the patch mean.
   ElevationMap map;
   std::vector<Point3f> pts;
-  for (int k = 0; k < 40; ++k) pts.emplace_back(0.02f, 0.02f, 0.0001f * static_cast<float>(k % 10));
+  double floor_sum = 0.0;
+  for (int k = 0; k < 40; ++k) {
+    pts.emplace_back(0.02f, 0.02f, 0.0001f * static_cast<float>(k % 10));
+    floor_sum += static_cast<double>(pts.back().z());
+  }
   pts.emplace_back(0.02f, 0.02f, 0.25f);
   pts.emplace_back(0.02f, 0.02f, 0.45f);
   map.insert(pts);
   const ElevationGrid g = map.grid();
   EXPECT_NEAR(g.max[0], 0.45, 1e-6);
-  EXPECT_NEAR(g.height[0], g.mean[0], 1e-7);
-  EXPECT_LT(g.height[0], 0.02);
-  // Three points up there are a surface (the top of a post seen from afar).
-  pts.emplace_back(0.02f, 0.02f, 0.44f);
-  pts.emplace_back(0.02f, 0.02f, 0.46f);
+  EXPECT_NEAR(g.height[0], floor_sum / 40.0, 1e-6);
+  EXPECT_GT(g.mean[0], 0.01);  // the mean would have been pulled up by 1.7 cm
+  // Three points up there are a surface (the top of a post seen from afar) when
+  // the top layer holds its share (min_layer_share 0.25 of the patch): 3 of 5.
   ElevationMap post;
-  post.insert(pts);
+  post.insert(column(0.02, 0.02, {0.0, 0.0, 0.44, 0.45, 0.46}));
   EXPECT_NEAR(post.grid().height[0], (0.44 + 0.45 + 0.46) / 3.0, 1e-6);
+}
+
+namespace {
+
+// A wall face on the west edge of cell (0, 0): floor points at z_floor, then
+// `elevated` points strewn up the face (0.2, 0.3, ... m, rising, each starting a
+// new top layer) ending in a top layer of three points at 1.05, 1.07, 1.09 m.
+std::vector<Point3f> floor_and_face(double x, double y, int floor_points, double z_floor, int elevated) {
+  std::vector<Point3f> p;
+  for (int k = 0; k < floor_points; ++k) p.emplace_back(static_cast<float>(x), static_cast<float>(y), static_cast<float>(z_floor));
+  for (int k = 0; k < elevated - 3; ++k)
+    p.emplace_back(static_cast<float>(x), static_cast<float>(y), static_cast<float>(0.2 + 0.8 * k / std::max(1, elevated - 4)));
+  for (double z : {1.05, 1.07, 1.09}) p.emplace_back(static_cast<float>(x), static_cast<float>(y), static_cast<float>(z));
+  return p;
+}
+
+}  // namespace
+
+TEST(ElevationMap, ATailOfAFaceNextDoorLeavesTheFloor) {
+  // Cell (1, 0): 20 floor points at 1 cm and 12 points strewn above (a top layer of
+  // 3 of 32 < 25 %, a floor layer of 20 of 32). Cell (0, 0) beside it: the face,
+  // with 40 points above its floor: more than leak_ratio (3) times 12, so the
+  // points in cell (1, 0) are the face's tail: its height is its floor.
+  ElevationMap map;
+  map.insert(floor_and_face(0.07, 0.02, 20, 0.01, 12));
+  map.insert(floor_and_face(0.02, 0.02, 10, 0.0, 40));
+  ElevationGrid g = map.grid();
+  ASSERT_EQ(g.nx, 2);
+  EXPECT_NEAR(g.height[1], 0.01, 1e-6);
+  // The face cell: 10 of 50 on its floor (< 25 %), 3 in its top: neither layer
+  // holds a share, the points stand up a face: an obstacle as high as its top.
+  EXPECT_NEAR(g.height[0], 1.07, 1e-6);
+  // Alone, cell (1, 0) holds the face itself (nothing next door holds more): its top.
+  ElevationMap alone;
+  alone.insert(floor_and_face(0.07, 0.02, 20, 0.01, 12));
+  EXPECT_NEAR(alone.grid().height[0], 1.07, 1e-6);
+  // A face on the edge between two cells leaves both about equal: both keep the top.
+  ElevationMap edge;
+  edge.insert(floor_and_face(0.07, 0.02, 20, 0.01, 12));
+  edge.insert(floor_and_face(0.02, 0.02, 20, 0.01, 14));
+  g = edge.grid();
+  EXPECT_NEAR(g.height[0], 1.07, 1e-6);
+  EXPECT_NEAR(g.height[1], 1.07, 1e-6);
+  // With leak_ratio 1 the neighbour with at least as many raised points holds the
+  // face: the cell with 14 keeps its top, the one with 12 is floor.
+  ElevationMapParams p;
+  p.leak_ratio = 1.0;
+  ElevationMap eager(p);
+  eager.insert(floor_and_face(0.07, 0.02, 20, 0.01, 12));
+  eager.insert(floor_and_face(0.02, 0.02, 20, 0.01, 14));
+  g = eager.grid();
+  EXPECT_NEAR(g.height[0], 1.07, 1e-6);
+  EXPECT_NEAR(g.height[1], 0.01, 1e-6);
+}
+
+TEST(ElevationMap, BottomLayerFollowsTheLowestPointsAndMerges) {
+  // Points within the band of the lowest form the bottom layer; a new lowest more
+  // than the band below starts it again (as the top layer does upwards).
+  ElevationMap map;
+  map.insert(column(0.02, 0.02, {0.30, 0.31, 0.10, 0.11, 0.12, 0.30}));
+  const ElevationCell* c = map.cell_at(0.02, 0.02);
+  ASSERT_NE(c, nullptr);
+  EXPECT_EQ(c->ground().base_count, 3u);
+  EXPECT_NEAR(c->ground().base_height(), 0.11, 1e-6);
+  // Two patches (gap 0.1) merged by a bridging point: the lower patch's bottom layer stays.
+  ElevationMapParams p;
+  p.overhang_gap = 0.1;
+  ElevationMap two(p);
+  two.insert(column(0.02, 0.02, {0.5, 0.51, 0.0, 0.01, 0.02}));
+  ASSERT_EQ(two.cell_at(0.02, 0.02)->used, 2);
+  two.insert(column(0.02, 0.02, {0.1, 0.2, 0.3, 0.4}));
+  const ElevationCell* m = two.cell_at(0.02, 0.02);
+  ASSERT_EQ(m->used, 1);
+  EXPECT_EQ(m->ground().base_count, 3u);
+  EXPECT_NEAR(m->ground().base_height(), 0.01, 1e-6);
+}
+
+TEST(ElevationMap, LayerRuleParametersAreRefusedOutOfRange) {
+  ElevationMapParams p;
+  p.min_layer_share = 1.5;
+  EXPECT_THROW(ElevationMap{p}, InvalidArgument);
+  p = {};
+  p.leak_ratio = 0.5;
+  try {
+    ElevationMap m(p);
+    FAIL() << "leak_ratio 0.5 accepted";
+  } catch (const InvalidArgument& e) {
+    EXPECT_NE(std::string(e.what()).find("elevation.leak_ratio"), std::string::npos) << e.what();
+  }
 }

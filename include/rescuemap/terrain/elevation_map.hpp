@@ -16,8 +16,14 @@
 // The height of a patch is the mean of its points in the top `surface_band`
 // of the patch (what the robot stands on: the top of a step, not its face),
 // so range noise averages out on flat ground instead of biasing the maximum
-// upwards; a top layer of fewer than `min_top_points` over a patch of many is
-// taken for stray returns and the patch mean stands in (ElevationMap::grid).
+// upwards. Each patch also keeps its bottom layer (the points within the band
+// of its lowest). Where a patch of many points has a thin top (fewer than
+// `min_top_points` or `min_layer_share` of its points) over a well-populated
+// bottom, the points above the floor are stray returns, or the tail of a face
+// in a neighbouring cell strewn into this one by range noise (a neighbour with
+// `leak_ratio` times as many points above its floor): then the bottom layer is
+// the surface. Where neither layer holds a share, the points stand up a face in
+// the cell, an obstacle as high as its top (ElevationMap::surface_height).
 // Per patch: min, max, mean, count and variance of all its points.
 
 #include <array>
@@ -42,7 +48,9 @@ struct ElevationMapParams {
   double min_range = 0.0;         // m, points nearer the sensor origin are ignored, [0, 1000]
   double max_range = 0.0;         // m, points farther are ignored (0 = no limit), [0, 1e5]
   double max_above_sensor = 0.0;  // m, points higher above the sensor origin are ignored (0 = no limit), [0, 1000]
-  int min_top_points = 3;         // a top layer with fewer points is taken for stray returns: the height is then the patch mean, [1, 1000]
+  int min_top_points = 3;         // a layer (top or bottom) needs this many points to be a surface, [1, 1000]
+  double min_layer_share = 0.25;  // ... and this share of its patch's points, once the patch has 4·min_top_points, [0, 1]
+  double leak_ratio = 3.0;        // a neighbour with this many times the points above its floor holds the face, [1, 1000]
   int max_patches = 4;            // patches kept per cell (the two nearest merge beyond), [1, 4]
   double max_extent = 1e4;        // m, |x|, |y| beyond this are refused (a grid index must fit), [1, 1e6]
 
@@ -58,9 +66,12 @@ struct SurfacePatch {
   float mean = 0.0f;           // of all points (Welford's running mean)
   float m2 = 0.0f;             // sum of squared deviations from the mean (Welford)
   float top_sum = 0.0f;        // sum of the points within surface_band of hi when they arrived
+  float base_sum = 0.0f;       // the same for the bottom layer: points within surface_band of lo
   std::uint32_t count = 0;
   std::uint32_t top_count = 0;
+  std::uint32_t base_count = 0;
   double height() const { return top_count > 0 ? static_cast<double>(top_sum) / top_count : hi; }
+  double base_height() const { return base_count > 0 ? static_cast<double>(base_sum) / base_count : lo; }
   double variance() const { return count > 1 ? static_cast<double>(m2) / (count - 1) : 0.0; }
 };
 
@@ -121,6 +132,10 @@ class ElevationMap {
 
  private:
   void add_point(ElevationCell& cell, float z);
+  // The height the ground patch of cell (ix, iy) stands for (the rule: file comment).
+  double surface_height(std::int32_t ix, std::int32_t iy) const;
+  // Points of the cell's ground patch above its bottom layer (0 for an empty cell).
+  std::uint32_t elevated_points(std::int32_t ix, std::int32_t iy) const;
   ElevationMapParams params_;
   std::unordered_map<std::uint64_t, ElevationCell> cells_;
   std::int32_t ix_min_ = std::numeric_limits<std::int32_t>::max(), ix_max_ = std::numeric_limits<std::int32_t>::min();
