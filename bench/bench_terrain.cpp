@@ -1,32 +1,46 @@
 // Terrain maps of the simulated arena against the truth (issue 17, docs/terrain.md).
 // Simulates the arena with the RoboCup Rescue terrain elements (15° and 30°
-// ramps, stepfield, pit, stair step), maps the run with metascan (its own
-// registration errors in play: the map is placed in the world only by the first
-// stop's true pose, as an operator who knows where the robot started would),
-// builds the elevation grid scan by scan and compares, cell by cell, with the
-// truth derived from the arena mesh: the true top surface of each 5 cm cell
-// (the highest of 4 × 4 ray-cast heights in it), judged by the same
-// traversability code for the same robot.
+// ramps, stepfield, pit, stair step), maps the run with metascan with the demo's
+// settings (profiles/demo.yaml; its own registration errors in play: the map is
+// placed in the world by one rigid transform, the trajectory's fit onto the truth
+// as the demo's ATE does), builds the elevation grid scan by scan and compares,
+// cell by cell, with the truth derived from the arena mesh: per 5 cm cell the
+// map's own height rule applied to 5 × 5 ray-cast heights in it, judged by the
+// same traversability code for the same robot.
 //
-// Usage: bench_terrain [seed=1] [out_dir=""] [grid_offset_m=0] [free_known_fraction]   (out_dir: dumps of
-// the run with the mapped and the true world-frame poses, for `rescuemap terrain
-// OUT/dump --sensor-in-scan 0.17 0 0.45`, and truth.ply: the true surface, one
-// point per cell, for `rescuemap terrain OUT/truth.ply`)
+// Usage: bench_terrain [seed=1] [out_dir=""] [grid_offset_m=0] [free_known_fraction]
+//   out_dir: dumps of the run with the mapped and the true world-frame poses, for
+//     `rescuemap terrain OUT/dump --sensor-in-scan 0.17 0 0.45`; truth.ply, the true
+//     surface, one point per cell, for `rescuemap terrain OUT/truth.ply`; and the
+//     diagnostics errors_{metascan,true}.png (where the classes disagree) and
+//     cells_{metascan,true}.csv (every cell: classes, heights, patch statistics).
+//   BENCH_TERRAIN_REUSE=1: the scans and poses from OUT/dump and OUT/dump_truth of an
+//     earlier call (same seed) instead of simulating and mapping again.
+//   BENCH_TERRAIN_ANCHOR_FIRST=1: place the map by the first stop's true pose instead.
+//   BENCH_TERRAIN_LAYER_SHARE, BENCH_TERRAIN_LEAK_RATIO: ElevationMapParams overrides.
+//   BENCH_TERRAIN_WORST=1: print the largest surface-cell height errors.
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <map>
+#include <sstream>
 #include <tuple>
 #include <string>
 #include <vector>
 
+#include "rescuemap/config/yaml.hpp"
+#include "rescuemap/eval/trajectory_error.hpp"
 #include "rescuemap/io/cloud_io.hpp"
 #include "rescuemap/io/dump.hpp"
+#include "rescuemap/io/png_image.hpp"
 #include "rescuemap/mapping/mapper.hpp"
+#include "rescuemap/mapping/mapper_schema.hpp"
 #include "rescuemap/sim/robot_run.hpp"
 #include "rescuemap/terrain/elevation_map.hpp"
 #include "rescuemap/terrain/traversability.hpp"
@@ -47,7 +61,8 @@ using rescuemap::bench::now_s;
 // `edge` marks cells next to a discontinuity of the truth (a neighbour more
 // than 5 cm higher or lower: step edges, wall feet), where a 5 cm grid cannot
 // be right to the centimetre.
-ElevationGrid truth_grid(const Arena& arena, double c, double x0, double y0, int nx, int ny, std::vector<bool>* edge) {
+ElevationGrid truth_grid(const Arena& arena, double c, double band, double x0, double y0, int nx, int ny,
+                         std::vector<bool>* edge) {
   ElevationGrid g = ElevationGrid::unknown(c, x0, y0, nx, ny);
   constexpr int n = 5;
   constexpr double eps = 0.002;
@@ -55,14 +70,27 @@ ElevationGrid truth_grid(const Arena& arena, double c, double x0, double y0, int
     for (int i = 0; i < nx; ++i) {
       double hi = -std::numeric_limits<double>::infinity();
       bool all = true;
+      std::array<double, n * n> zs{};
       for (int b = 0; b < n; ++b)
         for (int a = 0; a < n; ++a) {
           const double fx = -eps + (c + 2 * eps) * a / (n - 1), fy = -eps + (c + 2 * eps) * b / (n - 1);
           const double z = arena.ground_height(x0 + i * c + fx, y0 + j * c + fy, 3.0);
           if (!std::isfinite(z)) all = false;
+          zs[static_cast<std::size_t>(b * n + a)] = z;
           hi = std::max(hi, z);
         }
       if (!all) continue;
+      // The map's own height rule on the true surface: the mean of the samples within
+      // surface_band of the highest (a step's top, a wall on the edge), not the
+      // highest, which on a ramp of angle a lies c/2·tan a above the cell's middle.
+      double top_sum = 0.0;
+      int top_n = 0;
+      for (double z : zs)
+        if (z >= hi - band) {
+          top_sum += z;
+          ++top_n;
+        }
+      hi = top_sum / top_n;
       const std::size_t k = g.index(i, j);
       g.height[k] = g.min[k] = g.max[k] = g.mean[k] = static_cast<float>(hi);
       g.variance[k] = 0.0f;
@@ -83,27 +111,90 @@ ElevationGrid truth_grid(const Arena& arena, double c, double x0, double y0, int
 }
 
 struct Setup {
-  const RobotRun* run = nullptr;
   const std::vector<SimulatedStop>* stops = nullptr;
   TraversabilityParams tp;
   ElevationMapParams ep;
-  double x0 = 0, y0 = 0;
+  double x0 = 0, y0 = 0;  // the window's corner in the map grid's (shifted) frame
+  double shift = 0.0;     // m, the world's x and y in that frame are shifted by this
   int nx = 0, ny = 0;
   ElevationGrid truth;
   std::vector<bool> edge;
   TraversabilityGrid t_true;
+  std::string out;  // diagnostics (error pictures, per-cell CSV) when not empty
 };
 
+// Where the classes and heights disagree, one 4 × 4 pixel square per cell, top row
+// north: right calls pale (free green, risky orange, blocked pink), blocked called
+// free red, free called blocked blue, free called risky yellow, risky called free
+// magenta, risky called blocked cyan, blocked called risky brown, known in the truth
+// but unknown in the map grey, not scored (true top >= 1 m) dark grey. And the cells
+// as CSV (truth and map class, heights, patch statistics, measures) for a closer look.
+void write_error_diagnostics(const Setup& su, const ElevationMap& map, const ElevationGrid& est,
+                             const TraversabilityGrid& t_est, const std::string& tag) {
+  constexpr int s = 4;
+  RgbImage img(su.nx * s, su.ny * s, Rgb{255, 255, 255});
+  std::FILE* csv = std::fopen((std::filesystem::path(su.out) / ("cells_" + tag + ".csv")).c_str(), "w");
+  if (csv != nullptr)
+    std::fprintf(csv, "i,j,x,y,truth_cls,map_cls,truth_h,map_h,count,min,max,mean,levels,slope,step,rough,t_slope,t_step,t_rough,"
+                      "top_n,base_n,base_h\n");
+  for (int j = 0; j < su.ny; ++j)
+    for (int i = 0; i < su.nx; ++i) {
+      const std::size_t k = su.truth.index(i, j);
+      Rgb c{255, 255, 255};
+      const int tc = static_cast<int>(su.t_true.cls[k]), mc = static_cast<int>(t_est.cls[k]);
+      if (!su.truth.known(k)) {
+        c = {255, 255, 255};
+      } else if (su.truth.height[k] >= 1.0f) {
+        c = {80, 80, 80};
+      } else if (mc == 0) {
+        c = {160, 160, 160};
+      } else if (tc == mc) {
+        c = tc == 1 ? Rgb{200, 240, 200} : tc == 2 ? Rgb{250, 225, 180} : Rgb{240, 200, 210};
+      } else if (tc == 3 && mc == 1) {
+        c = {255, 0, 0};
+      } else if (tc == 1 && mc == 3) {
+        c = {0, 0, 255};
+      } else if (tc == 1 && mc == 2) {
+        c = {230, 200, 0};
+      } else if (tc == 2 && mc == 1) {
+        c = {200, 0, 200};
+      } else if (tc == 2 && mc == 3) {
+        c = {0, 180, 180};
+      } else if (tc == 3 && mc == 2) {
+        c = {140, 80, 20};
+      } else {
+        c = {255, 255, 255};  // truth unknown-class (footprint not known) cells
+      }
+      for (int b = 0; b < s; ++b)
+        for (int a = 0; a < s; ++a) img.set(i * s + a, (su.ny - 1 - j) * s + b, c);
+      if (csv != nullptr && su.truth.known(k)) {
+        const Eigen::Vector2d ctr = est.center(i, j);
+        const ElevationCell* cell = map.cell_at(ctr.x(), ctr.y());
+        const SurfacePatch* g = cell != nullptr && cell->used > 0 ? &cell->ground() : nullptr;
+        std::fprintf(csv, "%d,%d,%.3f,%.3f,%d,%d,%.4f,%.4f,%u,%.4f,%.4f,%.4f,%u,%.2f,%.4f,%.4f,%.2f,%.4f,%.4f,%u,%u,%.4f\n",
+                     i, j, ctr.x(), ctr.y(), tc, mc, su.truth.height[k], est.height[k], est.count[k], est.min[k],
+                     est.max[k], est.mean[k], est.levels[k], t_est.slope_deg[k], t_est.step[k], t_est.roughness[k],
+                     su.t_true.slope_deg[k], su.t_true.step[k], su.t_true.roughness[k], g ? g->top_count : 0u,
+                     g ? g->base_count : 0u, g ? g->base_height() : 0.0);
+      }
+    }
+  if (csv != nullptr) std::fclose(csv);
+  write_png(std::filesystem::path(su.out) / ("errors_" + tag + ".png"), img);
+}
+
 // Builds the grid scan by scan from the given world-frame poses and compares it with the truth.
-void evaluate(const Setup& su, const std::vector<Transform>& T_world_robot, const char* label) {
+void evaluate(const Setup& su, const std::vector<Transform>& T_world_robot, const char* label, const std::string& tag) {
   ElevationMap map(su.ep);
   const Eigen::Vector3d sensor_in_robot(0.17, 0.0, 0.45);  // mount.hpp defaults: tilt axis + scanner offset
   std::vector<double> update_ms;
   std::size_t max_pts = 0;
   for (std::size_t i = 0; i < su.stops->size(); ++i) {
-    const PointCloud world = transformed((*su.stops)[i].cloud, T_world_robot[i]);
+    // The map's cells lie at multiples of the cell size: the world is shifted by the
+    // grid offset instead (the truth is sampled at the shifted cells, Setup::shift).
+    const Transform T = Eigen::Translation3d(su.shift, su.shift, 0.0) * T_world_robot[i];
+    const PointCloud world = transformed((*su.stops)[i].cloud, T);
     const double a = now_s();
-    map.insert(world.points, T_world_robot[i] * sensor_in_robot);
+    map.insert(world.points, T * sensor_in_robot);
     update_ms.push_back(1e3 * (now_s() - a));
     max_pts = std::max(max_pts, world.size());
   }
@@ -111,14 +202,22 @@ void evaluate(const Setup& su, const std::vector<Transform>& T_world_robot, cons
               median(update_ms), *std::max_element(update_ms.begin(), update_ms.end()), max_pts);
   const ElevationGrid est = map.grid(su.x0, su.y0, su.nx, su.ny);
   const TraversabilityGrid t_est = compute_traversability(est, su.tp);
+  if (!su.out.empty()) write_error_diagnostics(su, map, est, t_est, tag);
 
   // Elevation errors on the cells both know; "surface" cells: not next to a discontinuity.
   double se = 0.0, se_surf = 0.0;
   std::size_t n = 0, n_surf = 0;
   std::vector<double> abs_err;
+  // Scored where the classes are (true top below 1 m, see below); the wall and block
+  // tops above the sensor are never seen from the lanes and only in the "all" figure.
+  double se_all = 0.0;
+  std::size_t n_all = 0;
   for (std::size_t k = 0; k < est.size(); ++k) {
     if (!est.known(k) || !su.truth.known(k)) continue;
     const double e = static_cast<double>(est.height[k]) - su.truth.height[k];
+    se_all += e * e;
+    ++n_all;
+    if (su.truth.height[k] >= 1.0f) continue;
     se += e * e;
     ++n;
     if (!su.edge[k]) {
@@ -130,7 +229,7 @@ void evaluate(const Setup& su, const std::vector<Transform>& T_world_robot, cons
   if (std::getenv("BENCH_TERRAIN_WORST") != nullptr) {  // diagnostics: the largest surface-cell errors
     std::vector<std::pair<double, std::size_t>> worst;
     for (std::size_t k = 0; k < est.size(); ++k)
-      if (est.known(k) && su.truth.known(k) && !su.edge[k])
+      if (est.known(k) && su.truth.known(k) && !su.edge[k] && su.truth.height[k] < 1.0f)
         worst.emplace_back(std::abs(static_cast<double>(est.height[k]) - su.truth.height[k]), k);
     std::sort(worst.rbegin(), worst.rend());
     for (std::size_t q = 0; q < std::min<std::size_t>(worst.size(), 12); ++q) {
@@ -141,10 +240,10 @@ void evaluate(const Setup& su, const std::vector<Transform>& T_world_robot, cons
                   est.height[k], est.min[k], est.max[k], est.count[k], est.levels[k], su.truth.height[k]);
     }
   }
-  std::printf("elevation RMSE: %.4f m on %zu surface cells (not next to a > 5 cm discontinuity), median |e| %.4f m; "
-              "%.4f m on all %zu cells known in both\n",
+  std::printf("elevation RMSE: %.4f m on %zu surface cells (true top below 1 m, not next to a > 5 cm discontinuity), "
+              "median |e| %.4f m; %.4f m on all %zu such cells; %.4f m on all %zu cells known in both (wall tops too)\n",
               std::sqrt(se_surf / std::max<std::size_t>(n_surf, 1)), n_surf, median(abs_err),
-              std::sqrt(se / std::max<std::size_t>(n, 1)), n);
+              std::sqrt(se / std::max<std::size_t>(n, 1)), n, std::sqrt(se_all / std::max<std::size_t>(n_all, 1)), n_all);
 
   // Confusion: rows truth, columns map.
   std::size_t m[4][4] = {};
@@ -188,90 +287,170 @@ void evaluate(const Setup& su, const std::vector<Transform>& T_world_robot, cons
   std::printf("  blocked called free: %zu cells = %.2f %% of the observed blocked cells (the dangerous error)\n", m[3][1],
               share(3, 1));
   std::printf("  free called blocked: %zu cells = %.2f %%; free called risky: %zu\n", m[1][3], share(1, 3), m[1][2]);
+
+  // The same on the cells whose footprint the map saw: at least free_known_fraction of
+  // the footprint's cells known (elsewhere a free cell is called risky by rule: its
+  // footprint holds unseen ground, a shadow behind a ridge or a drop).
+  const double r = su.tp.robot.footprint_radius, cs = est.cell_size;
+  const int R = static_cast<int>(std::floor(r / cs + 1e-9));
+  std::vector<std::pair<int, int>> disc;
+  for (int dj = -R; dj <= R; ++dj)
+    for (int di = -R; di <= R; ++di)
+      if ((di * di + dj * dj) * cs * cs <= r * r + 1e-12) disc.emplace_back(di, dj);
+  std::size_t ms[4][4] = {};
+  for (int j = 0; j < su.ny; ++j)
+    for (int i = 0; i < su.nx; ++i) {
+      const std::size_t k = est.index(i, j);
+      if (!su.truth.known(k) || su.truth.height[k] >= 1.0f || !est.known(k)) continue;
+      std::size_t known = 0;
+      for (const auto& [di, dj] : disc) {
+        const int a = i + di, b = j + dj;
+        if (a >= 0 && b >= 0 && a < su.nx && b < su.ny && est.known(est.index(a, b))) ++known;
+      }
+      if (static_cast<double>(known) < su.tp.free_known_fraction * static_cast<double>(disc.size())) continue;
+      ++ms[static_cast<int>(su.t_true.cls[k])][static_cast<int>(t_est.cls[k])];
+    }
+  auto share_s = [&](int row, int col) {
+    const std::size_t seen = ms[row][1] + ms[row][2] + ms[row][3];
+    return seen ? 100.0 * static_cast<double>(ms[row][col]) / static_cast<double>(seen) : 0.0;
+  };
+  std::printf("of the cells whose footprint the map saw (>= %.2f known): %zu free, %zu blocked\n", su.tp.free_known_fraction,
+              ms[1][1] + ms[1][2] + ms[1][3], ms[3][1] + ms[3][2] + ms[3][3]);
+  std::printf("  free right %.2f %%, blocked right %.2f %%, blocked called free %zu (%.2f %%), free called blocked %zu "
+              "(%.2f %%)\n", share_s(1, 1), share_s(3, 3), ms[3][1], share_s(3, 1), ms[1][3], share_s(1, 3));
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  const int seed = rescuemap::bench::positional(argc, argv, 1, "seed", 1, 0, 1000000);
+  using rescuemap::bench::positional;
+  const int seed = positional(argc, argv, 1, "seed", 1, 0, 1000000);
   const std::string out = argc > 2 ? argv[2] : "";
   // Grid offset in m: 0 puts the arena's walls on cell edges, 0.025 in the middle of cells.
-  const double offset = argc > 3 ? std::atof(argv[3]) : 0.0;
+  const double offset = positional(argc, argv, 3, "grid_offset_m", 0.0, -1.0, 1.0);
   // TraversabilityParams::free_known_fraction (the default unless given).
-  const double free_known = argc > 4 ? std::atof(argv[4]) : TraversabilityParams{}.free_known_fraction;
+  const double free_known =
+      positional(argc, argv, 4, "free_known_fraction", TraversabilityParams{}.free_known_fraction, 0.05, 1.0);
+  namespace fs = std::filesystem;
   SimulationParams sim;
   sim.arena.steep_ramps = true;
   sim.arena.pit_and_step = true;
   sim.threads = 2;
   const double t0 = now_s();
   const RobotRun run(sim, static_cast<std::uint64_t>(seed));
+  // BENCH_TERRAIN_REUSE=1 with OUT_DIR: the scans and both pose sets from the dumps an
+  // earlier call wrote there (same seed), instead of simulating and mapping again.
+  const bool reuse = !out.empty() && std::getenv("BENCH_TERRAIN_REUSE") != nullptr && is_dump(fs::path(out) / "dump") &&
+                     is_dump(fs::path(out) / "dump_truth");
   std::vector<SimulatedStop> stops;
-  for (std::size_t i = 0; i < run.num_stops(); ++i) stops.push_back(run.stop(i));
-  std::printf("simulated %zu stops (seed %d) in %.1f s\n", stops.size(), seed, now_s() - t0);
-
-  // Metascan with the demo's settings (apps/rescuemap/demo_command.cpp).
-  MapperParams mp;
-  mp.strategy = Strategy::kMetascan;
-  mp.voxel.size = 0.05;
-  mp.icp.max_dist = 0.25;
-  mp.icp.shrink = 0.93;
-  mp.icp.min_dist = 0.05;
-  mp.icp.max_iterations = 150;
-  mp.rejection.max_jump_rotation_deg = 120.0;
-  mp.sparse_map.min_dist = 0.03;
-  mp.icp.threads = 2;
-  mp.threads = 2;
-  const double t1 = now_s();
-  Mapper mapper(mp);
-  for (const SimulatedStop& s : stops) mapper.add_scan(ScanInput{s.cloud, s.T_odom_robot, s.stamp});
-  mapper.finish();
-  const Transform T_world_map = stops[0].T_world_robot_true * mapper.pose(0).inverse();
-  double ate2 = 0.0;
-  for (std::size_t i = 0; i < stops.size(); ++i)
-    ate2 += ((T_world_map * mapper.pose(static_cast<int>(i))).translation() - stops[i].T_world_robot_true.translation())
-                .squaredNorm();
-  std::printf("metascan: %.1f s, position RMSE vs truth (anchored at stop 0, no fit) %.3f m\n", now_s() - t1,
-              std::sqrt(ate2 / static_cast<double>(stops.size())));
+  std::vector<Transform> mapped, truth_poses;
+  if (reuse) {
+    const DumpContents dm = read_dump(fs::path(out) / "dump"), dt = read_dump(fs::path(out) / "dump_truth");
+    if (dm.scans.size() != run.num_stops() || dm.pose_updates.empty() || dt.pose_updates.empty()) {
+      std::fprintf(stderr, "error: %s/dump is not a run of seed %d (%zu scans, %zu expected)\n", out.c_str(), seed,
+                   dm.scans.size(), run.num_stops());
+      return 2;
+    }
+    for (std::size_t i = 0; i < dm.scans.size(); ++i) {
+      SimulatedStop st;
+      st.index = dm.scans[i].index;
+      st.stamp = dm.scans[i].stamp;
+      st.cloud = dm.scans[i].cloud;
+      st.T_odom_robot = dm.scans[i].T_odom_scan;
+      st.T_world_robot_true = dt.pose_updates.back().poses.at(i).second;
+      stops.push_back(std::move(st));
+      mapped.push_back(dm.pose_updates.back().poses.at(i).second);
+      truth_poses.push_back(stops.back().T_world_robot_true);
+    }
+    std::printf("reused %zu stops (seed %d) and their poses from %s\n", stops.size(), seed, out.c_str());
+  } else {
+    for (std::size_t i = 0; i < run.num_stops(); ++i) stops.push_back(run.stop(i));
+    std::printf("simulated %zu stops (seed %d) in %.1f s\n", stops.size(), seed, now_s() - t0);
+    // Metascan with the demo's settings: profiles/demo.yaml, the file `rescuemap demo` carries compiled in.
+    MapperParams mp;
+    {
+      const fs::path profile = fs::path(RESCUEMAP_PROFILES_DIR) / "demo.yaml";
+      std::ifstream in(profile);
+      if (!in) {
+        std::fprintf(stderr, "error: cannot read %s\n", profile.c_str());
+        return 1;
+      }
+      std::ostringstream text;
+      text << in.rdbuf();
+      config::read_yaml_text(mapper_schema(), text.str(), mp, profile.string());
+    }
+    mp.strategy = Strategy::kMetascan;
+    mp.icp.threads = 2;
+    mp.threads = 2;
+    const double t1 = now_s();
+    Mapper mapper(mp);
+    for (const SimulatedStop& s : stops) mapper.add_scan(ScanInput{s.cloud, s.T_odom_robot, s.stamp});
+    mapper.finish();
+    std::vector<Transform> est;
+    for (std::size_t i = 0; i < stops.size(); ++i) {
+      est.push_back(mapper.pose(static_cast<int>(i)));
+      truth_poses.push_back(stops[i].T_world_robot_true);
+    }
+    // The map frame is the first scan's; placing it in the world needs a choice of
+    // frame only (a rigid transform of the whole map: every registration error stays).
+    // The demo's convention (its ATE, Sturm et al. 2012): the rigid fit of the whole
+    // trajectory onto the truth (Umeyama 1991). Anchoring at the first stop instead
+    // (BENCH_TERRAIN_ANCHOR_FIRST=1) puts all the drift at the far end of the loop.
+    TrajectoryErrorParams ep_ate;
+    ep_ate.alignment = Alignment::kSe3;
+    const TrajectoryErrorResult fit = trajectory_error(est, truth_poses, associate_by_index(est.size(), est.size()), ep_ate);
+    const Transform T_world_map_first = stops[0].T_world_robot_true * est[0].inverse();
+    double ate2_first = 0.0;
+    for (std::size_t i = 0; i < stops.size(); ++i)
+      ate2_first += ((T_world_map_first * est[i]).translation() - truth_poses[i].translation()).squaredNorm();
+    const bool anchor_first = std::getenv("BENCH_TERRAIN_ANCHOR_FIRST") != nullptr;
+    const Transform T_world_map = anchor_first ? T_world_map_first : fit.T_reference_estimate;
+    for (const Transform& T : est) mapped.push_back(T_world_map * T);
+    std::printf("metascan (profiles/demo.yaml): %.1f s; position RMSE vs truth: %.3f m after the rigid fit "
+                "(ATE, %.2f deg), %.3f m anchored at stop 0 (no fit); placed by %s\n",
+                now_s() - t1, fit.ate_trans.rmse, fit.ate_rot.rmse, std::sqrt(ate2_first / static_cast<double>(stops.size())),
+                anchor_first ? "stop 0" : "the fit");
+  }
 
   Setup su;
-  su.run = &run;
   su.stops = &stops;
+  su.out = out;
   su.tp.free_known_fraction = free_known;
   su.ep.overhang_gap = su.tp.robot.height;  // the default robot = profiles/robot-kurt3d.yaml
+  if (const char* v = std::getenv("BENCH_TERRAIN_LAYER_SHARE")) su.ep.min_layer_share = std::atof(v);
+  if (const char* v = std::getenv("BENCH_TERRAIN_LEAK_RATIO")) su.ep.leak_ratio = std::atof(v);
   const ArenaParams& ap = sim.arena;
   const double c = su.ep.cell_size;
-  su.x0 = -ap.path_width - ap.wall_thickness + offset;
+  su.x0 = -ap.path_width - ap.wall_thickness;
   su.y0 = su.x0;
+  su.shift = offset;
   su.nx = static_cast<int>(std::ceil((ap.middle_length() + 2 * (ap.path_width + ap.wall_thickness)) / c));
   su.ny = static_cast<int>(std::ceil((ap.block_width + 2 * (ap.path_width + ap.wall_thickness)) / c));
-  su.truth = truth_grid(run.arena(), c, su.x0, su.y0, su.nx, su.ny, &su.edge);
+  // Truth cell (i, j) is map cell (i, j): the world square shifted back by the offset.
+  su.truth = truth_grid(run.arena(), c, su.ep.surface_band, su.x0 - su.shift, su.y0 - su.shift, su.nx, su.ny, &su.edge);
   su.t_true = compute_traversability(su.truth, su.tp);
   std::printf("grid %d x %d cells of %.2f m from (%.3f, %.3f)\n", su.nx, su.ny, c, su.x0, su.y0);
+  if (!out.empty()) fs::create_directories(out);
 
-  std::vector<Transform> mapped, truth_poses;
-  for (std::size_t i = 0; i < stops.size(); ++i) {
-    mapped.push_back(T_world_map * mapper.pose(static_cast<int>(i)));
-    truth_poses.push_back(stops[i].T_world_robot_true);
-  }
-  evaluate(su, mapped, "metascan poses (its registration errors in play)");
-  evaluate(su, truth_poses, "true poses (the terrain code alone)");
+  evaluate(su, mapped, "metascan poses (its registration errors in play)", "metascan");
+  evaluate(su, truth_poses, "true poses (the terrain code alone)", "true");
 
-  if (!out.empty()) {
+  if (!out.empty() && !reuse) {
     // The run as a dump with world-frame poses, for `rescuemap terrain`.
-    DumpWriter w(std::filesystem::path(out) / "dump");
+    DumpWriter w(fs::path(out) / "dump");
     DumpPoses poses{1, {}};
     for (std::size_t i = 0; i < stops.size(); ++i) {
       w.write_scan(DumpScan{static_cast<int>(i), stops[i].stamp, stops[i].T_odom_robot, stops[i].cloud});
-      poses.poses.emplace_back(static_cast<int>(i), T_world_map * mapper.pose(static_cast<int>(i)));
+      poses.poses.emplace_back(static_cast<int>(i), mapped[i]);
     }
     w.write_poses(poses);
-    DumpPoses true_poses{2, {}};
     w.close();
     // The truth as a dump too: the same scans at their true poses (a reference picture).
-    DumpWriter wt(std::filesystem::path(out) / "dump_truth");
+    DumpWriter wt(fs::path(out) / "dump_truth");
+    DumpPoses true_poses{2, {}};
     for (std::size_t i = 0; i < stops.size(); ++i) {
       wt.write_scan(DumpScan{static_cast<int>(i), stops[i].stamp, stops[i].T_odom_robot, stops[i].cloud});
-      true_poses.poses.emplace_back(static_cast<int>(i), stops[i].T_world_robot_true);
+      true_poses.poses.emplace_back(static_cast<int>(i), truth_poses[i]);
     }
     wt.write_poses(true_poses);
     wt.close();
@@ -283,7 +462,7 @@ int main(int argc, char** argv) {
           surface.points.emplace_back(static_cast<float>(ctr.x()), static_cast<float>(ctr.y()),
                                       su.truth.height[su.truth.index(i, j)]);
         }
-    write_cloud(std::filesystem::path(out) / "truth.ply", surface);
+    write_cloud(fs::path(out) / "truth.ply", surface);
     std::printf("\nwrote %s/dump and %s/dump_truth\n", out.c_str(), out.c_str());
   }
   return 0;
