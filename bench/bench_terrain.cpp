@@ -417,8 +417,10 @@ int main(int argc, char** argv) {
   su.out = out;
   su.tp.free_known_fraction = free_known;
   su.ep.overhang_gap = su.tp.robot.height;  // the default robot = profiles/robot-kurt3d.yaml
-  if (const char* v = std::getenv("BENCH_TERRAIN_LAYER_SHARE")) su.ep.min_layer_share = std::atof(v);
-  if (const char* v = std::getenv("BENCH_TERRAIN_LEAK_RATIO")) su.ep.leak_ratio = std::atof(v);
+  if (const char* v = std::getenv("BENCH_TERRAIN_LAYER_SHARE"))
+    su.ep.min_layer_share = rescuemap::bench::parse_number<double>(v, "BENCH_TERRAIN_LAYER_SHARE", 0.0, 1.0);
+  if (const char* v = std::getenv("BENCH_TERRAIN_LEAK_RATIO"))
+    su.ep.leak_ratio = rescuemap::bench::parse_number<double>(v, "BENCH_TERRAIN_LEAK_RATIO", 1.0, 1000.0);
   const ArenaParams& ap = sim.arena;
   const double c = su.ep.cell_size;
   su.x0 = -ap.path_width - ap.wall_thickness;
