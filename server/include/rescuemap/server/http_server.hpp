@@ -27,7 +27,11 @@ struct HttpServerParams {
   // Niceness added to the event-loop threads (Linux per-thread priority, [0, 19]): on a
   // robot's few cores the mapper of the same process keeps the CPU when clients (or an
   // attacker) keep the server busy; mapping never waits on a client (docs/server.md).
-  int io_nice = 10;
+  // 19, the lowest: CFS weighs nice 10 at about a tenth of nice 0, so two HTTP threads
+  // busy with SSE churn could still take ~10 % of a 2-core robot computer from a mapper
+  // at full load (the whole budget); at 19 (weight 15 of 1024) about 1.5 %. A
+  // woken thread still runs at once, so short API answers keep their latency.
+  int io_nice = 19;
   int max_connections = 1024;        // open connections at once [8, 100000]; more get 503 and are closed
   // Total time a client has to deliver one whole request head, counted from the
   // moment the server is ready for it (accept, or the end of the previous
