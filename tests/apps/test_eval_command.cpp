@@ -232,14 +232,24 @@ TEST(EvalCommand, Hannover214LoopsCloseOnTheRevisits) {
     for (const auto& e : fs::directory_iterator(testing::data_dir() / sub))
       if (e.path().extension() == ".asc" || e.path().extension() == ".pose")
         fs::create_symlink(e.path(), scans / e.path().filename());
-  const std::string profile = std::string(RESCUEMAP_SOURCE_DIR) + "/profiles/map-hannover1.yaml";
-  const CliRun m = testing::run_rescuemap(dir, "map " + scans.string() + " --profile " + profile + " --trajectory " +
+  // The default settings, no profile (issue 12: "defaults that carry").
+  const CliRun m = testing::run_rescuemap(dir, "map " + scans.string() + " --trajectory " +
                                                    (dir.path() / "h.tum").string() + " --report " +
                                                    (dir.path() / "h.json").string() + " --quiet");
   ASSERT_EQ(m.code, 0) << m.out;
   const json rep = read_json(dir.path() / "h.json");
   EXPECT_EQ(rep["rejected"].get<int>(), 0);  // incl. 154 and 155 after on-the-spot turns
   EXPECT_GE(rep["loop"]["closures"].get<int>(), 1);
+  // A closure moves the map's points with their scans (MapStore::move_points) instead of
+  // re-merging every scan (1.5-1.8 s on a loaded machine): the correction stays well
+  // under a second even where CI runs two tests at once.
+  for (const json& s : rep["scans"]) {
+    if (!s["loop_closed"].get<bool>()) continue;
+    std::printf("  closure at scan %d: %.0f ms in all, %.0f ms loop search and correction, %.0f ms correction\n",
+                s["index"].get<int>(), s["time_ms"].get<double>(), s["loop_ms"].get<double>(),
+                s["loop_correct_ms"].get<double>());
+    EXPECT_LT(s["loop_correct_ms"].get<double>(), 700.0);
+  }
   const std::string pairs = (testing::data_dir() / "hannover1_3dtk_lum" / "revisits_000-214.txt").string();
   const CliRun e = run_eval(dir, "--revisits " + pairs + " --scans " + scans.string() + " --trajectory " +
                                      (dir.path() / "h.tum").string() + " --threads 2 --report " +
@@ -252,7 +262,8 @@ TEST(EvalCommand, Hannover214LoopsCloseOnTheRevisits) {
   EXPECT_EQ(ev["revisit_pairs"].get<int>(), 51);
   EXPECT_LE(ev["revisit_mean_median_m"].get<double>(), 0.14);
   EXPECT_LE(ev["revisit_broken"].get<int>(), 3);
-  EXPECT_LE(ev["consecutive_mean_median_m"].get<double>(), 0.11);
+  // Target 0.105 m; the defaults measure 0.1047-0.1051 m (docs/mapping.md), so the assertion leaves 1 mm.
+  EXPECT_LE(ev["consecutive_mean_median_m"].get<double>(), 0.106);
   EXPECT_EQ(ev["consecutive_broken"].get<int>(), 0);
 }
 

@@ -3,6 +3,7 @@
 // consistency rules on synthetic scans with known poses.
 
 #include <cmath>
+#include <cstdio>
 #include <random>
 #include <vector>
 
@@ -138,6 +139,83 @@ TEST(LoopCloser, RadiusGrowsWithTheChainAndFallsBackAfterAClosure) {
   EXPECT_LE(lc.search_radius(60), p.max_radius);
   lc.loop_closed(0, 60);
   EXPECT_DOUBLE_EQ(lc.search_radius(60), p.min_radius);
+}
+
+
+// Walls and floor of a small town, sampled anew for each scan (two scans of one place
+// never hold the same points), in the map frame.
+std::vector<Point3f> town_surfaces(std::mt19937& rng, int n) {
+  std::uniform_real_distribution<float> u(0.0f, 1.0f);
+  std::vector<Point3f> pts;
+  struct Box { float x, y, w, d, h; };
+  const Box boxes[] = {{6, 2, 3, 4, 5}, {-7, 4, 4, 3, 8}, {1, -8, 5, 2, 4}, {-3, 9, 2, 2, 6}, {9, -6, 3, 3, 3}};
+  for (int k = 0; k < n; ++k) {
+    const float r = u(rng);
+    if (r < 0.3f) {
+      pts.emplace_back(30 * u(rng) - 15, 30 * u(rng) - 15, 0.0f);
+      continue;
+    }
+    const Box& b = boxes[static_cast<int>(u(rng) * 4.999f)];
+    const float t = u(rng), z = b.h * u(rng);
+    switch (static_cast<int>(u(rng) * 3.999f)) {
+      case 0: pts.emplace_back(b.x + b.w * t, b.y, z); break;
+      case 1: pts.emplace_back(b.x + b.w * t, b.y + b.d, z); break;
+      case 2: pts.emplace_back(b.x, b.y + b.d * t, z); break;
+      default: pts.emplace_back(b.x + b.w, b.y + b.d * t, z); break;
+    }
+  }
+  return pts;
+}
+
+TEST(LoopCloser, RefinesAVerifiedEdgeWithTheMappersFinerRegistration) {
+  // Scan 1 sees scan 0's place again; its current pose is 12 cm / 0.6° off (within
+  // agree_m / agree_deg: taken at once). The verification alone stops at its 0.3 m
+  // point-to-point; with the mapper's registration (down to 2 cm) the edge is placed
+  // closer to the truth.
+  std::mt19937 rng(11);
+  const Transform T01 = planar(0.6, 0.3, 5.0);  // true pose of scan 1 in scan 0's frame
+  std::vector<std::vector<Point3f>> reduced(2);
+  // Each scan sees the place to 9 m from where it stands (partial overlap, where a wide
+  // correspondence distance pulls the pairs at the edges of the overlap sideways), with 1 cm noise.
+  std::normal_distribution<float> noise(0.0f, 0.01f);
+  for (int k = 0; k < 2; ++k) {
+    std::vector<Point3f> pts = town_surfaces(rng, 12000);
+    transform_in_place((k == 0 ? Transform::Identity() : T01).inverse(), pts);
+    for (const Point3f& q : pts)
+      if (q.head<2>().norm() < 9.0f)
+        reduced[static_cast<std::size_t>(k)].push_back(q + Point3f(noise(rng), noise(rng), noise(rng)));
+  }
+  const std::vector<Transform> poses = {Transform::Identity(), T01 * planar(0.1, -0.06, 0.6)};
+  const std::vector<char> accepted = {1, 1};
+  IcpParams reg;
+  reg.max_dist = 0.3;
+  reg.min_dist = 0.02;
+  reg.shrink = 0.8;
+  reg.max_iterations = 60;
+  auto edge_error = [&](bool refine, double* rmse) {
+    LoopClosureParams p;
+    p.min_gap = 1;
+    p.descriptor = false;
+    p.refine = refine;
+    LoopCloser lc(p, IcpParams{});
+    lc.add_scan(0, reduced[0], poses[0], -1, Transform::Identity());
+    lc.add_scan(1, reduced[1], poses[1], 0, poses[1]);
+    LoopContext ctx{reduced, poses, accepted, &reg};
+    bool correct = true;
+    const std::vector<LoopEdge> edges = lc.detect(1, ctx, &correct);
+    EXPECT_FALSE(correct);  // it agrees with the current poses: it refines, it does not correct
+    EXPECT_EQ(edges.size(), 1u);
+    if (edges.empty()) return 1e9;
+    *rmse = edges[0].rmse;
+    return translation_norm(T01.inverse() * edges[0].T_i_j);
+  };
+  double rmse_coarse = 0, rmse_fine = 0;
+  const double coarse = edge_error(false, &rmse_coarse), fine = edge_error(true, &rmse_fine);
+  std::printf("  loop edge error: verification only %.4f m (rmse %.4f), refined %.4f m (rmse %.4f)\n", coarse,
+              rmse_coarse, fine, rmse_fine);
+  EXPECT_LT(fine, 0.6 * coarse);
+  EXPECT_LT(fine, 0.01);
+  EXPECT_LT(rmse_fine, rmse_coarse);
 }
 
 }  // namespace
