@@ -29,45 +29,45 @@ arena:                         # the NIST-style arena (SYSTEM.md section 8)
   fiducials: 8                 # cubes on the walls, seeded [0, 1000]
 
 scanner:                       # the 2D laser scanner (Hokuyo URG-04LX by default)
-  fov_deg: 240.0               # deg, total field of view, centred on the scanner's x axis
-  step_deg: 0.36               # deg, angular resolution
-  range_min: 0.02              # m, shortest reading
-  range_max: 5.6               # m, longest reading
-  scan_rate_hz: 20.0           # Hz, 2D scans per second
-  mirror_fraction: 0.6666666666666666 # part of a mirror turn spent measuring the FOV
-  noise_sigma_near: 0.01       # m, range noise sigma up to noise_near_limit
-  noise_near_limit: 1.0        # m, end of the near noise zone
-  noise_relative_far: 0.01     # sigma as a fraction of the range beyond noise_near_limit
-  range_resolution: 0.001      # m, readings are quantised to this; 0 = off
-  dropout_probability: 0.002   # chance that a beam with a target reports no return
+  fov_deg: 240.0               # deg, total field of view, centred on the scanner's x axis [1, 360]
+  step_deg: 0.36               # deg, angular resolution [0.01, 10]
+  range_min: 0.02              # m, shortest reading [0, 10]
+  range_max: 5.6               # m, longest reading [0.001, 100]
+  scan_rate_hz: 20.0           # Hz, 2D scans per second [0.1, 1000]
+  mirror_fraction: 0.6666666666666666 # part of a mirror turn spent measuring the FOV [0, 1]
+  noise_sigma_near: 0.01       # m, range noise sigma up to noise_near_limit [0, 1]
+  noise_near_limit: 1.0        # m, end of the near noise zone [0, 100]
+  noise_relative_far: 0.01     # sigma as a fraction of the range beyond noise_near_limit [0, 0.5]
+  range_resolution: 0.001      # m, readings are quantised to this; 0 = off [0, 0.1]
+  dropout_probability: 0.002   # chance that a beam with a target reports no return [0, 1]
   no_return: zero              # zero | above_max: what a beam without return reads: 0 (Hokuyo) or range_max + 1 m (SICK)
   noise: true                  # false: exact ranges, dropouts off too
 
 tilt:                          # the tilt actuator that nods the scanner
-  start_deg: -45.0             # deg, tilted back (scanner looking up)
-  end_deg: 45.0                # deg, tilted forward (looking down)
-  sweep_time_s: 9.0            # s, duration of the uniform sweep
-  sample_rate_hz: 50.0         # Hz, angle readings per second
-  angle_noise_deg: 0.05        # deg, sigma of each reading
-  latency_s: 0.01              # s, reading stamped t is the angle at t - latency_s
-  resolution_deg: 0.0          # deg, readings quantised to this (RX-10: 0.29); 0 = off
+  start_deg: -45.0             # deg, tilted back (scanner looking up) [-90, 90]
+  end_deg: 45.0                # deg, tilted forward (looking down) [-90, 90]
+  sweep_time_s: 9.0            # s, duration of the uniform sweep [0.05, 120]
+  sample_rate_hz: 50.0         # Hz, angle readings per second [1, 1e4]
+  angle_noise_deg: 0.05        # deg, sigma of each reading [0, 5]
+  latency_s: 0.01              # s, reading stamped t is the angle at t - latency_s [0, 1]
+  resolution_deg: 0.0          # deg, readings quantised to this (RX-10: 0.29); 0 = off [0, 5]
   noise: true                  # false: exact readings (latency still applies)
 
 mount:                         # where the scanner sits on the robot
   tilt_in_robot:               # T_robot_tilt
-    x: 0.15                    # m, offset along x
-    y: 0.0                     # m, offset along y
-    z: 0.4                     # m, offset along z
-    roll_deg: 0.0              # deg, rotation about x
-    pitch_deg: 0.0             # deg, rotation about y
-    yaw_deg: 0.0               # deg, rotation about z
+    x: 0.15                    # m, offset along x [-2, 2]
+    y: 0.0                     # m, offset along y [-2, 2]
+    z: 0.4                     # m, offset along z [-2, 2]
+    roll_deg: 0.0              # deg, rotation about x [-180, 180]
+    pitch_deg: 0.0             # deg, rotation about y [-90, 90]
+    yaw_deg: 0.0               # deg, rotation about z [-180, 180]
   scanner_in_tilt:             # T_tilt_scanner
-    x: 0.02                    # m, offset along x
-    y: 0.0                     # m, offset along y
-    z: 0.05                    # m, offset along z
-    roll_deg: 0.0              # deg, rotation about x
-    pitch_deg: 0.0             # deg, rotation about y
-    yaw_deg: 0.0               # deg, rotation about z
+    x: 0.02                    # m, offset along x [-2, 2]
+    y: 0.0                     # m, offset along y [-2, 2]
+    z: 0.05                    # m, offset along z [-2, 2]
+    roll_deg: 0.0              # deg, rotation about x [-180, 180]
+    pitch_deg: 0.0             # deg, rotation about y [-90, 90]
+    yaw_deg: 0.0               # deg, rotation about z [-180, 180]
 
 path:                          # the robot's drive through the arena
   stop_spacing_m: 1.0          # m, distance driven between stops [0.1, 10]

@@ -36,7 +36,7 @@ target_compile_definitions(rescuemap_search_impl PRIVATE
   RESCUEMAP_HAVE_ANN=$<BOOL:${RESCUEMAP_HAVE_ANN}> RESCUEMAP_HAVE_FLANN=$<BOOL:${RESCUEMAP_HAVE_FLANN}>)
 rescuemap_layer(icp      DEPS rescuemap::search rescuemap::config)
 rescuemap_layer(mapping  DEPS rescuemap::icp)
-rescuemap_layer(sensor   DEPS rescuemap::core)
+rescuemap_layer(sensor   DEPS rescuemap::core rescuemap::config)
 rescuemap_layer(sim      DEPS rescuemap::sensor rescuemap::config TBB::tbb)
 rescuemap_layer(eval     DEPS rescuemap::search PRIVATE_DEPS nanoflann::nanoflann)
 # terrain: elevation and traversability grids, OctoMap export (Debian liboctomap-dev).

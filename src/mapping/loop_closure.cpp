@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <memory>
 #include <utility>
 
 #include <cstdio>
@@ -12,7 +13,6 @@
 #include "rescuemap/icp/icp.hpp"
 #include "rescuemap/icp/target_features.hpp"
 #include "rescuemap/mapping/pose_graph.hpp"
-#include "rescuemap/search/kdtree.hpp"
 #include "rescuemap/mapping/mapper_schema.hpp"
 
 namespace rescuemap {
@@ -46,10 +46,11 @@ void LoopClosureParams::validate() const {
   require_in_range("loop.verify_min_dist", verify_min_dist, 1e-6, verify_max_dist);
 }
 
-LoopCloser::LoopCloser(LoopClosureParams params, IcpParams icp_base)
-    : params_(std::move(params)), icp_(std::move(icp_base)) {
+LoopCloser::LoopCloser(LoopClosureParams params, IcpParams icp_base, SearchParams search)
+    : params_(std::move(params)), icp_(std::move(icp_base)), search_(search) {
   params_.validate();
   icp_.validate();
+  search_.validate();
 }
 
 void LoopCloser::add_scan(int j, std::span<const Point3f> reduced, const Transform& T_map_j, int prev,
@@ -113,10 +114,10 @@ std::optional<LoopEdge> LoopCloser::verify(int i, int j, const LoopContext& ctx,
     events_.push_back(ev);
     return std::nullopt;
   }
-  KdTree tree;
-  tree.build(target);
+  const std::unique_ptr<NearestNeighborIndex> tree = make_nn_index("kdtree", search_);
+  tree->build(target);
   RegistrationTarget tgt;
-  tgt.index = &tree;
+  tgt.index = tree.get();
   tgt.points = target;
   IcpParams p = icp_;
   // The verification is point-to-point: it only has to tell a match from a non-match,
@@ -165,7 +166,7 @@ std::optional<LoopEdge> LoopCloser::verify(int i, int j, const LoopContext& ctx,
       q.min_dist = fine;
       q.shrink = std::pow(fine / params_.verify_min_dist, 1.0 / 10.0);  // at the final distance after 10 iterations
       q.max_iterations = std::max(params_.verify_iterations, 20);
-      const TargetFeatures features = target_features(tgt.points, tree, q);
+      const TargetFeatures features = target_features(tgt.points, *tree, q);
       features.attach(tgt);
       const std::vector<Point3f>& all = ctx.reduced[static_cast<std::size_t>(j)];
       const IcpResult f = icp(tgt, all, r.T_target_source, q);

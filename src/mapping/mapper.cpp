@@ -90,7 +90,7 @@ struct Mapper::Impl {
     threshold = AdaptiveThreshold(params.adaptive, voxel.size);
     strategy = mapping_detail::make_strategy(params);
     reset_map();
-    if (params.loop.enabled && strategy->closes_loops()) loop.emplace(params.loop, icp_run);
+    if (params.loop.enabled && strategy->closes_loops()) loop.emplace(params.loop, icp_run, params.search);
   }
 
   // The correspondence distance of the next registration (adaptive.hpp): from the

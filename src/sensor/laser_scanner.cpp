@@ -4,6 +4,7 @@
 #include <limits>
 
 #include "rescuemap/core/error.hpp"
+#include "rescuemap/sensor/sensor_schema.hpp"
 #include "rescuemap/sensor/rng.hpp"
 #include "rescuemap/core/units.hpp"
 
@@ -13,17 +14,8 @@ namespace {
 }
 
 void LaserScannerParams::validate() const {
-  require_in_range("scanner.fov_deg", fov_deg, 1.0, 360.0);
-  require_in_range("scanner.step_deg", step_deg, 0.01, 10.0);
-  require_in_range("scanner.range_min", range_min, 0.0, 10.0);
-  require_in_range("scanner.range_max", range_max, range_min + 1e-3, 100.0);
-  require_in_range("scanner.scan_rate_hz", scan_rate_hz, 0.1, 1000.0);
-  require_in_range("scanner.mirror_fraction", mirror_fraction, 0.0, 1.0);
-  require_in_range("scanner.noise_sigma_near", noise_sigma_near, 0.0, 1.0);
-  require_in_range("scanner.noise_near_limit", noise_near_limit, 0.0, 100.0);
-  require_in_range("scanner.noise_relative_far", noise_relative_far, 0.0, 0.5);
-  require_in_range("scanner.range_resolution", range_resolution, 0.0, 0.1);
-  require_in_range("scanner.dropout_probability", dropout_probability, 0.0, 1.0);
+  config::check(laser_scanner_schema(), *this, "scanner.");  // every range (sensor_schema.hpp)
+  require_in_range("scanner.range_max", range_max, range_min + 1e-3, 100.0);  // above range_min
 }
 
 ScanGeometry LaserScannerParams::geometry() const {

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "rescuemap/core/error.hpp"
+#include "rescuemap/sensor/sensor_schema.hpp"
 #include "rescuemap/sensor/rng.hpp"
 #include "rescuemap/core/units.hpp"
 
@@ -13,15 +14,9 @@ namespace {
 }
 
 void TiltActuatorParams::validate() const {
-  require_in_range("tilt.start_deg", start_deg, -90.0, 90.0);
-  require_in_range("tilt.end_deg", end_deg, -90.0, 90.0);
+  config::check(tilt_actuator_schema(), *this, "tilt.");  // every range (sensor_schema.hpp)
   if (end_deg <= start_deg)
     throw InvalidArgument("tilt.end_deg must be greater than tilt.start_deg (the sweep goes forward)");
-  require_in_range("tilt.sweep_time_s", sweep_time_s, 0.05, 120.0);
-  require_in_range("tilt.sample_rate_hz", sample_rate_hz, 1.0, 10000.0);
-  require_in_range("tilt.angle_noise_deg", angle_noise_deg, 0.0, 5.0);
-  require_in_range("tilt.latency_s", latency_s, 0.0, 1.0);
-  require_in_range("tilt.resolution_deg", resolution_deg, 0.0, 5.0);
 }
 
 double TiltActuatorParams::true_angle(double t) const {

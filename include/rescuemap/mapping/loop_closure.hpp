@@ -43,6 +43,7 @@
 #include "rescuemap/icp/icp_params.hpp"
 #include "rescuemap/mapping/pose_uncertainty.hpp"
 #include "rescuemap/mapping/scan_context.hpp"
+#include "rescuemap/search/factory.hpp"
 
 namespace rescuemap {
 
@@ -113,7 +114,8 @@ struct LoopContext {
 
 class LoopCloser {
  public:
-  explicit LoopCloser(LoopClosureParams params, IcpParams icp_base);  // validates
+  // `search`: the verification kd-tree's settings (MapperParams::search). Validates.
+  LoopCloser(LoopClosureParams params, IcpParams icp_base, SearchParams search = {});
 
   // Scan j was added with pose T_map_j; `prev` is the scan it was registered from
   // (-1 for the first scan), T_prev_j the relative pose of that step.
@@ -140,6 +142,7 @@ class LoopCloser {
 
   LoopClosureParams params_;
   IcpParams icp_;
+  SearchParams search_;
   std::vector<Matrix6d> sigma_;          // per scan, pose covariance since the last loop
   std::vector<ScanContext> contexts_;    // per scan
   std::vector<LoopEdge> pending_;

@@ -5,30 +5,17 @@
 // in the file (roll_deg, pitch_deg, yaw_deg) and radians in Pose6. The ranges of
 // the simulator's own structs (arena, path, odometry, threads) are spelled here
 // and checked through the schema by their validate() (src/sim/), which keeps only
-// the cross-field rules; the sensor layer's structs (scanner, tilt, mount) keep
-// their ranges in their own validate() (src/sensor/, below this layer).
+// the cross-field rules; the sensor layer's structs (scanner, tilt, mount) have
+// theirs in rescuemap/sensor/sensor_schema.hpp, nested here.
 
 #include <string>
 
 #include "rescuemap/config/schema.hpp"
 #include "rescuemap/core/units.hpp"
+#include "rescuemap/sensor/sensor_schema.hpp"
 #include "rescuemap/sim/simulation_params.hpp"
 
 namespace rescuemap {
-
-inline const config::Schema<Pose6>& pose6_schema() {
-  static const config::Schema<Pose6> s = [] {
-    config::Schema<Pose6> x;
-    x.num("x", &Pose6::x, "m", {}, "offset along x")
-        .num("y", &Pose6::y, "m", {}, "offset along y")
-        .num("z", &Pose6::z, "m", {}, "offset along z")
-        .num("roll_deg", &Pose6::roll, "deg", {}, "rotation about x", kDeg)
-        .num("pitch_deg", &Pose6::pitch, "deg", {}, "rotation about y", kDeg)
-        .num("yaw_deg", &Pose6::yaw, "deg", {}, "rotation about z", kDeg);
-    return x;
-  }();
-  return s;
-}
 
 inline const config::Schema<ArenaParams>& arena_schema() {
   using config::Range;
@@ -105,49 +92,12 @@ inline const config::Schema<OdometryNoiseParams>& odometry_noise_schema() {
 }
 
 inline const config::Schema<SimulationParams>& simulation_schema() {
-  using L = LaserScannerParams;
-  using T = TiltActuatorParams;
   static const config::Schema<SimulationParams> s = [] {
-    config::Schema<LaserScannerParams> l;
-    l.num("fov_deg", &L::fov_deg, "deg", {}, "total field of view, centred on the scanner's x axis")
-        .num("step_deg", &L::step_deg, "deg", {}, "angular resolution")
-        .num("range_min", &L::range_min, "m", {}, "shortest reading")
-        .num("range_max", &L::range_max, "m", {}, "longest reading")
-        .num("scan_rate_hz", &L::scan_rate_hz, "Hz", {}, "2D scans per second")
-        .num("mirror_fraction", &L::mirror_fraction, "", {}, "part of a mirror turn spent measuring the FOV")
-        .num("noise_sigma_near", &L::noise_sigma_near, "m", {}, "range noise sigma up to noise_near_limit")
-        .num("noise_near_limit", &L::noise_near_limit, "m", {}, "end of the near noise zone")
-        .num("noise_relative_far", &L::noise_relative_far, "", {},
-             "sigma as a fraction of the range beyond noise_near_limit")
-        .num("range_resolution", &L::range_resolution, "m", {}, "readings are quantised to this; 0 = off")
-        .num("dropout_probability", &L::dropout_probability, "", {},
-             "chance that a beam with a target reports no return")
-        .enumeration_fn(
-            "no_return", &L::no_return, {NoReturn::kZero, NoReturn::kAboveMax},
-            [](NoReturn n) { return std::string(n == NoReturn::kZero ? "zero" : "above_max"); },
-            [](const std::string& n) {
-              if (n == "zero") return NoReturn::kZero;
-              if (n == "above_max") return NoReturn::kAboveMax;
-              throw InvalidArgument("must be zero or above_max, not '" + n + "'");
-            },
-            "what a beam without return reads: 0 (Hokuyo) or range_max + 1 m (SICK)")
-        .boolean("noise", &L::noise, "false: exact ranges, dropouts off too");
-    config::Schema<TiltActuatorParams> t;
-    t.num("start_deg", &T::start_deg, "deg", {}, "tilted back (scanner looking up)")
-        .num("end_deg", &T::end_deg, "deg", {}, "tilted forward (looking down)")
-        .num("sweep_time_s", &T::sweep_time_s, "s", {}, "duration of the uniform sweep")
-        .num("sample_rate_hz", &T::sample_rate_hz, "Hz", {}, "angle readings per second")
-        .num("angle_noise_deg", &T::angle_noise_deg, "deg", {}, "sigma of each reading")
-        .num("latency_s", &T::latency_s, "s", {}, "reading stamped t is the angle at t - latency_s")
-        .num("resolution_deg", &T::resolution_deg, "deg", {}, "readings quantised to this (RX-10: 0.29); 0 = off")
-        .boolean("noise", &T::noise, "false: exact readings (latency still applies)");
-    config::Schema<MountParams> m;
-    m.nest("tilt_in_robot.", &MountParams::tilt_in_robot, pose6_schema(), "T_robot_tilt")
-        .nest("scanner_in_tilt.", &MountParams::scanner_in_tilt, pose6_schema(), "T_tilt_scanner");
     config::Schema<NoddingScannerParams> sensor;
-    sensor.nest("scanner.", &NoddingScannerParams::scanner, l, "the 2D laser scanner (Hokuyo URG-04LX by default)")
-        .nest("tilt.", &NoddingScannerParams::tilt, t, "the tilt actuator that nods the scanner")
-        .nest("mount.", &NoddingScannerParams::mount, m, "where the scanner sits on the robot");
+    sensor.nest("scanner.", &NoddingScannerParams::scanner, laser_scanner_schema(),
+                "the 2D laser scanner (Hokuyo URG-04LX by default)")
+        .nest("tilt.", &NoddingScannerParams::tilt, tilt_actuator_schema(), "the tilt actuator that nods the scanner")
+        .nest("mount.", &NoddingScannerParams::mount, mount_schema(), "where the scanner sits on the robot");
     config::Schema<SimulationParams> x;
     x.integer("threads", &SimulationParams::threads, "", config::Range::closed(1, 256), "threads for the ray casting")
         .nest("arena.", &SimulationParams::arena, arena_schema(), "the NIST-style arena (SYSTEM.md section 8)")
