@@ -24,7 +24,7 @@ pkg_check_modules(BENCH_ZSTD REQUIRED IMPORTED_TARGET libzstd)
 target_link_libraries(bench_bag_read PRIVATE PkgConfig::BENCH_ZSTD)
 
 # --- ICP (bench_icp.cpp above; peers below) ---
-foreach(tgt bench_icp bench_icp_basin bench_map_throughput bench_map_hannover)
+foreach(tgt bench_icp bench_icp_basin bench_icp_kernels bench_map_throughput bench_map_hannover)
   if(TARGET ${tgt})
     target_compile_definitions(${tgt} PRIVATE RESCUEMAP_BENCH_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")
   endif()

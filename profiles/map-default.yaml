@@ -22,7 +22,7 @@ icp:                           # the ICP layer (SYSTEM.md section 4); the first 
   rotation_eps: 1.0e-06        # rad, stop when the last increment rotates less than this ... [0, 1]
   translation_eps: 0.0         # m, ... and translates less than this; 0 = rotation_eps x RMS radius of the scan [0, 1e6]
   kernel: none                 # none | huber | geman-mcclure: robust weights of the residuals
-  kernel_scale: 0.0            # m, Huber threshold / Geman-McClure scale; 0 = estimated every iteration (1.4826 x median residual) [0, 1e6]
+  kernel_scale: 0.0            # m, Huber threshold / Geman-McClure scale; 0 = estimated every iteration (Huber 1.345, Geman-McClure 3.85 x 1.4826 x median residual) [0, 1e6]
 
 voxel:                         # reduction of every scan before matching (one point per cube)
   size: 0.0                    # m, cube edge; 0 = derived from the first scan (adaptive.voxel), or off [0, 100]

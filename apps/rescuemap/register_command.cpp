@@ -199,7 +199,7 @@ Action add_register_command(CLI::App& app) {
   app.add_option("--min-dist", o->icp.min_dist, "Lower bound of the shrinking correspondence distance (m)")
       ->capture_default_str();
   app.add_option("--kernel", o->kernel, "Robust weights (IRLS): none | huber | geman-mcclure")->capture_default_str();
-  app.add_option("--kernel-scale", o->icp.kernel_scale, "Huber threshold / Geman-McClure scale (m); 0 = estimated every iteration (1.4826 x median residual)")
+  app.add_option("--kernel-scale", o->icp.kernel_scale, "Huber threshold / Geman-McClure scale (m); 0 = estimated every iteration (Huber 1.345, Geman-McClure 3.85 x 1.4826 x median residual)")
       ->capture_default_str();
   app.add_option("--voxel", o->voxel, "Voxel-grid downsampling of the source before ICP, cube edge (m); 0 = off")
       ->capture_default_str();

@@ -58,11 +58,11 @@ void check_inputs(const RegistrationTarget& target, std::span<const Point3f> sou
     throw InvalidArgument("icp: the initial transform or the target origin is not finite");
 }
 
-// The robust scale of one iteration: 1.4826 · median |r| (the MAD about zero,
-// Hampel 1974; consistent with σ for Gaussian residuals). Residuals of the
-// minimiser being solved (plane distance for point-to-plane, Euclidean
-// otherwise), so the scale shrinks with the alignment and needs no unit.
-// Floored at 1e-6 of the correspondence distance (noise-free data).
+// The robust scale of one iteration: σ̂ = 1.4826 · median |r| (the MAD about
+// zero, Hampel 1974; consistent with σ for Gaussian residuals). Residuals of
+// the minimiser being solved (kernel_residual()), so the scale shrinks with the
+// alignment and needs no unit. Floored at 1e-6 of the correspondence distance
+// (noise-free data). The kernel's parameter is robust_tuning() × σ̂.
 double estimate_kernel_scale(const std::vector<double>& resid, double dist) {
   std::vector<double> r;
   r.reserve(resid.size());
@@ -149,6 +149,8 @@ IcpResult icp(const RegistrationTarget& target, std::span<const Point3f> source,
   IcpResult result;
   double prev_mse = std::numeric_limits<double>::infinity();
   double prev_dist = -1.0;
+  // MSEs of the two iterations before the last, at the current distance (∞ = none yet).
+  double older_mse[2] = {std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity()};
   for (int it = 1; it <= params.max_iterations; ++it) {
     const double dist = std::max(params.min_dist, params.max_dist * std::pow(params.shrink, it - 1));
     const Eigen::Matrix3d R = T.linear();
@@ -163,11 +165,26 @@ IcpResult icp(const RegistrationTarget& target, std::span<const Point3f> source,
     // Warm-started from the last iteration's correspondences (Nüchter et al.
     // 2007, cached kd-tree) where the backend uses hints; exact either way.
     target.index->nearest_batch_hinted(moved, hints, static_cast<float>(dist), nn, params.threads);
-    // Residual of pair i for the kernel and the scale estimate.
+    // Residual of pair i for the kernel and the scale estimate: the residual of
+    // the cost being minimised, so the kernel weighs what the minimiser fits.
+    // Point-to-plane: the distance along the target normal. GICP: the
+    // Mahalanobis distance of the pair (Open3D and small_gicp robustify the
+    // whitened GICP error likewise), in metres: sqrt(2ε · eᵀΩe), which for two
+    // coplanar patches (C = U diag(ε, 1, 1) Uᵀ on both sides) is the distance
+    // along their normal plus ε of the tangential offset. The Euclidean
+    // distance there would weigh pairs by how the two scans happen to sample
+    // the surface, not by how well they fit it: on 3dtk_dat it let
+    // Geman-McClure drift 3.7° (docs/icp.md). Point-to-point: ‖d − m‖.
     auto residual = [&](std::size_t i, const Eigen::Vector3d& d, const Eigen::Vector3d& m) {
       if (plane) {
         const Eigen::Vector3d nrm = target.normals[nn[i].index].cast<double>();
         return nrm.squaredNorm() < 0.5 ? -1.0 : std::abs((d - m).dot(nrm));
+      }
+      if (gicp) {
+        const Eigen::Matrix3d info = gicp_information(target_covs[nn[i].index].cast<double>(),
+                                                      source_covariances[i].cast<double>(), R);
+        const Eigen::Vector3d e = d - m;
+        return std::sqrt(std::max(0.0, 2.0 * params.covariance.epsilon * e.dot(info * e)));
       }
       return (d - m).norm();
     };
@@ -183,7 +200,7 @@ IcpResult icp(const RegistrationTarget& target, std::span<const Point3f> source,
           resid[i] = residual(i, R * source[i].cast<double>() + t, target.points[nn[i].index].cast<double>());
         }
       });
-      scale = estimate_kernel_scale(resid, dist);
+      scale = robust_tuning(params.kernel) * estimate_kernel_scale(resid, dist);
     }
     // (3) Reduce the pairs to sufficient statistics, block by block. The data
     // point is recomputed in double from the source (the float buffer only
@@ -263,7 +280,14 @@ IcpResult icp(const RegistrationTarget& target, std::span<const Point3f> source,
     // (5) Stopping rules, once the distance schedule has reached its floor.
     if (dist == prev_dist) {
       const double dmse = std::abs(prev_mse - mse);
-      if (params.relative_mse > 0.0 && dmse < params.relative_mse * mse) {
+      // Relative rule, also against the two iterations before the last: near
+      // convergence a pair at the edge of the correspondence distance can enter
+      // and leave in turn, a cycle of period 2 or 3 whose MSE repeats exactly
+      // but never settles (measured: hannover1 010→009, point-to-plane with
+      // Geman-McClure, three MSEs 5e-4 apart for 90 iterations). A repeated
+      // MSE means no progress over those iterations, so the loop stops there.
+      const double dmse_cycle = std::min(std::abs(older_mse[0] - mse), std::abs(older_mse[1] - mse));
+      if (params.relative_mse > 0.0 && std::min(dmse, dmse_cycle) < params.relative_mse * mse) {
         result.stop = IcpStop::kRelativeMse;
       } else if (params.rotation_eps > 0.0 && step_rot < params.rotation_eps && step_trans < translation_tol) {
         result.stop = IcpStop::kIncrement;
@@ -274,6 +298,12 @@ IcpResult icp(const RegistrationTarget& target, std::span<const Point3f> source,
         result.converged = true;
         break;
       }
+    }
+    if (dist == prev_dist) {
+      older_mse[1] = older_mse[0];
+      older_mse[0] = prev_mse;
+    } else {
+      older_mse[0] = older_mse[1] = std::numeric_limits<double>::infinity();
     }
     prev_mse = mse;
     prev_dist = dist;

@@ -90,5 +90,49 @@ TEST(Icp3dtk, PerturbedStartsAgreeInBothDirections) {
   EXPECT_LT(trans_m(fwd[0], bwd[0].inverse()), 0.1);
 }
 
+
+// Issue 13: Geman-McClure with the estimated scale (no kernel_scale) from the
+// .pose guess converges and ends within the bound the no-kernel run meets
+// (1° / 5 cm of the 2009 frames), with every minimiser. Before the tuning
+// constant (c = 3.85 σ̂), the Mahalanobis residual for GICP and the cycle-proof
+// relative rule: svd ran out of its 100 iterations, GICP drifted 3.1° / 5.2 cm
+// from the frames (docs/icp.md, "Robust kernels whose scale follows the data").
+TEST(Icp3dtk, GemanMcClureWithEstimatedScaleConvergesFromThePoseGuess) {
+  REQUIRE_DATA("3dtk_dat/scan001.3d");
+  OwnedTarget target = make_target(scan("scan000", 1));
+  const std::vector<Point3f> source = scan("scan001", 1);
+  NormalParams np;
+  np.threads = 2;
+  const std::vector<Point3f> normals = estimate_normals(target.points, *target.index, np);
+  const Transform T_init = read_pose(data_dir() / "3dtk_dat/scan000.pose").inverse() *
+                           read_pose(data_dir() / "3dtk_dat/scan001.pose");
+  const Transform T_ref = read_pose(data_dir() / "3dtk_dat/reference_frames_2009/scan000.frames").inverse() *
+                          read_pose(data_dir() / "3dtk_dat/reference_frames_2009/scan001.frames");
+  for (MinimizerKind k : {MinimizerKind::kSvd, MinimizerKind::kPointToPlane, MinimizerKind::kGicp}) {
+    RegistrationTarget view = target.view();
+    view.normals = normals;
+    IcpParams p;  // default stopping rules, kernel_scale 0 = estimated
+    p.minimizer = k;
+    p.max_dist = 0.25;
+    p.max_iterations = 100;
+    p.threads = 2;
+    const IcpResult plain = icp(view, source, T_init, p);
+    p.kernel = RobustKernel::kGemanMcClure;
+    const IcpResult gm = icp(view, source, T_init, p);
+    const std::string what = minimizer_name(k);
+    EXPECT_TRUE(plain.converged) << what;
+    EXPECT_TRUE(gm.converged) << what << ": " << icp_stop_name(gm.stop) << " after " << gm.iterations;
+    // The no-kernel run's bound (Scan001ToScan000NoWorseThanReferenceFrames) holds for both.
+    EXPECT_LT(angle_deg(plain.T_target_source, T_ref), 1.0) << what;
+    EXPECT_LT(trans_m(plain.T_target_source, T_ref), 0.05) << what;
+    // Measured: svd 0.29° / 1.2 cm, plane 0.18° / 1.4 cm, GICP 0.11° / 2.1 cm.
+    EXPECT_LT(angle_deg(gm.T_target_source, T_ref), 1.0) << what;
+    EXPECT_LT(trans_m(gm.T_target_source, T_ref), 0.05) << what;
+    // And it fits as well: the median pair distance no worse than without a kernel.
+    EXPECT_LE(median_nn(target, source, gm.T_target_source), median_nn(target, source, plain.T_target_source) + 1e-3)
+        << what;
+  }
+}
+
 }  // namespace
 }  // namespace rescuemap

@@ -193,11 +193,42 @@ TEST(IcpConvergence, EstimatedScaleMovesWhereAFixedSmallScaleStalls) {
       // Point-to-point with the fixed scale stays near the start (measured 0.48 m off).
       EXPECT_GT(trans(fixed.T_target_source, s.T_true), 0.1);
     } else {
-      // GICP's plane-to-plane pairs pull it along even so, but many times slower
-      // (measured 5 vs 168 iterations).
-      EXPECT_LT(4 * adaptive.iterations, fixed.iterations);
+      // GICP's kernel sees the Mahalanobis (plane) distance, not the 0.5 m
+      // offset along the walls, so a fixed 1 cm scale does not stall it (with
+      // the Euclidean residual it took 168 iterations; measured now 14).
+      EXPECT_TRUE(fixed.converged);
+      EXPECT_LT(trans(fixed.T_target_source, s.T_true), 0.005);
     }
   }
+}
+
+TEST(IcpConvergence, GicpKernelWeighsThePlaneDistanceNotTheSamplingOffset) {
+  // Two random samplings of the same noise-free planes: the pairs are a
+  // sampling offset apart along the surface (mm to cm) but on it. GICP's
+  // kernel residual is the Mahalanobis distance in metres (about the distance
+  // along the normal), so its estimated scale ends far below the point-to-point
+  // one, which sees the whole Euclidean offset. With the Euclidean residual
+  // (before, issue 13) both ended at the same scale and Geman-McClure weighed
+  // GICP's pairs by how the scans happened to sample the walls.
+  Scene s;
+  make_scene(s, 1.0, 26);
+  double final_scale[2] = {0.0, 0.0};
+  int idx = 0;
+  for (MinimizerKind k : {MinimizerKind::kSvd, MinimizerKind::kGicp}) {
+    IcpParams p;
+    p.minimizer = k;
+    p.max_dist = 0.3;
+    p.max_iterations = 200;
+    p.kernel = RobustKernel::kGemanMcClure;
+    p.trace = true;
+    const IcpResult r = icp(s.view(), s.source, Transform::Identity(), p);
+    EXPECT_TRUE(r.converged) << minimizer_name(k);
+    EXPECT_LT(trans(r.T_target_source, s.T_true), 0.005) << minimizer_name(k);
+    ASSERT_FALSE(r.trace.empty());
+    final_scale[idx++] = r.trace.back().kernel_scale;
+  }
+  EXPECT_GT(final_scale[1], 0.0);
+  EXPECT_LT(final_scale[1], 0.2 * final_scale[0]) << final_scale[1] << " vs " << final_scale[0];
 }
 
 TEST(IcpConvergence, BadStoppingParametersAreRejected) {

@@ -43,7 +43,7 @@ struct IcpIteration {
   double max_dist = 0.0;    // m, the correspondence distance used in this iteration
   std::size_t pairs = 0;    // correspondences found
   double mse = 0.0;         // mean squared pair distance before the update, m^2
-  double kernel_scale = 0.0;  // m, the robust kernel's scale used (estimated or fixed); 0 without a kernel
+  double kernel_scale = 0.0;  // m, the kernel parameter used (tuning x estimated σ̂, or fixed); 0 without a kernel
 };
 
 // Why the loop ended.

@@ -35,7 +35,9 @@ struct IcpParams {
   double epsilon = 0.0;          // m^2, absolute rule: stop when |ΔMSE| < epsilon (the thesis's); 0 = off
   RobustKernel kernel = RobustKernel::kNone;
   // m, Huber threshold / Geman-McClure scale; 0 = estimated every iteration from
-  // the residuals (1.4826 · median |r|, the MAD of Hampel 1974 about zero).
+  // the residuals: a tuning constant (Huber 1.345, Geman-McClure 3.85, for 95 %
+  // Gaussian efficiency, robust_kernel.hpp) times σ̂ = 1.4826 · median |r| (the
+  // MAD of Hampel 1974 about zero).
   double kernel_scale = 0.0;
   CovarianceParams covariance;   // GICP only: per-point covariances of both clouds
   int threads = 1;               // explicit; results identical for any count

@@ -38,7 +38,7 @@ inline const config::Schema<IcpParams>& icp_schema() {
         .enumeration("kernel", &P::kernel, {RobustKernel::kNone, RobustKernel::kHuber, RobustKernel::kGemanMcClure},
                      robust_kernel_name, robust_kernel_from_name, "robust weights of the residuals")
         .num("kernel_scale", &P::kernel_scale, "m", Range::closed(0, 1e6),
-             "Huber threshold / Geman-McClure scale; 0 = estimated every iteration (1.4826 x median residual)");
+             "Huber threshold / Geman-McClure scale; 0 = estimated every iteration (Huber 1.345, Geman-McClure 3.85 x 1.4826 x median residual)");
     return x;
   }();
   return s;
