@@ -4,8 +4,9 @@
 // point-to-plane and GICP, each with no kernel, Huber and Geman-McClure (no
 // fixed scale), default stopping rules. Each run is compared with a converged
 // reference of its pair: no-kernel GICP run for up to 500 iterations with only
-// a tight increment rule (1e-9 rad); for 3dtk_dat also with the 2009 slam6D
-// frames. The median nearest-neighbour distance after registration is a
+// a tight increment rule (1e-9 rad); also with an independent reference, the
+// 2009 slam6D frames for 3dtk_dat and 3DTK's loop-closed LUM result
+// (hannover1_3dtk_lum/lum_000-214.tum) for hannover1 (neither is ground truth). The median nearest-neighbour distance after registration is a
 // reference-free figure of the fit.
 // Usage: bench_icp_kernels [threads=2] [iterations=100] [data_dir=RESCUEMAP_BENCH_DATA_DIR]
 //                          [trace: pair index, minimiser name, kernel name]
@@ -19,6 +20,7 @@
 #include <limits>
 #include <memory>
 #include <numbers>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -27,6 +29,7 @@
 #include "rescuemap/icp/normals.hpp"
 #include "rescuemap/io/cloud_io.hpp"
 #include "rescuemap/io/pose_io.hpp"
+#include "rescuemap/io/trajectory_io.hpp"
 #include "rescuemap/search/kdtree.hpp"
 #include "bench_args.hpp"
 #include "bench_stats.hpp"
@@ -43,7 +46,7 @@ namespace {
 struct PairSpec {
   std::string name, folder, source, target, ext;
   double min_range, max_range, max_dist;
-  bool frames;  // 3dtk_dat: compare with reference_frames_2009 too
+  bool frames;  // 3dtk_dat: reference_frames_2009; hannover1: the LUM trajectory
 };
 
 struct LoadedPair {
@@ -83,10 +86,20 @@ void load(const fs::path& data, const PairSpec& s, LoadedPair& p) {
   p.target_covs = estimate_covariances(p.target_local, p.index, cp);
   p.source_covs = estimate_covariances(p.source, cp);
   p.T_init = read_pose(dir / (s.target + ".pose")).inverse() * read_pose(dir / (s.source + ".pose"));
-  p.has_frames = s.frames;
+  p.has_frames = true;
   if (s.frames) {
     const fs::path f = dir / "reference_frames_2009";
     p.T_frames = read_pose(f / (s.target + ".frames")).inverse() * read_pose(f / (s.source + ".frames"));
+  } else {
+    // Stamps are scan numbers.
+    const Trajectory lum = read_trajectory(data / "hannover1_3dtk_lum" / "lum_000-214.tum");
+    auto pose_of = [&](const std::string& scan) {
+      const double n = std::stod(scan.substr(4));
+      for (std::size_t i = 0; i < lum.size(); ++i)
+        if (lum.stamps[i] == n) return lum.poses[i];
+      throw std::runtime_error("lum_000-214.tum has no pose for " + scan);
+    };
+    p.T_frames = pose_of(s.target).inverse() * pose_of(s.source);
   }
 }
 
@@ -142,8 +155,8 @@ int run(int argc, char** argv) {
     first = bench::parse_number<std::size_t>(argv[4], "pair", 0, pairs.size() - 1);
     last = first + 1;
   }
-  std::printf("pair | minimiser | kernel | stop | iterations | error vs reference (deg / cm) | vs 2009 frames | "
-              "median NN cm | last scale cm\n");
+  std::printf("pair | minimiser | kernel | stop | iterations | error vs reference (deg / cm) | vs frames or LUM | "
+              "median NN cm | last kernel parameter cm\n");
   for (std::size_t pi = first; pi < last; ++pi) {
     const PairSpec& spec = pairs[pi];
     LoadedPair p;
