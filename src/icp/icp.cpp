@@ -60,7 +60,7 @@ void check_inputs(const RegistrationTarget& target, std::span<const Point3f> sou
 
 // The robust scale of one iteration: σ̂ = 1.4826 · median |r| (the MAD about
 // zero, Hampel 1974; consistent with σ for Gaussian residuals). Residuals of
-// the minimiser being solved (kernel_residual()), so the scale shrinks with the
+// the minimiser being solved (see `residual` in icp()), so the scale shrinks with the
 // alignment and needs no unit. Floored at 1e-6 of the correspondence distance
 // (noise-free data). The kernel's parameter is robust_tuning() × σ̂.
 double estimate_kernel_scale(const std::vector<double>& resid, double dist) {
@@ -168,8 +168,8 @@ IcpResult icp(const RegistrationTarget& target, std::span<const Point3f> source,
     // Residual of pair i for the kernel and the scale estimate: the residual of
     // the cost being minimised, so the kernel weighs what the minimiser fits.
     // Point-to-plane: the distance along the target normal. GICP: the
-    // Mahalanobis distance of the pair (Open3D and small_gicp robustify the
-    // whitened GICP error likewise), in metres: sqrt(2ε · eᵀΩe), which for two
+    // Mahalanobis distance of the pair (Open3D robustifies the
+    // whitened GICP residual likewise), in metres: sqrt(2ε · eᵀΩe), which for two
     // coplanar patches (C = U diag(ε, 1, 1) Uᵀ on both sides) is the distance
     // along their normal plus ε of the tangential offset. The Euclidean
     // distance there would weigh pairs by how the two scans happen to sample

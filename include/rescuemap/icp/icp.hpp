@@ -49,7 +49,7 @@ struct IcpIteration {
 // Why the loop ended.
 enum class IcpStop {
   kMaxIterations,  // ran max_iterations without meeting a stopping rule (not converged)
-  kRelativeMse,    // |ΔMSE| < relative_mse · MSE
+  kRelativeMse,    // |ΔMSE| < relative_mse · MSE (against the last iteration or, a cycle, one of the two before)
   kIncrement,      // the last increment was below rotation_eps and translation_eps
   kAbsoluteMse,    // |ΔMSE| < epsilon
   kFailure,        // the minimiser gave up (see IcpResult::failure)
