@@ -43,13 +43,13 @@ struct IcpIteration {
   double max_dist = 0.0;    // m, the correspondence distance used in this iteration
   std::size_t pairs = 0;    // correspondences found
   double mse = 0.0;         // mean squared pair distance before the update, m^2
-  double kernel_scale = 0.0;  // m, the robust kernel's scale used (estimated or fixed); 0 without a kernel
+  double kernel_scale = 0.0;  // m, the kernel parameter used (tuning x estimated σ̂, or fixed); 0 without a kernel
 };
 
 // Why the loop ended.
 enum class IcpStop {
   kMaxIterations,  // ran max_iterations without meeting a stopping rule (not converged)
-  kRelativeMse,    // |ΔMSE| < relative_mse · MSE
+  kRelativeMse,    // |ΔMSE| < relative_mse · MSE (against the last iteration or, a cycle, one of the two before)
   kIncrement,      // the last increment was below rotation_eps and translation_eps
   kAbsoluteMse,    // |ΔMSE| < epsilon
   kFailure,        // the minimiser gave up (see IcpResult::failure)
