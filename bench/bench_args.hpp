@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <exception>
 #include <string>
 #include <system_error>
 
@@ -29,6 +30,18 @@ T parse_number(const char* text, const char* name, T lo, T hi) {
     usage_error(std::string(name) + " = " + text + " is out of range [" + std::to_string(lo) + ", " +
                 std::to_string(hi) + "]");
   return value;
+}
+
+// A benchmark's main: runs `run` and turns an exception (bad data path, unreadable
+// file) into "error: ..." and exit status 2.
+template <typename Run>
+int guarded_main(int argc, char** argv, Run&& run) {
+  try {
+    return run(argc, argv);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return 2;
+  }
 }
 
 // Positional argument argv[index] as a T in [lo, hi], or `fallback` when absent.

@@ -129,14 +129,7 @@ double median_nn_cm(const LoadedPair& p, const Transform& T) {
 
 int run(int argc, char** argv);
 
-int main(int argc, char** argv) {
-  try {
-    return run(argc, argv);
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "error: %s\n", e.what());
-    return 2;
-  }
-}
+int main(int argc, char** argv) { return bench::guarded_main(argc, argv, run); }
 
 int run(int argc, char** argv) {
   const int threads = bench::positional(argc, argv, 1, "threads", 2, 1, 256);

@@ -60,14 +60,7 @@ struct Row {
 
 int run(int argc, char** argv);
 
-int main(int argc, char** argv) {
-  try {
-    return run(argc, argv);
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "error: %s\n", e.what());
-    return 2;
-  }
-}
+int main(int argc, char** argv) { return bench::guarded_main(argc, argv, run); }
 
 int run(int argc, char** argv) {
   const int seeds = bench::positional(argc, argv, 1, "seeds", 20, 1, 1000);
