@@ -90,7 +90,7 @@ loop:                          # online loop closing while mapping (loop_closure
   verify_min_dist: 0.3         # m, final one (<= verify_max_dist) [1e-6, 1e4]
   verify_iterations: 40        # ICP iterations of a verification [1, 1e4]
   min_overlap: 0.5             # inlier share at the final distance a loop edge needs [0, 1]
-  refine: true                 # register a verified edge again with the mapper's minimiser down to its final distance
+  refine: false                # register a verified edge again with the mapper's minimiser down to its final distance
   agree_m: 0.3                 # m, an edge this close to the current poses is taken at once [0, 1e4]
   agree_deg: 1.5               # deg, the same in rotation [0, 180]
   consistency_m: 0.5           # m, cycle check of two pending edges [0, 1e4]
