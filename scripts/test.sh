@@ -35,7 +35,7 @@ asan_skip+='|MapperData\.BunnyMetascanRelaxedWithinHalfDegree'
 asan_skip+='|MapperData\.BunnyMetascanWithinSixTenthsDegreeAndTwoMillimetres'
 # Whole simulator runs mapped twice (4 min under ASan); the bag readers run under ASan in test_bag.
 asan_skip+='|BagCommand\.SpinningStyleBagMapsLikeTheFilesWithRealStamps|BagCommand\.NoddingScannerBagMapsLikeTheRawLog'
-# hannover1 000-214 mapped end to end with loop closing (about a minute in Release).
+# hannover1 000-214 mapped end to end with the default settings and loop closing (about 40 s in Release).
 asan_skip+='|EvalCommand\.Hannover214LoopsCloseOnTheRevisits'
 # hannover1 000-065 mapped twice with the adaptive defaults (79 s under ASan); its CPU-time bound is a
 # Release figure. The mapper code it runs is in the synthetic mapper tests under the sanitizers too.
