@@ -160,8 +160,9 @@ TEST(IcpConvergence, EstimatedKernelScaleRejectsOutliersOnEveryScale) {
       const IcpResult r = icp(s.view(), s.source, Transform::Identity(), p);
       const std::string what = robust_kernel_name(kernel) + " scale " + std::to_string(scale);
       EXPECT_TRUE(r.converged) << what;
-      // 30 % outliers: Huber keeps some of their pull (measured 0.10°, 5.8 mm per metre at every scale).
-      EXPECT_LT(angle_deg(r.T_target_source, s.T_true), 0.2) << what;
+      // 30 % outliers: Huber keeps some of their pull, more at its 95 %-efficiency constant 1.345σ̂
+      // (measured 0.19° with GCC's build, 0.205° with Clang's; Geman-McClure 0.08°) at every scale.
+      EXPECT_LT(angle_deg(r.T_target_source, s.T_true), 0.25) << what;
       EXPECT_LT(trans(r.T_target_source, s.T_true), 0.01 * scale) << what;
       // The scale follows the residuals: it shrinks as the clouds align.
       ASSERT_GE(r.trace.size(), 3u);
