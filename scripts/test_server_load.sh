@@ -40,10 +40,9 @@ ATTACK_SECONDS="${ATTACK_SECONDS:-12}"
 # after its attack was established is divided by the mean of the two unloaded runs
 # around it over the same scans (tests/server/attack_pace.py). The verdict against
 # ATTACK_MAX_SLOWDOWN (met / MISSED, or NOT RESOLVED when the unloaded runs alone differ
-# by more) is reported; the step fails above ATTACK_PATHOLOGY (a mapper that waits on
-# clients), and above ATTACK_MAX_SLOWDOWN only with ATTACK_STRICT=1: the header bomb
-# measured 1.111 in a clean-clone CI run, so the 1.10 gate is not yet robust
-# (docs/server.md, "Tests").
+# by more) is reported; the step fails above ATTACK_MAX_SLOWDOWN where the runs resolve it,
+# and above ATTACK_PATHOLOGY (a mapper that waits on clients) where they do not or with
+# ATTACK_STRICT=0 (docs/server.md, "Tests").
 ATTACK_SCANS="${ATTACK_SCANS:-20}"
 ATTACK_ROUNDS="${ATTACK_ROUNDS:-3}"
 ATTACK_MAX_SLOWDOWN="${ATTACK_MAX_SLOWDOWN:-1.10}"

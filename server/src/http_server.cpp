@@ -338,6 +338,7 @@ struct HttpServer::Impl::Session : std::enable_shared_from_this<HttpServer::Impl
   std::optional<CountingRequestParser> parser;
   std::size_t served = 0;
   bool closed = false;
+  bool closing = false;  // answered for the last time: a deadline now ends a linger, not a request
   // SSE state
   bool streaming = false;
   bool chunked = true;
@@ -379,7 +380,7 @@ struct HttpServer::Impl::Session : std::enable_shared_from_this<HttpServer::Impl
     deadline.expires_after(std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(seconds)));
     deadline.async_wait([self = shared_from_this()](beast::error_code ec) {
       if (ec || self->closed || self->deadline.expiry() > Clock::now()) return;
-      ++self->server->timed_out;
+      if (!self->closing) ++self->server->timed_out;
       self->close();
     });
   }
@@ -439,7 +440,9 @@ struct HttpServer::Impl::Session : std::enable_shared_from_this<HttpServer::Impl
     write_reply(std::move(r), req.method() == http::verb::head, req.version(), keep);
   }
 
-  void write_reply(Reply r, bool head, unsigned version, bool keep) {
+  // refused: the request was not read to its end (a head over the limits, a body,
+  // malformed): after the answer the connection is held unread, not drained (hold_close).
+  void write_reply(Reply r, bool head, unsigned version, bool keep, bool refused = false) {
     auto res = std::make_shared<http::response<http::string_body>>(r.status, version);
     res->set(http::field::server, "rescuemap");
     res->set(http::field::content_type, r.content_type);
@@ -450,10 +453,12 @@ struct HttpServer::Impl::Session : std::enable_shared_from_this<HttpServer::Impl
     if (head) res->body().clear();  // Content-Length stays that of the GET answer
     ++server->requests;
     arm(server->params.write_timeout_s);
-    http::async_write(socket, *res, [self = shared_from_this(), res, keep](beast::error_code ec, std::size_t) {
+    http::async_write(socket, *res, [self = shared_from_this(), res, keep, refused](beast::error_code ec, std::size_t) {
       if (ec || self->closed) return self->close();
       if (keep)
         self->read_request();
+      else if (refused)
+        self->hold_close();
       else
         self->linger_close();
     });
@@ -462,13 +467,31 @@ struct HttpServer::Impl::Session : std::enable_shared_from_this<HttpServer::Impl
   // Answers a request that cannot be read on (its head is too large or
   // malformed), then closes; the rest of its bytes are not parsed.
   void reply_and_close(http::status status, std::string_view message) {
-    write_reply(error_reply(status, message), false, 11, false);
+    write_reply(error_reply(status, message), false, 11, false, true);
+  }
+
+  // After refusing a request that is still streaming in (a header bomb sends 15 MB),
+  // half-close and read nothing more until the linger time is up, then close. The
+  // client's sends block on the full receive window (receive_buffer_size in start())
+  // instead of finding the connection closed at once and starting the next bomb: a
+  // client that loops as fast as it can is held to one request per linger time per
+  // connection, and the CPU it and the kernel spent pushing megabytes per bomb (the
+  // mapper's lost pace, docs/server.md "Where the server spends CPU during an attack")
+  // is not spent. The answer has reached the client long before the close (the RST it
+  // may cause cannot lose it, RFC 9112 9.6). A held connection costs a socket and its
+  // timer, and counts against max_connections like any other.
+  void hold_close() {
+    closing = true;
+    beast::error_code ec;
+    socket.shutdown(tcp::socket::shutdown_send, ec);
+    arm(std::min(1.0, server->params.write_timeout_s));
   }
 
   // Half-closes and reads what the client still sends for a short while before
   // closing: closing with unread data makes the kernel send RST, which can make
   // the client lose the answer it has not read yet (RFC 9112 9.6).
   void linger_close() {
+    closing = true;
     beast::error_code ec;
     socket.shutdown(tcp::socket::shutdown_send, ec);
     arm(std::min(1.0, server->params.write_timeout_s));
@@ -625,6 +648,16 @@ int HttpServer::start() {
   auto& a = impl_->acceptor;
   a.open(ep.protocol(), ec);
   if (!ec) a.set_option(net::socket_base::reuse_address(true), ec);
+  // A fixed receive buffer, inherited by every accepted socket: requests are a head
+  // (bodies are refused), so twice the head limit is all a client ever needs in flight.
+  // Left to autotuning (tcp_rmem's maximum, 32 MiB here), a header bomb pushes megabytes
+  // into the kernel per request before the 431 and the close reach it, and that copying
+  // is CPU the mapper loses (docs/server.md, "Where the server spends CPU during an
+  // attack"). Set before listen() so the window scale of each connection matches it.
+  if (!ec)
+    a.set_option(net::socket_base::receive_buffer_size(static_cast<int>(
+                     std::clamp<std::size_t>(2 * p.max_header_bytes, 16 << 10, 256 << 10))),
+                 ec);
   if (!ec) a.bind(ep, ec);
   if (!ec) a.listen(net::socket_base::max_listen_connections, ec);
   if (ec) {

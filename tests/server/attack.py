@@ -165,6 +165,7 @@ def header_bomb(port, seconds, n=8, headers=1000000):
     answers = {}
     lock = threading.Lock()
     block = b"".join(b"X-Bomb-%07d: y\r\n" % i for i in range(10000))  # ~200 kB, sent over and over
+    heard = [0]  # answers read so far
 
     def one(k):
         if not running(end):
@@ -177,6 +178,8 @@ def header_bomb(port, seconds, n=8, headers=1000000):
             def reader():
                 try:
                     got.append(s.recv(4096))
+                    with lock:
+                        heard[0] += 1
                 except OSError:
                     pass
 
@@ -208,10 +211,16 @@ def header_bomb(port, seconds, n=8, headers=1000000):
         batch = [threading.Thread(target=one, args=(done + i,)) for i in range(min(4, n - done))]
         for t in batch:
             t.start()
+        if done == 0:
+            # Established once the first bombs are answered: the server may hold each
+            # refused connection unread for its linger time (http_server.cpp, hold_close)
+            # before the senders see it closed.
+            while heard[0] < len(batch) and any(t.is_alive() for t in batch):
+                time.sleep(0.01)
+            ready()
         for t in batch:
             t.join()
         done += len(batch)
-        ready()
     done = sum(answers.values())  # requests started after a SIGTERM are not sent
     print("attack=header-bomb requests=%d headers_each=%d answers=%s seconds=%.1f"
           % (done, headers, ",".join("%s:%d" % kv for kv in sorted(answers.items())), time.time() - t0))

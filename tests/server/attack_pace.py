@@ -34,10 +34,9 @@ def main(path, bound, pathology):
     totals = [sum(u["t"][1:]) for u in unloaded.values()]
     spread = max(totals) / min(totals)
     resolved = spread <= bound
-    # The 1.10 bound gates only with ATTACK_STRICT=1: on the idle CI machine, with resolved runs, the
-    # header bomb measured 1.111 once (and 1.15 unresolved), so a strict gate flakes; by default the
-    # verdict against the bound is reported and the step fails above PATHOLOGY.
-    limit = bound if resolved and os.environ.get("ATTACK_STRICT") == "1" else pathology
+    # ATTACK_STRICT=0 reports the verdict against the bound without gating on it (the step then
+    # fails above PATHOLOGY only): for a machine whose load the unloaded runs do not show.
+    limit = bound if resolved and os.environ.get("ATTACK_STRICT", "1") != "0" else pathology
     print(f"{n} scans per run; unloaded mapper time {[round(t, 2) for t in totals]} s (scans 1-{n - 1}; CPU of the "
           f"mapper and the rest {[u['cpu'] for u in unloaded.values()]} s): they differ by {spread:.3f}x")
     if not resolved:

@@ -191,6 +191,42 @@ TEST_F(HardeningTest, HeaderBombIsRefusedWithoutMemoryGrowth) {
   EXPECT_GT(timed_status(), 0.0);
 }
 
+// Item 12, the pace bound: a refused bomb's connection is held unread for the linger
+// time, so a client that loops bomb after bomb is held to one per linger time per
+// connection (it looped ~350 bombs/s through a drained close, and its and the kernel's
+// work cost the mapper 11-15 % of its pace); the fixed receive window bounds what it
+// can push meanwhile.
+TEST_F(HardeningTest, RefusedBombIsHeldUnreadUntilTheLingerEnds) {
+  HttpServerParams p;
+  p.write_timeout_s = 1.0;  // the linger time (min(1 s, write timeout))
+  start(p);
+  std::string block;
+  for (int i = 0; i < 10000; ++i) block += "X-Bomb-" + std::to_string(1000000 + i) + ": y\r\n";
+  const int fd = connect_loopback(port_);
+  ASSERT_GE(fd, 0);
+  int sndbuf = 64 << 10;  // the client's own buffer fixed, so that `sent` measures the server's window
+  ::setsockopt(fd, SOL_SOCKET, SO_SNDBUF, &sndbuf, sizeof sndbuf);
+  std::string answer;
+  Clock::time_point answered{};
+  std::thread reader([&] {
+    answer = read_some(fd, 5000ms, "header fields");
+    answered = Clock::now();
+  });
+  const auto t0 = Clock::now();
+  send_all(fd, "GET /api/status HTTP/1.1\r\nHost: x\r\n");
+  std::size_t sent = 0;
+  for (int i = 0; i < 100 && send_all(fd, block); ++i) sent += block.size();
+  const auto refused = Clock::now();  // the send failed: the server closed the connection
+  reader.join();
+  ::close(fd);
+  EXPECT_EQ(status_of(answer), 431) << answer;
+  EXPECT_GT(refused - answered, 500ms) << "the connection was closed right after the answer, not held";
+  EXPECT_LT(refused - t0, 3000ms);
+  EXPECT_LT(sent, std::size_t{1} << 20) << "the client pushed " << sent << " bytes before the close";
+  EXPECT_EQ(server_->stats().timed_out, 0u) << "a held close counted as a request deadline";
+  EXPECT_GT(timed_status(), 0.0);
+}
+
 // Item 13: a client that closes its event stream is freed at once, long before
 // the next heartbeat (10 s here).
 TEST_F(HardeningTest, ClosedEventStreamIsFreedAtOnce) {
