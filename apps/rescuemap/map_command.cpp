@@ -307,6 +307,8 @@ int run_map(const MapCli& cli) {
                             {"reduced_points", r.reduced_points},
                             {"voxel_size", r.voxel_size},
                             {"max_dist", r.max_dist},
+                            {"target_points", r.target_points},
+                            {"crop_fallbacks", r.crop_fallbacks},
                             {"stamp", r.stamp},
                             {"T_map_scan", pose_json(pose(i))}});
   }

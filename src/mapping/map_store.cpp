@@ -1,5 +1,6 @@
 #include "rescuemap/mapping/map_store.hpp"
 
+#include <cmath>
 #include <string>
 #include <utility>
 
@@ -104,6 +105,7 @@ std::size_t MapStore::size() const {
 const RegistrationTarget& MapStore::target(const IcpParams& icp) {
   if (!params_.indexed) throw std::logic_error("MapStore::target: the store keeps no index");
   if (target_version_ == version_ && target_minimizer_ == icp.minimizer) return target_;
+  crop_version_ = ~std::uint64_t{0};  // the index and features_ are about to cover the whole map
   RegistrationTarget t;
   if (incremental_) {
     t.index = &*incremental_;
@@ -122,6 +124,37 @@ const RegistrationTarget& MapStore::target(const IcpParams& icp) {
   target_version_ = version_;
   target_minimizer_ = icp.minimizer;
   return target_;
+}
+
+const RegistrationTarget& MapStore::target(const IcpParams& icp, const Eigen::Vector3d& centre, double radius) {
+  if (!params_.indexed) throw std::logic_error("MapStore::target: the store keeps no index");
+  if (incremental_) return target(icp);
+  if (!std::isfinite(radius) || radius < 0.0 || !centre.allFinite())
+    throw InvalidArgument("MapStore::target: the crop ball is not finite and non-negative");
+  if (crop_version_ == version_ && crop_minimizer_ == icp.minimizer && crop_radius_ >= 0.0 &&
+      (centre - crop_centre_).norm() + radius <= crop_radius_)
+    return crop_target_;
+  const std::span<const Point3f> all = points();
+  const Eigen::Vector3f c = centre.cast<float>();
+  const float r2 = static_cast<float>(radius * radius);
+  crop_.clear();
+  for (const Point3f& p : all)
+    if ((p - c).squaredNorm() <= r2) crop_.push_back(p);
+  if (crop_.empty() || crop_.size() == all.size()) return target(icp);  // empty: fails alike, whole map
+  rebuilt_->build(crop_);
+  rebuilt_stale_ = true;                     // the index no longer covers the whole map
+  target_version_ = ~std::uint64_t{0};       // nor does target_
+  RegistrationTarget t;
+  t.index = rebuilt_.get();
+  t.points = crop_;
+  features_ = target_features(t.points, *t.index, icp);
+  features_.attach(t);
+  crop_target_ = t;
+  crop_centre_ = centre;
+  crop_radius_ = radius;
+  crop_version_ = version_;
+  crop_minimizer_ = icp.minimizer;
+  return crop_target_;
 }
 
 const RegistrationTarget& ScanTargetCache::target(int scan, std::span<const Point3f> points, const IcpParams& icp) {

@@ -315,9 +315,12 @@ struct Mapper::Impl {
             const Transform g =
                 guess * make_transform(rotation_from_rotation_vector(Eigen::Vector3d(0, 0, kYaw[h] * kDeg)),
                                        Eigen::Vector3d::Zero());
+            const std::size_t fallbacks = strategy->crop_fallbacks();
             IcpResult r = register_scan(i, icp_partner, g);
+            rep.crop_fallbacks += static_cast<int>(strategy->crop_fallbacks() - fallbacks);
             const bool usable = r.failure.empty() && r.T_target_source.matrix().allFinite();
             if (!res || (usable && r.inlier_ratio > best_share)) {
+              rep.target_points = strategy->last_target_points();
               best_share = usable ? r.inlier_ratio : -1.0;
               res = std::move(r);
               if (jump) rep.start = "yaw " + std::to_string(static_cast<int>(kYaw[h])) + " deg after an odometry jump";

@@ -1,5 +1,8 @@
 #include "detail/registration_strategy.hpp"
 
+#include <algorithm>
+#include <cmath>
+
 #include "rescuemap/core/error.hpp"
 
 namespace rescuemap::mapping_detail {
@@ -43,10 +46,11 @@ class PairwiseStrategy final : public RegistrationStrategy {
   bool iterated_;
 };
 
-// Metascan: against every merged scan at once (the map store's index).
+// Metascan: against every merged scan at once (the map store's index), cropped to where
+// the scan's correspondences can come from (MapperParams::metascan_crop).
 class MetascanStrategy final : public RegistrationStrategy {
  public:
-  explicit MetascanStrategy(const MapperParams& p) : RegistrationStrategy(p) {}
+  explicit MetascanStrategy(const MapperParams& p) : RegistrationStrategy(p), crop_(p.metascan_crop), margin_(p.metascan_crop_margin) {}
   bool closes_loops() const override { return true; }
   bool needs_map_index() const override { return true; }
   EdgeType edge_type() const override { return EdgeType::kMetascanIcp; }
@@ -55,10 +59,56 @@ class MetascanStrategy final : public RegistrationStrategy {
     if (ctx.map.size() == 0) return std::string("empty metascan (no earlier scan was merged)");
     return std::nullopt;
   }
+  // The crop: every correspondence of a source point q lies within max_dist of q (the
+  // schedule only shrinks). The index is built over the map points within a ball around
+  // the guess's position, of radius r + (1 + m) max_dist (r: the scan's largest range;
+  // the reach, max_dist, plus a margin of m max_dist for the scan's motion during ICP,
+  // MapperParams::metascan_crop_margin, 2 by default). The
+  // ball holds the scan at every heading, so the yaw hypotheses after an odometry jump
+  // share one cropped index (MapStore keeps it while the map is unchanged). When the
+  // result puts some scan point closer than the reach to the ball's surface, its final
+  // correspondences could have come from outside: the scan is registered again against
+  // the whole map (crop_fallbacks()). So the crop changes nothing at the final pose, and
+  // the per-scan index build and target features stay bounded by the scan's
+  // surroundings instead of growing with the map.
   IcpResult register_scan(const StrategyContext& ctx, int i, int, const Transform& guess,
                           const IcpParams& icp) override {
-    return rescuemap::icp(ctx.map.target(icp), ctx.reduced[static_cast<std::size_t>(i)], guess, icp);
+    const std::span<const Point3f> scan = ctx.reduced[static_cast<std::size_t>(i)];
+    if (!crop_ || scan.empty()) return whole_map(ctx, scan, guess, icp);
+    double range2 = 0.0;
+    for (const Point3f& p : scan) range2 = std::max(range2, static_cast<double>(p.squaredNorm()));
+    const double radius = std::sqrt(range2) + (1.0 + margin_) * icp.max_dist;
+    const Eigen::Vector3d centre = guess.translation();
+    const RegistrationTarget& cropped = ctx.map.target(icp, centre, radius);
+    last_target_points_ = cropped.points.size();
+    IcpResult r = rescuemap::icp(cropped, scan, guess, icp);
+    // A failed or non-finite result may have run out of the ball: the whole map decides.
+    // Otherwise every point's neighbours within the reach lie inside the ball if the point lies
+    // within radius - max_dist of the centre.
+    const double inner = radius - icp.max_dist;
+    const Eigen::Matrix3d R = r.T_target_source.linear();
+    const Eigen::Vector3d t = r.T_target_source.translation() - centre;
+    double far2 = 0.0;
+    for (const Point3f& p : scan) far2 = std::max(far2, (R * p.cast<double>() + t).squaredNorm());
+    if (r.failure.empty() && r.T_target_source.matrix().allFinite() && far2 <= inner * inner) return r;
+    ++crop_fallbacks_;
+    return whole_map(ctx, scan, guess, icp);
   }
+  std::size_t crop_fallbacks() const override { return crop_fallbacks_; }
+
+  std::size_t last_target_points() const override { return last_target_points_; }
+
+ private:
+  IcpResult whole_map(const StrategyContext& ctx, std::span<const Point3f> scan, const Transform& guess,
+                      const IcpParams& icp) {
+    const RegistrationTarget& all = ctx.map.target(icp);
+    last_target_points_ = all.points.size();
+    return rescuemap::icp(all, scan, guess, icp);
+  }
+  bool crop_;
+  double margin_;
+  std::size_t crop_fallbacks_ = 0;
+  std::size_t last_target_points_ = 0;
 };
 
 }  // namespace

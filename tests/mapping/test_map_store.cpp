@@ -94,6 +94,65 @@ TEST_P(MapStoreMove, PointsFollowTheirScansCorrection) {
 
 INSTANTIATE_TEST_SUITE_P(SparseAndDense, MapStoreMove, ::testing::Bool());
 
+// The cropped target (MetascanStrategy's crop) holds exactly the map points in the
+// ball, answers every query that lies at least max_dist inside the ball with the same
+// point as the whole map, is reused for a ball inside it and rebuilt after a merge.
+TEST(MapStore, CroppedTargetAnswersLikeTheWholeMapInsideTheBall) {
+  std::mt19937 rng(11);
+  MapStoreParams mp;
+  mp.sparse = false;
+  mp.backend = "kdtree";
+  MapStore store(mp);
+  for (int k = 0; k < 6; ++k)
+    store.merge(moved_by(make_transform(Eigen::Matrix3d::Identity(), Eigen::Vector3d(3.0 * k, 0, 0)),
+                         store_test_scan(rng, 4000)),
+                k);
+  const std::vector<Point3f> all(store.points().begin(), store.points().end());
+  IcpParams icp;
+  const Eigen::Vector3d centre(4.0, 0.5, 0.0);
+  const double radius = 3.0;
+  const RegistrationTarget& cropped = store.target(icp, centre, radius);
+  const std::size_t inside = static_cast<std::size_t>(std::count_if(all.begin(), all.end(), [&](const Point3f& p) {
+    return (p.cast<double>() - centre).norm() <= radius;
+  }));
+  ASSERT_GT(inside, 1000u);
+  ASSERT_LT(inside, all.size() / 2);
+  EXPECT_EQ(cropped.points.size(), inside);
+  EXPECT_EQ(store.cropped_size(), inside);
+  const float max_dist = 0.3f;
+  std::vector<Point3f> queries;
+  std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+  while (queries.size() < 2000) {
+    // Near the points' slab (|z| <= 0.4), where most queries find a neighbour.
+    const Point3f q = centre.cast<float>() + Point3f(u(rng), u(rng), 0.1f * u(rng)) * static_cast<float>(radius);
+    if ((q.cast<double>() - centre).norm() <= radius - max_dist) queries.push_back(q);
+  }
+  std::vector<Neighbor> a(queries.size());
+  for (std::size_t k = 0; k < queries.size(); ++k) a[k] = cropped.index->nearest(queries[k], max_dist);
+  const std::vector<Point3f> crop_points(cropped.points.begin(), cropped.points.end());
+  // A ball inside the last one, on the same map: the same target, nothing rebuilt.
+  EXPECT_EQ(&store.target(icp, centre + Eigen::Vector3d(0.5, 0, 0), radius - 0.6).points, &cropped.points);
+  EXPECT_EQ(store.cropped_size(), inside);
+  const RegistrationTarget& whole = store.target(icp);
+  ASSERT_EQ(whole.points.size(), all.size());
+  std::size_t found = 0;
+  for (std::size_t k = 0; k < queries.size(); ++k) {
+    const Neighbor b = whole.index->nearest(queries[k], max_dist);
+    ASSERT_EQ(a[k].found(), b.found()) << "query " << k;
+    if (!b.found()) continue;
+    ++found;
+    EXPECT_EQ(a[k].sq_dist, b.sq_dist) << "query " << k;
+    EXPECT_EQ(crop_points[a[k].index], all[b.index]) << "query " << k;
+  }
+  EXPECT_GT(found, queries.size() / 2);
+  // After a merge the crop is computed anew; a ball around everything is the whole map.
+  store.merge(store_test_scan(rng, 500), 6);
+  EXPECT_GT(store.target(icp, centre, radius).points.size(), inside);
+  EXPECT_EQ(store.target(icp, centre, 1e6).points.size(), store.points().size());
+  EXPECT_THROW(store.target(icp, centre, -1.0), InvalidArgument);
+  EXPECT_THROW(store.target(icp, Eigen::Vector3d(NAN, 0, 0), 1.0), InvalidArgument);
+}
+
 TEST(MapStore, MoveRefusesAMissingOrNonFiniteCorrection) {
   MapStoreParams mp;
   mp.backend = "kdtree";

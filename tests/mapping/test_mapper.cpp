@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <random>
 #include <utility>
+#include <memory>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -276,6 +277,43 @@ TEST(Mapper, PosesAreBitIdenticalAcrossRunsAndThreadCounts) {
     for (int i = 0; i < 5; ++i)
       EXPECT_TRUE(runs[0][static_cast<std::size_t>(i)].matrix() == runs[r][static_cast<std::size_t>(i)].matrix())
           << "run " << r << " scan " << i;
+}
+
+// The metascan crop (MapperParams::metascan_crop): late scans register against the map
+// points within reach only, and the poses are those of the whole-map registrations (the
+// same final correspondences; a different tree can break exact distance ties otherwise).
+// With no margin, every registration that moves the scan's farthest point outwards
+// cannot be vouched for and runs again against the whole map.
+TEST(Mapper, MetascanCropRegistersAgainstTheMapWithinReach) {
+  Sequence seq = make_sequence(14, 21);
+  auto run = [&](bool crop, double margin) {
+    MapperParams p = fast_params(Strategy::kMetascan);
+    p.metascan_crop = crop;
+    p.metascan_crop_margin = margin;
+    auto m = std::make_unique<Mapper>(p);
+    for (auto& s : seq.scans) m->add_scan(s);
+    return m;
+  };
+  const auto whole = run(false, 2.0), cropped = run(true, 2.0), tight = run(true, 0.0);
+  int smaller = 0, fallbacks = 0, tight_fallbacks = 0;
+  for (int i = 1; i < 14; ++i) {
+    const auto& w = whole->reports()[static_cast<std::size_t>(i)];
+    const auto& c = cropped->reports()[static_cast<std::size_t>(i)];
+    ASSERT_TRUE(w.accepted && c.accepted) << "scan " << i;
+    EXPECT_LE(c.target_points, w.target_points) << "scan " << i;
+    smaller += c.target_points < w.target_points;
+    fallbacks += c.crop_fallbacks;
+    tight_fallbacks += tight->reports()[static_cast<std::size_t>(i)].crop_fallbacks;
+    EXPECT_EQ(w.crop_fallbacks, 0);
+    for (const Mapper* m : {cropped.get(), tight.get()}) {
+      const Transform d = whole->pose(i).inverse() * m->pose(i);
+      EXPECT_LT(d.translation().norm(), 1e-4) << "scan " << i;
+      EXPECT_LT(Eigen::AngleAxisd(d.linear()).angle(), 1e-5) << "scan " << i;
+    }
+  }
+  EXPECT_GE(smaller, 4) << "the crop never left out map points: the test's sequence does not reach beyond a scan";
+  EXPECT_EQ(fallbacks, 0) << "with the default margin no registration here moves a point by 1 m";
+  EXPECT_GT(tight_fallbacks, 0);
 }
 
 TEST(Mapper, GraphChainsMatchThePoses) {

@@ -7,6 +7,8 @@
 // point-to-plane, covariances for GICP), kept until the next merge so that the
 // registrations between two merges (yaw hypotheses, loop checks) share them.
 
+#include <Eigen/Geometry>
+
 #include <cstdint>
 #include <memory>
 #include <optional>
@@ -70,6 +72,17 @@ class MapStore {
   // The registration target over the map for `icp`'s minimiser: index, points and the
   // features it needs, valid until the next merge or clear. Requires params.indexed.
   const RegistrationTarget& target(const IcpParams& icp);
+  // The same over the map points within `radius` of `centre` (map frame, m) only, valid
+  // until the next target() call, merge or clear: a registration whose correspondences
+  // can only come from inside that ball (MetascanStrategy's crop) builds its index over
+  // those instead of the whole map. With the incremental index, which is not rebuilt, or
+  // a ball that holds every point (or none), this is target(icp). Features (normals,
+  // covariances) are computed from the cropped points: a point near the ball's surface
+  // can miss neighbours. A ball inside the last one, on the unchanged map, reuses the
+  // last cropped target.
+  const RegistrationTarget& target(const IcpParams& icp, const Eigen::Vector3d& centre, double radius);
+  // Points in the last cropped target (0 before the first).
+  std::size_t cropped_size() const { return crop_.size(); }
 
  private:
   MapStoreParams params_;
@@ -85,6 +98,14 @@ class MapStore {
   TargetFeatures features_;
   std::uint64_t target_version_ = ~std::uint64_t{0};
   MinimizerKind target_minimizer_ = MinimizerKind::kSvd;
+  // The cropped target's points (kept for their capacity) and target; rebuilt_ indexes
+  // them after a cropped target() (rebuilt_stale_ says so).
+  std::vector<Point3f> crop_;
+  RegistrationTarget crop_target_;
+  Eigen::Vector3d crop_centre_ = Eigen::Vector3d::Zero();
+  double crop_radius_ = -1.0;                       // < 0: no cropped target
+  std::uint64_t crop_version_ = ~std::uint64_t{0};
+  MinimizerKind crop_minimizer_ = MinimizerKind::kSvd;
 };
 
 // The target features of one scan's points (pairwise: the partner scan), with its index,

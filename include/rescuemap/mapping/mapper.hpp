@@ -60,6 +60,11 @@ struct ScanReport {
   // the first correspondence distance, the adaptive one when icp.max_dist = 0.
   double voxel_size = 0.0;         // m
   double max_dist = 0.0;           // m
+  // Metascan (MapperParams::metascan_crop): points of the index the chosen registration
+  // matched against, and how many of this scan's registrations ran again against the
+  // whole map because the cropped one could not vouch for its result.
+  std::size_t target_points = 0;
+  int crop_fallbacks = 0;
   std::string start;               // how the registration started: "odometry", or the yaw hypothesis that won after an odometry jump
 };
 

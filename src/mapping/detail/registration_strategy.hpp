@@ -50,6 +50,11 @@ class RegistrationStrategy {
   // Registers reduced scan i from the guess T_map_i⁰; the result is T_map_i.
   virtual IcpResult register_scan(const StrategyContext& ctx, int i, int partner, const Transform& guess,
                                   const IcpParams& icp) = 0;
+  // Registrations run again against the whole map because a cropped target could not
+  // vouch for the result (metascan_crop).
+  virtual std::size_t crop_fallbacks() const { return 0; }
+  // Points of the target the last register_scan matched against (0: not tracked).
+  virtual std::size_t last_target_points() const { return 0; }
   // Registers reduced scan i against scan j (own frames) from the guess T_j_i⁰: the pairwise
   // step every strategy shares (chain iteration, relaxation links).
   IcpResult register_pair(const StrategyContext& ctx, int i, int j, const Transform& T_j_i_guess,
