@@ -23,6 +23,7 @@
 #include "rescuemap/io/cloud_io.hpp"
 #include "rescuemap/io/io_error.hpp"
 #include "rescuemap/io/pose_io.hpp"
+#include "rescuemap/io/trajectory_io.hpp"
 #include "rescuemap/search/factory.hpp"
 
 namespace rescuemap::app {
@@ -42,7 +43,7 @@ std::string default_algorithms() {
 
 struct BenchNnsOptions {
   std::vector<std::string> models;
-  std::string queries, queries_pose;
+  std::string queries, queries_pose, queries_pose_name, model_pose;
   long long points = 0;
   std::string algorithms = default_algorithms();
   std::string mode = "nn";
@@ -105,6 +106,8 @@ int run_bench_nns(const BenchNnsOptions& o) {
   require_in_range("--runs", o.runs, 1, 1000);
   require_in_range("--points", static_cast<double>(o.points), 0, 4e9);
   require_in_range("--max-results", static_cast<double>(o.max_results), 0, 1e9);
+  if (!o.queries_pose_name.empty() && o.queries_pose.empty())
+    throw InvalidArgument("--queries-pose-name needs --queries-pose (the trajectory file)");
   if (o.clock != "wall" && o.clock != "cpu") throw InvalidArgument("--clock must be wall or cpu, got '" + o.clock + "'");
   if (o.clock == "cpu" && o.threads != 1)
     throw InvalidArgument("--clock cpu measures the calling thread only: use it with --threads 1");
@@ -137,9 +140,21 @@ int run_bench_nns(const BenchNnsOptions& o) {
     model.resize(static_cast<std::size_t>(o.points));
   }
   if (model.empty()) throw InvalidArgument("the model has no points (after range filtering)");
+  if (!o.model_pose.empty()) transform_in_place(read_pose(o.model_pose), model);
   PointCloud qc = read_cloud(o.queries, ro);
   if (qc.empty()) throw InvalidArgument("the query file has no points: " + o.queries);
-  if (!o.queries_pose.empty()) transform_in_place(read_pose(o.queries_pose), qc.points);
+  if (!o.queries_pose_name.empty()) {
+    // One named pose of a trajectory file (bun.conf names its scans).
+    const Trajectory tr = read_trajectory(o.queries_pose);
+    const auto it = std::find_if(tr.names.begin(), tr.names.end(), [&](const std::string& n) {
+      return n == o.queries_pose_name || fs::path(n).stem().string() == o.queries_pose_name;
+    });
+    if (it == tr.names.end())
+      throw InvalidArgument("--queries-pose-name " + o.queries_pose_name + ": no such entry in " + o.queries_pose);
+    transform_in_place(tr.poses[static_cast<std::size_t>(it - tr.names.begin())], qc.points);
+  } else if (!o.queries_pose.empty()) {
+    transform_in_place(read_pose(o.queries_pose), qc.points);
+  }
   // Query counts beyond the file's size repeat the file (as the thesis's 100k queries on ~100k-point scans).
   std::vector<Point3f> queries(static_cast<std::size_t>(o.upper));
   for (std::size_t i = 0; i < queries.size(); ++i) queries[i] = qc.points[i % qc.size()];
@@ -248,6 +263,11 @@ Action add_bench_nns_command(CLI::App& app) {
   app.add_option("--queries", o->queries, "query point file (any cloud format)")->required();
   app.add_option("--queries-pose", o->queries_pose,
                  "pose applied to the queries first: a 4x4 row-major matrix as text, or a 3DTK .pose/.frames");
+  app.add_option("--queries-pose-name", o->queries_pose_name,
+                 "read --queries-pose as a trajectory (Stanford bun.conf, TUM, KITTI) and apply its entry of this "
+                 "name (bun.conf: the scan's file name without extension)");
+  app.add_option("--model-pose", o->model_pose,
+                 "pose applied to the model points (same formats as --queries-pose): both clouds in one frame");
   app.add_option("--points", o->points, "number of model points to use, from the start of the union (0 = all)")
       ->capture_default_str();
   app.add_option("--algorithms", o->algorithms,
