@@ -3,6 +3,9 @@
 #include <algorithm>
 #include <bit>
 #include <cmath>
+#if defined(__AVX512F__)
+#include <immintrin.h>
+#endif
 #include <limits>
 #include <numeric>
 #include <string>
@@ -27,7 +30,10 @@ constexpr std::uint32_t kSample = 63;
 
 }  // namespace
 
-void KdTreeParams::validate() const { require_in_range("kdtree.leaf_size", leaf_size, 1, 256); }
+void KdTreeParams::validate() const {
+  require_in_range("kdtree.leaf_size", leaf_size, 1, 256);
+  require_in_range("kdtree.median_below_leaves", median_below_leaves, 0, 1 << 24);
+}
 
 KdTree::KdTree(KdTreeParams params) : params_(params) { params_.validate(); }
 
@@ -103,10 +109,15 @@ void KdTree::build(std::span<const Point3f> points) {
 }
 
 // Split along the widest side of the node's *tight* point box (one pass per
-// level, as nanoflann), at the median rounded to whole leaves (the left side
-// gets floor(L/2) full leaves of leaf_size points, so nearly every leaf is full
-// and padding stays small). Measured: splitting along the widest side of the
-// cell narrowed by the gaps above (the first version) cut walls across their
+// level, as nanoflann). Nodes of more than median_below_leaves leaves' worth of
+// points split at the box's midpoint: with a tight box this is the sliding
+// midpoint of Maneewongvatana & Mount ("It's okay to be skinny, if your friends
+// are fat", 1999; nanoflann's rule too): cuts fall into empty space between
+// clusters, scan lines and walls, so the gaps are wide and balls prune. Smaller
+// nodes split at the median rounded to whole leaves (the left side gets
+// floor(L/2) full leaves of leaf_size points, so nearly every leaf is full and
+// padding stays small). Measured: splitting along the widest side of the cell
+// narrowed by the gaps above (the first version) cut walls across their
 // thickness, so queries near a wall visited both halves; the tight box never
 // splits a flat surface across its thin side. When the median does not
 // separate (equal coordinates), the box midpoint does (a partition).
@@ -160,7 +171,10 @@ std::uint32_t KdTree::build_node(std::vector<Item>& items, std::uint32_t begin, 
   float lo_max = -std::numeric_limits<float>::infinity();
   float hi_min = std::numeric_limits<float>::infinity();
   bool split = false;
-  if (count > kSampleSplitAbove) {
+  // Large nodes: the sliding midpoint (below); nodes of at most
+  // median_below_leaves leaves' worth of points: the leaf-rounded median.
+  const bool midpoint = count > static_cast<std::uint64_t>(params_.median_below_leaves) * leaf;
+  if (!midpoint && count > kSampleSplitAbove) {
     // Large nodes: the median of a strided sample as the cut, then one
     // partition pass (nth_element over all points costs ~3 passes). Only the
     // small subtrees below get exact, leaf-rounded medians, so at most one
@@ -181,15 +195,17 @@ std::uint32_t KdTree::build_node(std::vector<Item>& items, std::uint32_t begin, 
       mid = begin + (leaves / 2) * leaf;  // a skewed sample: fall back to the exact median
     }
   }
-  if (!split) {
+  if (!split && !midpoint) {
     std::nth_element(items.begin() + begin, items.begin() + mid, items.begin() + end,
                      [dim](const Item& x, const Item& y) { return x.p[dim] < y.p[dim]; });
     lo_max = -std::numeric_limits<float>::infinity();
     for (std::uint32_t i = begin; i < mid; ++i) lo_max = std::max(lo_max, items[i].p[dim]);
     hi_min = items[mid].p[dim];
   }
-  if (!(lo_max < hi_min)) {
-    float cut = lo[dim] + 0.5F * (hi[dim] - lo[dim]);
+  if (midpoint || !(lo_max < hi_min)) {
+    // The tight box's midpoint (halves first: no overflow at huge coordinates).
+    // lo < hi here, so the point at lo goes left and the one at hi right.
+    float cut = 0.5F * lo[dim] + 0.5F * hi[dim];
     if (!(cut > lo[dim])) cut = hi[dim];
     const auto it = std::partition(items.begin() + begin, items.begin() + end,
                                    [dim, cut](const Item& x) { return x.p[dim] < cut; });
@@ -243,27 +259,53 @@ float KdTree::root_distance(const float* q, float* off) const {
   return rd;
 }
 
-// Whole chunks of kLeafLane slots: the distances are one vector op, the minimum a
-// vector reduction; the branch is taken only when the chunk improves the bound
-// (padding is +inf and never wins over a real point).
+// Whole chunks of kLeafLane slots: the distances are one vector op per chunk
+// (the same fma sequence as squared_distance(), so the same floats); a chunk with
+// no distance <= best is skipped after one vector compare; otherwise its minimum
+// (padding is +inf and never wins over a real point) becomes the bound and its
+// lowest lane at that minimum the answer (the last such chunk on ties). With
+// AVX-512 a chunk is one register and the tests are mask compares; the portable
+// code computes the same with a tree of halvings for the minimum (a left fold of
+// std::min is a 15-deep dependent chain; perf showed it as most of the scan).
 void KdTree::scan_leaf(const Node& n, const float* q, float& best, std::uint32_t& best_slot) const {
+  static_assert(kLeafLane == 16);
   const std::uint32_t b = n.link;
   const std::uint32_t e = b + padded(n.meta >> 2);
+#if defined(__AVX512F__)
+  const __m512 vx = _mm512_set1_ps(q[0]);
+  const __m512 vy = _mm512_set1_ps(q[1]);
+  const __m512 vz = _mm512_set1_ps(q[2]);
+  for (std::uint32_t c = b; c < e; c += kLeafLane) {
+    const float* chunk = &pts_[3 * c];
+    const __m512 dx = _mm512_sub_ps(vx, _mm512_loadu_ps(chunk));
+    const __m512 dy = _mm512_sub_ps(vy, _mm512_loadu_ps(chunk + kLeafLane));
+    const __m512 dz = _mm512_sub_ps(vz, _mm512_loadu_ps(chunk + 2 * kLeafLane));
+    const __m512 d = _mm512_fmadd_ps(dz, dz, _mm512_fmadd_ps(dy, dy, _mm512_mul_ps(dx, dx)));
+    if (_mm512_cmp_ps_mask(d, _mm512_set1_ps(best), _CMP_LE_OQ) == 0) continue;
+    const float m = _mm512_reduce_min_ps(d);
+    const auto at_min = static_cast<std::uint32_t>(_mm512_cmp_ps_mask(d, _mm512_set1_ps(m), _CMP_EQ_OQ));
+    best = m;
+    best_slot = c + static_cast<std::uint32_t>(std::countr_zero(at_min));
+  }
+#else
   const float qx = q[0], qy = q[1], qz = q[2];
   for (std::uint32_t c = b; c < e; c += kLeafLane) {
     const float* chunk = &pts_[3 * c];
     float d[kLeafLane];
     for (std::uint32_t k = 0; k < kLeafLane; ++k)
       d[k] = squared_distance(qx, qy, qz, chunk[k], chunk[kLeafLane + k], chunk[2 * kLeafLane + k]);
-    float m = d[0];
-    for (std::uint32_t k = 1; k < kLeafLane; ++k) m = std::min(m, d[k]);
+    float h[8];
+    for (std::uint32_t k = 0; k < 8; ++k) h[k] = std::min(d[k], d[k + 8]);
+    for (std::uint32_t k = 0; k < 4; ++k) h[k] = std::min(h[k], h[k + 4]);
+    const float m = std::min(std::min(h[0], h[2]), std::min(h[1], h[3]));
     if (m <= best) {
-      std::uint32_t k = 0;
-      while (d[k] != m) ++k;
+      std::uint32_t at_min = 0;
+      for (std::uint32_t k = 0; k < kLeafLane; ++k) at_min |= static_cast<std::uint32_t>(d[k] == m) << k;
       best = m;
-      best_slot = c + k;
+      best_slot = c + static_cast<std::uint32_t>(std::countr_zero(at_min));
     }
   }
+#endif
 }
 
 // Arya & Mount's incremental distance: rd is a lower bound on the squared

@@ -6,13 +6,16 @@
 // reordered into leaf order and stored in chunks of 16 slots as x[16] y[16]
 // z[16] (SoA per chunk), each leaf padded to whole chunks, so a bucket leaf is
 // a contiguous, branch-free vector scan without index indirection.
-// Splits: the median (rounded to whole leaves; a sample median for large
-// nodes) along the widest side of the node's tight point box; each inner node
-// stores the gap [left max, right min] along its axis.
+// Splits: along the widest side of the node's tight point box; large nodes at
+// the box's midpoint (sliding midpoint, Maneewongvatana & Mount 1999: cuts fall
+// into the empty space between scan lines and surfaces), nodes of a few leaves
+// at the median rounded to whole leaves (full leaves, little padding); each
+// inner node stores the gap [left max, right min] along its axis.
 // Search: Arya & Mount's incremental distance (per-axis offsets to the nearest
 // cell; "Algorithms for fast vector quantization", DCC 1993), started with the
 // maximum distance as the bound, so whole subtrees beyond max_dist are never
-// entered. Batches can warm-start each query from a hint (the "cached kd-tree"
+// entered. A leaf chunk is tested with one vector compare against the bound
+// (AVX-512 where the build targets it, else portable code with the same result). Batches can warm-start each query from a hint (the "cached kd-tree"
 // of Nüchter, Lingemann, Hertzberg 2007: the previous ICP correspondence), and
 // by default from the previous query's answer (consecutive points of a scan
 // are neighbours along a scan line; measured neutral on 3dtk_dat, kept). The bottom-up start of
@@ -37,6 +40,11 @@ struct KdTreeStats {
 
 struct KdTreeParams {
   int leaf_size = 32;              // max points per bucket leaf, [1, 256] (sweep: docs/benchmarks.md)
+  // Nodes of more than median_below_leaves * leaf_size points split at the tight box's
+  // midpoint, smaller ones at the leaf-rounded median; 0 = midpoint everywhere, a huge
+  // value = median everywhere (the rule before issue 13). 4: measured 1.5x -> 2.0x on
+  // 3dtk_dat 001->002, neutral on the other clouds (docs/benchmarks.md); 1-16 within noise.
+  int median_below_leaves = 4;
   bool chain_hints = true;         // nearest_batch: start each query's bound from the previous answer
   bool sort_queries = false;       // nearest_batch: visit queries in Morton (z-order) order
   bool start_at_hint_leaf = false;  // hinted/chained queries climb from the hint's leaf (cached kd-tree); measured slower
