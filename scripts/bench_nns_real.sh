@@ -42,7 +42,7 @@ run_case() {
     }
     END {
       split(algos, a, ","); x = med(a[1]); y = med(a[2])
-      printf "| %s | %s | %d mm | %d | %d | %.2f | %.2f | %.2fx | %s / %s |\n", name, filt, mm, m, q, x, y, y / x, f[a[1]], f[a[2]]
+      printf "| %s | %s | %s mm | %d | %d | %.2f | %.2f | %.2fx | %s / %s |\n", name, filt, mm, m, q, x, y, y / x, f[a[1]], f[a[2]]
     }' "$log"
 }
 
@@ -72,8 +72,10 @@ for filt in raw filtered; do
 done
 # The bunny has no invalid returns and no scanner origin to range-filter from: raw only.
 # bun045 is moved into bun000's frame by bun.conf (bun000's entry is the identity).
+# 1 mm is about one point spacing of the bunny scans (~0.8 mm), as 100 mm is about one
+# spacing of the 3dtk scans a few metres out (SICK, ~1 degree); BUNNY_MM overrides it.
 if want bunny-000-045; then
-  QUERIES=40256 run_case bunny-000-045 "${BUNNY_MM:-2}" raw --model "$B/bun000.ply" --queries "$B/bun045.ply" \
+  QUERIES=40097 run_case bunny-000-045 "${BUNNY_MM:-1}" raw --model "$B/bun000.ply" --queries "$B/bun045.ply" \
     --queries-pose "$B/bun.conf" --queries-pose-name bun045
 fi
 # Simulated 32-ring LiDAR (bench_lidar_registration writes the pair into the working directory).

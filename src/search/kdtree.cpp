@@ -361,12 +361,30 @@ void KdTree::search_collect(std::uint32_t node, float rd, float* off, const floa
       const std::uint32_t e = b + (n.meta >> 2);
       for (std::uint32_t ch = b; ch < e; ch += kLeafLane) {
         const float* chunk = &pts_[3 * ch];
+        const std::uint32_t cnt = std::min(kLeafLane, e - ch);
+#if defined(__AVX512F__)
+        // One mask compare against the bound; the adds visit only its set lanes,
+        // in lane order (as the portable loop), re-testing the bound a k-NN add shrinks.
+        const __m512 dx = _mm512_sub_ps(_mm512_set1_ps(q[0]), _mm512_loadu_ps(chunk));
+        const __m512 dy = _mm512_sub_ps(_mm512_set1_ps(q[1]), _mm512_loadu_ps(chunk + kLeafLane));
+        const __m512 dz = _mm512_sub_ps(_mm512_set1_ps(q[2]), _mm512_loadu_ps(chunk + 2 * kLeafLane));
+        const __m512 dv = _mm512_fmadd_ps(dz, dz, _mm512_fmadd_ps(dy, dy, _mm512_mul_ps(dx, dx)));
+        auto lanes = static_cast<std::uint32_t>(_mm512_cmp_ps_mask(dv, _mm512_set1_ps(c.bound()), _CMP_LE_OQ)) &
+                     ((1U << cnt) - 1U);  // cnt <= 16: real points only, never padding
+        if (lanes == 0) continue;
+        alignas(64) float d[kLeafLane];
+        _mm512_store_ps(d, dv);
+        for (; lanes != 0; lanes &= lanes - 1) {
+          const auto k = static_cast<std::uint32_t>(std::countr_zero(lanes));
+          if (d[k] <= c.bound()) c.add(d[k], ch + k);
+        }
+#else
         float d[kLeafLane];
         for (std::uint32_t k = 0; k < kLeafLane; ++k)
           d[k] = squared_distance(q[0], q[1], q[2], chunk[k], chunk[kLeafLane + k], chunk[2 * kLeafLane + k]);
-        const std::uint32_t cnt = std::min(kLeafLane, e - ch);
         for (std::uint32_t k = 0; k < cnt; ++k)
           if (d[k] <= c.bound()) c.add(d[k], ch + k);
+#endif
       }
       const std::uint32_t dups = std::bit_cast<std::uint32_t>(n.hi_min);
       if (dups > 0) {

@@ -39,7 +39,10 @@ struct KdTreeStats {
 };
 
 struct KdTreeParams {
-  int leaf_size = 32;              // max points per bucket leaf, [1, 256] (sweep: docs/benchmarks.md)
+  // Max points per bucket leaf, [1, 256]. 64: with the vector leaf scan, 1-NN on every cloud
+  // of docs/benchmarks.md ("kd-tree against nanoflann on every cloud") is as fast or faster
+  // than at 32 (the simulated 32-ring LiDAR pair 1.10x -> 1.23x nanoflann), radius too.
+  int leaf_size = 64;
   // Nodes of more than median_below_leaves * leaf_size points split at the tight box's
   // midpoint, smaller ones at the leaf-rounded median; 0 = midpoint everywhere, a huge
   // value = median everywhere (the rule before issue 13). 4: measured 1.5x -> 2.0x on
