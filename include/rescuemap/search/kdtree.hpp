@@ -15,7 +15,8 @@
 // cell; "Algorithms for fast vector quantization", DCC 1993), started with the
 // maximum distance as the bound, so whole subtrees beyond max_dist are never
 // entered. A leaf chunk is tested with one vector compare against the bound
-// (AVX-512 where the build targets it, else portable code with the same result). Batches can warm-start each query from a hint (the "cached kd-tree"
+// (AVX-512 where the build targets it, else portable code with the same
+// result). Batches can warm-start each query from a hint (the "cached kd-tree"
 // of Nüchter, Lingemann, Hertzberg 2007: the previous ICP correspondence), and
 // by default from the previous query's answer (consecutive points of a scan
 // are neighbours along a scan line; measured neutral on 3dtk_dat, kept). The bottom-up start of
