@@ -1,6 +1,6 @@
 // Measures each kd-tree idea of issue 3 on its own (A/B against our default and
 // nanoflann in the same run, interleaved): the cached kd-tree start, chained
-// hints, Morton order, leaf sizes; nanoflann's leaf size. 3dtk_dat scan001
+// hints, Morton order, split rules, leaf sizes; nanoflann's leaf size. 3dtk_dat scan001
 // moved by its pose against scan000 (0.48-30 m), exact 1-NN within 100 mm,
 // 1 thread. Times are the thread's CPU time (robust on the shared, loaded
 // machine) and wall time, medians over the runs.
@@ -84,7 +84,13 @@ int main(int argc, char** argv) {
     p.sort_queries = true;
     variants.push_back({"kdtree, Morton query order", kd(p), {}, {}, {}, 0});
   }
-  for (const int leaf : {4, 6, 12, 16, 24, 32}) {
+  for (const int below : {0, 1 << 24}) {
+    KdTreeParams p;
+    p.median_below_leaves = below;
+    variants.push_back({below == 0 ? "kdtree, midpoint splits everywhere" : "kdtree, median splits everywhere (old rule)",
+                        kd(p), {}, {}, {}, 0});
+  }
+  for (const int leaf : {4, 6, 12, 16, 24, 32, 48, 64, 128}) {
     KdTreeParams p;
     p.leaf_size = leaf;
     variants.push_back({fmt::format("kdtree, leaf {}", leaf), kd(p), {}, {}, {}, 0});
