@@ -87,7 +87,8 @@ int main(int argc, char** argv) {
   for (const int below : {0, 1 << 24}) {
     KdTreeParams p;
     p.median_below_leaves = below;
-    const char* name = below == 0 ? "kdtree, midpoint splits everywhere" : "kdtree, median splits everywhere (old rule)";
+    const char* name =
+        below == 0 ? "kdtree, midpoint splits everywhere" : "kdtree, median splits everywhere (old rule)";
     variants.push_back({name, kd(p), {}, {}, {}, 0});
   }
   for (const int leaf : {4, 6, 12, 16, 24, 32, 48, 64, 128}) {
