@@ -29,6 +29,13 @@ foreach(tgt bench_icp bench_icp_basin bench_icp_kernels bench_map_throughput ben
     target_compile_definitions(${tgt} PRIVATE RESCUEMAP_BENCH_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")
   endif()
 endforeach()
+# bench_icp_pairs: rescuemap's side of the GICP / point-to-point comparison with
+# Open3D on bench_lidar_registration's pairs (bench/peers/run_gicp_vs_open3d.sh);
+# an ordinary rescuemap benchmark (native flags), built with or without the peers.
+add_executable(bench_icp_pairs ${CMAKE_CURRENT_SOURCE_DIR}/peers/bench_icp_pairs.cpp)
+target_link_libraries(bench_icp_pairs PRIVATE rescuemap::rescuemap)
+rescuemap_setup_target(bench_icp_pairs)
+
 # bench_icp_peers: PCL IterativeClosestPoint and Open3D RegistrationICP on the
 # same pair, built only where libpcl-dev / libopen3d-dev are installed. Its TU
 # links no rescuemap library and is compiled without -march=native, with

@@ -7,8 +7,10 @@
 // scaled to an outdoor-sized yard (x4 lengths: 24 x 17 m, 4 m walls).
 // Usage: bench_lidar_registration [seeds=20] [scene=0 arena | 1 outdoor] [threads=1] [drop_invalid=0]
 //                                  [max_dist=1.0] [iterations=50] [write_prefix]
-// With write_prefix, the first pair is written as PREFIX_target.xyz, PREFIX_source.xyz and
-// PREFIX_T_target_source.txt (4x4) for bench-nns, and nothing is registered.
+// With write_prefix nothing is registered: with seeds = 1 the pair is written as
+// PREFIX_target.xyz, PREFIX_source.xyz and PREFIX_T_target_source.txt (4x4) for bench-nns;
+// with seeds > 1 every pair s as PREFIX_<s>_target.xyz, ... (the peer comparison,
+// bench/peers/run_gicp_vs_open3d.sh).
 
 #include <algorithm>
 #include <chrono>
@@ -94,14 +96,15 @@ int run(int argc, char** argv) {
     invalid += static_cast<std::size_t>(std::count(b.points.begin(), b.points.end(), Point3f::Zero()));
     const Transform T_true = delta;  // T_a_b
     if (argc > 7) {
-      const std::string prefix = argv[7];
+      const std::string prefix = seeds == 1 ? std::string(argv[7]) : std::string(argv[7]) + "_" + std::to_string(s);
       write_cloud(prefix + "_target.xyz", a);
       write_cloud(prefix + "_source.xyz", b);
       std::ofstream f(prefix + "_T_target_source.txt");
       f.precision(17);
       f << T_true.matrix() << "\n";
       std::printf("wrote %s_{target,source}.xyz and %s_T_target_source.txt\n", prefix.c_str(), prefix.c_str());
-      return 0;
+      if (s + 1 == seeds) return 0;
+      continue;
     }
     for (int m = 0; m < 3; ++m) {
       IcpParams p;

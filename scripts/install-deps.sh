@@ -4,6 +4,11 @@
 #   scripts/install-deps.sh --test   also what the test suite needs (clang for the
 #                                    fuzzers, pcl-tools for interoperability, chromium
 #                                    for the browser test, wrk for the load test)
+#   scripts/install-deps.sh --peers  also the peer libraries the optional peer benchmarks
+#                                    (bench_icp_peers: PCL, Open3D) are built against;
+#                                    about 460 packages (VTK, Qt, MPI), so opt-in only
+#                                    and never in CI (docs/benchmarks.md)
+# --test and --peers may be combined.
 # Does nothing when everything is installed already, so it is cheap to call twice.
 set -euo pipefail
 
@@ -24,8 +29,17 @@ TEST_PKGS=(
   python3-rosbag python3-roslz4 python3-sensor-msgs python3-nav-msgs python3-tf2-msgs
 )
 
+PEER_PKGS=(libopen3d-dev libpcl-dev)
+
+test_mode=0
 want=("${BUILD_PKGS[@]}")
-[[ "${1:-}" == "--test" ]] && want+=("${TEST_PKGS[@]}")
+for arg in "$@"; do
+  case "$arg" in
+    --test) test_mode=1; want+=("${TEST_PKGS[@]}") ;;
+    --peers) want+=("${PEER_PKGS[@]}") ;;
+    *) echo "usage: scripts/install-deps.sh [--test] [--peers]" >&2; exit 2 ;;
+  esac
+done
 
 missing=()
 for p in "${want[@]}"; do
@@ -45,6 +59,6 @@ else
   echo "install-deps: all ${#want[@]} packages present"
 fi
 # The MCAP reader the bag tests check our MCAP writer with (@mcap/core, tests/bag/fixtures).
-if [[ "${1:-}" == "--test" && ! -d "$(dirname "$0")/../tests/bag/fixtures/node_modules/@mcap/core" ]]; then
+if [[ $test_mode == 1 && ! -d "$(dirname "$0")/../tests/bag/fixtures/node_modules/@mcap/core" ]]; then
   (cd "$(dirname "$0")/../tests/bag/fixtures" && npm ci --no-audit --no-fund)
 fi

@@ -11,6 +11,21 @@
 // .pose R = Rx·Ry·Rz in degrees, conjugated by S).
 //
 //   build/<dir>/bench/bench_icp_peers [--data DIR] [--runs N] [--iterations N] [--filter]
+//
+// With --pairs PREFIX --count N it runs instead Open3D's side of the GICP peer
+// comparison (issue 13) on the LiDAR pairs bench_lidar_registration writes, the
+// counterpart of bench_icp_pairs (same files, same start, same correspondence
+// distance and iteration cap, same output rows, pair_files.hpp):
+//   gicp         RegistrationGeneralizedICP on clouds without normals: Open3D 0.16
+//                estimates normals from 20 neighbours and turns them into the
+//                (ε, 1, 1) covariances inside the call (timed, as ours estimates its
+//                covariances inside icp())
+//   gicp-precov  the same covariances set on the clouds beforehand (not timed)
+//   svd          RegistrationICP, TransformationEstimationPointToPoint
+// Default criteria are Open3D's (|Δfitness| < 1e-6 and |Δrmse| < 1e-6, absolute);
+// --fixed sets both to 0 (exactly --iterations). OpenMP threads: --threads.
+//   bench_icp_peers --pairs PREFIX --count N [--label L] [--threads T] [--runs R]
+//                   [--max-dist 1.0] [--iterations 50] [--fixed] [--methods gicp,gicp-precov,svd]
 
 #include <algorithm>
 #include <chrono>
@@ -36,8 +51,9 @@
 #endif
 #ifdef _OPENMP
 #include <omp.h>
-#include "../bench_stats.hpp"
 #endif
+#include "../bench_stats.hpp"
+#include "pair_files.hpp"
 
 namespace {
 using rescuemap::bench::median;
@@ -96,22 +112,131 @@ void print_row(const char* name, int threads, double total, double cpu, double m
   std::printf("\n");
 }
 
+
+#ifdef RESCUEMAP_HAVE_OPEN3D
+namespace pf = rescuemap::bench::pairs;
+
+// Open3D 0.16's own normal -> covariance step (GeneralizedICP.cpp,
+// InitializePointCloudForGeneralizedICP): C = R diag(ε, 1, 1) Rᵀ with R the
+// Rodrigues rotation taking e1 to the normal (identity where the normal is within
+// acos(-0.99) of -e1). Rewritten here because Open3D does not export it, so that the
+// precomputed covariances are the matrices Open3D itself would build.
+std::vector<Eigen::Matrix3d> o3d_covariances_from_normals(const std::vector<Eigen::Vector3d>& normals, double eps) {
+  std::vector<Eigen::Matrix3d> out(normals.size());
+  const Eigen::Matrix3d C = Eigen::Vector3d(eps, 1.0, 1.0).asDiagonal();
+  for (std::size_t i = 0; i < normals.size(); ++i) {
+    const Eigen::Vector3d e1 = Eigen::Vector3d::UnitX();
+    const Eigen::Vector3d v = e1.cross(normals[i]);
+    const double c = e1.dot(normals[i]);
+    Eigen::Matrix3d R = Eigen::Matrix3d::Identity();
+    if (c >= -0.99) {
+      Eigen::Matrix3d sv;
+      sv << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
+      R += sv + sv * sv / (1.0 + c);
+    }
+    out[i] = R * C * R.transpose();
+  }
+  return out;
+}
+
+int run_pairs(const std::string& prefix, int count, const std::string& label, int threads, int runs, double max_dist,
+              int iterations, bool fixed, const std::string& methods) {
+  namespace reg = open3d::pipelines::registration;
+#ifdef _OPENMP
+  omp_set_num_threads(threads);
+#else
+  if (threads != 1) std::fprintf(stderr, "bench_icp_peers: built without OpenMP, --threads ignored\n");
+#endif
+  // Open3D 0.16's RegistrationResult has no iteration count: count its per-iteration
+  // debug line ("ICP Iteration #i", Registration.cpp) through the logger instead.
+  static int iteration_lines = 0;
+  open3d::utility::Logger::GetInstance().SetPrintFunction([](const std::string& msg) {
+    if (msg.find("Iteration #") != std::string::npos) ++iteration_lines;
+  });
+  open3d::utility::SetVerbosityLevel(open3d::utility::VerbosityLevel::Debug);
+  const auto want = [&](const std::string& m) { return ("," + methods + ",").find("," + m + ",") != std::string::npos; };
+  const reg::ICPConvergenceCriteria criteria =
+      fixed ? reg::ICPConvergenceCriteria(0.0, 0.0, iterations) : reg::ICPConvergenceCriteria(1e-6, 1e-6, iterations);
+  for (int s = 0; s < count; ++s) {
+    const pf::Pair pair = pf::read_pair(prefix, s);
+    const open3d::geometry::PointCloud tgt(pair.target), src(pair.source);
+    for (const char* method : {"gicp", "gicp-precov", "svd"}) {
+      if (!want(method)) continue;
+      const std::string m = method;
+      const reg::TransformationEstimationForGeneralizedICP gicp_est;  // ε = 1e-3, L2 loss
+      open3d::geometry::PointCloud tgt_c = tgt, src_c = src;
+      if (m == "gicp-precov") {  // not timed: what a caller that caches covariances pays once
+        tgt_c.EstimateNormals(open3d::geometry::KDTreeSearchParamKNN(20));
+        src_c.EstimateNormals(open3d::geometry::KDTreeSearchParamKNN(20));
+        tgt_c.covariances_ = o3d_covariances_from_normals(tgt_c.normals_, gicp_est.epsilon_);
+        src_c.covariances_ = o3d_covariances_from_normals(src_c.normals_, gicp_est.epsilon_);
+      }
+      for (int r = 0; r < runs; ++r) {
+        iteration_lines = 0;
+        const double c0 = pf::process_cpu_ms();
+        const auto t0 = Clock::now();
+        reg::RegistrationResult res;
+        if (m == "svd")
+          res = reg::RegistrationICP(src_c, tgt_c, max_dist, Eigen::Matrix4d::Identity(),
+                                     reg::TransformationEstimationPointToPoint(false), criteria);
+        else
+          res = reg::RegistrationGeneralizedICP(src_c, tgt_c, max_dist, Eigen::Matrix4d::Identity(), gicp_est,
+                                                criteria);
+        const double wall = ms(t0, Clock::now());
+        const double cpu = pf::process_cpu_ms() - c0;
+        double te = 0.0, re = 0.0;
+        pf::pose_error(res.transformation_, pair.T_true, te, re);
+        pf::print_row("open3d", label, s, method, threads, r, iteration_lines, te, re, wall, cpu);
+      }
+    }
+  }
+  open3d::utility::SetVerbosityLevel(open3d::utility::VerbosityLevel::Warning);
+  return 0;
+}
+#endif
+
 }  // namespace
 
 int main(int argc, char** argv) {
   std::string data = RESCUEMAP_BENCH_DATA_DIR "/3dtk_dat";
   int runs = 5, iterations = 50;
   bool filter = false;
+  std::string pairs, label = "pairs", methods = "gicp,gicp-precov,svd";
+  int count = 1, threads = 1;
+  double max_dist = 1.0;
+  bool fixed = false;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
-    if (a == "--data" && i + 1 < argc) data = argv[++i];
+    if (a == "--pairs" && i + 1 < argc) pairs = argv[++i];
+    else if (a == "--count" && i + 1 < argc) count = std::atoi(argv[++i]);
+    else if (a == "--label" && i + 1 < argc) label = argv[++i];
+    else if (a == "--threads" && i + 1 < argc) threads = std::atoi(argv[++i]);
+    else if (a == "--max-dist" && i + 1 < argc) max_dist = std::atof(argv[++i]);
+    else if (a == "--methods" && i + 1 < argc) methods = argv[++i];
+    else if (a == "--fixed") fixed = true;
+    else if (a == "--data" && i + 1 < argc) data = argv[++i];
     else if (a == "--runs" && i + 1 < argc) runs = std::atoi(argv[++i]);
     else if (a == "--iterations" && i + 1 < argc) iterations = std::atoi(argv[++i]);
     else if (a == "--filter") filter = true;
     else {
-      std::fprintf(stderr, "usage: bench_icp_peers [--data DIR] [--runs N(5)] [--iterations N(50)] [--filter]\n");
+      std::fprintf(stderr,
+                   "usage: bench_icp_peers [--data DIR] [--runs N(5)] [--iterations N(50)] [--filter]\n"
+                   "       bench_icp_peers --pairs PREFIX --count N [--label L] [--threads T] [--runs R] "
+                   "[--max-dist M] [--iterations N] [--fixed] [--methods gicp,gicp-precov,svd]\n");
       return 2;
     }
+  }
+  if (!pairs.empty()) {
+#ifdef RESCUEMAP_HAVE_OPEN3D
+    if (count < 1 || threads < 1 || runs < 1) {
+      std::fprintf(stderr, "bench_icp_peers: --count, --threads and --runs must be positive\n");
+      return 2;
+    }
+    return run_pairs(pairs, count, label, threads, runs, max_dist, iterations, fixed, methods);
+#else
+    std::fprintf(stderr, "bench_icp_peers: --pairs needs Open3D (libopen3d-dev not found at configure time)\n");
+    return 2;
+#endif
   }
   const auto target = read_3d(data + "/scan000.3d", filter);
   const auto source = read_3d(data + "/scan001.3d", filter);
