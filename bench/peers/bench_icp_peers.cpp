@@ -148,10 +148,12 @@ int run_pairs(const std::string& prefix, int count, const std::string& label, in
   if (threads != 1) std::fprintf(stderr, "bench_icp_peers: built without OpenMP, --threads ignored\n");
 #endif
   // Open3D 0.16's RegistrationResult has no iteration count: count its per-iteration
-  // debug line ("ICP Iteration #i", Registration.cpp) through the logger instead.
+  // debug line ("ICP Iteration #i", Registration.cpp) through the logger instead;
+  // its other debug lines are dropped, anything above debug level still goes to stderr.
   static int iteration_lines = 0;
   open3d::utility::Logger::GetInstance().SetPrintFunction([](const std::string& msg) {
     if (msg.find("Iteration #") != std::string::npos) ++iteration_lines;
+    else if (msg.find("DEBUG") == std::string::npos) std::fprintf(stderr, "%s\n", msg.c_str());
   });
   open3d::utility::SetVerbosityLevel(open3d::utility::VerbosityLevel::Debug);
   const auto want = [&](const std::string& m) { return ("," + methods + ",").find("," + m + ",") != std::string::npos; };
