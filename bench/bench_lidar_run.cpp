@@ -14,6 +14,7 @@
 // yard) with stops every 4 m. Prints one row per seed and sensor/minimiser, then the medians.
 
 #include <chrono>
+#include <cstdlib>
 #include <cstdio>
 #include <sstream>
 #include <string>
@@ -49,7 +50,7 @@ ArenaParams lidar_run_yard() {
 struct RunErrors {
   double ate = 0.0, rot_deg = 0.0, rpe = 0.0, ms_per_scan = 0.0;
   int rejected = 0;
-  double reduced = 0.0, iterations = 0.0, register_ms = 0.0;  // medians over the scans
+  double reduced = 0.0, iterations = 0.0, register_ms = 0.0, max_dist = 0.0;  // medians over the scans
 };
 
 RunErrors lidar_run_errors(const std::vector<Transform>& est, const std::vector<Transform>& truth) {
@@ -78,13 +79,19 @@ RunErrors map_run(const Scans& scans, const MapperParams& mp) {
   for (std::size_t i = 0; i < scans.inputs.size(); ++i) est.push_back(mapper.pose(static_cast<int>(i)));
   RunErrors r = lidar_run_errors(est, scans.truth);
   r.ms_per_scan = 1e3 * s / static_cast<double>(scans.inputs.size());
-  std::vector<double> red, it, reg;
+  std::vector<double> red, it, reg, md;
   for (const ScanReport& rep : mapper.reports()) {
     r.rejected += rep.accepted ? 0 : 1;
     red.push_back(static_cast<double>(rep.reduced_points));
     it.push_back(rep.iterations);
     reg.push_back(rep.register_ms);
+    if (rep.index > 0) md.push_back(rep.max_dist);
+    if (std::getenv("BENCH_LIDAR_SCANS"))
+      std::printf("  scan %2d %s iter %3d inliers %.2f rmse %.3f max_dist %.2f voxel %.3f %s %s\n", rep.index,
+                  rep.accepted ? "ok " : "REJ", rep.iterations, rep.inlier_ratio, rep.rmse, rep.max_dist,
+                  rep.voxel_size, rep.start.c_str(), rep.reason.c_str());
   }
+  r.max_dist = md.empty() ? 0.0 : bench::median(md);
   r.reduced = bench::median(red);
   r.iterations = bench::median(it);
   r.register_ms = bench::median(reg);
@@ -135,9 +142,9 @@ int run(int argc, char** argv) {
     rpe[k].push_back(e.rpe);
     ms[k].push_back(e.ms_per_scan);
     std::printf("seed %2llu  %-14s %3zu scans  ATE %6.2f cm  rot %6.3f deg  RPE %6.2f cm  %7.1f ms/scan  %d rejected"
-                "  (median: %.0f points after reduction, %.0f iterations, %.0f ms registering)\n",
+                "  (median: %.0f points after reduction, %.0f iterations, %.0f ms registering, max_dist %.2f m)\n",
                 static_cast<unsigned long long>(seed), name.c_str(), n, 100.0 * e.ate, e.rot_deg, 100.0 * e.rpe,
-                e.ms_per_scan, e.rejected, e.reduced, e.iterations, e.register_ms);
+                e.ms_per_scan, e.rejected, e.reduced, e.iterations, e.register_ms, e.max_dist);
     std::fflush(stdout);
   };
   std::printf("%s, default run (%s), mapper defaults (metascan), %d threads; LiDAR: %d rings, %.1f deg azimuth step, "
