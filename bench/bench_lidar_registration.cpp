@@ -30,6 +30,7 @@
 #include "rescuemap/sim/lidar_simulator.hpp"
 #include "rescuemap/sim/robot_run.hpp"
 #include "bench_args.hpp"
+#include "sim_scenes.hpp"
 #include "bench_stats.hpp"
 
 using namespace rescuemap;
@@ -37,21 +38,6 @@ using rescuemap::bench::median;
 using rescuemap::bench::now_s;
 
 namespace {
-
-ArenaParams outdoor_yard() {
-  ArenaParams a;
-  const double s = 4.0;  // the largest the arena's parameter ranges allow (path_width <= 5 m)
-  a.path_width *= s;
-  a.block_length *= s;
-  a.block_width *= s;
-  a.stepfield_length *= s;
-  a.ramp_length *= s;
-  a.wall_height = 4.0;
-  a.stepfield_cell *= s;
-  a.stepfield_max_height *= 2.0;
-  a.fiducial_size *= 2.0;
-  return a;
-}
 
 struct Row {
   std::vector<double> t_err, r_err, ms;
@@ -74,7 +60,7 @@ int run(int argc, char** argv) {
 
   SimulationParams sim;
   if (scene == 1) {
-    sim.arena = outdoor_yard();
+    sim.arena = bench::outdoor_yard();
     sim.path.stop_spacing_m = 4.0;
   }
   const RobotRun run(sim, 1);

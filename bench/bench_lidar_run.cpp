@@ -21,6 +21,7 @@
 #include <vector>
 
 #include "bench_args.hpp"
+#include "sim_scenes.hpp"
 #include "bench_stats.hpp"
 #include "rescuemap/core/rotation.hpp"
 #include "rescuemap/eval/trajectory_error.hpp"
@@ -31,21 +32,6 @@
 using namespace rescuemap;
 
 namespace {
-
-ArenaParams lidar_run_yard() {
-  ArenaParams a;
-  const double s = 4.0;  // as bench_lidar_registration's outdoor scene
-  a.path_width *= s;
-  a.block_length *= s;
-  a.block_width *= s;
-  a.stepfield_length *= s;
-  a.ramp_length *= s;
-  a.wall_height = 4.0;
-  a.stepfield_cell *= s;
-  a.stepfield_max_height *= 2.0;
-  a.fiducial_size *= 2.0;
-  return a;
-}
 
 struct RunErrors {
   double ate = 0.0, rot_deg = 0.0, rpe = 0.0, ms_per_scan = 0.0;
@@ -117,7 +103,7 @@ int run(int argc, char** argv) {
 
   SimulationParams sim;
   if (scene == 1) {
-    sim.arena = lidar_run_yard();
+    sim.arena = bench::outdoor_yard();
     sim.path.stop_spacing_m = 4.0;
   }
   sim.threads = threads;
