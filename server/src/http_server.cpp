@@ -440,9 +440,9 @@ struct HttpServer::Impl::Session : std::enable_shared_from_this<HttpServer::Impl
     write_reply(std::move(r), req.method() == http::verb::head, req.version(), keep);
   }
 
-  // refused: the request was not read to its end (a head over the limits, a body,
+  // unread: the request was not read to its end (a head over the limits, a body,
   // malformed): after the answer the connection is held unread, not drained (hold_close).
-  void write_reply(Reply r, bool head, unsigned version, bool keep, bool refused = false) {
+  void write_reply(Reply r, bool head, unsigned version, bool keep, bool unread = false) {
     auto res = std::make_shared<http::response<http::string_body>>(r.status, version);
     res->set(http::field::server, "rescuemap");
     res->set(http::field::content_type, r.content_type);
@@ -453,11 +453,11 @@ struct HttpServer::Impl::Session : std::enable_shared_from_this<HttpServer::Impl
     if (head) res->body().clear();  // Content-Length stays that of the GET answer
     ++server->requests;
     arm(server->params.write_timeout_s);
-    http::async_write(socket, *res, [self = shared_from_this(), res, keep, refused](beast::error_code ec, std::size_t) {
+    http::async_write(socket, *res, [self = shared_from_this(), res, keep, unread](beast::error_code ec, std::size_t) {
       if (ec || self->closed) return self->close();
       if (keep)
         self->read_request();
-      else if (refused)
+      else if (unread)
         self->hold_close();
       else
         self->linger_close();
