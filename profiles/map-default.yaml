@@ -10,7 +10,7 @@ threads: 1                     # worker threads (ICP, sparse map); poses are ide
 min_points: 20                 # a scan with fewer points after the voxel reduction is rejected [3, 1e9]
 search_backend: kdtree         # index over the previous scan for pairwise (brute, kdtree, nanoflann, ann, flann, ...)
 metascan_backend: kdtree       # metascan index: incremental (grows per scan), or a backend above rebuilt per scan
-metascan_crop: true            # rebuild the metascan index over the map points within reach of the scan only (its box at the guess grown by 3 x icp.max_dist; a result that moved further is registered against the whole map)
+metascan_crop: true            # rebuild the metascan index over the map points within reach of the scan only (a ball around the guess; a result that moved beyond metascan_crop_margin is registered against the whole map)
 metascan_crop_margin: 2.0      # x icp.max_dist, how far a registration may move the scan before the crop cannot vouch for it (the crop's radius is the scan's largest range + (1 + margin) x icp.max_dist) [0, 100]
 
 search:                        # settings of both indexes (search_backend, metascan_backend): leaf size; flann-rand accuracy

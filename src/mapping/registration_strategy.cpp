@@ -50,7 +50,8 @@ class PairwiseStrategy final : public RegistrationStrategy {
 // the scan's correspondences can come from (MapperParams::metascan_crop).
 class MetascanStrategy final : public RegistrationStrategy {
  public:
-  explicit MetascanStrategy(const MapperParams& p) : RegistrationStrategy(p), crop_(p.metascan_crop), margin_(p.metascan_crop_margin) {}
+  explicit MetascanStrategy(const MapperParams& p)
+      : RegistrationStrategy(p), crop_(p.metascan_crop), margin_(p.metascan_crop_margin) {}
   bool closes_loops() const override { return true; }
   bool needs_map_index() const override { return true; }
   EdgeType edge_type() const override { return EdgeType::kMetascanIcp; }
@@ -63,14 +64,15 @@ class MetascanStrategy final : public RegistrationStrategy {
   // schedule only shrinks). The index is built over the map points within a ball around
   // the guess's position, of radius r + (1 + m) max_dist (r: the scan's largest range;
   // the reach, max_dist, plus a margin of m max_dist for the scan's motion during ICP,
-  // MapperParams::metascan_crop_margin, 2 by default). The
-  // ball holds the scan at every heading, so the yaw hypotheses after an odometry jump
-  // share one cropped index (MapStore keeps it while the map is unchanged). When the
-  // result puts some scan point closer than the reach to the ball's surface, its final
-  // correspondences could have come from outside: the scan is registered again against
-  // the whole map (crop_fallbacks()). So the crop changes nothing at the final pose, and
-  // the per-scan index build and target features stay bounded by the scan's
-  // surroundings instead of growing with the map.
+  // MapperParams::metascan_crop_margin, 2 by default). The ball holds the scan at every
+  // heading, so the yaw hypotheses after an odometry jump share one cropped index
+  // (MapStore keeps it while the map is unchanged). When the result puts some scan point
+  // closer than the reach to the ball's surface, its final correspondences could have
+  // come from outside: the scan is registered again against the whole map
+  // (crop_fallbacks()). So the final correspondences are the whole map's (another tree
+  // can break an exact distance tie otherwise, docs/mapping.md "The crop"), and the
+  // per-scan index build and target features stay bounded by the scan's surroundings
+  // instead of growing with the map.
   IcpResult register_scan(const StrategyContext& ctx, int i, int, const Transform& guess,
                           const IcpParams& icp) override {
     const std::span<const Point3f> scan = ctx.reduced[static_cast<std::size_t>(i)];
@@ -83,8 +85,8 @@ class MetascanStrategy final : public RegistrationStrategy {
     last_target_points_ = cropped.points.size();
     IcpResult r = rescuemap::icp(cropped, scan, guess, icp);
     // A failed or non-finite result may have run out of the ball: the whole map decides.
-    // Otherwise every point's neighbours within the reach lie inside the ball if the point lies
-    // within radius - max_dist of the centre.
+    // Otherwise every point's neighbours within the reach lie inside the ball if the point
+    // lies within radius - max_dist of the centre.
     const double inner = radius - icp.max_dist;
     const Eigen::Matrix3d R = r.T_target_source.linear();
     const Eigen::Vector3d t = r.T_target_source.translation() - centre;
@@ -95,7 +97,6 @@ class MetascanStrategy final : public RegistrationStrategy {
     return whole_map(ctx, scan, guess, icp);
   }
   std::size_t crop_fallbacks() const override { return crop_fallbacks_; }
-
   std::size_t last_target_points() const override { return last_target_points_; }
 
  private:

@@ -7,8 +7,6 @@
 // point-to-plane, covariances for GICP), kept until the next merge so that the
 // registrations between two merges (yaw hypotheses, loop checks) share them.
 
-#include <Eigen/Geometry>
-
 #include <cstdint>
 #include <memory>
 #include <optional>

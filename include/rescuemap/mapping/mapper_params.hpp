@@ -96,7 +96,7 @@ struct MapperParams {
   // can reach (a ball around the guess's position: the scan's largest range + (1 +
   // metascan_crop_margin) x icp.max_dist), not the whole map; a result that moved a
   // point beyond the margin is registered again against the whole map, so the final
-  // correspondences are the same. No effect with the incremental index.
+  // correspondences are the whole map's. No effect with the incremental index.
   bool metascan_crop = true;
   double metascan_crop_margin = 2.0;  // x icp.max_dist, [0, 100]
   // Settings of both indexes above (leaf size; flann-rand's trees and checks): the

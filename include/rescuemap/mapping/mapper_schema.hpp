@@ -225,8 +225,8 @@ inline const config::Schema<MapperParams>& mapper_schema() {
         .text("metascan_backend", &P::metascan_backend,
               "metascan index: incremental (grows per scan), or a backend above rebuilt per scan")
         .boolean("metascan_crop", &P::metascan_crop,
-                 "rebuild the metascan index over the map points within reach of the scan only (its box at the "
-                 "guess grown by 3 x icp.max_dist; a result that moved further is registered against the whole map)")
+                 "rebuild the metascan index over the map points within reach of the scan only (a ball around the "
+                 "guess; a result that moved beyond metascan_crop_margin is registered against the whole map)")
         .num("metascan_crop_margin", &P::metascan_crop_margin, "x icp.max_dist", Range::closed(0, 100),
              "how far a registration may move the scan before the crop cannot vouch for it (the crop's radius is "
              "the scan's largest range + (1 + margin) x icp.max_dist)")
