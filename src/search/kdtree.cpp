@@ -28,6 +28,17 @@ static_assert(KdTree::kChunk == kLeafLane);
 constexpr std::uint32_t kSampleSplitAbove = 4096;  // nodes larger than this split at a sample median
 constexpr std::uint32_t kSample = 63;
 
+#if defined(__AVX512F__)
+// Squared distances from q (broadcast per axis) to the 16 points of one leaf chunk
+// (SoA: 16 x, 16 y, 16 z), with the fma sequence of squared_distance() (same floats).
+inline __m512 kdtree_chunk_sq_dist(__m512 qx, __m512 qy, __m512 qz, const float* chunk) {
+  const __m512 dx = _mm512_sub_ps(qx, _mm512_loadu_ps(chunk));
+  const __m512 dy = _mm512_sub_ps(qy, _mm512_loadu_ps(chunk + kLeafLane));
+  const __m512 dz = _mm512_sub_ps(qz, _mm512_loadu_ps(chunk + 2 * kLeafLane));
+  return _mm512_fmadd_ps(dz, dz, _mm512_fmadd_ps(dy, dy, _mm512_mul_ps(dx, dx)));
+}
+#endif
+
 }  // namespace
 
 void KdTreeParams::validate() const {
@@ -276,11 +287,7 @@ void KdTree::scan_leaf(const Node& n, const float* q, float& best, std::uint32_t
   const __m512 vy = _mm512_set1_ps(q[1]);
   const __m512 vz = _mm512_set1_ps(q[2]);
   for (std::uint32_t c = b; c < e; c += kLeafLane) {
-    const float* chunk = &pts_[3 * c];
-    const __m512 dx = _mm512_sub_ps(vx, _mm512_loadu_ps(chunk));
-    const __m512 dy = _mm512_sub_ps(vy, _mm512_loadu_ps(chunk + kLeafLane));
-    const __m512 dz = _mm512_sub_ps(vz, _mm512_loadu_ps(chunk + 2 * kLeafLane));
-    const __m512 d = _mm512_fmadd_ps(dz, dz, _mm512_fmadd_ps(dy, dy, _mm512_mul_ps(dx, dx)));
+    const __m512 d = kdtree_chunk_sq_dist(vx, vy, vz, &pts_[3 * c]);
     if (_mm512_cmp_ps_mask(d, _mm512_set1_ps(best), _CMP_LE_OQ) == 0) continue;
     const float m = _mm512_reduce_min_ps(d);
     const auto at_min = static_cast<std::uint32_t>(_mm512_cmp_ps_mask(d, _mm512_set1_ps(m), _CMP_EQ_OQ));
@@ -365,10 +372,8 @@ void KdTree::search_collect(std::uint32_t node, float rd, float* off, const floa
 #if defined(__AVX512F__)
         // One mask compare against the bound; the adds visit only its set lanes,
         // in lane order (as the portable loop), re-testing the bound a k-NN add shrinks.
-        const __m512 dx = _mm512_sub_ps(_mm512_set1_ps(q[0]), _mm512_loadu_ps(chunk));
-        const __m512 dy = _mm512_sub_ps(_mm512_set1_ps(q[1]), _mm512_loadu_ps(chunk + kLeafLane));
-        const __m512 dz = _mm512_sub_ps(_mm512_set1_ps(q[2]), _mm512_loadu_ps(chunk + 2 * kLeafLane));
-        const __m512 dv = _mm512_fmadd_ps(dz, dz, _mm512_fmadd_ps(dy, dy, _mm512_mul_ps(dx, dx)));
+        const __m512 dv =
+            kdtree_chunk_sq_dist(_mm512_set1_ps(q[0]), _mm512_set1_ps(q[1]), _mm512_set1_ps(q[2]), chunk);
         auto lanes = static_cast<std::uint32_t>(_mm512_cmp_ps_mask(dv, _mm512_set1_ps(c.bound()), _CMP_LE_OQ)) &
                      ((1U << cnt) - 1U);  // cnt <= 16: real points only, never padding
         if (lanes == 0) continue;
