@@ -6,7 +6,12 @@
 // unless drop_invalid is 1. The scene is the rescue arena or the same layout
 // scaled to an outdoor-sized yard (x4 lengths: 24 x 17 m, 4 m walls).
 // Usage: bench_lidar_registration [seeds=20] [scene=0 arena | 1 outdoor] [threads=1] [drop_invalid=0]
-//                                  [max_dist=1.0] [iterations=50] [write_prefix]
+//                                  [max_dist=1.0] [iterations=50] [voxel=0] [write_prefix]
+// voxel > 0 (m) reduces both turns to one centroid per cube before registering, as the
+// mapper reduces every scan and small_gicp / KISS-ICP their frames: the ring pattern then
+// no longer weights the ground near the sensor (where the rings are dense) above the far
+// walls, and every covariance comes from a neighbourhood about k voxels wide instead of a
+// few centimetres of one noisy ring line; the time then includes the reduction.
 // With write_prefix nothing is registered: with seeds = 1 the pair is written as
 // PREFIX_target.xyz, PREFIX_source.xyz and PREFIX_T_target_source.txt (4x4) for bench-nns;
 // with seeds > 1 every pair s as PREFIX_<s>_target.xyz, ... (the peer comparison,
@@ -26,6 +31,7 @@
 #include "rescuemap/icp/icp.hpp"
 #include "rescuemap/icp/normals.hpp"
 #include "rescuemap/io/cloud_io.hpp"
+#include "rescuemap/mapping/voxel_reduce.hpp"
 #include "rescuemap/search/kdtree.hpp"
 #include "rescuemap/sim/lidar_simulator.hpp"
 #include "rescuemap/sim/robot_run.hpp"
@@ -57,6 +63,8 @@ int run(int argc, char** argv) {
   const int drop_invalid = bench::positional(argc, argv, 4, "drop_invalid", 0, 0, 1);
   const double max_dist = bench::positional(argc, argv, 5, "max_dist", 1.0, 1e-3, 100.0);
   const int iterations = bench::positional(argc, argv, 6, "iterations", 50, 1, 10000);
+  VoxelParams voxel;
+  voxel.size = bench::positional(argc, argv, 7, "voxel", 0.0, 0.0, 10.0);
 
   SimulationParams sim;
   if (scene == 1) {
@@ -76,15 +84,15 @@ int run(int argc, char** argv) {
     const std::size_t stop = static_cast<std::size_t>(s) * 3 % run.num_stops();
     const Transform T_world_a = run.true_pose(stop) * T_robot_lidar;
     const Transform T_world_b = T_world_a * delta;
-    const PointCloud a = simulate_lidar_turn(run.arena(), T_world_a, lidar, 100 + s, 0, 2);
-    const PointCloud b = simulate_lidar_turn(run.arena(), T_world_b, lidar, 100 + s, 1, 2);
-    points += b.size();
-    invalid += static_cast<std::size_t>(std::count(b.points.begin(), b.points.end(), Point3f::Zero()));
+    const PointCloud a_raw = simulate_lidar_turn(run.arena(), T_world_a, lidar, 100 + s, 0, 2);
+    const PointCloud b_raw = simulate_lidar_turn(run.arena(), T_world_b, lidar, 100 + s, 1, 2);
+    points += b_raw.size();
+    invalid += static_cast<std::size_t>(std::count(b_raw.points.begin(), b_raw.points.end(), Point3f::Zero()));
     const Transform T_true = delta;  // T_a_b
-    if (argc > 7) {
-      const std::string prefix = seeds == 1 ? std::string(argv[7]) : std::string(argv[7]) + "_" + std::to_string(s);
-      write_cloud(prefix + "_target.xyz", a);
-      write_cloud(prefix + "_source.xyz", b);
+    if (argc > 8) {
+      const std::string prefix = seeds == 1 ? std::string(argv[8]) : std::string(argv[8]) + "_" + std::to_string(s);
+      write_cloud(prefix + "_target.xyz", voxel_reduce(a_raw, voxel));
+      write_cloud(prefix + "_source.xyz", voxel_reduce(b_raw, voxel));
       std::ofstream f(prefix + "_T_target_source.txt");
       f.precision(17);
       f << T_true.matrix() << "\n";
@@ -99,7 +107,9 @@ int run(int argc, char** argv) {
       p.max_iterations = iterations;
       p.threads = threads;
       const double t0 = now_s();
-      // Everything a user pays for per pair: index, normals or covariances, ICP.
+      // Everything a user pays for per pair: the reduction, index, normals or covariances, ICP.
+      const PointCloud a = voxel_reduce(a_raw, voxel);
+      const PointCloud b = voxel_reduce(b_raw, voxel);
       KdTree tree;
       tree.build(a.points);
       std::vector<Point3f> normals;
@@ -120,9 +130,10 @@ int run(int argc, char** argv) {
       rows[m].converged += r.converged ? 1 : 0;
     }
   }
-  std::printf("%s, %d pairs, %.0f points per turn (%.1f %% invalid at the origin), max_dist %.2f m, %d threads\n",
+  std::printf("%s, %d pairs, %.0f points per turn (%.1f %% invalid at the origin), voxel %.3f m, max_dist %.2f m, "
+              "%d threads\n",
               scene == 1 ? "outdoor yard" : "arena", seeds, static_cast<double>(points) / seeds,
-              100.0 * static_cast<double>(invalid) / static_cast<double>(points), max_dist, threads);
+              100.0 * static_cast<double>(invalid) / static_cast<double>(points), voxel.size, max_dist, threads);
   std::printf("%-8s %12s %12s %12s %12s %10s\n", "minimiser", "median_cm", "p90_cm", "median_deg", "median_ms",
               "converged");
   for (int m = 0; m < 3; ++m) {

@@ -30,6 +30,10 @@ icp:                           # the ICP layer (SYSTEM.md section 4); the first 
   translation_eps: 0.0         # m, ... and translates less than this; 0 = rotation_eps x RMS radius of the scan [0, 1e6]
   kernel: none                 # none | huber | geman-mcclure: robust weights of the residuals
   kernel_scale: 0.0            # m, Huber threshold / Geman-McClure scale; 0 = estimated every iteration (Huber 1.345, Geman-McClure 3.85 x 1.4826 x median residual) [1e-9, 1e6] or 0 = estimated
+  covariance:                  # GICP only: the per-point covariances of both clouds (Segal et al. 2009, eigenvalues (epsilon, 1, 1))
+    k: 20                      # neighbours of each point, itself included (Open3D: 20) [3, 1000]
+    epsilon: 0.001             # eigenvalue along the normal relative to 1 in the plane (Segal et al. 2009: 1e-3) [1e-9, 1]
+    max_dist: 0.0              # m, neighbours farther away are ignored; 0 = unbounded [0, 1e6]
 
 voxel:                         # reduction of every scan before matching (one point per cube)
   size: 0.0                    # m, cube edge; 0 = derived from the first scan (adaptive.voxel), or off [0, 100]

@@ -81,7 +81,7 @@ fi
 # Simulated 32-ring LiDAR (bench_lidar_registration writes the pair into the working directory).
 if want sim-lidar && [ -x "$BUILD/bench/bench_lidar_registration" ]; then
   sim=$(cd "$BUILD/bench" && pwd)/bench_lidar_registration
-  (cd "$OUT" && "$sim" 1 0 1 0 1.0 50 lidar > /dev/null)
+  (cd "$OUT" && "$sim" 1 0 1 0 1.0 50 0 lidar > /dev/null)
   for filt in raw sim-filtered; do
     QUERIES=57600 run_case sim-lidar 100 $filt --model "$OUT/lidar_target.xyz" --queries "$OUT/lidar_source.xyz"
   done

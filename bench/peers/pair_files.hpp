@@ -1,5 +1,5 @@
 #pragma once
-// Reading the LiDAR pairs that `bench_lidar_registration SEEDS SCENE 1 0 1.0 50 PREFIX`
+// Reading the LiDAR pairs that `bench_lidar_registration SEEDS SCENE 1 0 1.0 50 VOXEL PREFIX`
 // writes (PREFIX_<s>_target.xyz, PREFIX_<s>_source.xyz, PREFIX_<s>_T_target_source.txt),
 // shared by the two sides of the GICP peer comparison: bench_icp_pairs (rescuemap) and
 // bench_icp_peers --pairs (Open3D), which must not link each other (the peers are

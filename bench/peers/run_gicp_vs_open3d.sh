@@ -6,7 +6,9 @@
 # after with Open3D (bench_icp_peers --pairs), so that both see the same load on a
 # shared machine; prints the summary (summarise_pairs.py). Needs a build configured
 # with libopen3d-dev installed (scripts/install-deps.sh --peers).
-#   bench/peers/run_gicp_vs_open3d.sh BUILD_DIR OUT_DIR [SEEDS=5] [RUNS=3] [extra flags for both, e.g. --fixed]
+#   [VOXEL=m] bench/peers/run_gicp_vs_open3d.sh BUILD_DIR OUT_DIR [SEEDS=5] [RUNS=3] [extra flags for both, e.g. --fixed]
+# VOXEL (default 0 = off): both turns reduced to one centroid per cube of that edge
+# before they are written, so both sides register the same reduced pairs.
 set -euo pipefail
 build="${1:?usage: run_gicp_vs_open3d.sh BUILD_DIR OUT_DIR [SEEDS] [RUNS] [flags]}"
 out="${2:?usage: run_gicp_vs_open3d.sh BUILD_DIR OUT_DIR [SEEDS] [RUNS] [flags]}"
@@ -24,7 +26,7 @@ mkdir -p "$out"
 # Pairs as bench_lidar_registration registers them: 1 m correspondence distance, 50 iterations.
 for scene in 0 1; do
   name=$([[ $scene == 0 ]] && echo arena || echo outdoor)
-  "$build/bench/bench_lidar_registration" "$seeds" "$scene" 1 0 1.0 50 "$out/$name" > /dev/null
+  "$build/bench/bench_lidar_registration" "$seeds" "$scene" 1 0 1.0 50 "${VOXEL:-0}" "$out/$name" > /dev/null
 done
 rows="$out/rows.tsv"
 : > "$rows"

@@ -33,7 +33,8 @@ void IcpParams::validate() const {
   // leave no correspondences; convergence is only tested once the floor is reached.
   if (shrink < 1.0 && !(min_dist > 0.0))
     throw InvalidArgument("min_dist = 0 is out of range (0, max_dist] when shrink < 1 (a shrinking distance needs a floor)");
-  // What no profile sets: the per-point covariances' settings and the thread count (the mapper's).
+  // The covariances (their keys are checked through the schema too; threads is not a key) and the
+  // thread count (the mapper's).
   covariance.validate();
   require_in_range("threads", threads, 1, 1024);
 }

@@ -22,6 +22,7 @@ MapStore::~MapStore() = default;
 void MapStore::clear() {
   dense_.clear();
   owners_.clear();
+  covariances_.clear();
   sparse_.reset();
   if (params_.sparse) sparse_.emplace(params_.sparse_min_dist);
   rebuilt_stale_ = true;  // the next target() builds the (kept) index over the new points
@@ -38,16 +39,24 @@ void MapStore::clear() {
   ++version_;
 }
 
-std::span<const Point3f> MapStore::merge(std::span<const Point3f> points_map, int owner) {
+std::span<const Point3f> MapStore::merge(std::span<const Point3f> points_map, int owner,
+                                         std::span<const Covariance3f> covariances_map) {
   if (owner < 0) throw InvalidArgument("MapStore::merge: owner " + std::to_string(owner) + " < 0");
+  if (params_.covariances && covariances_map.size() != points_map.size())
+    throw InvalidArgument("MapStore::merge: " + std::to_string(covariances_map.size()) + " covariances for " +
+                          std::to_string(points_map.size()) + " points");
   std::span<const Point3f> added;
   if (sparse_) {
-    const SparseInsertResult r = sparse_->insert(points_map, params_.threads);
+    const SparseInsertResult r =
+        sparse_->insert(points_map, params_.threads, params_.covariances ? &joined_ : nullptr);
     added = sparse_->points().subspan(r.first_index, r.added);
+    if (params_.covariances)
+      for (const std::uint32_t k : joined_) covariances_.push_back(covariances_map[k]);
   } else {
     const std::size_t first = dense_.size();
     dense_.insert(dense_.end(), points_map.begin(), points_map.end());
     added = std::span<const Point3f>(dense_).subspan(first);
+    if (params_.covariances) covariances_.insert(covariances_.end(), covariances_map.begin(), covariances_map.end());
   }
   owners_.insert(owners_.end(), added.size(), owner);
   if (!added.empty()) {
@@ -75,6 +84,7 @@ void MapStore::move_points(std::span<const Transform> correction_by_owner) {
       throw InvalidArgument("MapStore::move_points: no correction for scan " + std::to_string(o) + " (" +
                             std::to_string(R.size()) + " given)");
     moved[k] = R[o] * old[k] + t[o];
+    if (params_.covariances) covariances_[k] = R[o] * covariances_[k] * R[o].transpose();
   }
   if (sparse_) {
     // A fresh table over the moved points, in the same order (owners_ stays aligned:
@@ -118,8 +128,7 @@ const RegistrationTarget& MapStore::target(const IcpParams& icp) {
     t.index = rebuilt_.get();
     t.points = points();
   }
-  features_ = target_features(t.points, *t.index, icp);  // normals / covariances, or nothing
-  features_.attach(t);
+  attach_features(t, covariances_, icp);
   target_ = t;
   target_version_ = version_;
   target_minimizer_ = icp.minimizer;
@@ -138,8 +147,13 @@ const RegistrationTarget& MapStore::target(const IcpParams& icp, const Eigen::Ve
   const Eigen::Vector3f c = centre.cast<float>();
   const float r2 = static_cast<float>(radius * radius);
   crop_.clear();
-  for (const Point3f& p : all)
-    if ((p - c).squaredNorm() <= r2) crop_.push_back(p);
+  crop_covariances_.clear();
+  const bool keep_covs = params_.covariances && icp.minimizer == MinimizerKind::kGicp;
+  for (std::size_t k = 0; k < all.size(); ++k)
+    if ((all[k] - c).squaredNorm() <= r2) {
+      crop_.push_back(all[k]);
+      if (keep_covs) crop_covariances_.push_back(covariances_[k]);
+    }
   if (crop_.empty() || crop_.size() == all.size()) return target(icp);  // empty: fails alike, whole map
   rebuilt_->build(crop_);
   rebuilt_stale_ = true;                     // the index no longer covers the whole map
@@ -147,8 +161,7 @@ const RegistrationTarget& MapStore::target(const IcpParams& icp, const Eigen::Ve
   RegistrationTarget t;
   t.index = rebuilt_.get();
   t.points = crop_;
-  features_ = target_features(t.points, *t.index, icp);
-  features_.attach(t);
+  attach_features(t, crop_covariances_, icp);
   crop_target_ = t;
   crop_centre_ = centre;
   crop_radius_ = radius;
@@ -157,14 +170,26 @@ const RegistrationTarget& MapStore::target(const IcpParams& icp, const Eigen::Ve
   return crop_target_;
 }
 
-const RegistrationTarget& ScanTargetCache::target(int scan, std::span<const Point3f> points, const IcpParams& icp) {
+void MapStore::attach_features(RegistrationTarget& t, std::span<const Covariance3f> kept, const IcpParams& icp) {
+  if (params_.covariances && icp.minimizer == MinimizerKind::kGicp) {
+    features_ = TargetFeatures{};  // the kept covariances, nothing estimated
+    t.covariances = kept;
+    return;
+  }
+  features_ = target_features(t.points, *t.index, icp);  // normals / covariances, or nothing
+  features_.attach(t);
+}
+
+const RegistrationTarget& ScanTargetCache::target(int scan, std::span<const Point3f> points, const IcpParams& icp,
+                                                  std::span<const Covariance3f> covariances) {
   if (scan != scan_ || !index_) {
     index_ = make_nn_index(backend_, search_);
     index_->build(points);
     scan_ = scan;
     have_features_ = false;
   }
-  if (!have_features_ || minimizer_ != icp.minimizer) {
+  const bool given = icp.minimizer == MinimizerKind::kGicp && covariances.size() == points.size() && !points.empty();
+  if (!given && (!have_features_ || minimizer_ != icp.minimizer)) {
     features_ = target_features(points, *index_, icp);
     minimizer_ = icp.minimizer;
     have_features_ = true;
@@ -173,6 +198,8 @@ const RegistrationTarget& ScanTargetCache::target(int scan, std::span<const Poin
   target_.index = index_.get();
   target_.points = points;
   features_.attach(target_);
+  if (icp.minimizer == MinimizerKind::kGicp && covariances.size() == points.size() && !points.empty())
+    target_.covariances = covariances;
   return target_;
 }
 

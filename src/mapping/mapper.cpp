@@ -16,6 +16,7 @@
 #include "rescuemap/icp/icp.hpp"
 #include "rescuemap/mapping/pose_graph.hpp"
 #include "rescuemap/mapping/rejection.hpp"
+#include "rescuemap/icp/covariances.hpp"
 #include "rescuemap/mapping/map_store.hpp"
 #include "rescuemap/mapping/voxel_reduce.hpp"
 
@@ -45,6 +46,10 @@ struct Mapper::Impl {
   MapperParams params;
   ScanGraph graph;
   std::vector<std::vector<Point3f>> reduced;  // per scan, own frame (what ICP sees)
+  // Per scan, own frame: GICP's covariances of the reduced points, estimated once per scan
+  // (source of its registrations, and what the map keeps of its merged points); empty
+  // unless the minimiser is GICP.
+  std::vector<std::vector<Covariance3f>> covariances;
   std::vector<Transform> odom;
   std::vector<double> stamps;
   std::vector<ScanReport> reports;
@@ -65,7 +70,8 @@ struct Mapper::Impl {
   // and the map it builds (map_store.hpp: points, index, cached target features).
   std::unique_ptr<mapping_detail::RegistrationStrategy> strategy;
   std::optional<MapStore> map;
-  mapping_detail::StrategyContext context() { return {reduced, graph, *map, params}; }
+  mapping_detail::StrategyContext context() { return {reduced, covariances, graph, *map, params}; }
+  bool gicp() const { return params.icp.minimizer == MinimizerKind::kGicp; }
 
   // The data-adaptive rules (adaptive.hpp). icp_run is params.icp with the
   // correspondence distance of the next registration filled in; voxel and sparse_min_dist
@@ -219,6 +225,7 @@ struct Mapper::Impl {
     mp.backend = params.metascan_backend;
     mp.search = params.search;
     mp.threads = params.threads;
+    mp.covariances = gicp() && mp.indexed;
     // A rebuild (loop closure) empties the store and keeps its index object; a new
     // store only when the settings changed (the derived voxel's d_min).
     if (map && map->params() == mp)
@@ -233,7 +240,14 @@ struct Mapper::Impl {
   void merge(int i, const Transform& T_map_scan) {
     std::vector<Point3f> moved = reduced[static_cast<std::size_t>(i)];
     transform_in_place(T_map_scan, moved);
-    map->merge(moved, i);
+    if (!map->params().covariances) {
+      map->merge(moved, i);
+      return;
+    }
+    const Eigen::Matrix3f R = T_map_scan.linear().cast<float>();
+    std::vector<Covariance3f> turned = covariances[static_cast<std::size_t>(i)];
+    for (Covariance3f& c : turned) c = R * c * R.transpose();
+    map->merge(moved, i, turned);
   }
 
   IcpResult register_scan(int i, int partner, const Transform& guess) {
@@ -263,6 +277,11 @@ struct Mapper::Impl {
       reduced.push_back(std::move(finite));
     }
     rep.reduced_points = reduced.back().size();
+    if (gicp()) {
+      CovarianceParams cp = params.icp.covariance;
+      cp.threads = params.threads;
+      covariances.push_back(estimate_covariances(reduced.back(), cp));
+    }
     ranges.push_back(range_quantile(reduced.back(), params.adaptive.range_quantile));
     rep.voxel_size = voxel.size;
     if (adaptive_dist) set_adaptive_distance();

@@ -7,10 +7,31 @@
 
 namespace rescuemap::mapping_detail {
 
+namespace {
+
+// Scan i's cached covariances when GICP runs with them (else icp() estimates them).
+std::span<const Covariance3f> cached_covariances(const StrategyContext& ctx, int i, const IcpParams& icp) {
+  if (icp.minimizer != MinimizerKind::kGicp || ctx.covariances.empty()) return {};
+  return ctx.covariances[static_cast<std::size_t>(i)];
+}
+
+// ICP of scan i (its reduced points) with its cached source covariances where there are some.
+IcpResult icp_scan(const StrategyContext& ctx, const RegistrationTarget& target, int i, const Transform& guess,
+                   const IcpParams& icp) {
+  const std::span<const Point3f> scan = ctx.reduced[static_cast<std::size_t>(i)];
+  const std::span<const Covariance3f> covs = cached_covariances(ctx, i, icp);
+  if (icp.minimizer == MinimizerKind::kGicp && covs.size() == scan.size() && !scan.empty())
+    return rescuemap::icp(target, scan, covs, guess, icp);
+  return rescuemap::icp(target, scan, guess, icp);
+}
+
+}  // namespace
+
 IcpResult RegistrationStrategy::register_pair(const StrategyContext& ctx, int i, int j, const Transform& T_j_i_guess,
                                               const IcpParams& icp) {
-  const RegistrationTarget& target = pair_target_.target(j, ctx.reduced[static_cast<std::size_t>(j)], icp);
-  return rescuemap::icp(target, ctx.reduced[static_cast<std::size_t>(i)], T_j_i_guess, icp);
+  const RegistrationTarget& target =
+      pair_target_.target(j, ctx.reduced[static_cast<std::size_t>(j)], icp, cached_covariances(ctx, j, icp));
+  return icp_scan(ctx, target, i, T_j_i_guess, icp);
 }
 
 namespace {
@@ -76,14 +97,14 @@ class MetascanStrategy final : public RegistrationStrategy {
   IcpResult register_scan(const StrategyContext& ctx, int i, int, const Transform& guess,
                           const IcpParams& icp) override {
     const std::span<const Point3f> scan = ctx.reduced[static_cast<std::size_t>(i)];
-    if (!crop_ || scan.empty()) return whole_map(ctx, scan, guess, icp);
+    if (!crop_ || scan.empty()) return whole_map(ctx, i, guess, icp);
     double range2 = 0.0;
     for (const Point3f& p : scan) range2 = std::max(range2, static_cast<double>(p.squaredNorm()));
     const double radius = std::sqrt(range2) + (1.0 + margin_) * icp.max_dist;
     const Eigen::Vector3d centre = guess.translation();
     const RegistrationTarget& cropped = ctx.map.target(icp, centre, radius);
     last_target_points_ = cropped.points.size();
-    IcpResult r = rescuemap::icp(cropped, scan, guess, icp);
+    IcpResult r = icp_scan(ctx, cropped, i, guess, icp);
     // A failed or non-finite result may have run out of the ball: the whole map decides.
     // Otherwise every point's neighbours within the reach lie inside the ball if the point
     // lies within radius - max_dist of the centre.
@@ -94,17 +115,16 @@ class MetascanStrategy final : public RegistrationStrategy {
     for (const Point3f& p : scan) far2 = std::max(far2, (R * p.cast<double>() + t).squaredNorm());
     if (r.failure.empty() && r.T_target_source.matrix().allFinite() && far2 <= inner * inner) return r;
     ++crop_fallbacks_;
-    return whole_map(ctx, scan, guess, icp);
+    return whole_map(ctx, i, guess, icp);
   }
   std::size_t crop_fallbacks() const override { return crop_fallbacks_; }
   std::size_t last_target_points() const override { return last_target_points_; }
 
  private:
-  IcpResult whole_map(const StrategyContext& ctx, std::span<const Point3f> scan, const Transform& guess,
-                      const IcpParams& icp) {
+  IcpResult whole_map(const StrategyContext& ctx, int i, const Transform& guess, const IcpParams& icp) {
     const RegistrationTarget& all = ctx.map.target(icp);
     last_target_points_ = all.points.size();
-    return rescuemap::icp(all, scan, guess, icp);
+    return icp_scan(ctx, all, i, guess, icp);
   }
   bool crop_;
   double margin_;

@@ -297,7 +297,8 @@ void SparsePointMap::append_unchecked(std::span<const Point3f> points) {
   credit_ = 0;
 }
 
-SparseInsertResult SparsePointMap::insert(std::span<const Point3f> scan, int threads) {
+SparseInsertResult SparsePointMap::insert(std::span<const Point3f> scan, int threads,
+                                          std::vector<std::uint32_t>* joined) {
   require_in_range("threads", threads, 1, 1024);
   require_in_range("sparse map size", static_cast<double>(points_.size() + scan.size()), 0.0,
                    static_cast<double>(kEmpty - 1));
@@ -341,11 +342,13 @@ SparseInsertResult SparsePointMap::insert(std::span<const Point3f> scan, int thr
     const Slot* s = probe(local, k + 1);
     return s->tag != 0 ? s : nullptr;
   };
+  if (joined != nullptr) joined->clear();
   for (std::size_t i = 0; i < scan.size(); ++i) {
     if (!keep[i]) continue;
     const Point3f& p = scan[i];
     if (any_within(p, local_slot, local_buckets)) continue;
     points_.push_back(p);
+    if (joined != nullptr) joined->push_back(static_cast<std::uint32_t>(i));
     const Key k = key_of(p);
     Slot* s = probe(local, k + 1);
     if (s->tag == 0) *s = Slot{k + 1, kEmpty, 0};

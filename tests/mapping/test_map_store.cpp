@@ -153,6 +153,76 @@ TEST(MapStore, CroppedTargetAnswersLikeTheWholeMapInsideTheBall) {
   EXPECT_THROW(store.target(icp, Eigen::Vector3d(NAN, 0, 0), 1.0), InvalidArgument);
 }
 
+// GICP's covariances kept per map point (MapStoreParams::covariances): each kept point
+// carries the covariance given with it at merge (the sparse map's choice of points
+// included), the crop carries the same ones, no target estimates any, and a move turns
+// them with their points (C' = R C Rᵀ).
+TEST(MapStore, KeptCovariancesFollowTheirPointsThroughMergeCropAndMove) {
+  for (const bool sparse : {true, false}) {
+    std::mt19937 rng(17);
+    MapStoreParams mp;
+    mp.sparse = sparse;
+    mp.sparse_min_dist = 0.05;
+    mp.backend = "kdtree";
+    mp.covariances = true;
+    MapStore store(mp);
+    // Covariance j of scan k encodes its point: the map can then check which input it kept.
+    auto tagged = [](const std::vector<Point3f>& pts) {
+      std::vector<Covariance3f> c(pts.size());
+      for (std::size_t j = 0; j < pts.size(); ++j) {
+        c[j] = Covariance3f::Identity();
+        c[j](0, 1) = c[j](1, 0) = pts[j].x();
+        c[j](0, 2) = c[j](2, 0) = pts[j].y();
+        c[j](1, 2) = c[j](2, 1) = pts[j].z();
+      }
+      return c;
+    };
+    for (int k = 0; k < 3; ++k) {
+      const std::vector<Point3f> pts =
+          moved_by(make_transform(Eigen::Matrix3d::Identity(), Eigen::Vector3d(2.0 * k, 0, 0)), store_test_scan(rng, 3000));
+      store.merge(pts, k, tagged(pts));
+    }
+    ASSERT_EQ(store.covariances().size(), store.points().size());
+    if (sparse) {
+      EXPECT_LT(store.points().size(), 3u * 3000u);
+    }
+    for (std::size_t i = 0; i < store.points().size(); ++i) {
+      const Point3f& p = store.points()[i];
+      const Covariance3f& c = store.covariances()[i];
+      ASSERT_EQ(Point3f(c(0, 1), c(0, 2), c(1, 2)), p) << (sparse ? "sparse" : "dense") << " point " << i;
+    }
+    IcpParams icp;
+    icp.minimizer = MinimizerKind::kGicp;
+    const RegistrationTarget& whole = store.target(icp);
+    ASSERT_EQ(whole.covariances.size(), whole.points.size());
+    EXPECT_EQ(whole.covariances.data(), store.covariances().data());  // the kept ones, not an estimate
+    const RegistrationTarget& crop = store.target(icp, Eigen::Vector3d(2.0, 0, 0), 1.5);
+    ASSERT_LT(crop.points.size(), store.points().size());
+    ASSERT_EQ(crop.covariances.size(), crop.points.size());
+    for (std::size_t i = 0; i < crop.points.size(); ++i)
+      ASSERT_EQ(Point3f(crop.covariances[i](0, 1), crop.covariances[i](0, 2), crop.covariances[i](1, 2)),
+                crop.points[i]);
+    // Point-to-point asks for no features; the kept covariances stay.
+    EXPECT_TRUE(store.target(IcpParams{}).covariances.empty());
+
+    const std::vector<Covariance3f> before(store.covariances().begin(), store.covariances().end());
+    std::vector<Transform> correction;
+    for (int k = 0; k < 3; ++k)
+      correction.push_back(make_transform(rotation_from_rpy(0.1 * k, -0.05 * k, 0.3 * k), Eigen::Vector3d(0, k, 0)));
+    store.move_points(correction);
+    double worst = 0.0;
+    for (std::size_t i = 0; i < before.size(); ++i) {
+      const Eigen::Matrix3f R = correction[static_cast<std::size_t>(store.owners()[i])].linear().cast<float>();
+      worst = std::max(worst, static_cast<double>((store.covariances()[i] - R * before[i] * R.transpose()).norm()));
+    }
+    EXPECT_LT(worst, 1e-5);
+    // A merge without one covariance per point is refused.
+    EXPECT_THROW(store.merge(store_test_scan(rng, 10), 3), InvalidArgument);
+    store.clear();
+    EXPECT_TRUE(store.covariances().empty());
+  }
+}
+
 TEST(MapStore, MoveRefusesAMissingOrNonFiniteCorrection) {
   MapStoreParams mp;
   mp.backend = "kdtree";

@@ -2,6 +2,7 @@
 // (Holz & Behnke 2010): M_i = M_{i-1} ∪ {d ∈ D_i | no m ∈ M with ‖d − m‖ < d_min}, the scan's
 // points taken in order, each one that joined counting for the later ones.
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 #include <vector>
@@ -109,6 +110,29 @@ TEST(SparsePointMap, CellBoundariesAndFarCoordinates) {
       EXPECT_TRUE(map.has_point_within_min_dist(d)) << "base " << base << " axis " << axis;
       EXPECT_EQ(map.insert(two).added, 0u);
     }
+  }
+}
+
+// insert() can name the scan point behind each added map point (what MapStore uses
+// to carry GICP covariances along): in order, and exactly the added ones.
+TEST(SparsePointMap, InsertNamesTheScanPointOfEachAddedPoint) {
+  std::mt19937 rng(23);
+  std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+  SparsePointMap map(0.05);
+  std::vector<std::uint32_t> joined;
+  for (int s = 0; s < 4; ++s) {
+    std::vector<Point3f> scan(5000);
+    for (auto& p : scan) p = Point3f(u(rng), u(rng), 0.1f * u(rng));
+    scan[7] = Point3f(NAN, 0, 0);
+    const SparseInsertResult r = map.insert(scan, 2, &joined);
+    ASSERT_EQ(joined.size(), r.added);
+    for (std::size_t k = 0; k < r.added; ++k) {
+      ASSERT_EQ(map.points()[r.first_index + k], scan[joined[k]]) << "scan " << s << " point " << k;
+      if (k > 0) {
+        ASSERT_LT(joined[k - 1], joined[k]);
+      }
+    }
+    EXPECT_EQ(std::count(joined.begin(), joined.end(), 7u), 0);
   }
 }
 

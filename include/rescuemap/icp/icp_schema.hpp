@@ -1,8 +1,8 @@
 #pragma once
 // The schema of IcpParams (rescuemap/config/schema.hpp): the keys of a
 // profile's icp: section, with unit, range and help. The loop's own settings
-// (threads: set by the mapper from MapperParams::threads; covariance, trace)
-// are not profile keys. IcpParams::validate() checks these ranges through the
+// (threads: set by the mapper from MapperParams::threads; trace) are not
+// profile keys. IcpParams::validate() checks these ranges through the
 // schema; the cross-field rules (min_dist <= max_dist, a floor when shrink < 1)
 // and max_dist > 0 for the loop itself (0 = adaptive is the mapper's) stay there.
 
@@ -10,6 +10,21 @@
 #include "rescuemap/icp/icp_params.hpp"
 
 namespace rescuemap {
+
+// GICP's per-point covariances (covariances.hpp); threads is the caller's.
+inline const config::Schema<CovarianceParams>& covariance_schema() {
+  using config::Range;
+  using P = CovarianceParams;
+  static const config::Schema<CovarianceParams> s = [] {
+    config::Schema<CovarianceParams> x;
+    x.integer("k", &P::k, "", Range::closed(3, 1000), "neighbours of each point, itself included (Open3D: 20)")
+        .num("epsilon", &P::epsilon, "", Range::closed(1e-9, 1),
+             "eigenvalue along the normal relative to 1 in the plane (Segal et al. 2009: 1e-3)")
+        .num("max_dist", &P::max_dist, "m", Range::closed(0, 1e6), "neighbours farther away are ignored; 0 = unbounded");
+    return x;
+  }();
+  return s;
+}
 
 inline const config::Schema<IcpParams>& icp_schema() {
   using config::Range;
@@ -40,7 +55,9 @@ inline const config::Schema<IcpParams>& icp_schema() {
                      robust_kernel_name, robust_kernel_from_name, "robust weights of the residuals")
         .num("kernel_scale", &P::kernel_scale, "m", Range::closed(1e-9, 1e6).or_special(0, "estimated"),
              "Huber threshold / Geman-McClure scale; 0 = estimated every iteration (Huber 1.345, "
-             "Geman-McClure 3.85 x 1.4826 x median residual)");
+             "Geman-McClure 3.85 x 1.4826 x median residual)")
+        .nest("covariance.", &P::covariance, covariance_schema(),
+              "GICP only: the per-point covariances of both clouds (Segal et al. 2009, eigenvalues (epsilon, 1, 1))");
     return x;
   }();
   return s;

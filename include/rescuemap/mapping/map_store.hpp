@@ -6,6 +6,14 @@
 // the per-point attributes a minimiser needs of its target (normals for
 // point-to-plane, covariances for GICP), kept until the next merge so that the
 // registrations between two merges (yaw hypotheses, loop checks) share them.
+//
+// GICP's covariances can instead be kept per map point (MapStoreParams::covariances):
+// each merged point brings the covariance its own scan gave it, rotated into the map
+// (C_map = R C_scan Rᵀ), as small_gicp's incremental maps do (Koide et al. 2021), so no
+// registration estimates the map's covariances again. A point's covariance then comes
+// from its own scan's neighbourhood, not from the merged map's: the map's neighbours of
+// one place can come from scans whose registrations disagree by centimetres, which
+// would thicken the modelled surface.
 
 #include <cstdint>
 #include <memory>
@@ -16,6 +24,7 @@
 
 #include "rescuemap/core/point_cloud.hpp"
 #include "rescuemap/core/transform.hpp"
+#include "rescuemap/icp/covariances.hpp"
 #include "rescuemap/icp/icp.hpp"
 #include "rescuemap/icp/icp_params.hpp"
 #include "rescuemap/icp/target_features.hpp"
@@ -33,6 +42,7 @@ struct MapStoreParams {
   std::string backend = "incremental";  // "incremental", or a search factory name rebuilt when stale
   SearchParams search;             // the index's settings (leaf size, ...; MapperParams::search)
   int threads = 1;                 // sparse-map insertion
+  bool covariances = false;        // keep one GICP covariance per point (merge() is then given them)
   bool operator==(const MapStoreParams&) const = default;
 };
 
@@ -50,8 +60,11 @@ class MapStore {
   void clear();
   const MapStoreParams& params() const { return params_; }
   // Adds points (map frame) of scan `owner` (>= 0); returns those that joined the map
-  // (all, or what the sparse map kept). Each kept point remembers its owner.
-  std::span<const Point3f> merge(std::span<const Point3f> points_map, int owner);
+  // (all, or what the sparse map kept). Each kept point remembers its owner, and with
+  // params.covariances its covariance (map frame, one per point of points_map; throws
+  // InvalidArgument when the counts differ).
+  std::span<const Point3f> merge(std::span<const Point3f> points_map, int owner,
+                                 std::span<const Covariance3f> covariances_map = {});
   // Moves every point with the correction of the scan it came from,
   //   p ← D[owner] · p,   D[k] = T_map_k(new) · T_map_k(old)⁻¹,
   // after a loop closure changed the poses: O(points), where re-merging every scan
@@ -59,10 +72,13 @@ class MapStore {
   // closure's time on a long run). The density bound is not re-applied: where the
   // correction brings two visits of a place together, both keep their points until a
   // full rebuild (the mapper's finish()); later merges are tested against all of them.
+  // Kept covariances turn with their points (C ← R C Rᵀ).
   // Throws InvalidArgument when an owner has no correction or one is not finite.
   void move_points(std::span<const Transform> correction_by_owner);
   std::span<const Point3f> points() const;
   std::span<const std::int32_t> owners() const { return owners_; }  // per point of points()
+  // Per point of points() with params.covariances, else empty.
+  std::span<const Covariance3f> covariances() const { return covariances_; }
   // Points the index answers for (0 until the first merge): what a registration can match.
   std::size_t size() const;
   std::uint64_t version() const { return version_; }  // bumps with every change
@@ -76,17 +92,23 @@ class MapStore {
   // those instead of the whole map. With the incremental index, which is not rebuilt, or
   // a ball that holds every point (or none), this is target(icp). Features (normals,
   // covariances) are computed from the cropped points: a point near the ball's surface
-  // can miss neighbours. A ball inside the last one, on the unchanged map, reuses the
+  // can miss neighbours (not so the kept covariances of params.covariances, which the
+  // crop carries along). A ball inside the last one, on the unchanged map, reuses the
   // last cropped target.
   const RegistrationTarget& target(const IcpParams& icp, const Eigen::Vector3d& centre, double radius);
   // Points in the last cropped target (0 before the first).
   std::size_t cropped_size() const { return crop_.size(); }
 
  private:
+  // The target's features for `icp`: the kept covariances `kept` (per point of t.points)
+  // for GICP with params.covariances, else estimated into features_.
+  void attach_features(RegistrationTarget& t, std::span<const Covariance3f> kept, const IcpParams& icp);
   MapStoreParams params_;
   std::optional<SparsePointMap> sparse_;
   std::vector<Point3f> dense_;
   std::vector<std::int32_t> owners_;  // scan index per point of points()
+  std::vector<Covariance3f> covariances_;  // per point of points(), params.covariances only
+  std::vector<std::uint32_t> joined_;      // scratch: which merged points the sparse map kept
   std::optional<IncrementalIndex> incremental_;
   std::unique_ptr<NearestNeighborIndex> rebuilt_;
   bool rebuilt_stale_ = true;
@@ -99,6 +121,7 @@ class MapStore {
   // The cropped target's points (kept for their capacity) and target; rebuilt_ indexes
   // them after a cropped target() (rebuilt_stale_ says so).
   std::vector<Point3f> crop_;
+  std::vector<Covariance3f> crop_covariances_;  // the kept covariances of crop_ (params.covariances)
   RegistrationTarget crop_target_;
   Eigen::Vector3d crop_centre_ = Eigen::Vector3d::Zero();
   double crop_radius_ = -1.0;                       // < 0: no cropped target
@@ -107,11 +130,13 @@ class MapStore {
 };
 
 // The target features of one scan's points (pairwise: the partner scan), with its index,
-// kept while the same scan and minimiser are asked for again.
+// kept while the same scan and minimiser are asked for again. Covariances given for GICP
+// (one per point, the scan's cached ones) are used as they are instead of estimated.
 class ScanTargetCache {
  public:
   ScanTargetCache(std::string backend, SearchParams search) : backend_(std::move(backend)), search_(search) {}
-  const RegistrationTarget& target(int scan, std::span<const Point3f> points, const IcpParams& icp);
+  const RegistrationTarget& target(int scan, std::span<const Point3f> points, const IcpParams& icp,
+                                   std::span<const Covariance3f> covariances = {});
 
  private:
   std::string backend_;

@@ -68,8 +68,11 @@ class SparsePointMap {
 
   // Inserts one scan (points in the map frame) with the semantics above.
   // `threads` >= 1 parallelises the query phase; the result is identical for
-  // every thread count. Non-finite points are never added.
-  SparseInsertResult insert(std::span<const Point3f> scan, int threads = 1);
+  // every thread count. Non-finite points are never added. With `joined`, it receives
+  // the index in `scan` of each added point, in the order they were added (what a
+  // caller needs to carry per-point attributes, e.g. GICP covariances, along).
+  SparseInsertResult insert(std::span<const Point3f> scan, int threads = 1,
+                            std::vector<std::uint32_t>* joined = nullptr);
   // Appends points without the density test (used when the map is disabled or
   // when rebuilding from already-sparse points).
   void append_unchecked(std::span<const Point3f> points);

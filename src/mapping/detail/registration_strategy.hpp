@@ -25,6 +25,9 @@ namespace rescuemap::mapping_detail {
 // What a strategy reads of the Mapper's state (owned by the Mapper).
 struct StrategyContext {
   const std::vector<std::vector<Point3f>>& reduced;  // per scan, own frame
+  // Per scan, own frame: its GICP covariances (each scan's, estimated once, which the
+  // registrations use as source and the map keeps); empty unless the minimiser is GICP.
+  const std::vector<std::vector<Covariance3f>>& covariances;
   const ScanGraph& graph;                            // current poses
   MapStore& map;
   const MapperParams& params;
