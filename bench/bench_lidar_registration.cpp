@@ -77,8 +77,8 @@ int run(int argc, char** argv) {
   const Transform T_robot_lidar = make_transform(Eigen::Matrix3d::Identity(), Eigen::Vector3d(0.0, 0.0, 0.6));
   const Transform delta = make_transform(rotation_from_rpy(0.0, 0.0, std::numbers::pi / 180.0), Eigen::Vector3d(0.5, 0.0, 0.0));
 
-  const char* names[] = {"svd", "plane", "gicp"};
-  Row rows[3];
+  const char* names[] = {"svd", "plane", "gicp", "vgicp"};
+  Row rows[4];
   std::size_t points = 0, invalid = 0;
   for (int s = 0; s < seeds; ++s) {
     const std::size_t stop = static_cast<std::size_t>(s) * 3 % run.num_stops();
@@ -100,7 +100,7 @@ int run(int argc, char** argv) {
       if (s + 1 == seeds) return 0;
       continue;
     }
-    for (int m = 0; m < 3; ++m) {
+    for (int m = 0; m < 4; ++m) {
       IcpParams p;
       p.minimizer = minimizer_from_name(names[m]);
       p.max_dist = max_dist;
@@ -136,7 +136,7 @@ int run(int argc, char** argv) {
               100.0 * static_cast<double>(invalid) / static_cast<double>(points), voxel.size, max_dist, threads);
   std::printf("%-8s %12s %12s %12s %12s %10s\n", "minimiser", "median_cm", "p90_cm", "median_deg", "median_ms",
               "converged");
-  for (int m = 0; m < 3; ++m) {
+  for (int m = 0; m < 4; ++m) {
     std::vector<double> t = rows[m].t_err;
     std::sort(t.begin(), t.end());
     const double p90 = t[std::min(t.size() - 1, static_cast<std::size_t>(0.9 * static_cast<double>(t.size())))];

@@ -100,7 +100,7 @@ int run_register(const RegisterOptions& o) {
     normals = estimate_normals(local, *index, normal_params);
   }
   std::vector<Covariance3f> covariances;
-  if (params.minimizer == MinimizerKind::kGicp) covariances = estimate_covariances(local, *index, params.covariance);
+  if (uses_covariances(params.minimizer)) covariances = estimate_covariances(local, *index, params.covariance);
   RegistrationTarget target;
   target.index = index.get();
   target.points = local;
@@ -175,7 +175,7 @@ Action add_register_command(CLI::App& app) {
   app.add_option("--init-target", o->init_target,
                  "The target's pose in the same world as --init (e.g. its 3DTK .pose): the start becomes "
                  "inverse(init-target) * init");
-  app.add_option("--minimizer", o->minimizer, "svd | ortho | quat | dualquat | plane (point-to-plane, PCA normals) | gicp (Generalized-ICP)")
+  app.add_option("--minimizer", o->minimizer, "svd | ortho | quat | dualquat | plane (point-to-plane, PCA normals) | gicp (Generalized-ICP) | vgicp (GICP against voxel distributions, Koide 2021)")
       ->capture_default_str();
   app.add_option("--max-dist", o->icp.max_dist, "Maximum correspondence distance of the first iteration (m)")
       ->capture_default_str();
@@ -205,7 +205,10 @@ Action add_register_command(CLI::App& app) {
       ->capture_default_str();
   app.add_option("--normals-k", o->normals_k, "Neighbours for the target normals (plane minimiser only)")
       ->capture_default_str();
-  app.add_option("--covariance-k", o->covariance_k, "Neighbours for the per-point covariances (gicp only)")
+  app.add_option("--vgicp-resolution", o->icp.vgicp_resolution,
+                 "VGICP's cube edge (m); 0 = the median distance of the target's points to their covariance-k-th neighbour")
+      ->capture_default_str();
+  app.add_option("--covariance-k", o->covariance_k, "Neighbours for the per-point covariances (gicp, vgicp)")
       ->capture_default_str();
   app.add_option("--threads", o->icp.threads, "Threads for search, normals and reduction (results identical)")
       ->capture_default_str();

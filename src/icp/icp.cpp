@@ -15,6 +15,7 @@
 #include "rescuemap/icp/minimizers/minimizer.hpp"
 #include "rescuemap/icp/minimizers/point_to_plane.hpp"
 #include "rescuemap/icp/robust_kernel.hpp"
+#include "rescuemap/icp/voxel_gaussians.hpp"
 
 namespace rescuemap {
 
@@ -45,7 +46,7 @@ void check_inputs(const RegistrationTarget& target, std::span<const Point3f> sou
     throw InvalidArgument("icp: the point-to-plane minimiser needs one target normal per point (" +
                           std::to_string(target.normals.size()) + " normals for " +
                           std::to_string(target.points.size()) + " points; see estimate_normals())");
-  if (params.minimizer == MinimizerKind::kGicp) {
+  if (uses_covariances(params.minimizer)) {
     if (!target.covariances.empty() && target.covariances.size() != target.points.size())
       throw InvalidArgument("icp: RegistrationTarget::covariances has " + std::to_string(target.covariances.size()) +
                             " entries for " + std::to_string(target.points.size()) +
@@ -89,7 +90,7 @@ std::string icp_stop_name(IcpStop stop) {
 
 IcpResult icp(const RegistrationTarget& target, std::span<const Point3f> source, const Transform& T_init,
               const IcpParams& params) {
-  if (params.minimizer != MinimizerKind::kGicp) return icp(target, source, {}, T_init, params);
+  if (!uses_covariances(params.minimizer)) return icp(target, source, {}, T_init, params);
   params.validate();
   CovarianceParams cp = params.covariance;
   cp.threads = params.threads;
@@ -101,7 +102,8 @@ IcpResult icp(const RegistrationTarget& target, std::span<const Point3f> source,
               std::span<const Covariance3f> source_covariances, const Transform& T_init, const IcpParams& params) {
   check_inputs(target, source, source_covariances, T_init, params);
   const bool plane = params.minimizer == MinimizerKind::kPointToPlane;
-  const bool gicp = params.minimizer == MinimizerKind::kGicp;
+  // VGICP is GICP's loop and step against the cubes' distributions (voxel_gaussians.hpp).
+  const bool gicp = uses_covariances(params.minimizer);
   const PointMinimizer point_solve = plane || gicp ? nullptr : point_minimizer(params.minimizer);
   // Target covariances: the caller's cache, or estimated here once per call.
   std::vector<Covariance3f> own_target_covs;
@@ -111,6 +113,18 @@ IcpResult icp(const RegistrationTarget& target, std::span<const Point3f> source,
     cp.threads = params.threads;
     own_target_covs = estimate_covariances(target.points, *target.index, cp);
     target_covs = own_target_covs;
+  }
+  // VGICP onto a target of points: its cubes are built here, once per call (a caller
+  // that registers many sources onto one target keeps a VoxelGaussians instead).
+  if (params.minimizer == MinimizerKind::kVgicp && target.min_match_dist == 0.0) {
+    const double res = params.vgicp_resolution > 0.0
+                           ? params.vgicp_resolution
+                           : vgicp_resolution_for(target.points, *target.index, params.covariance.k);
+    VoxelGaussians cubes(res);
+    cubes.add(target.points, target_covs);
+    RegistrationTarget t = cubes.target();
+    t.origin = target.origin;
+    return icp(t, source, source_covariances, T_init, params);
   }
   const bool weighted = params.kernel != RobustKernel::kNone;
   const bool adaptive_scale = weighted && params.kernel_scale == 0.0;
@@ -152,7 +166,8 @@ IcpResult icp(const RegistrationTarget& target, std::span<const Point3f> source,
   // MSEs of the two iterations before the last, at the current distance (∞ = none yet).
   double older_mse[2] = {std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity()};
   for (int it = 1; it <= params.max_iterations; ++it) {
-    const double dist = std::max(params.min_dist, params.max_dist * std::pow(params.shrink, it - 1));
+    const double dist = std::max({params.min_dist, params.max_dist * std::pow(params.shrink, it - 1),
+                                  target.min_match_dist});
     const Eigen::Matrix3d R = T.linear();
     const Eigen::Vector3d t = T.translation();
 

@@ -10,13 +10,14 @@
 namespace rescuemap {
 
 namespace {
-constexpr std::array<std::pair<MinimizerKind, const char*>, 6> kNames{{
+constexpr std::array<std::pair<MinimizerKind, const char*>, 7> kNames{{
     {MinimizerKind::kSvd, "svd"},
     {MinimizerKind::kHornOrthonormal, "ortho"},
     {MinimizerKind::kHornQuaternion, "quat"},
     {MinimizerKind::kDualQuaternion, "dualquat"},
     {MinimizerKind::kPointToPlane, "plane"},
     {MinimizerKind::kGicp, "gicp"},
+    {MinimizerKind::kVgicp, "vgicp"},
 }};
 }  // namespace
 
@@ -42,7 +43,7 @@ void IcpParams::validate() const {
 MinimizerKind minimizer_from_name(const std::string& name) {
   for (const auto& [kind, n] : kNames)
     if (name == n) return kind;
-  throw InvalidArgument("minimizer '" + name + "' is unknown (allowed: svd, ortho, quat, dualquat, plane, gicp)");
+  throw InvalidArgument("minimizer '" + name + "' is unknown (allowed: svd, ortho, quat, dualquat, plane, gicp, vgicp)");
 }
 
 std::string minimizer_name(MinimizerKind kind) {

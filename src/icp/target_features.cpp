@@ -9,7 +9,7 @@ TargetFeatures target_features(std::span<const Point3f> points, const NearestNei
     NormalParams np;
     np.threads = params.threads;
     f.normals = estimate_normals(points, index, np);
-  } else if (params.minimizer == MinimizerKind::kGicp) {
+  } else if (uses_covariances(params.minimizer)) {
     CovarianceParams cp = params.covariance;
     cp.threads = params.threads;
     f.covariances = estimate_covariances(points, index, cp);

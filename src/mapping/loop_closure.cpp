@@ -122,7 +122,7 @@ std::optional<LoopEdge> LoopCloser::verify(int i, int j, const LoopContext& ctx,
   IcpParams p = icp_;
   // The verification is point-to-point: it only has to tell a match from a non-match,
   // and the submap is built per candidate, so normals or covariances would cost more than ICP.
-  p.minimizer = icp_.minimizer == MinimizerKind::kPointToPlane || icp_.minimizer == MinimizerKind::kGicp
+  p.minimizer = icp_.minimizer == MinimizerKind::kPointToPlane || uses_covariances(icp_.minimizer)
                     ? MinimizerKind::kSvd
                     : icp_.minimizer;
   p.max_dist = params_.verify_max_dist;

@@ -12,6 +12,9 @@ namespace rescuemap {
 MapStore::MapStore(MapStoreParams params) : params_(std::move(params)) {
   // Fail early on an unknown backend name or bad settings, without building an index.
   params_.search.validate();
+  if (params_.vgicp_resolution > 0.0 && !params_.covariances)
+    throw InvalidArgument("MapStore: vgicp_resolution needs covariances (the cubes fuse the points' covariances)");
+  if (params_.vgicp_resolution > 0.0) cubes_.emplace(params_.vgicp_resolution);
   if (params_.indexed) require_nn_backend(params_.backend);
   clear();
 }
@@ -23,6 +26,7 @@ void MapStore::clear() {
   dense_.clear();
   owners_.clear();
   covariances_.clear();
+  if (cubes_) cubes_->clear();
   sparse_.reset();
   if (params_.sparse) sparse_.emplace(params_.sparse_min_dist);
   rebuilt_stale_ = true;  // the next target() builds the (kept) index over the new points
@@ -52,11 +56,14 @@ std::span<const Point3f> MapStore::merge(std::span<const Point3f> points_map, in
     added = sparse_->points().subspan(r.first_index, r.added);
     if (params_.covariances)
       for (const std::uint32_t k : joined_) covariances_.push_back(covariances_map[k]);
+    if (cubes_ && !added.empty())
+      cubes_->add(added, std::span<const Covariance3f>(covariances_).subspan(covariances_.size() - added.size()));
   } else {
     const std::size_t first = dense_.size();
     dense_.insert(dense_.end(), points_map.begin(), points_map.end());
     added = std::span<const Point3f>(dense_).subspan(first);
     if (params_.covariances) covariances_.insert(covariances_.end(), covariances_map.begin(), covariances_map.end());
+    if (cubes_) cubes_->add(added, covariances_map);
   }
   owners_.insert(owners_.end(), added.size(), owner);
   if (!added.empty()) {
@@ -98,6 +105,10 @@ void MapStore::move_points(std::span<const Transform> correction_by_owner) {
     incremental_->clear();
     if (!points().empty()) incremental_->add(points());
   }
+  if (cubes_) {
+    cubes_->clear();
+    cubes_->add(points(), covariances_);
+  }
   rebuilt_stale_ = true;
   ++version_;
 }
@@ -114,6 +125,7 @@ std::size_t MapStore::size() const {
 
 const RegistrationTarget& MapStore::target(const IcpParams& icp) {
   if (!params_.indexed) throw std::logic_error("MapStore::target: the store keeps no index");
+  if (cubes_ && icp.minimizer == MinimizerKind::kVgicp) return cubes_->target();
   if (target_version_ == version_ && target_minimizer_ == icp.minimizer) return target_;
   crop_version_ = ~std::uint64_t{0};  // the index and features_ are about to cover the whole map
   RegistrationTarget t;
@@ -137,7 +149,7 @@ const RegistrationTarget& MapStore::target(const IcpParams& icp) {
 
 const RegistrationTarget& MapStore::target(const IcpParams& icp, const Eigen::Vector3d& centre, double radius) {
   if (!params_.indexed) throw std::logic_error("MapStore::target: the store keeps no index");
-  if (incremental_) return target(icp);
+  if (incremental_ || (cubes_ && icp.minimizer == MinimizerKind::kVgicp)) return target(icp);
   if (!std::isfinite(radius) || radius < 0.0 || !centre.allFinite())
     throw InvalidArgument("MapStore::target: the crop ball is not finite and non-negative");
   if (crop_version_ == version_ && crop_minimizer_ == icp.minimizer && crop_radius_ >= 0.0 &&
@@ -148,7 +160,7 @@ const RegistrationTarget& MapStore::target(const IcpParams& icp, const Eigen::Ve
   const float r2 = static_cast<float>(radius * radius);
   crop_.clear();
   crop_covariances_.clear();
-  const bool keep_covs = params_.covariances && icp.minimizer == MinimizerKind::kGicp;
+  const bool keep_covs = params_.covariances && uses_covariances(icp.minimizer);
   for (std::size_t k = 0; k < all.size(); ++k)
     if ((all[k] - c).squaredNorm() <= r2) {
       crop_.push_back(all[k]);
@@ -171,7 +183,7 @@ const RegistrationTarget& MapStore::target(const IcpParams& icp, const Eigen::Ve
 }
 
 void MapStore::attach_features(RegistrationTarget& t, std::span<const Covariance3f> kept, const IcpParams& icp) {
-  if (params_.covariances && icp.minimizer == MinimizerKind::kGicp) {
+  if (params_.covariances && uses_covariances(icp.minimizer)) {
     features_ = TargetFeatures{};  // the kept covariances, nothing estimated
     t.covariances = kept;
     return;
@@ -188,7 +200,7 @@ const RegistrationTarget& ScanTargetCache::target(int scan, std::span<const Poin
     scan_ = scan;
     have_features_ = false;
   }
-  const bool given = icp.minimizer == MinimizerKind::kGicp && covariances.size() == points.size() && !points.empty();
+  const bool given = uses_covariances(icp.minimizer) && covariances.size() == points.size() && !points.empty();
   if (!given && (!have_features_ || minimizer_ != icp.minimizer)) {
     features_ = target_features(points, *index_, icp);
     minimizer_ = icp.minimizer;
@@ -198,7 +210,7 @@ const RegistrationTarget& ScanTargetCache::target(int scan, std::span<const Poin
   target_.index = index_.get();
   target_.points = points;
   features_.attach(target_);
-  if (icp.minimizer == MinimizerKind::kGicp && covariances.size() == points.size() && !points.empty())
+  if (uses_covariances(icp.minimizer) && covariances.size() == points.size() && !points.empty())
     target_.covariances = covariances;
   return target_;
 }

@@ -17,6 +17,8 @@
 #include "rescuemap/mapping/pose_graph.hpp"
 #include "rescuemap/mapping/rejection.hpp"
 #include "rescuemap/icp/covariances.hpp"
+#include "rescuemap/icp/voxel_gaussians.hpp"
+#include "rescuemap/search/kdtree.hpp"
 #include "rescuemap/mapping/map_store.hpp"
 #include "rescuemap/mapping/voxel_reduce.hpp"
 
@@ -71,7 +73,8 @@ struct Mapper::Impl {
   std::unique_ptr<mapping_detail::RegistrationStrategy> strategy;
   std::optional<MapStore> map;
   mapping_detail::StrategyContext context() { return {reduced, covariances, graph, *map, params}; }
-  bool gicp() const { return params.icp.minimizer == MinimizerKind::kGicp; }
+  bool gicp() const { return uses_covariances(params.icp.minimizer); }  // GICP or VGICP
+  double vgicp_resolution = 0.0;  // m, VGICP's cube edge (resolved from the first scan when derived)
 
   // The data-adaptive rules (adaptive.hpp). icp_run is params.icp with the
   // correspondence distance of the next registration filled in; voxel and sparse_min_dist
@@ -226,6 +229,7 @@ struct Mapper::Impl {
     mp.search = params.search;
     mp.threads = params.threads;
     mp.covariances = gicp() && mp.indexed;
+    if (mp.covariances && params.icp.minimizer == MinimizerKind::kVgicp) mp.vgicp_resolution = vgicp_resolution;
     // A rebuild (loop closure) empties the store and keeps its index object; a new
     // store only when the settings changed (the derived voxel's d_min).
     if (map && map->params() == mp)
@@ -281,6 +285,18 @@ struct Mapper::Impl {
       CovarianceParams cp = params.icp.covariance;
       cp.threads = params.threads;
       covariances.push_back(estimate_covariances(reduced.back(), cp));
+      // VGICP's cube edge: the profile's, or the covariances' neighbourhood scale on the
+      // first scan (vgicp_resolution_for); the map store keeps its cubes from then on.
+      if (i == 0 && params.icp.minimizer == MinimizerKind::kVgicp && reduced.back().size() >= 2) {
+        if (params.icp.vgicp_resolution > 0.0) {
+          vgicp_resolution = params.icp.vgicp_resolution;
+        } else {
+          KdTree tree;
+          tree.build(reduced.back());
+          vgicp_resolution = vgicp_resolution_for(reduced.back(), tree, params.icp.covariance.k);
+        }
+        reset_map();
+      }
     }
     ranges.push_back(range_quantile(reduced.back(), params.adaptive.range_quantile));
     rep.voxel_size = voxel.size;

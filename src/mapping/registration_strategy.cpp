@@ -11,7 +11,7 @@ namespace {
 
 // Scan i's cached covariances when GICP runs with them (else icp() estimates them).
 std::span<const Covariance3f> cached_covariances(const StrategyContext& ctx, int i, const IcpParams& icp) {
-  if (icp.minimizer != MinimizerKind::kGicp || ctx.covariances.empty()) return {};
+  if (!uses_covariances(icp.minimizer) || ctx.covariances.empty()) return {};
   return ctx.covariances[static_cast<std::size_t>(i)];
 }
 
@@ -20,7 +20,7 @@ IcpResult icp_scan(const StrategyContext& ctx, const RegistrationTarget& target,
                    const IcpParams& icp) {
   const std::span<const Point3f> scan = ctx.reduced[static_cast<std::size_t>(i)];
   const std::span<const Covariance3f> covs = cached_covariances(ctx, i, icp);
-  if (icp.minimizer == MinimizerKind::kGicp && covs.size() == scan.size() && !scan.empty())
+  if (uses_covariances(icp.minimizer) && covs.size() == scan.size() && !scan.empty())
     return rescuemap::icp(target, scan, covs, guess, icp);
   return rescuemap::icp(target, scan, guess, icp);
 }

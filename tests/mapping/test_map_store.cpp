@@ -223,6 +223,46 @@ TEST(MapStore, KeptCovariancesFollowTheirPointsThroughMergeCropAndMove) {
   }
 }
 
+// VGICP's cubes in the store: after merges and after a move they are the cubes of the
+// kept points and covariances (as a VoxelGaussians built from them at once), and the
+// VGICP target is the cubes' (no crop: the ball is ignored).
+TEST(MapStore, VgicpCubesAreThoseOfTheKeptPointsAfterMergesAndMoves) {
+  std::mt19937 rng(19);
+  MapStoreParams mp;
+  mp.sparse_min_dist = 0.05;
+  mp.backend = "kdtree";
+  mp.covariances = true;
+  mp.vgicp_resolution = 0.4;
+  MapStore store(mp);
+  for (int k = 0; k < 3; ++k) {
+    const std::vector<Point3f> pts = store_test_scan(rng, 2000);
+    store.merge(pts, k, std::vector<Covariance3f>(pts.size(), Covariance3f::Identity() * static_cast<float>(k + 1)));
+  }
+  IcpParams icp;
+  icp.minimizer = MinimizerKind::kVgicp;
+  auto same_cubes = [&](const char* when) {
+    VoxelGaussians expect(0.4);
+    expect.add(store.points(), store.covariances());
+    const RegistrationTarget& t = store.target(icp);
+    ASSERT_EQ(t.points.size(), expect.size()) << when;
+    EXPECT_EQ(t.min_match_dist, 0.4) << when;
+    for (std::size_t e = 0; e < expect.size(); ++e) {
+      EXPECT_LT((t.points[e] - expect.means()[e]).norm(), 1e-5f) << when << " cube " << e;
+      EXPECT_LT((t.covariances[e] - expect.covariances()[e]).norm(), 1e-5f) << when << " cube " << e;
+    }
+  };
+  same_cubes("after the merges");
+  EXPECT_EQ(&store.target(icp, Eigen::Vector3d::Zero(), 0.5), &store.target(icp));  // no crop
+  std::vector<Transform> correction;
+  for (int k = 0; k < 3; ++k)
+    correction.push_back(make_transform(rotation_from_rpy(0, 0, 0.2 * k), Eigen::Vector3d(0.3 * k, 0, 0)));
+  store.move_points(correction);
+  same_cubes("after the move");
+  MapStoreParams bad = mp;
+  bad.covariances = false;
+  EXPECT_THROW(MapStore{bad}, InvalidArgument);
+}
+
 TEST(MapStore, MoveRefusesAMissingOrNonFiniteCorrection) {
   MapStoreParams mp;
   mp.backend = "kdtree";

@@ -135,10 +135,12 @@ TEST(Mapper, MetascanRecoversTheTruePosesOfASyntheticRoom) {
 TEST(Mapper, PlaneAndGicpMinimizersWorkInMetascanAndPairwise) {
   // Each minimiser once in each kind of target (the metascan and a single scan),
   // so the test stays a few seconds under ASan.
-  // GICP in the metascan: the map keeps each merged point's covariance from its scan.
+  // GICP in the metascan: the map keeps each merged point's covariance from its scan;
+  // VGICP: the map keeps the cubes of those points and covariances.
   for (const auto& [k, s] : {std::pair{MinimizerKind::kPointToPlane, Strategy::kMetascan},
                              std::pair{MinimizerKind::kGicp, Strategy::kPairwise},
-                             std::pair{MinimizerKind::kGicp, Strategy::kMetascan}}) {
+                             std::pair{MinimizerKind::kGicp, Strategy::kMetascan},
+                             std::pair{MinimizerKind::kVgicp, Strategy::kMetascan}}) {
     {
       Sequence seq = make_sequence(3, 14);
       MapperParams p = fast_params(s);

@@ -31,11 +31,15 @@ struct RegistrationTarget {
   const NearestNeighborIndex* index = nullptr;
   std::span<const Point3f> points;
   std::span<const Point3f> normals;  // required by the point-to-plane minimiser only
-  // GICP only: one covariance per point (estimate_covariances over `points`),
+  // GICP, VGICP: one covariance per point (estimate_covariances over `points`),
   // so a caller that registers many sources onto one target computes them
   // once; empty = icp() estimates them on every call.
   std::span<const Covariance3f> covariances;
   Eigen::Vector3d origin = Eigen::Vector3d::Zero();
+  // m, > 0 for a target of voxel distributions (VoxelGaussians::target(), VGICP): the
+  // loop's correspondence distance is at least this (a cube's mean can lie up to half a
+  // diagonal off the surface point a source point sees); 0 for a target of points.
+  double min_match_dist = 0.0;
 };
 
 struct IcpIteration {

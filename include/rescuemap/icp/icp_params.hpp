@@ -15,7 +15,13 @@ enum class MinimizerKind {
   kDualQuaternion,   // Walker, Shao & Volz 1991 (the thesis's choice)
   kPointToPlane,     // linearised point-to-plane (Chen & Medioni 1992)
   kGicp,             // Generalized-ICP, plane-to-plane (Segal, Haehnel & Thrun 2009)
+  kVgicp,            // GICP against voxel distributions (Koide et al. 2021; voxel_gaussians.hpp)
 };
+
+// GICP and VGICP: the minimisers that need per-point covariances of both clouds.
+inline bool uses_covariances(MinimizerKind kind) {
+  return kind == MinimizerKind::kGicp || kind == MinimizerKind::kVgicp;
+}
 
 enum class RobustKernel { kNone, kHuber, kGemanMcClure };
 
@@ -39,7 +45,10 @@ struct IcpParams {
   // Gaussian efficiency, robust_kernel.hpp) times σ̂ = 1.4826 · median |r| (the
   // MAD of Hampel 1974 about zero).
   double kernel_scale = 0.0;
-  CovarianceParams covariance;   // GICP only: per-point covariances of both clouds
+  CovarianceParams covariance;   // GICP, VGICP: per-point covariances of both clouds
+  // m, VGICP's cube edge; 0 = derived from the target: the median distance of its points
+  // to their covariance.k-th neighbour (the scale the covariances describe)
+  double vgicp_resolution = 0.0;
   int threads = 1;               // explicit; results identical for any count
   bool trace = false;            // record IcpResult::trace
 
@@ -47,7 +56,7 @@ struct IcpParams {
   void validate() const;
 };
 
-// "svd", "ortho", "quat", "dualquat", "plane", "gicp" <-> MinimizerKind.
+// "svd", "ortho", "quat", "dualquat", "plane", "gicp", "vgicp" <-> MinimizerKind.
 MinimizerKind minimizer_from_name(const std::string& name);
 std::string minimizer_name(MinimizerKind kind);
 // "none", "huber", "geman-mcclure" <-> RobustKernel.

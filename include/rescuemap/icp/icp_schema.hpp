@@ -33,9 +33,11 @@ inline const config::Schema<IcpParams>& icp_schema() {
     config::Schema<IcpParams> x;
     x.enumeration("minimizer", &P::minimizer,
                   {MinimizerKind::kSvd, MinimizerKind::kHornOrthonormal, MinimizerKind::kHornQuaternion,
-                   MinimizerKind::kDualQuaternion, MinimizerKind::kPointToPlane, MinimizerKind::kGicp},
+                   MinimizerKind::kDualQuaternion, MinimizerKind::kPointToPlane, MinimizerKind::kGicp,
+                   MinimizerKind::kVgicp},
                   minimizer_name, minimizer_from_name,
-                  "closed-form step: Arun 1987, Horn 1988, Horn 1987, Walker 1991, point-to-plane, GICP")
+                  "closed-form step: Arun 1987, Horn 1988, Horn 1987, Walker 1991, point-to-plane, GICP, "
+                  "voxelised GICP (Koide 2021)")
         .num("max_dist", &P::max_dist, "m", Range::closed(0, 1e6),
              "correspondence distance of the first iteration (thesis fMaxDist); 0 = adaptive (mapper: section adaptive)")
         .num("shrink", &P::shrink, "", Range::open_closed(0, 1),
@@ -56,8 +58,11 @@ inline const config::Schema<IcpParams>& icp_schema() {
         .num("kernel_scale", &P::kernel_scale, "m", Range::closed(1e-9, 1e6).or_special(0, "estimated"),
              "Huber threshold / Geman-McClure scale; 0 = estimated every iteration (Huber 1.345, "
              "Geman-McClure 3.85 x 1.4826 x median residual)")
+        .num("vgicp_resolution", &P::vgicp_resolution, "m", Range::closed(1e-6, 1e6).or_special(0, "derived"),
+             "VGICP's cube edge; 0 = the median distance of the target's points to their covariance.k-th "
+             "neighbour (the mapper: of the first scan)")
         .nest("covariance.", &P::covariance, covariance_schema(),
-              "GICP only: the per-point covariances of both clouds (Segal et al. 2009, eigenvalues (epsilon, 1, 1))");
+              "GICP, VGICP: the per-point covariances of both clouds (Segal et al. 2009, eigenvalues (epsilon, 1, 1))");
     return x;
   }();
   return s;

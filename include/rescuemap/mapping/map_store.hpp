@@ -14,6 +14,11 @@
 // from its own scan's neighbourhood, not from the merged map's: the map's neighbours of
 // one place can come from scans whose registrations disagree by centimetres, which
 // would thicken the modelled surface.
+//
+// For VGICP (MapStoreParams::vgicp_resolution > 0) the store also keeps the map's
+// voxel distributions (voxel_gaussians.hpp), which absorb each merge's points and
+// covariances: the target is the cubes, whose kd-tree over the means is rebuilt after
+// a merge; a crop is not needed (the cubes are far fewer than the points).
 
 #include <cstdint>
 #include <memory>
@@ -28,6 +33,7 @@
 #include "rescuemap/icp/icp.hpp"
 #include "rescuemap/icp/icp_params.hpp"
 #include "rescuemap/icp/target_features.hpp"
+#include "rescuemap/icp/voxel_gaussians.hpp"
 #include "rescuemap/mapping/sparse_point_map.hpp"
 #include "rescuemap/search/factory.hpp"
 #include "rescuemap/search/incremental_index.hpp"
@@ -43,6 +49,7 @@ struct MapStoreParams {
   SearchParams search;             // the index's settings (leaf size, ...; MapperParams::search)
   int threads = 1;                 // sparse-map insertion
   bool covariances = false;        // keep one GICP covariance per point (merge() is then given them)
+  double vgicp_resolution = 0.0;   // m, > 0 (with covariances): keep VGICP's cubes of this edge too
   bool operator==(const MapStoreParams&) const = default;
 };
 
@@ -109,6 +116,7 @@ class MapStore {
   std::vector<std::int32_t> owners_;  // scan index per point of points()
   std::vector<Covariance3f> covariances_;  // per point of points(), params.covariances only
   std::vector<std::uint32_t> joined_;      // scratch: which merged points the sparse map kept
+  std::optional<VoxelGaussians> cubes_;    // params.vgicp_resolution > 0: VGICP's target
   std::optional<IncrementalIndex> incremental_;
   std::unique_ptr<NearestNeighborIndex> rebuilt_;
   bool rebuilt_stale_ = true;

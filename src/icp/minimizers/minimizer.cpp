@@ -30,7 +30,8 @@ PointMinimizer point_minimizer(MinimizerKind kind) {
     case MinimizerKind::kHornQuaternion: return &minimize_quaternion;
     case MinimizerKind::kDualQuaternion: return &minimize_dual_quaternion;
     case MinimizerKind::kPointToPlane:
-    case MinimizerKind::kGicp: break;
+    case MinimizerKind::kGicp:
+    case MinimizerKind::kVgicp: break;
   }
   throw InvalidArgument("point_minimizer: '" + minimizer_name(kind) +
                         "' is not a point-to-point minimiser (allowed: svd, ortho, quat, dualquat)");
