@@ -97,7 +97,7 @@ std::optional<LoopEdge> LoopCloser::verify(int i, int j, const LoopContext& ctx,
   for (int k = std::max(0, i - params_.submap_half_width); k <= std::min(n - 1, i + params_.submap_half_width); ++k) {
     // The submap stays in the old part of the run: scans near j would make j match itself.
     if (!ctx.accepted[static_cast<std::size_t>(k)] || !eligible_[static_cast<std::size_t>(k)]) continue;
-    std::vector<Point3f> pts = ctx.reduced[static_cast<std::size_t>(k)];
+    std::vector<Point3f> pts(ctx.reduced[static_cast<std::size_t>(k)].begin(), ctx.reduced[static_cast<std::size_t>(k)].end());
     transform_in_place(T_i_map * ctx.poses[static_cast<std::size_t>(k)], pts);
     target.insert(target.end(), pts.begin(), pts.end());
   }
@@ -105,7 +105,7 @@ std::optional<LoopEdge> LoopCloser::verify(int i, int j, const LoopContext& ctx,
   // non-match and place it to a few cm; the edge's information uses all points.
   std::vector<Point3f> source_pts;
   {
-    const std::vector<Point3f>& all = ctx.reduced[static_cast<std::size_t>(j)];
+    const std::span<const Point3f> all = ctx.reduced[static_cast<std::size_t>(j)];
     source_pts.reserve(all.size() / 2 + 1);
     for (std::size_t k = 0; k < all.size(); k += 2) source_pts.push_back(all[k]);
   }
@@ -168,7 +168,7 @@ std::optional<LoopEdge> LoopCloser::verify(int i, int j, const LoopContext& ctx,
       q.max_iterations = std::max(params_.verify_iterations, 20);
       const TargetFeatures features = target_features(tgt.points, *tree, q);
       features.attach(tgt);
-      const std::vector<Point3f>& all = ctx.reduced[static_cast<std::size_t>(j)];
+      const std::span<const Point3f> all = ctx.reduced[static_cast<std::size_t>(j)];
       const IcpResult f = icp(tgt, all, r.T_target_source, q);
       if (f.failure.empty() && f.T_target_source.matrix().allFinite()) {
         e.T_i_j = f.T_target_source;

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <future>
 #include <iterator>
 #include <optional>
 #include <utility>
@@ -67,6 +68,9 @@ struct Mapper::Impl {
   bool map_moved = false;            // a closure moved the map's points (no density test since)
   // Per-edge factor for the relaxations (0 = switched off as an outlier), one per graph edge.
   std::vector<double> edge_scale;
+  // The loop events published so far: a copy of the loop closer's, taken in the mapper's
+  // thread whenever no detection runs (so loop_events() never reads a list being written).
+  std::vector<LoopEvent> events;
 
   // The strategy (odometry, pairwise, pairwise-iterated, metascan: detail/registration_strategy.hpp)
   // and the map it builds (map_store.hpp: points, index, cached target features).
@@ -86,6 +90,22 @@ struct Mapper::Impl {
   VoxelParams voxel;
   double sparse_min_dist = 0.0;
   std::vector<double> ranges;  // per scan: the reduced scan's range quantile (m)
+
+  // A loop detection for scan j running beside the mapper (LoopClosureParams::async): its
+  // snapshot of the run (poses, acceptance, views of the reduced scans, the registration
+  // settings) and its result. `detect_done` is declared last, so that destroying the
+  // Impl waits for the detection before anything it reads goes.
+  struct Detection {
+    int j = -1;
+    std::vector<Transform> poses;
+    std::vector<char> accepted;
+    std::vector<std::span<const Point3f>> reduced;
+    IcpParams registration;
+    std::vector<LoopEdge> edges;
+    bool correct = false;
+    double ms = 0.0;
+  };
+  std::unique_ptr<Detection> detection;
 
   explicit Impl(MapperParams p) : params(std::move(p)) {
     params.validate();
@@ -401,37 +421,31 @@ struct Mapper::Impl {
       last_accepted = i;
     }
     accepted.push_back(rep.accepted ? 1 : 0);
+    reports.push_back(std::move(rep));
+    ScanReport& out = reports.back();
     if (loop) {
       const auto t_loop = std::chrono::steady_clock::now();
+      // The previous scan's detection (run beside this scan's registration and merge):
+      // its edges, and a correction, which moves this scan too.
+      finish_detection();
+      const double waited_ms = ms_since(t_loop);
+      if (i > 0) reports[static_cast<std::size_t>(i - 1)].loop_wait_ms = waited_ms;
+      const Transform T_i = graph.node(i).T_map_scan;
+      out.T_map_scan = T_i;
       // The uncertainty grows along the step this scan's pose came from: its
       // registration partner, else (rejected) the previous scan by odometry.
-      const int prev = i == 0 ? -1 : (rep.accepted && icp_partner >= 0 ? icp_partner : i - 1);
+      const int prev = i == 0 ? -1 : (out.accepted && icp_partner >= 0 ? icp_partner : i - 1);
       const Transform T_prev_i =
-          prev < 0 ? Transform::Identity() : graph.node(prev).T_map_scan.inverse() * T;
-      loop->add_scan(i, reduced.back(), T, prev, T_prev_i);
-      if (rep.accepted) {
-        const std::vector<Transform> poses = current_poses();
-        const LoopContext ctx{reduced, poses, accepted, &icp_run};
-        bool correct = false;
-        const std::vector<LoopEdge> edges = loop->detect(i, ctx, &correct);
-        for (const LoopEdge& e : edges)
-          graph.add_edge(e.i, e.j, EdgeType::kLoopClosure, e.T_i_j, kIcpEdgeCost, e.information);
-        rep.loop_edges = static_cast<int>(edges.size());
-        loop_edges_unrelaxed += rep.loop_edges;
-        if (correct) {
-          // The newest edge (this scan's) carries the correction.
-          const auto t_correct = std::chrono::steady_clock::now();
-          close_loop(edges.back());
-          rep.loop_correct_ms = ms_since(t_correct);
-          rep.loop_closed = true;
-          rep.T_map_scan = graph.node(i).T_map_scan;
-        }
+          prev < 0 ? Transform::Identity() : graph.node(prev).T_map_scan.inverse() * T_i;
+      loop->add_scan(i, reduced.back(), T_i, prev, T_prev_i);
+      if (out.accepted) {
+        start_detection(i);
+        if (!params.loop.async) finish_detection();
       }
-      rep.loop_ms = ms_since(t_loop);
+      out.loop_ms += ms_since(t_loop) - waited_ms;  // the detection's own time is added when it ends
     }
-    rep.time_ms = ms_since(t0);
-    reports.push_back(std::move(rep));
-    return reports.back();
+    out.time_ms = ms_since(t0);
+    return out;
   }
 
   // "Paarweise Registrierung II": register every accepted scan against its
@@ -554,6 +568,7 @@ struct Mapper::Impl {
 
   void finish() {
     if (finished) return;
+    if (loop) finish_detection();  // the last scan's
     finished = true;
     const bool iterate = strategy->iterates_chain();
     const bool relax_on = params.relax.enabled && strategy->registers();
@@ -579,6 +594,59 @@ struct Mapper::Impl {
     if (changed) ++pose_version;
     if (changed || map_moved) rebuild_map();  // from the refined poses
   }
+
+  // Starts the loop detection for scan j (accepted, already in the loop closer) on the
+  // run as it is now: beside the mapper with params.loop.async, else at once.
+  void start_detection(int j) {
+    auto d = std::make_unique<Detection>();
+    d->j = j;
+    d->poses = current_poses();
+    d->accepted = accepted;
+    d->reduced.assign(reduced.begin(), reduced.end());  // views: the scans' buffers never move
+    d->registration = icp_run;                          // the next scan changes icp_run
+    Detection* job = d.get();
+    detection = std::move(d);
+    auto run = [this, job] {
+      const auto t = std::chrono::steady_clock::now();
+      const LoopContext ctx{job->reduced, job->poses, job->accepted, &job->registration};
+      job->edges = loop->detect(job->j, ctx, &job->correct);
+      job->ms = ms_since(t);
+    };
+    if (params.loop.async) {
+      detect_done = std::async(std::launch::async, run);
+    } else {
+      run();
+    }
+  }
+
+  // Waits for the detection started last (if any) and applies it: its loop edges join the
+  // graph, and when they close a loop the poses are corrected and the map moves with them
+  // (pose_version). Scan j's report gets the figures.
+  void finish_detection() {
+    if (!detection) return;
+    if (detect_done.valid()) detect_done.get();  // rethrows what the detection threw
+    const std::unique_ptr<Detection> d = std::move(detection);
+    ScanReport& rep = reports[static_cast<std::size_t>(d->j)];
+    for (const LoopEdge& e : d->edges)
+      graph.add_edge(e.i, e.j, EdgeType::kLoopClosure, e.T_i_j, kIcpEdgeCost, e.information);
+    rep.loop_edges = static_cast<int>(d->edges.size());
+    loop_edges_unrelaxed += rep.loop_edges;
+    rep.loop_ms += d->ms;
+    if (d->correct) {
+      // The newest edge (scan j's) carries the correction.
+      const auto t_correct = std::chrono::steady_clock::now();
+      close_loop(d->edges.back());
+      rep.loop_correct_ms = ms_since(t_correct);
+      rep.loop_ms += rep.loop_correct_ms;
+      rep.loop_closed = true;
+    }
+    rep.T_map_scan = graph.node(d->j).T_map_scan;
+    const std::vector<LoopEvent>& all = loop->events();
+    events.insert(events.end(), all.begin() + static_cast<std::ptrdiff_t>(events.size()), all.end());
+  }
+
+  // Last member: destroyed first, so a running detection ends before what it reads.
+  std::future<void> detect_done;
 };
 
 Mapper::Mapper(MapperParams params) : impl_(std::make_unique<Impl>(std::move(params))) {}
@@ -606,10 +674,7 @@ const Transform& Mapper::odometry(int index) const {
 }
 int Mapper::passes() const { return impl_->passes; }
 const RelaxSummary& Mapper::relax_summary() const { return impl_->relax_summary; }
-const std::vector<LoopEvent>& Mapper::loop_events() const {
-  static const std::vector<LoopEvent> kNone;
-  return impl_->loop ? impl_->loop->events() : kNone;
-}
+const std::vector<LoopEvent>& Mapper::loop_events() const { return impl_->events; }
 int Mapper::loop_closures() const { return impl_->closures; }
 
 }  // namespace rescuemap

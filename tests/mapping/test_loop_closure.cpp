@@ -199,7 +199,8 @@ TEST(LoopCloser, RefinesAVerifiedEdgeWithTheMappersFinerRegistration) {
     LoopCloser lc(p, IcpParams{});
     lc.add_scan(0, reduced[0], poses[0], -1, Transform::Identity());
     lc.add_scan(1, reduced[1], poses[1], 0, poses[1]);
-    LoopContext ctx{reduced, poses, accepted, &reg};
+    const std::vector<std::span<const Point3f>> views(reduced.begin(), reduced.end());
+    LoopContext ctx{views, poses, accepted, &reg};
     bool correct = true;
     const std::vector<LoopEdge> edges = lc.detect(1, ctx, &correct);
     EXPECT_FALSE(correct);  // it agrees with the current poses: it refines, it does not correct

@@ -443,13 +443,13 @@ namespace {
 // of each step is only partly corrected and the chain drifts. With loop closing the
 // revisits of the first lap are found while mapping, the error is distributed and
 // the graph relaxed, and the poses of the second lap land on the truth.
-TEST(Mapper, OnlineLoopClosingCorrectsADriftedLoop) {
+// Two laps of a circle whose odometry turns 1.5° too far per step (a biased gyro).
+Sequence drifted_circle(int n) {
   const std::vector<Point3f> scene = make_scene(7);
   std::mt19937 rng(8);
   std::normal_distribution<float> noise(0.0f, 0.005f);
   Sequence seq;
   Transform odom_drift = Transform::Identity();
-  const int n = 40;
   for (int i = 0; i < n; ++i) {
     const double a = 2.0 * M_PI * i / 20.0;
     const Transform T = make_transform(rotation_from_rpy(0, 0, a + M_PI / 2),
@@ -468,6 +468,12 @@ TEST(Mapper, OnlineLoopClosingCorrectsADriftedLoop) {
     }
     seq.scans.push_back(std::move(in));
   }
+  return seq;
+}
+
+TEST(Mapper, OnlineLoopClosingCorrectsADriftedLoop) {
+  const int n = 40;
+  Sequence seq = drifted_circle(n);
   MapperParams p = fast_params(Strategy::kPairwise);
   p.icp.max_iterations = 2;  // each step keeps part of its odometry error: the chain drifts
   p.icp.shrink = 1.0;
@@ -491,11 +497,14 @@ TEST(Mapper, OnlineLoopClosingCorrectsADriftedLoop) {
   int closed_at = -1;
   for (auto& s : seq.scans) {
     drifted.add_scan(s);
-    const ScanReport& r = closed.add_scan(s);
-    if (r.loop_closed && closed_at < 0) {
-      closed_at = r.index;
-      version_during = closed.pose_version();
-    }
+    closed.add_scan(s);
+    // loop.async: scan j's detection (and a closure) completes during add_scan(j + 1),
+    // and reports() then carries it.
+    for (const ScanReport& r : closed.reports())
+      if (r.loop_closed && closed_at < 0) {
+        closed_at = r.index;
+        version_during = closed.pose_version();
+      }
   }
   ASSERT_GE(closed_at, 15) << "no loop closed while mapping";
   EXPECT_GE(version_during, 1u);  // online: the poses moved before the end of the run
@@ -534,6 +543,48 @@ TEST(Mapper, OnlineLoopClosingCorrectsADriftedLoop) {
 
 // A scan after an on-the-spot turn larger than the jump bound is registered from
 // the odometry guess (and yaw hypotheses) and kept, not rejected unseen.
+
+// loop.async: scan j's detection runs beside scan j + 1's registration and is applied
+// after its merge, at a fixed point of the sequence, so the result does not depend on
+// how the two threads' timing falls: another run with another thread count gives the
+// same poses bit for bit and the same closures and loop events; the synchronous order
+// closes the loop too, and every closure is in its scan's report.
+TEST(Mapper, LoopDetectionBesideTheMapperIsDeterministic) {
+  const int n = 40;
+  Sequence seq = drifted_circle(n);
+  MapperParams p = fast_params(Strategy::kPairwise);
+  p.icp.max_iterations = 2;
+  p.icp.shrink = 1.0;
+  p.icp.max_dist = 0.5;
+  p.rejection.max_jump_rotation_deg = 90.0;
+  p.loop.enabled = true;
+  p.loop.min_gap = 15;
+  p.loop.excursion = false;
+  ASSERT_TRUE(p.loop.async);  // the default
+  auto run = [&](int threads, bool async) {
+    MapperParams q = p;
+    q.threads = threads;
+    q.loop.async = async;
+    auto m = std::make_unique<Mapper>(q);
+    for (const auto& s : seq.scans) m->add_scan(s);
+    m->finish();
+    return m;
+  };
+  const auto a = run(1, true), c = run(2, true), sync = run(1, false);
+  EXPECT_GE(a->loop_closures(), 1);
+  EXPECT_GE(sync->loop_closures(), 1);
+  // Another run (and another thread count, whose timing differs most): the same.
+  for (int i = 0; i < n; ++i) ASSERT_EQ(a->pose(i).matrix(), c->pose(i).matrix()) << "scan " << i;
+  EXPECT_EQ(a->loop_closures(), c->loop_closures());
+  EXPECT_EQ(a->loop_events().size(), c->loop_events().size());
+  int reported = 0;
+  for (const ScanReport& r : a->reports()) reported += r.loop_closed ? 1 : 0;
+  EXPECT_EQ(reported, a->loop_closures());  // every closure is in its scan's report
+  // The detection's time is in the reports: at least one scan waited for or ran it.
+  double loop_ms = 0.0;
+  for (const ScanReport& r : a->reports()) loop_ms += r.loop_ms;
+  EXPECT_GT(loop_ms, 0.0);
+}
 TEST(Mapper, OdometryJumpAloneDoesNotRejectAScanThatRegisters) {
   Sequence seq = make_sequence(4, 31, 0.02, 0.5);
   const Transform turn = make_transform(rotation_from_rpy(0, 0, 70.0 * M_PI / 180.0), Eigen::Vector3d::Zero());

@@ -49,6 +49,12 @@ namespace rescuemap {
 
 struct LoopClosureParams {
   bool enabled = true;             // search for loops while mapping
+  // The search and verification for scan j run on a second thread while the mapper
+  // takes scan j + 1 (reads, reduces, registers and merges it); their edges, and a
+  // correction when a loop closes, are applied right after that merge. The order is
+  // fixed, so the result does not depend on timing (it differs from false's, where
+  // they are applied before scan j + 1 is registered). Mapper::finish() waits.
+  bool async = true;
   int min_gap = 30;                // scans between i and j at least [1, 1e6] ...
   // ... or, with `excursion`, fewer when the run left the search radius of j between
   // i and j (a loop shorter than min_gap scans, e.g. laps of a small arena), but at
@@ -107,7 +113,9 @@ struct LoopEdge {
 
 // What the mapper hands the loop closer about the run so far (views, not owned).
 struct LoopContext {
-  std::span<const std::vector<Point3f>> reduced;  // per scan, own frame
+  // Per scan, own frame. Spans, not the mapper's vectors: a detection running beside the
+  // mapper (LoopClosureParams::async) keeps them valid while the mapper appends scans.
+  std::span<const std::span<const Point3f>> reduced;
   std::span<const Transform> poses;               // current T_map_scan per scan
   std::span<const char> accepted;                 // per scan: merged into the map
   // The mapper's registration settings for scan j (minimiser, final correspondence

@@ -49,11 +49,17 @@ struct ScanReport {
   double reduce_ms = 0.0;
   double register_ms = 0.0;
   double merge_ms = 0.0;
-  // Online loop closing after this scan (loop_closure.hpp): the search, the
+  // Online loop closing for this scan (loop_closure.hpp): the search, the
   // verifications, and when a loop closed, the correction (error distribution,
-  // relaxation, map rebuild). Included in time_ms.
+  // relaxation, moving the map). With loop.async the search and verifications run
+  // beside the next scan's registration and the correction during the next add_scan,
+  // so only loop_wait_ms of them is in the next scan's time_ms (without async: all
+  // of it in this scan's). Filled in when the detection ends (the report returned by
+  // add_scan has the bookkeeping part only; reports() has the whole once the next scan
+  // was added or finish() ran).
   double loop_ms = 0.0;
   double loop_correct_ms = 0.0;    // of which the correction (ELCH, relaxation, moving the map), 0 without one
+  double loop_wait_ms = 0.0;       // how long the next add_scan waited for this scan's detection and applied it
   int loop_edges = 0;              // loop edges this scan added to the graph
   bool loop_closed = false;        // a correction ran after this scan (pose_version bumped)
   // The sizes this scan was registered with (adaptive.hpp): the voxel edge (0 = none) and
@@ -111,7 +117,9 @@ class Mapper {
   const Transform& odometry(int index) const;     // T_odom_scan as given
   int passes() const;                             // pairwise-iterated passes run in finish()
   const RelaxSummary& relax_summary() const;      // the global relaxation in finish()
-  const std::vector<LoopEvent>& loop_events() const;  // every loop candidate and what became of it
+  // Every loop candidate and what became of it, up to the last detection that ended
+  // (with loop.async the current scan's is published by the next add_scan or finish()).
+  const std::vector<LoopEvent>& loop_events() const;
   int loop_closures() const;                      // corrections run while mapping
 
  private:
