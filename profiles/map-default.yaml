@@ -46,7 +46,7 @@ sparse_map:                    # Holz & Behnke 2010: a point joins the map only 
 
 adaptive:                      # data-adaptive rules (mapping/adaptive.hpp, docs/mapping.md "Adaptive defaults")
   initial_max_dist: 1.0        # m, correspondence distance before the first sample (KISS-ICP initial_threshold) (0, 1e6]
-  min_max_dist: 0.0            # m, lower bound; 0 = min_voxels x the voxel size [0, 1e6]
+  min_max_dist: 0.0            # m, lower bound; 0 = min_voxels x the voxel size (no voxel: the first scan's median point spacing) [0, 1e6]
   min_voxels: 1.0              # lower bound in voxel edges when min_max_dist = 0 [0, 1000]
   max_max_dist: 0.0            # m, upper bound; 0 = none [0, 1e6]
   sigma_factor: 3.0            # distance = factor x sigma of the model deviation (KISS-ICP: 3) (0, 100]

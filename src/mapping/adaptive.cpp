@@ -4,10 +4,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <vector>
 
 #include "rescuemap/core/error.hpp"
 #include "rescuemap/mapping/voxel_reduce.hpp"
+#include "rescuemap/search/kdtree.hpp"
 
 namespace rescuemap {
 
@@ -55,6 +57,27 @@ double voxel_size_for_points(const PointCloud& cloud, int target) {
     else hi = vp.size;
   }
   return std::min(hi, 100.0);
+}
+
+double median_point_spacing(std::span<const Point3f> points) {
+  std::vector<Point3f> finite;
+  finite.reserve(points.size());
+  for (const Point3f& p : points)
+    if (p.allFinite()) finite.push_back(p);
+  if (finite.size() < 2) return 0.0;
+  KdTree tree;
+  tree.build(finite);
+  const std::size_t step = std::max<std::size_t>(1, finite.size() / 1000);
+  std::vector<double> d;
+  std::vector<Neighbor> nb;
+  for (std::size_t i = 0; i < finite.size(); i += step) {
+    tree.knn(finite[i], 2, std::numeric_limits<float>::infinity(), nb);
+    if (nb.size() == 2) d.push_back(std::sqrt(static_cast<double>(nb[1].sq_dist)));
+  }
+  if (d.empty()) return 0.0;
+  auto mid = d.begin() + static_cast<std::ptrdiff_t>(d.size() / 2);
+  std::nth_element(d.begin(), mid, d.end());
+  return *mid;
 }
 
 AdaptiveThreshold::AdaptiveThreshold(const AdaptiveParams& params, double voxel) : params_(params) {

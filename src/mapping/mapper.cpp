@@ -134,14 +134,18 @@ struct Mapper::Impl {
     }
   }
 
-  // The first scan fixes a derived voxel size (and the sparse map's d_min with it).
+  // The first scan fixes a derived voxel size (and the sparse map's d_min with it), and
+  // the scale of the adaptive distance's floor: the voxel edge, or where no voxel reduces
+  // the scans (the first has no more than voxel_points points, or no reduction is set),
+  // the first scan's point spacing (median_point_spacing).
   void resolve_voxel(const PointCloud& first) {
-    if (!derive_voxel) return;
-    voxel.size = voxel_size_for_points(first, params.adaptive.voxel_points);
-    if (params.sparse_map.enabled)
-      sparse_min_dist = std::clamp(std::max(params.sparse_map.min_dist, params.adaptive.sparse_fraction * voxel.size),
+    if (!derive_voxel && !(adaptive_dist && voxel.size == 0.0)) return;
+    if (derive_voxel) voxel.size = voxel_size_for_points(first, params.adaptive.voxel_points);
+    const double scale = voxel.size > 0.0 ? voxel.size : median_point_spacing(first.points);
+    if (derive_voxel && params.sparse_map.enabled)
+      sparse_min_dist = std::clamp(std::max(params.sparse_map.min_dist, params.adaptive.sparse_fraction * scale),
                                    1e-4, 10.0);
-    threshold = AdaptiveThreshold(params.adaptive, voxel.size);
+    threshold = AdaptiveThreshold(params.adaptive, scale);
     reset_map();  // empty still; the sparse map takes the new d_min
   }
 

@@ -169,5 +169,43 @@ TEST(Adaptive, MapperDerivesTheDistanceFromTheOdometryError) {
   }
 }
 
+// A first scan with no more points than voxel_points is not reduced (voxel 0); the
+// distance floor then comes from its point spacing. Without it, a robot that stands still
+// for the first two scans (an exact registration: deviation 0, σ = 0) left the distance at
+// 1e-6 m and every later scan was refused (hannover1 with voxel_points 16000: 213 of 215).
+TEST(Adaptive, UnreducedScansKeepAFloorFromTheirPointSpacing) {
+  const std::vector<Point3f> scene = adaptive_room(5);
+  const double spacing = median_point_spacing(scene);
+  ASSERT_GT(spacing, 0.0);
+  MapperParams p;
+  p.loop.enabled = false;
+  p.adaptive.voxel_points = 50000;  // more than the room's points: no reduction
+  Mapper m(p);
+  for (int i = 0; i < 6; ++i) {
+    const int stop = std::max(0, i - 1);  // scans 0 and 1 from the same pose
+    const Transform T_world_scan = adaptive_yaw_shift(2.0 * stop, 0.3 * stop);
+    ScanInput in;
+    in.cloud.points = scene;
+    transform_in_place(T_world_scan.inverse(), in.cloud.points);
+    in.T_odom_scan = make_transform(Eigen::Matrix3d::Identity(), Eigen::Vector3d(0, 0.05 * stop, 0)) * T_world_scan;
+    const ScanReport& r = m.add_scan(std::move(in));
+    EXPECT_TRUE(r.accepted) << i << ": " << r.reason;
+    EXPECT_EQ(r.voxel_size, 0.0);
+    if (i >= 2) {
+      EXPECT_GE(r.max_dist, p.adaptive.min_voxels * spacing - 1e-12) << i;
+    }
+  }
+  for (int i = 2; i < 6; ++i) {
+    const Transform d = adaptive_yaw_shift(2.0 * (i - 1), 0.3 * (i - 1)).inverse() * m.pose(i);
+    EXPECT_LT(translation_norm(d), 0.01) << i;
+  }
+  // The spacing itself: a grid of 3 cm has its nearest other point at 3 cm.
+  std::vector<Point3f> grid;
+  for (int x = 0; x < 30; ++x)
+    for (int y = 0; y < 30; ++y) grid.emplace_back(0.03f * static_cast<float>(x), 0.03f * static_cast<float>(y), 0.0f);
+  EXPECT_NEAR(median_point_spacing(grid), 0.03, 1e-6);
+  EXPECT_EQ(median_point_spacing(std::span(grid).subspan(0, 1)), 0.0);
+}
+
 }  // namespace
 }  // namespace rescuemap

@@ -36,7 +36,7 @@ namespace rescuemap {
 struct AdaptiveParams {
   // --- correspondence distance (icp.max_dist = 0) ---
   double initial_max_dist = 1.0;   // m, before the first sample (KISS-ICP: initial_threshold) (0, 1e6]
-  double min_max_dist = 0.0;       // m, lower bound; 0 = min_voxels x the voxel size [0, 1e6]
+  double min_max_dist = 0.0;       // m, lower bound; 0 = min_voxels x the voxel size (no voxel: the first scan's point spacing) [0, 1e6]
   double min_voxels = 1.0;         // lower bound in voxel edges when min_max_dist = 0 [0, 1000]
   double max_max_dist = 0.0;       // m, upper bound; 0 = none [0, 1e6]
   double sigma_factor = 3.0;       // distance = factor x sigma of the model deviation (KISS-ICP: 3) (0, 100]
@@ -68,11 +68,20 @@ double range_quantile(std::span<const Point3f> points, double q);
 // space, voxel_reduce's cells); 0 when the cloud has no more than `target` points.
 double voxel_size_for_points(const PointCloud& cloud, int target);
 
+// The median distance of a point to its nearest other point (m), over at most 1000
+// evenly spaced finite points; 0 for fewer than 2. The scale of a cloud no voxel reduces:
+// the mapper takes it for the distance floor where the first scan has no more than
+// voxel_points points (a voxel edge of 0 would leave the floor at 0, and one exact
+// registration, e.g. of a robot standing still, the distance at 1e-6 m: every later
+// scan refused).
+double median_point_spacing(std::span<const Point3f> points);
+
 // The running estimate of the correspondence distance.
 class AdaptiveThreshold {
  public:
   AdaptiveThreshold() = default;
-  // `voxel` = the voxel size in use (0 = none), for the lower bound.
+  // `voxel` = the scale of the lower bound: the voxel size in use, or without one the
+  // first scan's point spacing (0 = no floor).
   AdaptiveThreshold(const AdaptiveParams& params, double voxel);
   // One registered scan: ΔT = T_pred⁻¹ · T_reg, range = its range quantile (m).
   void add(const Transform& deviation, double range);

@@ -49,7 +49,8 @@ inline const config::Schema<AdaptiveParams>& adaptive_schema() {
     config::Schema<AdaptiveParams> x;
     x.num("initial_max_dist", &P::initial_max_dist, "m", Range::open_closed(0, 1e6),
           "correspondence distance before the first sample (KISS-ICP initial_threshold)")
-        .num("min_max_dist", &P::min_max_dist, "m", Range::closed(0, 1e6), "lower bound; 0 = min_voxels x the voxel size")
+        .num("min_max_dist", &P::min_max_dist, "m", Range::closed(0, 1e6),
+             "lower bound; 0 = min_voxels x the voxel size (no voxel: the first scan's median point spacing)")
         .num("min_voxels", &P::min_voxels, "", Range::closed(0, 1000), "lower bound in voxel edges when min_max_dist = 0")
         .num("max_max_dist", &P::max_max_dist, "m", Range::closed(0, 1e6), "upper bound; 0 = none")
         .num("sigma_factor", &P::sigma_factor, "", Range::open_closed(0, 100),
