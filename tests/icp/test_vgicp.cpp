@@ -17,6 +17,7 @@
 #include "rescuemap/icp/icp.hpp"
 #include "rescuemap/icp/voxel_gaussians.hpp"
 #include "rescuemap/search/kdtree.hpp"
+#include "icp/planes_scene.hpp"
 
 namespace rescuemap::vgicp_tests {
 namespace {
@@ -104,37 +105,8 @@ TEST(VoxelGaussians, DerivedResolutionIsTheKthNeighbourDistance) {
   EXPECT_THROW(vgicp_resolution_for(std::span(grid).subspan(0, 1), tree, 5), InvalidArgument);
 }
 
-// A scene of three planes and a box; the source seen from a moved pose, noise-free.
-struct Scene {
-  std::vector<Point3f> target, source;
-  Transform T_true;
-  KdTree index;
-};
-
-void make_scene(Scene& s, std::uint64_t seed, double scale) {
-  std::mt19937_64 rng(seed);
-  std::uniform_real_distribution<float> u(0.0f, 1.0f);
-  auto sample = [&](int n) {
-    std::vector<Point3f> pts;
-    for (int i = 0; i < n; ++i) {
-      const float a = u(rng) * 2.0f, b = u(rng) * 1.5f;
-      Point3f p;
-      switch (i % 4) {
-        case 0: p = {a, b, 0.0f}; break;
-        case 1: p = {a, 0.0f, b * 0.8f}; break;
-        case 2: p = {0.0f, b, a * 0.6f}; break;
-        default: p = {0.8f + 0.4f * u(rng), 0.5f + 0.4f * u(rng), 0.4f}; break;
-      }
-      pts.push_back((p.cast<double>() * scale).cast<float>());
-    }
-    return pts;
-  };
-  s.target = sample(12000);
-  s.T_true = make_transform(rotation_from_rpy(0.03, -0.02, 0.06), Eigen::Vector3d(0.08, -0.05, 0.03) * scale);
-  const Transform inv = s.T_true.inverse();
-  for (const auto& p : sample(4000)) s.source.push_back((inv * p.cast<double>()).cast<float>());
-  s.index.build(s.target);
-}
+using Scene = test_scenes::PlanesScene;
+void make_scene(Scene& s, std::uint64_t seed, double scale) { test_scenes::fill_planes_scene(s, seed, scale); }
 
 // On a metre and a millimetre scale (the derived cube edge and the loop's floor follow
 // the data): VGICP recovers the truth about as GICP does, and its cubes, given the
