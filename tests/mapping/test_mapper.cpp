@@ -560,7 +560,7 @@ TEST(Mapper, LoopDetectionBesideTheMapperIsDeterministic) {
   p.loop.enabled = true;
   p.loop.min_gap = 15;
   p.loop.excursion = false;
-  ASSERT_TRUE(p.loop.async);  // the default
+  p.loop.async = true;  // opt-in (off by default)
   auto run = [&](int threads, bool async) {
     MapperParams q = p;
     q.threads = threads;
