@@ -433,7 +433,8 @@ struct Mapper::Impl {
       // its edges, and a correction, which moves this scan too.
       finish_detection();
       const double waited_ms = ms_since(t_loop);
-      if (i > 0) reports[static_cast<std::size_t>(i - 1)].loop_wait_ms = waited_ms;
+      if (i > 0 && params.loop.async) reports[static_cast<std::size_t>(i - 1)].loop_wait_ms = waited_ms;
+      const auto t_own = std::chrono::steady_clock::now();
       const Transform T_i = graph.node(i).T_map_scan;
       out.T_map_scan = T_i;
       // The uncertainty grows along the step this scan's pose came from: its
@@ -446,7 +447,14 @@ struct Mapper::Impl {
         start_detection(i);
         if (!params.loop.async) finish_detection();
       }
-      out.loop_ms += ms_since(t_loop) - waited_ms;  // the detection's own time is added when it ends
+      // Async: the bookkeeping here (the detection's own time is added when it ends);
+      // synchronous: everything, the detection and a correction included.
+      const double own_ms = ms_since(t_own);
+      if (params.loop.async) {
+        out.loop_ms += own_ms;
+      } else {
+        out.loop_ms = own_ms;
+      }
     }
     out.time_ms = ms_since(t0);
     return out;
