@@ -210,8 +210,7 @@ const RegistrationTarget& ScanTargetCache::target(int scan, std::span<const Poin
   target_.index = index_.get();
   target_.points = points;
   features_.attach(target_);
-  if (uses_covariances(icp.minimizer) && covariances.size() == points.size() && !points.empty())
-    target_.covariances = covariances;
+  if (given) target_.covariances = covariances;
   return target_;
 }
 
