@@ -83,7 +83,7 @@ relax:                         # global relaxation in finish(), LUM-style (mappe
 
 loop:                          # online loop closing while mapping (loop_closure.hpp; metascan and pairwise)
   enabled: true                # search for loops while mapping
-  async: false                 # verify scan j's candidates on a second thread while scan j+1 is registered; apply after its merge (opt-in: see docs/mapping.md)
+  async: true                  # verify scan j's candidates on a second thread while scan j+1 is registered; apply after its merge (false: within scan j's add_scan; docs/mapping.md)
   min_gap: 30                  # a loop candidate is at least this many scans back ... [1, 1e6]
   excursion: true              # ... or fewer, when the run left the search radius in between (a loop shorter than min_gap scans)
   min_excursion_gap: 10        # scans back at least for such a candidate (keeps the verification submap off its neighbours) [1, 1e6]

@@ -688,5 +688,8 @@ int Mapper::passes() const { return impl_->passes; }
 const RelaxSummary& Mapper::relax_summary() const { return impl_->relax_summary; }
 const std::vector<LoopEvent>& Mapper::loop_events() const { return impl_->events; }
 int Mapper::loop_closures() const { return impl_->closures; }
+void Mapper::settle_loop_detection() {
+  if (impl_->loop && !impl_->finished) impl_->finish_detection();
+}
 
 }  // namespace rescuemap

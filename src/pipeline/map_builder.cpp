@@ -22,6 +22,7 @@ class MapperBuilder final : public MapBuilder {
   std::uint64_t pose_version() const override { return mapper_.pose_version(); }
   double stamp(int index) const override { return mapper_.stamp(index); }
   std::string strategy() const override { return strategy_; }
+  void settle() override { mapper_.settle_loop_detection(); }
 
  private:
   std::unique_ptr<Mapper> owned_;

@@ -186,6 +186,7 @@ struct MappingSession::Impl {
     std::vector<Transform> last_poses;  // as last published / dumped
     std::uint64_t pose_version = builder->pose_version();
     const bool dumping = !params.dump_dir.empty();
+    const bool paced = params.stamp_speedup > 0.0 || params.scan_period_s > 0.0;
     try {
       for (;;) {
         std::optional<SourceScan> s = scans.pop();
@@ -206,6 +207,12 @@ struct MappingSession::Impl {
         for (SessionObserver* o : params.observers) o->on_scan(r, builder->scan_cloud(r.index), builder->pose(r.index));
         last_poses.resize(builder->num_scans(), Transform(Eigen::Matrix4d::Zero()));
         last_poses[static_cast<std::size_t>(r.index)] = builder->pose(r.index);
+        // A paced run (a live robot, a recording at its pace) with no scan waiting: what
+        // the mapper holds for the next scan (a loop closure found beside it) is applied
+        // now rather than when the next scan comes, seconds later for a stop-and-go
+        // scanner. Only here: an unpaced run keeps the mapper's fixed order, so its
+        // result does not depend on how fast the source reads.
+        if (paced && scans.size() == 0) builder->settle();
         if (builder->pose_version() != pose_version) {
           pose_version = builder->pose_version();
           publish_poses(last_poses, dumping ? &item : nullptr, false);

@@ -492,12 +492,21 @@ TEST(Mapper, OnlineLoopClosingCorrectsADriftedLoop) {
   p.relax.link_dist = 3.0;
   p.relax.link_min_gap = 1;
   p.relax.link_iterations = 40;
+  p.loop.async = false;  // the synchronous order: scan j's closure inside add_scan(j)
   Mapper closed(p);
+  // The same with the detection beside the mapper (loop.async): scan j's closure is
+  // applied during add_scan(j + 1), so the last scan's is still pending when the run
+  // ends; settle_loop_detection() applies it, and the online figure is taken after it.
+  // (Taken before it, the clang build once read 0.68 m here: scan 39's closure, which the
+  // synchronous order had applied, was simply not in yet.)
+  p.loop.async = true;
+  Mapper closed_async(p);
   std::uint64_t version_during = 0;
   int closed_at = -1;
   for (auto& s : seq.scans) {
     drifted.add_scan(s);
     closed.add_scan(s);
+    closed_async.add_scan(s);
     // loop.async: scan j's detection (and a closure) completes during add_scan(j + 1),
     // and reports() then carries it.
     for (const ScanReport& r : closed.reports())
@@ -522,15 +531,22 @@ TEST(Mapper, OnlineLoopClosingCorrectsADriftedLoop) {
     return worst;
   };
   const double worst_drifted = worst_revisit(drifted), worst_online = worst_revisit(closed);
+  const int closures_async_before = closed_async.loop_closures();
+  closed_async.settle_loop_detection();
+  const double worst_online_async = worst_revisit(closed_async);
+  closed_async.settle_loop_detection();  // nothing pending: a no-op
+  EXPECT_EQ(worst_revisit(closed_async), worst_online_async);
+  EXPECT_GE(closed_async.loop_closures(), closures_async_before);
   closed.finish();
   const double worst_final = worst_revisit(closed);
-  std::printf("  revisit (i, i+20) worst relative error: drifted %.3f m, loop closing online %.3f m, after the "
-              "relaxation %.3f m (first closure at scan %d, %d closures)\n",
-              worst_drifted, worst_online, worst_final, closed_at, closed.loop_closures());
+  std::printf("  revisit (i, i+20) worst relative error: drifted %.3f m, loop closing online %.3f m (async, settled: "
+              "%.3f m), after the relaxation %.3f m (first closure at scan %d, %d closures)\n",
+              worst_drifted, worst_online, worst_online_async, worst_final, closed_at, closed.loop_closures());
   // The sequential edges keep their bias (ICP cut short), so the online result cannot be
   // exact, but it must be clearly tighter; the relaxation's full re-registration fixes it.
   EXPECT_GT(worst_drifted, 0.2);
   EXPECT_LT(worst_online, 0.75 * worst_drifted);
+  EXPECT_LT(worst_online_async, 0.75 * worst_drifted);
   EXPECT_LT(worst_final, 0.05);
   // Every refusal and acceptance is logged with its reason.
   int accepted = 0;
@@ -560,7 +576,7 @@ TEST(Mapper, LoopDetectionBesideTheMapperIsDeterministic) {
   p.loop.enabled = true;
   p.loop.min_gap = 15;
   p.loop.excursion = false;
-  p.loop.async = true;  // opt-in (off by default)
+  p.loop.async = true;  // the default, spelled out: this test is about it
   auto run = [&](int threads, bool async) {
     MapperParams q = p;
     q.threads = threads;

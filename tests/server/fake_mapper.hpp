@@ -4,6 +4,7 @@
 // every earlier scan 1 cm (so pose_version bumps). Lets the pipeline tests check
 // stages, sinks and publishing without the cost of ICP.
 
+#include <atomic>
 #include <vector>
 
 #include "rescuemap/pipeline/map_builder.hpp"
@@ -43,7 +44,9 @@ class FakeMapper final : public pipeline::MapBuilder {
   std::uint64_t pose_version() const override { return version_; }
   double stamp(int i) const override { return stamps_.at(static_cast<std::size_t>(i)); }
   std::string strategy() const override { return "fake"; }
+  void settle() override { ++settles_; }
   bool finished() const { return finished_; }
+  int settles() const { return settles_; }
 
  private:
   std::vector<Transform> poses_;
@@ -53,6 +56,7 @@ class FakeMapper final : public pipeline::MapBuilder {
   mutable std::vector<Point3f> map_;
   std::uint64_t version_ = 0;
   bool finished_ = false;
+  std::atomic<int> settles_{0};  // read by the test thread while the session runs
 };
 
 }  // namespace rescuemap::testing

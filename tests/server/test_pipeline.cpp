@@ -68,6 +68,7 @@ TEST(MappingSession, MapsPublishesDumpsAndWritesTheMap) {
   EXPECT_EQ(r.rejected, 1u);
   EXPECT_FALSE(r.stopped);
   EXPECT_TRUE(mapper->finished());
+  EXPECT_EQ(mapper->settles(), 0);  // unpaced: the mapper's own order, whatever the source's speed
   EXPECT_TRUE(pipe.finished());
   // Publisher: every scan, with the mapper's current poses (after loop closures).
   EXPECT_TRUE(live.done());
@@ -187,11 +188,15 @@ TEST(MappingSession, PacesALiveSourceAndStopEndsAWaitMidPeriod) {
   LiveMap live;
   LiveMapObserver pipe_observer(live);
   p.observers.push_back(&pipe_observer);
-  MappingSession pipe(make_memory_source(make_scans(100), "paced"), std::make_unique<FakeMapper>(), p);
+  auto fake = std::make_unique<FakeMapper>();
+  const FakeMapper* mapper = fake.get();
+  MappingSession pipe(make_memory_source(make_scans(100), "paced"), std::move(fake), p);
   pipe.start();
   // The first scan goes at once (simulated time 0), the next one waits for 0.3 s.
   ASSERT_TRUE(eventually([&] { return clock->waiting_for() == 300ms; }));
   EXPECT_TRUE(eventually([&] { return live.num_scans() == 1; }));
+  // No scan waiting on a paced run: the mapper was asked to apply what it held for the next.
+  EXPECT_TRUE(eventually([&] { return mapper->settles() >= 1; }));
   // One simulated second: the scans of 0.3, 0.6 and 0.9 s go, the source then waits for 1.2 s.
   clock->advance(1000ms);
   ASSERT_TRUE(eventually([&] { return clock->waiting_for() == 1200ms; }));

@@ -53,11 +53,10 @@ struct LoopClosureParams {
   // takes scan j + 1 (reads, reduces, registers and merges it); their edges, and a
   // correction when a loop closes, are applied right after that merge. The order is
   // fixed, so the result does not depend on timing (it differs from false's, where
-  // they are applied before scan j + 1 is registered). Mapper::finish() waits. Off by
-  // default: on a synthetic drifted circle (Mapper.OnlineLoopClosingCorrectsADriftedLoop,
-  // clang build) the online result was 0.46 m worst revisit error against 0.10 m in
-  // the synchronous order, not understood yet (docs/mapping.md).
-  bool async = false;
+  // they are applied before scan j + 1 is registered). Mapper::finish() waits;
+  // Mapper::settle_loop_detection() applies the last scan's at once (a paced session
+  // does so when no scan is waiting). false: all of it inside add_scan(j).
+  bool async = true;
   int min_gap = 30;                // scans between i and j at least [1, 1e6] ...
   // ... or, with `excursion`, fewer when the run left the search radius of j between
   // i and j (a loop shorter than min_gap scans, e.g. laps of a small arena), but at

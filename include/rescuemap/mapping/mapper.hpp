@@ -102,6 +102,13 @@ class Mapper {
   // graph with the online loop edges added since the last correction; the map is
   // rebuilt from the new poses. Idempotent.
   void finish();
+  // With loop.async: waits for the loop detection of the last scan added and applies it now
+  // (its edges; a closure corrects the poses and moves the map), instead of at the next
+  // add_scan. For a caller with no next scan at hand: a live robot standing still, a
+  // figure taken mid-run. Without async (or with nothing pending) it does nothing. The
+  // run's later poses then differ from a run that did not settle here (the next scan is
+  // registered after the correction, as in the synchronous order).
+  void settle_loop_detection();
 
   std::size_t num_scans() const;
   const std::vector<ScanReport>& reports() const;

@@ -170,7 +170,7 @@ inline const config::Schema<LoopClosureParams>& loop_schema() {
     x.boolean("enabled", &P::enabled, "search for loops while mapping")
         .boolean("async", &P::async,
                  "verify scan j's candidates on a second thread while scan j+1 is registered; apply after its merge "
-                 "(opt-in: see docs/mapping.md)")
+                 "(false: within scan j's add_scan; docs/mapping.md)")
         .integer("min_gap", &P::min_gap, "", Range::closed(1, 1e6),
                  "a loop candidate is at least this many scans back ...")
         .boolean("excursion", &P::excursion,

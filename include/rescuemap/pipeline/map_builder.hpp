@@ -26,6 +26,11 @@ class MapBuilder {
   virtual std::span<const Point3f> map_points() const = 0;
   virtual std::uint64_t pose_version() const = 0;
   virtual std::string strategy() const = 0;
+  // Apply work the builder holds for the next scan now (Mapper::settle_loop_detection:
+  // the last scan's loop detection with loop.async). The session calls it on a paced
+  // run when no scan is waiting, so a live viewer sees a closure without waiting for
+  // the robot's next scan. Default: nothing held.
+  virtual void settle() {}
 };
 
 // Wraps rescuemap::Mapper (validates params).
