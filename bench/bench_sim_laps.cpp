@@ -97,6 +97,8 @@ LapsResult evaluate(const std::vector<Transform>& est, const std::vector<Transfo
 MapperParams demo_mapper(Strategy strategy, int threads, bool loop) {
   app::MapConfig c;
   app::load_map_profile(std::filesystem::path(RESCUEMAP_PROFILES_DIR) / "demo.yaml", c);
+  // BENCH_MAP_YAML: profile keys over the demo's, e.g. "loop: {refine: true}".
+  if (const char* extra = std::getenv("BENCH_MAP_YAML")) app::apply_map_yaml_text(extra, c, "BENCH_MAP_YAML");
   MapperParams mp = c.mapper;
   mp.strategy = strategy;
   mp.threads = threads;

@@ -336,6 +336,7 @@ int run_map(const MapCli& cli) {
       events.push_back({{"i", e.i}, {"j", e.j}, {"source", e.source}, {"outcome", e.outcome},
                         {"inlier_ratio", e.inlier_ratio}, {"rmse", e.rmse}, {"correction_m", e.correction_m},
                         {"correction_deg", e.correction_deg}});
+      if (!e.note.empty()) events.back()["note"] = e.note;
       accepted_edges += e.outcome.rfind("accepted", 0) == 0;
     }
     rep["loop"] = {{"closures", mapper.loop_closures()}, {"candidates", events.size()}, {"events", events}};

@@ -170,11 +170,20 @@ std::optional<LoopEdge> LoopCloser::verify(int i, int j, const LoopContext& ctx,
       features.attach(tgt);
       const std::span<const Point3f> all = ctx.reduced[static_cast<std::size_t>(j)];
       const IcpResult f = icp(tgt, all, r.T_target_source, q);
-      if (f.failure.empty() && f.T_target_source.matrix().allFinite()) {
+      // A refinement refines: it may move the verified edge by less than the
+      // verification's final distance (what that registration could not tell apart).
+      // More is a slide, e.g. point-to-plane along a corridor whose walls do not hold it
+      // (two consecutive scans' slid edges agreed on a place 1.2 m off and passed the
+      // cycle check); such an edge keeps the verification's pose.
+      const auto [moved_m, moved_deg] = magnitude(r.T_target_source.inverse() * f.T_target_source);
+      const bool slid = moved_m > params_.verify_min_dist || moved_deg > params_.agree_deg;
+      if (f.failure.empty() && f.T_target_source.matrix().allFinite() && !slid) {
         e.T_i_j = f.T_target_source;
         e.rmse = f.rmse;
         std::tie(ev.correction_m, ev.correction_deg) = magnitude(f.T_target_source.inverse() * T_cur);
         ev.rmse = f.rmse;
+      } else if (slid) {
+        ev.note = printf_string("refinement moved %.2f m / %.2f deg: kept the verified pose", moved_m, moved_deg);
       }
     }
   }

@@ -68,6 +68,8 @@ struct Mapper::Impl {
   bool map_moved = false;            // a closure moved the map's points (no density test since)
   // Per-edge factor for the relaxations (0 = switched off as an outlier), one per graph edge.
   std::vector<double> edge_scale;
+  // Loop edges a link of the current relaxation round stands in for (relax(): LUM re-registers them).
+  std::vector<std::size_t> replaced_loop_edges;
   // The loop events published so far: a copy of the loop closer's, taken in the mapper's
   // thread whenever no detection runs (so loop_events() never reads a list being written).
   std::vector<LoopEvent> events;
@@ -518,11 +520,26 @@ struct Mapper::Impl {
     edge_scale.resize(graph.num_edges(), 1.0);
     for (std::size_t k = 0; k < graph.num_edges(); ++k)
       if (graph.edges()[k].type == EdgeType::kLumLink) edge_scale[k] = 0.0;
+    for (const std::size_t k : replaced_loop_edges) edge_scale[k] = 1.0;  // until a link replaces it again
+    replaced_loop_edges.clear();
     relax_summary.loop_edges = 0;
     if (rp.link_dist <= 0.0) return;
     IcpParams link_icp = icp_run;
     if (rp.link_iterations > 0) link_icp.max_iterations = rp.link_iterations;
     const int n = static_cast<int>(reports.size());
+    // The online loop edges, by their later scan: LUM takes every edge from point pairs
+    // under the current poses, and a loop edge was registered by the verification's coarse
+    // point-to-point ICP (loop.verify_min_dist, 0.3 m) from the poses of its time. Each
+    // loop pair is registered again here as a link, beside the nearest pairs and whatever
+    // its distance, and the link replaces the loop edge in this round (a pair that no
+    // longer registers keeps its loop edge). With the loop edges in the relaxation as
+    // they were, the simulated long-corridor laps ended 0.1-0.5 cm worse than without
+    // loop closing; replaced, they end where the links alone do (docs/mapping.md).
+    std::vector<std::vector<std::pair<int, std::size_t>>> loop_pairs(static_cast<std::size_t>(n));
+    for (std::size_t k = 0; k < graph.num_edges(); ++k) {
+      const ScanEdge& e = graph.edges()[k];
+      if (e.type == EdgeType::kLoopClosure && e.to < n) loop_pairs[static_cast<std::size_t>(e.to)].emplace_back(e.from, k);
+    }
     for (int j = 0; j < n; ++j) {
       if (!reports[static_cast<std::size_t>(j)].accepted) continue;
       const Transform T_map_j = graph.node(j).T_map_scan;
@@ -535,6 +552,10 @@ struct Mapper::Impl {
       std::sort(cand.begin(), cand.end());
       if (cand.size() > static_cast<std::size_t>(rp.link_max_per_scan))
         cand.resize(static_cast<std::size_t>(rp.link_max_per_scan));
+      for (const auto& [i, k] : loop_pairs[static_cast<std::size_t>(j)]) {
+        const bool listed = std::any_of(cand.begin(), cand.end(), [&](const auto& c) { return c.second == i; });
+        if (!listed) cand.emplace_back(-1.0, i);
+      }
       for (const auto& [d, i] : cand) {
         ++relax_summary.loop_candidates;
         const Transform guess = graph.node(i).T_map_scan.inverse() * T_map_j;
@@ -544,6 +565,11 @@ struct Mapper::Impl {
         graph.add_edge(i, j, EdgeType::kLumLink, r.T_target_source, kIcpEdgeCost,
                        icp_information(reduced[static_cast<std::size_t>(j)], r.rmse, r.inlier_ratio));
         ++relax_summary.loop_edges;
+        for (const auto& [li, k] : loop_pairs[static_cast<std::size_t>(j)])
+          if (li == i && edge_scale[k] != 0.0) {  // replaced by the link
+            edge_scale[k] = 0.0;
+            replaced_loop_edges.push_back(k);
+          }
       }
     }
     edge_scale.resize(graph.num_edges(), 1.0);

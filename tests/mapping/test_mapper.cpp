@@ -557,6 +557,37 @@ TEST(Mapper, OnlineLoopClosingCorrectsADriftedLoop) {
   EXPECT_GE(accepted, 2);
 }
 
+// LUM takes every edge from point pairs under the current poses: in the relaxation each
+// online loop edge's pair is registered again as a link (whatever its distance) and the
+// link stands in for the coarse verification's edge. With link_dist too small for any
+// nearest-pair link, the links tried are exactly the loop pairs.
+TEST(Mapper, RelaxationRegistersTheLoopPairsAgainAsLinks) {
+  Sequence seq = drifted_circle(40);
+  MapperParams p = fast_params(Strategy::kPairwise);
+  p.icp.max_iterations = 2;
+  p.icp.shrink = 1.0;
+  p.icp.max_dist = 0.5;
+  p.rejection.max_jump_rotation_deg = 90.0;
+  p.loop.enabled = true;
+  p.loop.min_gap = 15;
+  p.loop.excursion = false;
+  p.relax.enabled = true;
+  p.relax.link_dist = 1e-3;  // no two scans this close: only the loop pairs are linked
+  p.relax.link_min_gap = 1;
+  p.relax.link_iterations = 40;
+  p.relax.rounds = 1;
+  Mapper m(p);
+  for (const auto& s : seq.scans) m.add_scan(s);
+  m.finish();
+  int loop_edges = 0;
+  for (const ScanEdge& e : m.graph().edges()) loop_edges += e.type == EdgeType::kLoopClosure ? 1 : 0;
+  ASSERT_GE(loop_edges, 2);
+  const RelaxSummary& rs = m.relax_summary();
+  EXPECT_EQ(rs.loop_candidates, loop_edges);
+  EXPECT_GE(rs.loop_edges, 1);
+  EXPECT_LE(rs.loop_edges, loop_edges);
+}
+
 // A scan after an on-the-spot turn larger than the jump bound is registered from
 // the odometry guess (and yaw hypotheses) and kept, not rejected unseen.
 

@@ -102,6 +102,7 @@ struct LoopEvent {
   double rmse = 0.0;               // m
   double correction_m = 0.0;       // ‖t‖ of the correction the edge implies for scan j
   double correction_deg = 0.0;
+  std::string note;                // what else happened to it (a refinement that slid and was not kept)
 };
 
 // A verified loop edge: p_i = T_i_j · p_j, with the LUM-style information.
