@@ -68,7 +68,7 @@ iterate:                       # pairwise-iterated ("Paarweise Registrierung II"
   tolerance_deg: 0.01          # deg, the same in rotation [0, 180]
 
 relax:                         # global relaxation in finish(), LUM-style (mapper_params.hpp): links + pose-graph LM, in rounds
-  enabled: false               # off by default: with online loop closing it gave hannover1 0.0007 m for 2.3x the CPU (docs/mapping.md)
+  enabled: false               # off by default: on hannover1 0.0009 m better on the revisits for 2.5x the time (docs/mapping.md)
   link_dist: 10.0              # m, link scans whose scanner positions are within this; 0 = only the graph's own edges [0, 1e4]
   link_min_gap: 2              # a link joins scans at least this many apart in the sequence (1 = consecutive too) [1, 1e6]
   link_max_per_scan: 4         # links per scan, nearest first [1, 1000]
@@ -78,7 +78,7 @@ relax:                         # global relaxation in finish(), LUM-style (mappe
   round_tolerance_m: 0.01      # m, stop when no pose moved more than this in a round [0, 1e4]
   round_tolerance_deg: 0.1     # deg, the same in rotation [0, 180]
   max_iterations: 50           # Levenberg-Marquardt iterations per relaxation [1, 1e4]
-  outlier_m: 0.1               # m, a registration edge the relaxed poses contradict by more is switched off [1e-6, 1e4]
+  outlier_m: 0.0               # m, a registration edge the relaxed poses contradict by more is switched off; 0 = twice the final correspondence distance [1e-6, 1e4] or 0 = derived
   outlier_deg: 1.0             # deg, the same in rotation [1e-6, 180]
 
 loop:                          # online loop closing while mapping (loop_closure.hpp; metascan and pairwise)

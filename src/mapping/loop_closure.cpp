@@ -156,7 +156,7 @@ std::optional<LoopEdge> LoopCloser::verify(int i, int j, const LoopContext& ctx,
   if (params_.refine && ctx.registration != nullptr) {
     const IcpParams& reg = *ctx.registration;
     // The mapper's final distance: the floor of its schedule, or its fixed distance.
-    const double fine = reg.shrink < 1.0 ? std::max(reg.min_dist, 1e-6) : reg.max_dist;
+    const double fine = final_distance(reg);
     // Only where the mapper resolves at least twice finer than the verification: a
     // second registration to about the same distance only adds another local step
     // (hannover1's 0.2 m floor against 0.3 m made its revisits 4 mm worse).

@@ -91,7 +91,7 @@ void MapStore::move_points(std::span<const Transform> correction_by_owner) {
       throw InvalidArgument("MapStore::move_points: no correction for scan " + std::to_string(o) + " (" +
                             std::to_string(R.size()) + " given)");
     moved[k] = R[o] * old[k] + t[o];
-    if (params_.covariances) covariances_[k] = R[o] * covariances_[k] * R[o].transpose();
+    if (params_.covariances) covariances_[k] = rotate_covariance(R[o], covariances_[k]);
   }
   if (sparse_) {
     // A fresh table over the moved points, in the same order (owners_ stays aligned:

@@ -182,6 +182,7 @@ struct Mapper::Impl {
     rp.edge_scale = edge_scale;
     RelaxResult r = relax_pose_graph(graph, rp);
     const double initial = r.initial_error;
+    const double outlier_m = params.relax.outlier_m > 0.0 ? params.relax.outlier_m : 2.0 * final_distance(icp_run);
     for (int round = 0; round < 3; ++round) {
       int dropped = 0;
       for (std::size_t k = 0; k < graph.num_edges(); ++k) {
@@ -191,7 +192,7 @@ struct Mapper::Impl {
           continue;
         const Transform d = e.T_to_from * r.poses[static_cast<std::size_t>(e.from)].inverse() *
                             r.poses[static_cast<std::size_t>(e.to)];
-        if (translation_norm(d) > params.relax.outlier_m || rotation_angle(d) / kDeg > params.relax.outlier_deg) {
+        if (translation_norm(d) > outlier_m || rotation_angle(d) / kDeg > params.relax.outlier_deg) {
           rp.edge_scale[k] = 0.0;
           ++dropped;
         }
@@ -276,7 +277,7 @@ struct Mapper::Impl {
     }
     const Eigen::Matrix3f R = T_map_scan.linear().cast<float>();
     std::vector<Covariance3f> turned = covariances[static_cast<std::size_t>(i)];
-    for (Covariance3f& c : turned) c = R * c * R.transpose();
+    for (Covariance3f& c : turned) c = rotate_covariance(R, c);
     map->merge(moved, i, turned);
   }
 

@@ -23,6 +23,11 @@ namespace rescuemap {
 
 using Covariance3f = Eigen::Matrix3f;
 
+// A point's covariance in another frame, for p' = R p + t: C' = R C Rᵀ (the translation
+// does not change it). The map keeps its points' covariances turned into the map frame
+// and turns them again when a closure moves their scan.
+inline Covariance3f rotate_covariance(const Eigen::Matrix3f& R, const Covariance3f& C) { return R * C * R.transpose(); }
+
 struct CovarianceParams {
   int k = 20;              // neighbours including the point itself, [3, 1000] (Open3D's GICP default is 20)
   double epsilon = 1e-3;   // eigenvalue along the normal relative to 1 in the plane, (0, 1] (Segal et al. use 1e-3)

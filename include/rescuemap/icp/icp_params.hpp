@@ -2,6 +2,7 @@
 // Parameters of the ICP loop, with the defaults in one place. The app layer maps
 // YAML keys and CLI flags onto this struct; nothing else holds defaults.
 
+#include <algorithm>
 #include <string>
 
 #include "rescuemap/icp/covariances.hpp"
@@ -55,6 +56,10 @@ struct IcpParams {
   // Throws InvalidArgument naming the field and its allowed range.
   void validate() const;
 };
+
+// The correspondence distance a registration with these settings ends at (m): the floor
+// of a shrinking schedule (min_dist, at least 1e-6), or the fixed max_dist.
+inline double final_distance(const IcpParams& p) { return p.shrink < 1.0 ? std::max(p.min_dist, 1e-6) : p.max_dist; }
 
 // "svd", "ortho", "quat", "dualquat", "plane", "gicp", "vgicp" <-> MinimizerKind.
 MinimizerKind minimizer_from_name(const std::string& name);

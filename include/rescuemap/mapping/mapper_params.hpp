@@ -59,7 +59,11 @@ struct RelaxMapperParams {
   int max_iterations = 50;           // Levenberg-Marquardt iterations per relaxation [1, 10000]
   // A registration edge that the relaxed poses contradict by more than this is an outlier:
   // switched off, and the graph relaxed again (at most 3 times per relaxation).
-  double outlier_m = 0.1;            // m [1e-6, 1e4]
+  // 0 = derived: twice the final correspondence distance of the mapper's registrations
+  // (what one registration cannot tell apart is about that distance). The fixed 0.1 m of
+  // before switched off good edges on hannover1 (20-25 cm floor), where the relaxation then
+  // read 0.136 m on the revisits instead of 0.121 m; the demo's 5 cm floor derives the same 0.1 m.
+  double outlier_m = 0.0;            // m [1e-6, 1e4] or 0 = derived
   double outlier_deg = 1.0;          // deg [1e-6, 180]
   void validate() const;
 };

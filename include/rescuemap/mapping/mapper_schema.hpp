@@ -105,7 +105,7 @@ inline const config::Schema<RelaxMapperParams>& relax_schema() {
   static const config::Schema<RelaxMapperParams> s = [] {
     config::Schema<RelaxMapperParams> x;
     x.boolean("enabled", &P::enabled,
-              "off by default: with online loop closing it gave hannover1 0.0007 m for 2.3x the CPU (docs/mapping.md)")
+              "off by default: on hannover1 0.0009 m better on the revisits for 2.5x the time (docs/mapping.md)")
         .num("link_dist", &P::link_dist, "m", Range::closed(0, 1e4),
              "link scans whose scanner positions are within this; 0 = only the graph's own edges")
         .integer("link_min_gap", &P::link_min_gap, "", Range::closed(1, 1e6),
@@ -122,8 +122,9 @@ inline const config::Schema<RelaxMapperParams>& relax_schema() {
         .num("round_tolerance_deg", &P::round_tolerance_deg, "deg", Range::closed(0, 180), "the same in rotation")
         .integer("max_iterations", &P::max_iterations, "", Range::closed(1, 10000),
                  "Levenberg-Marquardt iterations per relaxation")
-        .num("outlier_m", &P::outlier_m, "m", Range::closed(1e-6, 1e4),
-             "a registration edge the relaxed poses contradict by more is switched off")
+        .num("outlier_m", &P::outlier_m, "m", Range::closed(1e-6, 1e4).or_special(0, "derived"),
+             "a registration edge the relaxed poses contradict by more is switched off; 0 = twice the final "
+             "correspondence distance")
         .num("outlier_deg", &P::outlier_deg, "deg", Range::closed(1e-6, 180), "the same in rotation");
     return x;
   }();
