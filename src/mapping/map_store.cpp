@@ -211,7 +211,22 @@ const RegistrationTarget& ScanTargetCache::target(int scan, std::span<const Poin
   target_.points = points;
   features_.attach(target_);
   if (given) target_.covariances = covariances;
-  return target_;
+  if (icp.minimizer != MinimizerKind::kVgicp || points.empty()) return target_;
+  if (!cubes_ || cubes_scan_ != scan || cubes_param_ != icp.vgicp_resolution || cubes_k_ != icp.covariance.k ||
+      cubes_given_ != given) {
+    // The same cubes icp() builds for a target of points (icp.cpp), once per scan.
+    const double res = icp.vgicp_resolution > 0.0 ? icp.vgicp_resolution
+                                                  : vgicp_resolution_for(points, *index_, icp.covariance.k);
+    cubes_.emplace(res);
+    cubes_->add(points, target_.covariances);
+    cubes_scan_ = scan;
+    cubes_param_ = icp.vgicp_resolution;
+    cubes_k_ = icp.covariance.k;
+    cubes_given_ = given;
+  }
+  cube_target_ = cubes_->target();
+  cube_target_.origin = target_.origin;
+  return cube_target_;
 }
 
 }  // namespace rescuemap

@@ -553,8 +553,9 @@ struct Mapper::Impl {
       std::sort(cand.begin(), cand.end());
       if (cand.size() > static_cast<std::size_t>(rp.link_max_per_scan))
         cand.resize(static_cast<std::size_t>(rp.link_max_per_scan));
-      for (const auto& [i, k] : loop_pairs[static_cast<std::size_t>(j)]) {
-        const bool listed = std::any_of(cand.begin(), cand.end(), [&](const auto& c) { return c.second == i; });
+      for (const auto& pair : loop_pairs[static_cast<std::size_t>(j)]) {
+        const int i = pair.first;
+        const bool listed = std::any_of(cand.begin(), cand.end(), [i](const auto& c) { return c.second == i; });
         if (!listed) cand.emplace_back(-1.0, i);
       }
       for (const auto& [d, i] : cand) {

@@ -9,8 +9,10 @@
 
 #include <gtest/gtest.h>
 
+#include "icp/planes_scene.hpp"
 #include "rescuemap/config/schema.hpp"
 #include "rescuemap/core/error.hpp"
+#include "rescuemap/icp/icp.hpp"
 #include "rescuemap/mapping/map_store.hpp"
 #include "rescuemap/mapping/mapper.hpp"
 #include "rescuemap/mapping/mapper_schema.hpp"
@@ -145,6 +147,46 @@ TEST(MapStore, MapperSearchSettingsReachTheIndex) {
   const auto* pair_tree = dynamic_cast<const KdTree*>(cache.target(0, a, IcpParams{}).index);
   ASSERT_NE(pair_tree, nullptr);
   EXPECT_EQ(pair_tree->params().leaf_size, 7);
+}
+
+// VGICP through the pairwise cache: the scan's cubes are fused once and kept while the
+// same scan is asked for, and registering onto them is what icp() does onto the scan's
+// points (it fuses the same cubes itself, on every call).
+TEST(ScanTargetCache, KeepsTheScansVgicpCubes) {
+  test_scenes::PlanesScene s;
+  test_scenes::fill_planes_scene(s, 3, 1.0);
+  IcpParams p;
+  p.minimizer = MinimizerKind::kVgicp;
+  p.max_dist = 0.3;
+  p.max_iterations = 30;
+  ScanTargetCache cache("kdtree", SearchParams{});
+  const RegistrationTarget& t1 = cache.target(0, s.target, p);
+  EXPECT_GT(t1.min_match_dist, 0.0);                 // a target of cube distributions
+  EXPECT_LT(t1.points.size(), s.target.size() / 2);  // one mean per cube
+  EXPECT_EQ(t1.covariances.size(), t1.points.size());
+  const Point3f* means = t1.points.data();
+  const std::size_t cubes = t1.points.size();
+  const RegistrationTarget& t2 = cache.target(0, s.target, p);
+  EXPECT_EQ(t2.points.data(), means);  // kept, not fused again
+  EXPECT_EQ(t2.points.size(), cubes);
+  const IcpResult cached = icp(t2, s.source, Transform::Identity(), p);
+  RegistrationTarget plain;
+  plain.index = &s.index;
+  plain.points = s.target;
+  const IcpResult direct = icp(plain, s.source, Transform::Identity(), p);
+  EXPECT_TRUE(cached.T_target_source.matrix().isApprox(direct.T_target_source.matrix(), 1e-6))
+      << cached.T_target_source.matrix() << "\n" << direct.T_target_source.matrix();
+  EXPECT_LT((s.T_true.inverse() * cached.T_target_source).translation().norm(), 0.01);
+  // Another cube edge, or another scan: fused anew.
+  p.vgicp_resolution = 0.5;
+  const RegistrationTarget& t3 = cache.target(0, s.target, p);
+  EXPECT_DOUBLE_EQ(t3.min_match_dist, 0.5);
+  const std::vector<Point3f> half(s.target.begin(), s.target.begin() + static_cast<std::ptrdiff_t>(s.target.size() / 2));
+  const RegistrationTarget& t4 = cache.target(1, half, p);
+  EXPECT_LE(t4.points.size(), t3.points.size());
+  // Point-to-point from the same cache: the scan's points again.
+  p.minimizer = MinimizerKind::kSvd;
+  EXPECT_EQ(cache.target(1, half, p).points.size(), half.size());
 }
 
 }  // namespace map_store_tests

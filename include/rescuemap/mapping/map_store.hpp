@@ -140,6 +140,8 @@ class MapStore {
 // The target features of one scan's points (pairwise: the partner scan), with its index,
 // kept while the same scan and minimiser are asked for again. Covariances given for GICP
 // (one per point, the scan's cached ones) are used as they are instead of estimated.
+// For VGICP the scan's cubes are kept too (icp() would fuse them again on every call,
+// e.g. for each yaw hypothesis and the crop's fallback): the target returned is theirs.
 class ScanTargetCache {
  public:
   ScanTargetCache(std::string backend, SearchParams search) : backend_(std::move(backend)), search_(search) {}
@@ -155,6 +157,14 @@ class ScanTargetCache {
   RegistrationTarget target_;
   bool have_features_ = false;
   MinimizerKind minimizer_ = MinimizerKind::kSvd;
+  // VGICP: the cubes of scan cubes_scan_, for IcpParams::vgicp_resolution cubes_param_
+  // (0 = derived) and covariances given (or estimated) as cubes_given_.
+  std::optional<VoxelGaussians> cubes_;
+  int cubes_scan_ = -1;
+  double cubes_param_ = -1.0;
+  int cubes_k_ = 0;
+  bool cubes_given_ = false;
+  RegistrationTarget cube_target_;
 };
 
 }  // namespace rescuemap
