@@ -471,21 +471,30 @@ Sequence drifted_circle(int n) {
   return seq;
 }
 
-TEST(Mapper, OnlineLoopClosingCorrectsADriftedLoop) {
-  const int n = 40;
-  Sequence seq = drifted_circle(n);
+// Pairwise with ICP cut to 2 iterations: each step keeps part of its odometry error, so
+// the chain drifts. With `loop`, online loop closing by the scan-gap rule alone (the first
+// closure comes at scan 15 or later): the circle (2.5 m radius, every scan sees the whole
+// scene) leaves the 4 m search radius and comes back within 11 scans, where the excursion
+// rule would close it earlier.
+MapperParams drifted_circle_params(bool loop) {
   MapperParams p = fast_params(Strategy::kPairwise);
-  p.icp.max_iterations = 2;  // each step keeps part of its odometry error: the chain drifts
+  p.icp.max_iterations = 2;
   p.icp.shrink = 1.0;
   p.icp.max_dist = 0.5;
   p.rejection.max_jump_rotation_deg = 90.0;
-  Mapper drifted(p);
-  p.loop.enabled = true;
-  p.loop.min_gap = 15;
-  // This test pins the scan-gap rule (the first closure comes at scan 15 or later). The
-  // circle (2.5 m radius, every scan sees the whole scene) leaves the 4 m search radius
-  // and comes back within 11 scans, where the excursion rule would close it earlier.
-  p.loop.excursion = false;
+  if (loop) {
+    p.loop.enabled = true;
+    p.loop.min_gap = 15;
+    p.loop.excursion = false;
+  }
+  return p;
+}
+
+TEST(Mapper, OnlineLoopClosingCorrectsADriftedLoop) {
+  const int n = 40;
+  Sequence seq = drifted_circle(n);
+  Mapper drifted(drifted_circle_params(false));
+  MapperParams p = drifted_circle_params(true);
   // The relaxation at the end re-registers the overlapping pairs with a full ICP, so
   // it can also undo the bias the sequential edges carry (online closing cannot).
   p.relax.enabled = true;
@@ -563,14 +572,7 @@ TEST(Mapper, OnlineLoopClosingCorrectsADriftedLoop) {
 // nearest-pair link, the links tried are exactly the loop pairs.
 TEST(Mapper, RelaxationRegistersTheLoopPairsAgainAsLinks) {
   Sequence seq = drifted_circle(40);
-  MapperParams p = fast_params(Strategy::kPairwise);
-  p.icp.max_iterations = 2;
-  p.icp.shrink = 1.0;
-  p.icp.max_dist = 0.5;
-  p.rejection.max_jump_rotation_deg = 90.0;
-  p.loop.enabled = true;
-  p.loop.min_gap = 15;
-  p.loop.excursion = false;
+  MapperParams p = drifted_circle_params(true);
   p.relax.enabled = true;
   p.relax.link_dist = 1e-3;  // no two scans this close: only the loop pairs are linked
   p.relax.link_min_gap = 1;
@@ -599,14 +601,7 @@ TEST(Mapper, RelaxationRegistersTheLoopPairsAgainAsLinks) {
 TEST(Mapper, LoopDetectionBesideTheMapperIsDeterministic) {
   const int n = 40;
   Sequence seq = drifted_circle(n);
-  MapperParams p = fast_params(Strategy::kPairwise);
-  p.icp.max_iterations = 2;
-  p.icp.shrink = 1.0;
-  p.icp.max_dist = 0.5;
-  p.rejection.max_jump_rotation_deg = 90.0;
-  p.loop.enabled = true;
-  p.loop.min_gap = 15;
-  p.loop.excursion = false;
+  MapperParams p = drifted_circle_params(true);
   p.loop.async = true;  // the default, spelled out: this test is about it
   auto run = [&](int threads, bool async) {
     MapperParams q = p;
