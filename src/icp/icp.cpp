@@ -117,10 +117,7 @@ IcpResult icp(const RegistrationTarget& target, std::span<const Point3f> source,
   // VGICP onto a target of points: its cubes are built here, once per call (a caller
   // that registers many sources onto one target keeps a VoxelGaussians instead).
   if (params.minimizer == MinimizerKind::kVgicp && target.min_match_dist == 0.0) {
-    const double res = params.vgicp_resolution > 0.0
-                           ? params.vgicp_resolution
-                           : vgicp_resolution_for(target.points, *target.index, params.covariance.k);
-    VoxelGaussians cubes(res);
+    VoxelGaussians cubes(vgicp_resolution(params, target.points, *target.index));
     cubes.add(target.points, target_covs);
     RegistrationTarget t = cubes.target();
     t.origin = target.origin;

@@ -27,6 +27,11 @@ double vgicp_resolution_for(std::span<const Point3f> points, const NearestNeighb
   return std::max(*mid, 1e-6);
 }
 
+double vgicp_resolution(const IcpParams& params, std::span<const Point3f> points, const NearestNeighborIndex& index) {
+  return params.vgicp_resolution > 0.0 ? params.vgicp_resolution
+                                       : vgicp_resolution_for(points, index, params.covariance.k);
+}
+
 VoxelGaussians::VoxelGaussians(double resolution) : resolution_(resolution) {
   require_in_range("vgicp resolution", resolution, 1e-9, 1e6);
   inv_resolution_ = 1.0 / resolution;

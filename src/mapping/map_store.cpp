@@ -215,9 +215,7 @@ const RegistrationTarget& ScanTargetCache::target(int scan, std::span<const Poin
   if (!cubes_ || cubes_scan_ != scan || cubes_param_ != icp.vgicp_resolution || cubes_k_ != icp.covariance.k ||
       cubes_given_ != given) {
     // The same cubes icp() builds for a target of points (icp.cpp), once per scan.
-    const double res = icp.vgicp_resolution > 0.0 ? icp.vgicp_resolution
-                                                  : vgicp_resolution_for(points, *index_, icp.covariance.k);
-    cubes_.emplace(res);
+    cubes_.emplace(vgicp_resolution(icp, points, *index_));
     cubes_->add(points, target_.covariances);
     cubes_scan_ = scan;
     cubes_param_ = icp.vgicp_resolution;

@@ -313,15 +313,11 @@ struct Mapper::Impl {
       cp.threads = params.threads;
       covariances.push_back(estimate_covariances(reduced.back(), cp));
       // VGICP's cube edge: the profile's, or the covariances' neighbourhood scale on the
-      // first scan (vgicp_resolution_for); the map store keeps its cubes from then on.
+      // first scan (vgicp_resolution); the map store keeps its cubes from then on.
       if (i == 0 && params.icp.minimizer == MinimizerKind::kVgicp && reduced.back().size() >= 2) {
-        if (params.icp.vgicp_resolution > 0.0) {
-          vgicp_resolution = params.icp.vgicp_resolution;
-        } else {
-          KdTree tree;
-          tree.build(reduced.back());
-          vgicp_resolution = vgicp_resolution_for(reduced.back(), tree, params.icp.covariance.k);
-        }
+        KdTree tree;
+        if (params.icp.vgicp_resolution <= 0.0) tree.build(reduced.back());
+        vgicp_resolution = rescuemap::vgicp_resolution(params.icp, reduced.back(), tree);
         reset_map();
       }
     }

@@ -42,6 +42,11 @@ namespace rescuemap {
 // `index` must be built over `points`; throws InvalidArgument for fewer than 2 points.
 double vgicp_resolution_for(std::span<const Point3f> points, const NearestNeighborIndex& index, int k);
 
+// The cube edge a VGICP registration onto `points` uses: IcpParams::vgicp_resolution when
+// set (> 0), else vgicp_resolution_for(points, index, covariance.k). The one rule for
+// icp(), the scan-target cache and the mapper's map cubes.
+double vgicp_resolution(const IcpParams& params, std::span<const Point3f> points, const NearestNeighborIndex& index);
+
 class VoxelGaussians {
  public:
   // resolution: cube edge in m, (0, 1e6]; throws InvalidArgument otherwise.

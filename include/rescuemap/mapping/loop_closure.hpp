@@ -78,10 +78,12 @@ struct LoopClosureParams {
   // mapper's own minimiser and down to its final correspondence distance, when that is
   // at most half of verify_min_dist: the verification's 0.3 m point-to-point only tells a match
   // from a non-match, and an edge placed to a few cm would bend a map registered to 1-2 cm
-  // (a small arena) instead of closing it. Off by default: in long corridors the
-  // mapper's point-to-plane slides along the corridor, and two consecutive scans' refined
-  // edges then agree on the same wrong place and pass the cycle check (a simulated
-  // long-corridor run went from 5.4 to 63 cm ATE with it; docs/mapping.md).
+  // (a small arena) instead of closing it. In long corridors the mapper's point-to-plane
+  // slides along the corridor, and two consecutive scans' refined edges then agree on the
+  // same wrong place and pass the cycle check (a simulated long-corridor run went from 5.4
+  // to 63 cm ATE); so a refinement that moves the edge by more than verify_min_dist or
+  // agree_deg is not kept (LoopEvent::note). Off by default: with that guard it is no
+  // better than without it on the runs measured (docs/mapping.md).
   bool refine = false;
   double agree_m = 0.3;            // an edge within this of the current poses is taken at once (m) [0, 1e4]
   double agree_deg = 1.5;          // deg [0, 180]
