@@ -174,8 +174,8 @@ void write_error_diagnostics(const Setup& su, const ElevationMap& map, const Ele
         std::fprintf(csv, "%d,%d,%.3f,%.3f,%d,%d,%.4f,%.4f,%u,%.4f,%.4f,%.4f,%u,%.2f,%.4f,%.4f,%.2f,%.4f,%.4f,%u,%u,%.4f\n",
                      i, j, ctr.x(), ctr.y(), tc, mc, su.truth.height[k], est.height[k], est.count[k], est.min[k],
                      est.max[k], est.mean[k], est.levels[k], t_est.slope_deg[k], t_est.step[k], t_est.roughness[k],
-                     su.t_true.slope_deg[k], su.t_true.step[k], su.t_true.roughness[k], g ? g->top_count : 0u,
-                     g ? g->base_count : 0u, g ? g->base_height() : 0.0);
+                     su.t_true.slope_deg[k], su.t_true.step[k], su.t_true.roughness[k], g ? g->top_count() : 0u,
+                     g ? g->base_count() : 0u, g ? g->base_height() : 0.0);
       }
     }
   if (csv != nullptr) std::fclose(csv);

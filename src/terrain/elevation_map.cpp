@@ -13,37 +13,42 @@ std::uint64_t key(std::int32_t ix, std::int32_t iy) {
   return (static_cast<std::uint64_t>(static_cast<std::uint32_t>(ix)) << 32) | static_cast<std::uint32_t>(iy);
 }
 
-// Chan, Golub & LeVeque's pairwise update of (count, mean, M2): b merged into a.
-void merge_into(SurfacePatch& a, const SurfacePatch& b, float band) {
+std::int64_t floor_div(std::int64_t a, std::int64_t b) { return a >= 0 ? a / b : -((-a + b - 1) / b); }
+
+// The lattice index of height z at bin width w, clamped so that a wild height
+// (a point kilometres up) cannot overflow the 32-bit offset.
+std::int64_t lattice(double z, double w) {
+  const double q = std::floor(z / w);
+  return static_cast<std::int64_t>(std::clamp(q, -1e9, 1e9));
+}
+
+// Chan, Golub & LeVeque's pairwise update of (count, mean, M2): b merged into a;
+// the histograms and the top and bottom layers merge exactly (lattice bins).
+void merge_into(SurfacePatch& a, const SurfacePatch& b) {
+  a.histogram.merge(b.histogram);
+  a.top.merge(b.top, +1);
+  a.bottom.merge(b.bottom, -1);
   const double na = a.count, nb = b.count, n = na + nb;
   const double delta = static_cast<double>(b.mean) - a.mean;
   a.mean = static_cast<float>(a.mean + delta * nb / n);
   a.m2 = static_cast<float>(a.m2 + b.m2 + delta * delta * na * nb / n);
   a.count += b.count;
-  // The top layer belongs to the higher patch; the other one's top joins it
-  // when it reaches into the band.
-  if (b.hi > a.hi) {
-    const bool keep = a.hi >= b.hi - band;
-    const float s = keep ? a.top_sum : 0.0f;
-    const std::uint32_t c = keep ? a.top_count : 0;
-    a.top_sum = b.top_sum + s;
-    a.top_count = b.top_count + c;
-  } else if (b.hi >= a.hi - band) {
-    a.top_sum += b.top_sum;
-    a.top_count += b.top_count;
-  }
-  // The bottom layer, mirrored: it belongs to the lower patch.
-  if (b.lo < a.lo) {
-    const bool keep = a.lo <= b.lo + band;
-    a.base_sum = b.base_sum + (keep ? a.base_sum : 0.0f);
-    a.base_count = b.base_count + (keep ? a.base_count : 0);
-  } else if (b.lo <= a.lo + band) {
-    a.base_sum += b.base_sum;
-    a.base_count += b.base_count;
-  }
   a.lo = std::min(a.lo, b.lo);
   a.hi = std::max(a.hi, b.hi);
 }
+
+// The sub-bin of the top and bottom layers: a quarter of the surface band (a band of
+// 0 keeps the extreme points alone: 10 µm).
+double edge_quantum(const ElevationMapParams& p) { return p.surface_band > 0.0 ? 0.25 * p.surface_band : 1e-5; }
+
+// The finest bin width of the patches' height histograms: a quarter of the surface
+// band, so a band-wide layer is found to a quarter of its height while the patch is
+// low (16 bins: 16 cm at 4 cm bands), coarser as it grows.
+// A surface layer holds this many times the points of the layers just above and below
+// it (HeightHistogram::densest): a floor under a face's sparse tail, a box top.
+constexpr double kPeakRatio = 2.0;
+
+double histogram_base(const ElevationMapParams& p) { return p.surface_band > 0.0 ? 0.25 * p.surface_band : 0.01; }
 
 void erase_patch(ElevationCell& c, int k) {
   for (int m = k; m + 1 < c.used; ++m) c.patches[static_cast<std::size_t>(m)] = c.patches[static_cast<std::size_t>(m) + 1];
@@ -51,6 +56,170 @@ void erase_patch(ElevationCell& c, int k) {
 }
 
 }  // namespace
+
+void EdgeLayer::add(float z, double q, int sign) {
+  const auto idx = static_cast<std::int32_t>(lattice(z, q));
+  if (empty) {
+    *this = EdgeLayer{};
+    edge = idx;
+    empty = false;
+  }
+  const std::int64_t depth = static_cast<std::int64_t>(sign) * (static_cast<std::int64_t>(edge) - idx);
+  if (depth < 0) {  // a new extreme: the layer slides, sub-bins beyond the band drop out
+    const std::int64_t m = -depth;
+    for (int k = kSub - 1; k >= 0; --k) {
+      const bool keep = k - m >= 0;
+      count[static_cast<std::size_t>(k)] = keep ? count[static_cast<std::size_t>(k - m)] : 0u;
+      sum[static_cast<std::size_t>(k)] = keep ? sum[static_cast<std::size_t>(k - m)] : 0.0f;
+    }
+    edge = idx;
+  }
+  const std::int64_t k = std::max<std::int64_t>(depth, 0);
+  if (k >= kSub) return;
+  ++count[static_cast<std::size_t>(k)];
+  sum[static_cast<std::size_t>(k)] += z;
+}
+
+void EdgeLayer::merge(const EdgeLayer& o, int sign) {
+  if (o.empty) return;
+  if (empty) {
+    *this = o;
+    return;
+  }
+  const std::int64_t d = static_cast<std::int64_t>(sign) * (static_cast<std::int64_t>(edge) - o.edge);
+  if (d < 0) {  // the other's extreme is beyond ours: slide to it
+    for (int k = kSub - 1; k >= 0; --k) {
+      const bool keep = k + d >= 0;
+      count[static_cast<std::size_t>(k)] = keep ? count[static_cast<std::size_t>(k + d)] : 0u;
+      sum[static_cast<std::size_t>(k)] = keep ? sum[static_cast<std::size_t>(k + d)] : 0.0f;
+    }
+    edge = o.edge;
+  }
+  const std::int64_t shift = static_cast<std::int64_t>(sign) * (static_cast<std::int64_t>(edge) - o.edge);  // >= 0
+  for (int k = 0; k < kSub; ++k) {
+    const std::int64_t t = k + shift;
+    if (t >= kSub) break;
+    count[static_cast<std::size_t>(t)] += o.count[static_cast<std::size_t>(k)];
+    sum[static_cast<std::size_t>(t)] += o.sum[static_cast<std::size_t>(k)];
+  }
+}
+
+std::uint32_t EdgeLayer::points() const {
+  std::uint32_t n = 0;
+  for (std::uint32_t c : count) n += c;
+  return n;
+}
+
+double EdgeLayer::mean() const {
+  double s = 0.0;
+  for (float v : sum) s += v;
+  const std::uint32_t n = points();
+  return n > 0 ? s / n : std::numeric_limits<double>::quiet_NaN();
+}
+
+void HeightHistogram::regrid(std::uint8_t new_level, std::int32_t new_offset) {
+  std::array<std::uint32_t, kBins> c{};
+  std::array<float, kBins> s{};
+  const std::int64_t f = std::int64_t{1} << (new_level - level);
+  for (int i = 0; i < kBins; ++i) {
+    if (count[static_cast<std::size_t>(i)] == 0) continue;
+    const std::int64_t j = std::clamp<std::int64_t>(floor_div(offset + i, f) - new_offset, 0, kBins - 1);
+    c[static_cast<std::size_t>(j)] += count[static_cast<std::size_t>(i)];
+    s[static_cast<std::size_t>(j)] += sum[static_cast<std::size_t>(i)];
+  }
+  count = c;
+  sum = s;
+  level = new_level;
+  offset = new_offset;
+}
+
+void HeightHistogram::add(float z, double base) {
+  if (total == 0) {
+    *this = HeightHistogram{};
+    offset = static_cast<std::int32_t>(lattice(z, base));
+  } else {
+    // The occupied bins and z, on coarser lattices until they span at most kBins.
+    int first = 0, last = kBins - 1;
+    while (count[static_cast<std::size_t>(first)] == 0) ++first;
+    while (count[static_cast<std::size_t>(last)] == 0) --last;
+    std::int64_t lo = offset + first, hi = offset + last;
+    std::uint8_t l = level;
+    for (;;) {
+      const std::int64_t zi = lattice(z, std::ldexp(base, l));
+      const std::int64_t a = std::min(lo, zi), b = std::max(hi, zi);
+      if (b - a < kBins || l >= 40) {
+        if (l != level || a < offset || b >= offset + kBins) regrid(l, static_cast<std::int32_t>(a));
+        break;
+      }
+      lo = floor_div(lo, 2);
+      hi = floor_div(hi, 2);
+      ++l;
+    }
+  }
+  const std::int64_t j = std::clamp<std::int64_t>(lattice(z, width(base)) - offset, 0, kBins - 1);
+  ++count[static_cast<std::size_t>(j)];
+  sum[static_cast<std::size_t>(j)] += z;
+  ++total;
+}
+
+void HeightHistogram::merge(const HeightHistogram& other) {
+  if (other.total == 0) return;
+  if (total == 0) {
+    *this = other;
+    return;
+  }
+  HeightHistogram b = other;
+  const std::uint8_t l0 = std::max(level, b.level);
+  auto span_at = [](const HeightHistogram& h, std::uint8_t l, std::int64_t& lo, std::int64_t& hi) {
+    int first = 0, last = kBins - 1;
+    while (h.count[static_cast<std::size_t>(first)] == 0) ++first;
+    while (h.count[static_cast<std::size_t>(last)] == 0) --last;
+    const std::int64_t f = std::int64_t{1} << (l - h.level);
+    lo = floor_div(h.offset + first, f);
+    hi = floor_div(h.offset + last, f);
+  };
+  std::uint8_t l = l0;
+  std::int64_t a = 0, z = 0;
+  for (;; ++l) {
+    std::int64_t lo1 = 0, hi1 = 0, lo2 = 0, hi2 = 0;
+    span_at(*this, l, lo1, hi1);
+    span_at(b, l, lo2, hi2);
+    a = std::min(lo1, lo2);
+    z = std::max(hi1, hi2);
+    if (z - a < kBins || l >= 40) break;
+  }
+  regrid(l, static_cast<std::int32_t>(a));
+  b.regrid(l, static_cast<std::int32_t>(a));
+  for (int i = 0; i < kBins; ++i) {
+    count[static_cast<std::size_t>(i)] += b.count[static_cast<std::size_t>(i)];
+    sum[static_cast<std::size_t>(i)] += b.sum[static_cast<std::size_t>(i)];
+  }
+  total += b.total;
+}
+
+HeightHistogram::Layer HeightHistogram::densest(double band, double base, double peak_ratio) const {
+  Layer best;
+  if (total == 0) return best;
+  // One bin more than the band spans: a layer straddles a bin edge as often as not.
+  const int n = std::clamp(static_cast<int>(std::lround(band / width(base))), 1, kBins - 1) + 1;
+  auto points_in = [&](int first) {  // bins [first, first + n), clipped to the histogram
+    std::uint32_t c = 0;
+    for (int k = std::max(first, 0); k < std::min(first + n, kBins); ++k) c += count[static_cast<std::size_t>(k)];
+    return c;
+  };
+  for (int i = 0; i + n <= kBins; ++i) {
+    const std::uint32_t c = points_in(i);
+    if (c == 0 || c < best.count) continue;
+    if (peak_ratio > 0.0 &&
+        static_cast<double>(c) < peak_ratio * static_cast<double>(std::max(points_in(i - n), points_in(i + n))))
+      continue;
+    double s = 0.0;
+    for (int k = i; k < i + n; ++k) s += sum[static_cast<std::size_t>(k)];
+    best.count = c;
+    best.mean = s / c;
+  }
+  return best;
+}
 
 void ElevationMapParams::validate() const {
   require_in_range("elevation.cell_size", cell_size, 0.005, 10.0);
@@ -63,6 +232,7 @@ void ElevationMapParams::validate() const {
   require_in_range("elevation.min_top_points", min_top_points, 1, 1000);
   require_in_range("elevation.min_layer_share", min_layer_share, 0.0, 1.0);
   require_in_range("elevation.leak_ratio", leak_ratio, 1.0, 1000.0);
+  require_in_range("elevation.surface_min_incidence_deg", surface_min_incidence_deg, 0.0, 90.0);
   require_in_range("elevation.max_extent", max_extent, 1.0, 1e6);
   if (max_extent / cell_size > 1e9)
     throw InvalidArgument("elevation.max_extent / elevation.cell_size must stay below 1e9 cells");
@@ -94,9 +264,10 @@ ElevationGrid ElevationGrid::unknown(double cell_size, double x0, double y0, int
 
 ElevationMap::ElevationMap(ElevationMapParams params) : params_(params) { params_.validate(); }
 
-void ElevationMap::add_point(ElevationCell& c, float z) {
+void ElevationMap::add_point(ElevationCell& c, float z, bool surface_return) {
   const float gap = static_cast<float>(params_.overhang_gap);
-  const float band = static_cast<float>(params_.surface_band);
+  const double base = histogram_base(params_);
+  const double q = edge_quantum(params_);
   // The patch z belongs to: within `gap` of its interval (then neighbours that
   // it now bridges merge with it, Triebel et al. 2006 §III).
   int k = -1;
@@ -127,57 +298,43 @@ void ElevationMap::add_point(ElevationCell& c, float z) {
     if (std::min(below, above) <= best_gap) {
       k = below <= above ? at - 1 : at;
     } else {
-      merge_into(c.patches[static_cast<std::size_t>(best)], c.patches[static_cast<std::size_t>(best) + 1], band);
+      merge_into(c.patches[static_cast<std::size_t>(best)], c.patches[static_cast<std::size_t>(best) + 1]);
       erase_patch(c, best + 1);
     }
   }
   if (k < 0) {  // a new patch
     int at = 0;
     while (at < c.used && c.patches[static_cast<std::size_t>(at)].lo < z) ++at;
+    if (c.patches.size() < static_cast<std::size_t>(c.used) + 1) c.patches.resize(static_cast<std::size_t>(c.used) + 1);
     for (int m = c.used; m > at; --m) c.patches[static_cast<std::size_t>(m)] = c.patches[static_cast<std::size_t>(m) - 1];
     SurfacePatch p;
     p.lo = p.hi = p.mean = z;
     p.count = 1;
-    p.top_sum = p.base_sum = z;
-    p.top_count = p.base_count = 1;
+    p.top.add(z, q, +1);
+    p.bottom.add(z, q, -1);
+    if (surface_return) p.histogram.add(z, base);
     c.patches[static_cast<std::size_t>(at)] = p;
     ++c.used;
     return;
   }
   SurfacePatch& p = c.patches[static_cast<std::size_t>(k)];
+  if (surface_return) p.histogram.add(z, base);
   // Welford's update of mean and M2.
   ++p.count;
   const float d = z - p.mean;
   p.mean += d / static_cast<float>(p.count);
   p.m2 += d * (z - p.mean);
-  // The top layer: a new highest point more than `band` above the old top starts
-  // a new layer (no old point can be in it); otherwise it joins the layer when
-  // within `band` of the top. Points that drop out of the band as the top rises
-  // by less than `band` stay counted: the height errs by at most `band`.
-  if (z > p.hi + band) {
-    p.top_sum = z;
-    p.top_count = 1;
-  } else if (z >= std::max(p.hi, z) - band) {
-    p.top_sum += z;
-    ++p.top_count;
-  }
-  // The bottom layer, mirrored (the floor under stray returns, ElevationMap::grid).
-  if (z < p.lo - band) {
-    p.base_sum = z;
-    p.base_count = 1;
-  } else if (z <= std::min(p.lo, z) + band) {
-    p.base_sum += z;
-    ++p.base_count;
-  }
+  p.top.add(z, q, +1);
+  p.bottom.add(z, q, -1);
   p.lo = std::min(p.lo, z);
   p.hi = std::max(p.hi, z);
   // Merge neighbours the grown interval now reaches.
   while (k + 1 < c.used && c.patches[static_cast<std::size_t>(k) + 1].lo - c.patches[static_cast<std::size_t>(k)].hi < gap) {
-    merge_into(c.patches[static_cast<std::size_t>(k)], c.patches[static_cast<std::size_t>(k) + 1], band);
+    merge_into(c.patches[static_cast<std::size_t>(k)], c.patches[static_cast<std::size_t>(k) + 1]);
     erase_patch(c, k + 1);
   }
   while (k > 0 && c.patches[static_cast<std::size_t>(k)].lo - c.patches[static_cast<std::size_t>(k) - 1].hi < gap) {
-    merge_into(c.patches[static_cast<std::size_t>(k) - 1], c.patches[static_cast<std::size_t>(k)], band);
+    merge_into(c.patches[static_cast<std::size_t>(k) - 1], c.patches[static_cast<std::size_t>(k)]);
     erase_patch(c, k);
     --k;
   }
@@ -190,22 +347,25 @@ InsertStats ElevationMap::insert(std::span<const Point3f> points, const Eigen::V
   const double r2_max = params_.max_range > 0.0 ? params_.max_range * params_.max_range : std::numeric_limits<double>::infinity();
   const double z_max = params_.max_above_sensor > 0.0 ? origin.z() + params_.max_above_sensor : std::numeric_limits<double>::infinity();
   const bool origin_ok = origin.allFinite();
+  const double sin_incidence = std::sin(params_.surface_min_incidence_deg * M_PI / 180.0);
   for (const Point3f& pf : points) {
     const Eigen::Vector3d p = pf.cast<double>();
     if (!p.allFinite() || std::abs(p.x()) > params_.max_extent || std::abs(p.y()) > params_.max_extent) {
       ++st.skipped;
       continue;
     }
+    bool surface_return = true;
     if (origin_ok) {
       const double r2 = (p - origin).squaredNorm();
       if (r2 < r2_min || r2 > r2_max || p.z() > z_max) {
         ++st.skipped;
         continue;
       }
+      surface_return = origin.z() - p.z() >= sin_incidence * std::sqrt(r2);
     }
     const auto ix = static_cast<std::int32_t>(std::floor(p.x() * inv));
     const auto iy = static_cast<std::int32_t>(std::floor(p.y() * inv));
-    add_point(cells_[key(ix, iy)], pf.z());
+    add_point(cells_[key(ix, iy)], pf.z(), surface_return);
     ix_min_ = std::min(ix_min_, ix);
     ix_max_ = std::max(ix_max_, ix);
     iy_min_ = std::min(iy_min_, iy);
@@ -232,35 +392,69 @@ std::uint32_t ElevationMap::elevated_points(std::int32_t ix, std::int32_t iy) co
   const auto it = cells_.find(key(ix, iy));
   if (it == cells_.end() || it->second.used == 0) return 0;
   const SurfacePatch& p = it->second.ground();
-  return p.count - std::min(p.count, p.base_count);
+  return p.count - std::min(p.count, p.base_count());
 }
 
 double ElevationMap::surface_height(std::int32_t ix, std::int32_t iy) const {
   const SurfacePatch& p = cells_.at(key(ix, iy)).ground();
   const auto min_pts = static_cast<std::uint32_t>(params_.min_top_points);
-  // Cells with few points keep their top layer: there is no majority to outvote it.
+  // The densest band-wide layer of the patch (any), and the densest that is a peak of
+  // its height profile: a surface under whatever lies above it.
+  const double base = histogram_base(params_);
+  const HeightHistogram::Layer any = p.histogram.densest(params_.surface_band, base);
+  const HeightHistogram::Layer dense = p.histogram.densest(params_.surface_band, base, kPeakRatio);
+  // No layer of min_top_points: no surface was seen here. When the points all lie above
+  // the floor of a neighbour holding leak_ratio times as many points above that floor,
+  // they are the tail of its face (range noise) and say nothing of this cell's ground:
+  // unknown (NaN), not the height of a face that is not here. Unless a neighbour's top
+  // layer of min_top_points reaches their height: then they are the sparse edge of the
+  // top that stands there (a box against a wall), an obstacle to keep.
+  if (any.count < min_pts) {
+    bool tail = false, supported = false;
+    const double h = p.height(), band = params_.surface_band;
+    for (int dj = -1; dj <= 1; ++dj)
+      for (int di = -1; di <= 1; ++di) {
+        if (di == 0 && dj == 0) continue;
+        const auto it = cells_.find(key(ix + di, iy + dj));
+        if (it == cells_.end() || it->second.used == 0) continue;
+        const SurfacePatch& q = it->second.ground();
+        if (static_cast<double>(elevated_points(ix + di, iy + dj)) >= params_.leak_ratio * static_cast<double>(p.count) &&
+            static_cast<double>(p.lo) > q.base_height() + band)
+          tail = true;
+        if (q.top_count() >= min_pts && h >= q.height() - band && h <= static_cast<double>(q.hi) + band)
+          supported = true;
+      }
+    if (tail && !supported) return std::numeric_limits<double>::quiet_NaN();
+  }
+  // A top of fewer than min_top_points over a peak layer that holds at least that many
+  // and min_layer_share of the patch: the few points above are stray returns (mixed
+  // pixels, grazing-angle noise) or a face's stray tail, and the layer stands, in a cell
+  // of any size. (A face in the cell has no peak: a wall is densest at the sensor's
+  // height, where the scanner's near-horizontal beams meet it, but evenly so.)
+  if (p.top_count() < min_pts && dense.count >= min_pts &&
+      static_cast<double>(dense.count) >= params_.min_layer_share * static_cast<double>(p.count))
+    return dense.mean;
+  // Other cells with few points keep their top layer: there is no majority to outvote it.
   if (p.count < 4u * min_pts) return p.height();
   const double n = static_cast<double>(p.count), share = params_.min_layer_share;
   // The top layer is the surface when it holds enough of the patch's points, and
-  // whenever the bottom layer does not (then the points are spread over the height
-  // of a face in the cell: a wall, a box side, an obstacle as high as its top).
-  if (p.top_count >= min_pts && static_cast<double>(p.top_count) >= share * n) return p.height();
-  if (p.base_count < min_pts || static_cast<double>(p.base_count) < share * n) return p.height();
-  // A thin top over a well-populated bottom layer. A top of fewer than min_top_points
-  // is stray returns (mixed pixels, grazing-angle noise): the floor below stands.
-  if (p.top_count < min_pts) return p.base_height();
-  // Otherwise the points above the floor are either a face in this cell or the tail
-  // of a face next door: range noise (1 cm, 1 % beyond 1 m) strews a wall's returns
-  // 5-10 cm into the lane, thinning out away from the face. A neighbour holding
-  // leak_ratio times as many points above its floor holds the face: here the floor
-  // stands. A face on the edge between two cells leaves both about equal: both keep
-  // their top, as the face belongs to both.
-  const std::uint32_t own = p.count - std::min(p.count, p.base_count);
+  // whenever no layer below does (then the points are spread over the height of a
+  // face in the cell: a wall, a box side, an obstacle as high as its top).
+  if (p.top_count() >= min_pts && static_cast<double>(p.top_count()) >= share * n) return p.height();
+  if (dense.count < min_pts || static_cast<double>(dense.count) < share * n) return p.height();
+  // A thin top over a well-populated layer: the points above it are either a face in
+  // this cell or the tail of a face next door: range noise (1 cm, 1 % beyond 1 m)
+  // strews a wall's returns 5-10 cm into the lane, thinning out away from the face. A
+  // neighbour holding leak_ratio times as many points above its floor holds the face:
+  // here the dense layer stands (the floor, or a box top against that wall). A face on
+  // the edge between two cells leaves both about equal: both keep their top, as the
+  // face belongs to both.
+  const std::uint32_t own = p.count - std::min(p.count, p.base_count());
   for (int dj = -1; dj <= 1; ++dj)
     for (int di = -1; di <= 1; ++di)
       if ((di != 0 || dj != 0) &&
           static_cast<double>(elevated_points(ix + di, iy + dj)) >= params_.leak_ratio * static_cast<double>(own))
-        return p.base_height();
+        return dense.mean;
   return p.height();
 }
 
@@ -290,7 +484,9 @@ ElevationGrid ElevationMap::grid(double x0, double y0, int nx, int ny) const {
       const auto iy = static_cast<std::int32_t>(std::floor(ctr.y() * inv));
       const SurfacePatch& p = cell->ground();
       const std::size_t k = g.index(i, j);
-      g.height[k] = static_cast<float>(surface_height(ix, iy));
+      const double h = surface_height(ix, iy);
+      if (!std::isfinite(h)) continue;  // only a neighbour's face tail fell here: unknown
+      g.height[k] = static_cast<float>(h);
       g.min[k] = p.lo;
       g.max[k] = p.hi;
       g.mean[k] = p.mean;

@@ -45,14 +45,19 @@ TEST(ElevationMap, HeightIsTheTopLayerNotTheFaceOfAStep) {
   EXPECT_NEAR(g.height[0], (0.19 + 0.20 + 0.20 + 0.21) / 4.0, 1e-6);
   EXPECT_NEAR(g.min[0], 0.0, 1e-7);
   EXPECT_NEAR(g.max[0], 0.21, 1e-7);
-  // Face points arriving bottom-up, each less than the band above the last:
-  // points that fall out of the band as the top rises stay in it, so the
-  // height errs low, by less than the band (the documented approximation).
+  // Face points arriving bottom-up, each less than the band above the last: the
+  // points that fall out of the band as the top rises leave the top layer (it slides
+  // with the top, EdgeLayer), so the height is the same as in any other order.
   ElevationMap rising;
   rising.insert(column(0.02, 0.02, {0.0, 0.0, 0.05, 0.10, 0.15, 0.19, 0.20, 0.20, 0.21}));
-  const double h = rising.grid().height[0];
-  EXPECT_LT(h, 0.20);
-  EXPECT_GT(h, 0.21 - 0.04);
+  EXPECT_NEAR(rising.grid().height[0], (0.19 + 0.20 + 0.20 + 0.21) / 4.0, 1e-6);
+  // A whole face scanned bottom-up, 2 mm apart: its top layer is its top 4-5 cm, not
+  // the face (an incremental sum of the points near the top kept all of them: 0.6 m).
+  std::vector<Point3f> face;
+  for (int k = 0; k <= 600; ++k) face.emplace_back(0.02f, 0.02f, 0.002f * static_cast<float>(k));
+  ElevationMap up;
+  up.insert(face);
+  EXPECT_NEAR(up.grid().height[0], 1.2 - 0.0225, 0.003);
 }
 
 TEST(ElevationMap, OverhangAboveTheGapKeepsTheFloor) {
@@ -200,13 +205,13 @@ namespace {
 
 // A wall face on the west edge of cell (0, 0): floor points at z_floor, then
 // `elevated` points strewn up the face (0.2, 0.3, ... m, rising, each starting a
-// new top layer) ending in a top layer of three points at 1.05, 1.07, 1.09 m.
+// new top layer) ending in a top layer of three points at 1.055, 1.07, 1.085 m.
 std::vector<Point3f> floor_and_face(double x, double y, int floor_points, double z_floor, int elevated) {
   std::vector<Point3f> p;
   for (int k = 0; k < floor_points; ++k) p.emplace_back(static_cast<float>(x), static_cast<float>(y), static_cast<float>(z_floor));
   for (int k = 0; k < elevated - 3; ++k)
     p.emplace_back(static_cast<float>(x), static_cast<float>(y), static_cast<float>(0.2 + 0.8 * k / std::max(1, elevated - 4)));
-  for (double z : {1.05, 1.07, 1.09}) p.emplace_back(static_cast<float>(x), static_cast<float>(y), static_cast<float>(z));
+  for (double z : {1.055, 1.07, 1.085}) p.emplace_back(static_cast<float>(x), static_cast<float>(y), static_cast<float>(z));
   return p;
 }
 
@@ -256,7 +261,7 @@ TEST(ElevationMap, BottomLayerFollowsTheLowestPointsAndMerges) {
   map.insert(column(0.02, 0.02, {0.30, 0.31, 0.10, 0.11, 0.12, 0.30}));
   const ElevationCell* c = map.cell_at(0.02, 0.02);
   ASSERT_NE(c, nullptr);
-  EXPECT_EQ(c->ground().base_count, 3u);
+  EXPECT_EQ(c->ground().base_count(), 3u);
   EXPECT_NEAR(c->ground().base_height(), 0.11, 1e-6);
   // Two patches (gap 0.1) merged by a bridging point: the lower patch's bottom layer stays.
   ElevationMapParams p;
@@ -267,7 +272,7 @@ TEST(ElevationMap, BottomLayerFollowsTheLowestPointsAndMerges) {
   two.insert(column(0.02, 0.02, {0.1, 0.2, 0.3, 0.4}));
   const ElevationCell* m = two.cell_at(0.02, 0.02);
   ASSERT_EQ(m->used, 1);
-  EXPECT_EQ(m->ground().base_count, 3u);
+  EXPECT_EQ(m->ground().base_count(), 3u);
   EXPECT_NEAR(m->ground().base_height(), 0.01, 1e-6);
 }
 
@@ -283,4 +288,156 @@ TEST(ElevationMap, LayerRuleParametersAreRefusedOutOfRange) {
   } catch (const InvalidArgument& e) {
     EXPECT_NE(std::string(e.what()).find("elevation.leak_ratio"), std::string::npos) << e.what();
   }
+}
+
+TEST(HeightHistogram, BinsEqualBruteForceAddedOrMergedInAnyOrder) {
+  // Heights over 0-1.7 m added one at a time: the bins must hold exactly the points a
+  // brute-force binning at the final width and offset puts there, and two histograms
+  // of halves, merged, the same as one of all (the lattice makes merging exact).
+  const double base = 0.01;
+  std::vector<float> zs;
+  std::uint64_t s = 12345;
+  for (int k = 0; k < 500; ++k) {
+    s = s * 6364136223846793005ULL + 1442695040888963407ULL;
+    zs.push_back(static_cast<float>(-0.2 + 1.9 * static_cast<double>(s >> 11) / 9007199254740992.0));
+  }
+  HeightHistogram all, lo, hi;
+  for (std::size_t k = 0; k < zs.size(); ++k) {
+    all.add(zs[k], base);
+    (k % 2 == 0 ? lo : hi).add(zs[k], base);
+  }
+  const double w = all.width(base);
+  EXPECT_GE(w * HeightHistogram::kBins, 1.9 - w);  // the span fits
+  std::array<std::uint32_t, HeightHistogram::kBins> brute{};
+  for (float z : zs) {
+    const auto j = static_cast<std::int64_t>(std::floor(z / w)) - all.offset;
+    ASSERT_GE(j, 0);
+    ASSERT_LT(j, HeightHistogram::kBins);
+    ++brute[static_cast<std::size_t>(j)];
+  }
+  EXPECT_EQ(all.count, brute);
+  EXPECT_EQ(all.total, 500u);
+  lo.merge(hi);
+  EXPECT_EQ(lo.level, all.level);
+  EXPECT_EQ(lo.offset, all.offset);
+  EXPECT_EQ(lo.count, all.count);
+  for (int i = 0; i < HeightHistogram::kBins; ++i) EXPECT_NEAR(lo.sum[i], all.sum[i], 1e-3);
+  // A narrow patch stays at the finest bins.
+  HeightHistogram flat;
+  for (float z : {0.001f, 0.004f, 0.012f, -0.003f}) flat.add(z, base);
+  EXPECT_EQ(flat.level, 0);
+}
+
+TEST(HeightHistogram, DensestPeakIsASurfaceNotAFacePlateau) {
+  const double base = 0.01, band = 0.04;
+  // A floor of 30 points under a sparse tail: the floor is the densest window and a peak.
+  HeightHistogram floor_tail;
+  for (int k = 0; k < 30; ++k) floor_tail.add(0.002f * static_cast<float>(k % 5), base);
+  for (int k = 0; k < 10; ++k) floor_tail.add(0.1f + 0.08f * static_cast<float>(k), base);
+  const HeightHistogram::Layer f = floor_tail.densest(band, base, 2.0);
+  EXPECT_GE(f.count, 30u);
+  EXPECT_NEAR(f.mean, 0.004, 0.01);
+  // A face: points evenly up 0.3-1.1 m, a little denser at 0.45 m (the sensor's height):
+  // the densest window, but no peak.
+  HeightHistogram face;
+  for (int k = 0; k < 400; ++k) face.add(0.3f + 0.8f * static_cast<float>(k) / 400.0f, base);
+  for (int k = 0; k < 30; ++k) face.add(0.44f + 0.001f * static_cast<float>(k % 10), base);
+  EXPECT_NEAR(face.densest(band, base).mean, 0.45, 0.08);
+  EXPECT_EQ(face.densest(band, base, 2.0).count, 0u);
+}
+
+namespace {
+
+// A wall cell: `n` points evenly from the floor to 1.2 m.
+std::vector<Point3f> wall(double x, double y, int n) {
+  std::vector<Point3f> p;
+  for (int k = 0; k < n; ++k)
+    p.emplace_back(static_cast<float>(x), static_cast<float>(y), static_cast<float>(1.2 * k / (n - 1)));
+  return p;
+}
+
+}  // namespace
+
+TEST(ElevationMap, ABoxTopAgainstAWallIsNotTheWallsTail) {
+  // Cell (1, 0): a box top at 0.21 m (40 points) whose floor is hidden (3 points of
+  // noise at 0.02 m from its face) under 30 points of the wall's tail up to 0.9 m; the
+  // wall next door, cell (0, 0), holds 300 points. The bottom layer is 3 of 73 points,
+  // the top layer 1-2: the old rule read the tail's top, 0.9 m. The box top is the
+  // patch's densest peak, and the wall next door holds the face: its height is 0.21 m.
+  ElevationMap map;
+  std::vector<Point3f> cell;
+  for (int k = 0; k < 3; ++k) cell.emplace_back(0.07f, 0.02f, 0.02f);
+  for (int k = 0; k < 40; ++k) cell.emplace_back(0.07f, 0.02f, 0.205f + 0.0025f * static_cast<float>(k % 5));
+  for (int k = 0; k < 30; ++k) cell.emplace_back(0.07f, 0.02f, 0.3f + 0.02f * static_cast<float>(k));
+  map.insert(cell);
+  map.insert(wall(0.02, 0.02, 300));
+  const ElevationGrid g = map.grid();
+  ASSERT_EQ(g.nx, 2);
+  EXPECT_NEAR(g.height[1], 0.21, 0.005);
+  EXPECT_NEAR(g.height[0], 1.2, 0.04);  // the wall keeps its top
+}
+
+TEST(ElevationMap, AWallsDenseBandAtSensorHeightKeepsItsTop) {
+  // A face whose lower part is hidden: 400 points from 0.3 to 1.1 m with 60 more in a
+  // band at 0.45 m (the scanner's near-horizontal beams), one point in its top layer.
+  // The band is the densest layer but no peak: the face is an obstacle as high as its top.
+  ElevationMap map;
+  std::vector<Point3f> p;
+  for (int k = 0; k < 400; ++k) p.emplace_back(0.02f, 0.02f, 0.3f + 0.8f * static_cast<float>(k) / 399.0f);
+  for (int k = 0; k < 60; ++k) p.emplace_back(0.02f, 0.02f, 0.43f + 0.0005f * static_cast<float>(k));
+  map.insert(p);
+  EXPECT_GT(map.grid().height[0], 1.05);
+}
+
+TEST(ElevationMap, FewPointsWithAStrayTopKeepTheirFloor) {
+  // 8 floor points and 2 stray returns at 1 m in a cell too small for the share rule
+  // (fewer than 4 · min_top_points): the floor is the layer, not the strays.
+  ElevationMap map;
+  map.insert(column(0.02, 0.02, {-0.008, 0.001, 0.0005, -0.002, 0.003, 0.001, 0.002, 0.0, 1.0, 1.0006}));
+  EXPECT_NEAR(map.grid().height[0], 0.0, 0.005);
+}
+
+TEST(ElevationMap, OnlyAFacesTailIsUnknownButABoxEdgeIsKept) {
+  // Cell (1, 0) holds two points at 0.5 and 0.65 m, no layer of min_top_points, all
+  // above the floor of the wall next door, which holds 300: the wall's range-noise
+  // tail. Nothing of this cell's ground was seen: unknown, not a 0.65 m obstacle.
+  ElevationMap map;
+  map.insert(column(0.07, 0.02, {0.5, 0.65}));
+  map.insert(wall(0.02, 0.02, 300));
+  ElevationGrid g = map.grid();
+  ASSERT_EQ(g.nx, 2);
+  EXPECT_FALSE(g.known(1));
+  EXPECT_TRUE(std::isnan(g.height[1]));
+  EXPECT_TRUE(g.known(0));
+  // The same two points beside a box top at 0.62-0.66 m (cell (1, 1), 10 points) are
+  // the sparse edge of that box: kept, as high as their top.
+  ElevationMap boxed;
+  boxed.insert(column(0.07, 0.02, {0.5, 0.65}));
+  boxed.insert(wall(0.02, 0.02, 300));
+  boxed.insert(column(0.07, 0.07, {0.62, 0.63, 0.64, 0.64, 0.65, 0.65, 0.66, 0.66, 0.64, 0.63}));
+  g = boxed.grid();
+  ASSERT_EQ(g.nx, 2);
+  EXPECT_TRUE(g.known(g.index(1, 0)));
+  EXPECT_NEAR(g.height[g.index(1, 0)], 0.65, 1e-6);
+}
+
+TEST(ElevationMap, NearHorizontalBeamsAreNoSurface) {
+  // A wall at x = 0.02 m seen from 2 m away by a sensor 0.45 m up: 20 points spread
+  // 0.3-1.1 m and a dense band of 200 at the sensor's height (its near-horizontal
+  // beams), one point in the top layer. Without the sensor origin the band is a peak
+  // holding most of the points and reads as a surface under a stray top; with it, the
+  // band's beams came in within surface_min_incidence_deg (2°) of horizontal, no
+  // horizontal surface can have returned them, and the face keeps its top.
+  std::vector<Point3f> p;
+  for (int k = 0; k < 20; ++k) p.emplace_back(0.02f, 0.02f, 0.3f + 0.8f * static_cast<float>(k) / 19.0f);
+  for (int k = 0; k < 200; ++k) p.emplace_back(0.02f, 0.02f, 0.445f + 0.0001f * static_cast<float>(k % 100));
+  ElevationMap no_origin;
+  no_origin.insert(p);
+  EXPECT_NEAR(no_origin.grid().height[0], 0.45, 0.01);
+  ElevationMap seen;
+  seen.insert(p, Eigen::Vector3d(2.0, 0.02, 0.45));
+  EXPECT_GT(seen.grid().height[0], 1.05);
+  ElevationMapParams bad;
+  bad.surface_min_incidence_deg = 91.0;
+  EXPECT_THROW(ElevationMap{bad}, InvalidArgument);
 }

@@ -21,12 +21,14 @@
 // `min_top_points` or `min_layer_share` of its points) over a well-populated
 // bottom, the points above the floor are stray returns, or the tail of a face
 // in a neighbouring cell strewn into this one by range noise (a neighbour with
-// `leak_ratio` times as many points above its floor): then the bottom layer is
-// the surface. Where neither layer holds a share, the points stand up a face in
-// the cell, an obstacle as high as its top (ElevationMap::surface_height).
+// `leak_ratio` times as many points above its floor): then the patch's densest
+// layer (HeightHistogram) is the surface: the floor, or a box top whose own floor
+// is hidden. Where no layer below the top holds a share, the points stand up a
+// face in the cell, an obstacle as high as its top (ElevationMap::surface_height).
 // Per patch: min, max, mean, count and variance of all its points.
 
 #include <array>
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <limits>
@@ -51,11 +53,68 @@ struct ElevationMapParams {
   int min_top_points = 3;         // a layer (top or bottom) needs this many points to be a surface, [1, 1000]
   double min_layer_share = 0.25;  // ... and this share of its patch's points, once the patch has 4·min_top_points, [0, 1]
   double leak_ratio = 3.0;        // a neighbour with this many times the points above its floor holds the face, [1, 1000]
+  // deg, a return counts towards its patch's surface histogram only when its beam came down at least this
+  // steeply: a horizontal surface is seen from above, and a wall's dense band at the sensor's height (its
+  // near-horizontal beams) is no surface, [0, 90]; scans inserted without a sensor origin count every point
+  double surface_min_incidence_deg = 2.0;
   int max_patches = 4;            // patches kept per cell (the two nearest merge beyond), [1, 4]
   double max_extent = 1e4;        // m, |x|, |y| beyond this are refused (a grid index must fit), [1, 1e6]
 
   // Throws InvalidArgument naming the field and its allowed range.
   void validate() const;
+};
+
+// A small histogram of a patch's heights: kBins bins of a width that doubles as
+// the patch grows (base · 2^level, on a lattice of that width, so two histograms
+// merge exactly), each with its point count and height sum. It finds the densest
+// surface-band-wide layer of the patch (its mode), the surface under a tail of
+// face returns or stray points above it, which the incremental top and bottom
+// layers cannot see when the floor of the cell is hidden under a box top or the
+// points below it are as thin as those above (docs/terrain.md, "layer rule").
+struct HeightHistogram {
+  static constexpr int kBins = 16;
+  std::array<std::uint32_t, kBins> count{};
+  std::array<float, kBins> sum{};
+  std::int32_t offset = 0;  // lattice index of bin 0
+  std::uint8_t level = 0;   // bin width = base · 2^level
+  std::uint32_t total = 0;
+
+  // base: the finest bin width (m, > 0).
+  void add(float z, double base);
+  void merge(const HeightHistogram& other);
+  double width(double base) const { return std::ldexp(base, level); }
+  struct Layer {
+    std::uint32_t count = 0;
+    double mean = 0.0;          // m, of the layer's points
+  };
+  // The window of `band` height and one bin more (a layer straddles a bin edge as
+  // often as not; at least two bins) holding the most points, ties to the higher;
+  // with peak_ratio > 0 only among the windows holding at least peak_ratio times as
+  // many points as each window of the same height just above and just below them
+  // (a surface is a peak of the height profile; a face's rows are a plateau). No such
+  // window, or an empty histogram: count 0.
+  Layer densest(double band, double base, double peak_ratio = 0.0) const;
+
+ private:
+  void regrid(std::uint8_t new_level, std::int32_t new_offset);
+};
+
+// The points within a band of a patch's highest point (the top layer, sign +1) or of
+// its lowest (the bottom layer, sign −1), exact to a quarter band: kSub sub-bins of
+// q = band/4 on a lattice, sliding with the extreme point. (An incremental sum of the
+// points near the top when they arrived kept every point of a face scanned bottom-up:
+// each new point raised the top by less than the band, and the layer became the face.)
+struct EdgeLayer {
+  static constexpr int kSub = 5;  // the band and the sub-bin the extreme point is in
+  std::array<std::uint32_t, kSub> count{};
+  std::array<float, kSub> sum{};
+  std::int32_t edge = 0;  // lattice index of the extreme point's sub-bin; sub-bin k is edge − sign·k
+  bool empty = true;
+
+  void add(float z, double q, int sign);
+  void merge(const EdgeLayer& other, int sign);
+  std::uint32_t points() const;
+  double mean() const;  // NaN when empty
 };
 
 // One vertical interval of a cell with points in it.
@@ -65,18 +124,21 @@ struct SurfacePatch {
   float lo = 0.0f, hi = 0.0f;  // m, lowest and highest point
   float mean = 0.0f;           // of all points (Welford's running mean)
   float m2 = 0.0f;             // sum of squared deviations from the mean (Welford)
-  float top_sum = 0.0f;        // sum of the points within surface_band of hi when they arrived
-  float base_sum = 0.0f;       // the same for the bottom layer: points within surface_band of lo
   std::uint32_t count = 0;
-  std::uint32_t top_count = 0;
-  std::uint32_t base_count = 0;
-  double height() const { return top_count > 0 ? static_cast<double>(top_sum) / top_count : hi; }
-  double base_height() const { return base_count > 0 ? static_cast<double>(base_sum) / base_count : lo; }
+  EdgeLayer top;               // the points within surface_band of hi (to a quarter band)
+  EdgeLayer bottom;            // the points within surface_band of lo
+  HeightHistogram histogram;   // of its points that may lie on a horizontal surface (steep enough beams)
+  std::uint32_t top_count() const { return top.points(); }
+  std::uint32_t base_count() const { return bottom.points(); }
+  double height() const { return top.empty ? hi : top.mean(); }            // the top layer's mean
+  double base_height() const { return bottom.empty ? lo : bottom.mean(); }  // the bottom layer's
   double variance() const { return count > 1 ? static_cast<double>(m2) / (count - 1) : 0.0; }
 };
 
 struct ElevationCell {
-  std::array<SurfacePatch, 4> patches{};  // sorted by height, `used` of them valid
+  // Sorted by height, the first `used` valid. On the heap and grown as patches appear:
+  // a patch is 256 bytes (its histogram and layers) and most cells hold one.
+  std::vector<SurfacePatch> patches;
   std::uint8_t used = 0;
   const SurfacePatch& ground() const { return patches[0]; }
 };
@@ -131,8 +193,10 @@ class ElevationMap {
   ElevationGrid grid(double x0, double y0, int nx, int ny) const;
 
  private:
-  void add_point(ElevationCell& cell, float z);
-  // The height the ground patch of cell (ix, iy) stands for (the rule: file comment).
+  // surface_return: the point may lie on a horizontal surface (ElevationMapParams::surface_min_incidence_deg).
+  void add_point(ElevationCell& cell, float z, bool surface_return);
+  // The height the ground patch of cell (ix, iy) stands for (the rule: file comment);
+  // NaN when its points are only the tail of a neighbour's face (the cell is unknown).
   double surface_height(std::int32_t ix, std::int32_t iy) const;
   // Points of the cell's ground patch above its bottom layer (0 for an empty cell).
   std::uint32_t elevated_points(std::int32_t ix, std::int32_t iy) const;
