@@ -45,6 +45,7 @@
 #include "rescuemap/terrain/elevation_map.hpp"
 #include "rescuemap/terrain/traversability.hpp"
 #include "bench_args.hpp"
+#include "map_config.hpp"
 #include "bench_stats.hpp"
 
 using namespace rescuemap;
@@ -366,19 +367,12 @@ int main(int argc, char** argv) {
   } else {
     for (std::size_t i = 0; i < run.num_stops(); ++i) stops.push_back(run.stop(i));
     std::printf("simulated %zu stops (seed %d) in %.1f s\n", stops.size(), seed, now_s() - t0);
-    // Metascan with the demo's settings: profiles/demo.yaml, the file `rescuemap demo` carries compiled in.
-    MapperParams mp;
-    {
-      const fs::path profile = fs::path(RESCUEMAP_PROFILES_DIR) / "demo.yaml";
-      std::ifstream in(profile);
-      if (!in) {
-        std::fprintf(stderr, "error: cannot read %s\n", profile.c_str());
-        return 1;
-      }
-      std::ostringstream text;
-      text << in.rdbuf();
-      config::read_yaml_text(mapper_schema(), text.str(), mp, profile.string());
-    }
+    // Metascan with the demo's settings: profiles/demo.yaml, the file `rescuemap demo` carries
+    // compiled in; BENCH_MAP_YAML: profile keys over it, e.g. "icp: {minimizer: gicp}".
+    app::MapConfig config;
+    app::load_map_profile(fs::path(RESCUEMAP_PROFILES_DIR) / "demo.yaml", config);
+    if (const char* extra = std::getenv("BENCH_MAP_YAML")) app::apply_map_yaml_text(extra, config, "BENCH_MAP_YAML");
+    MapperParams mp = config.mapper;
     mp.strategy = Strategy::kMetascan;
     mp.icp.threads = 2;
     mp.threads = 2;
