@@ -106,6 +106,10 @@ int run(int argc, char** argv) {
       p.max_dist = max_dist;
       p.max_iterations = iterations;
       p.threads = threads;
+      // BENCH_COV_K / BENCH_COV_EPS: GICP's neighbourhood and plane regularisation (CovarianceParams).
+      if (const char* v = std::getenv("BENCH_COV_K")) p.covariance.k = bench::parse_number<int>(v, "BENCH_COV_K", 3, 1000);
+      if (const char* v = std::getenv("BENCH_COV_EPS"))
+        p.covariance.epsilon = bench::parse_number<double>(v, "BENCH_COV_EPS", 1e-9, 1.0);
       const double t0 = now_s();
       // Everything a user pays for per pair: the reduction, index, normals or covariances, ICP.
       const PointCloud a = voxel_reduce(a_raw, voxel);
