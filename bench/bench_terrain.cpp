@@ -19,6 +19,9 @@
 //   BENCH_TERRAIN_ANCHOR_FIRST=1: place the map by the first stop's true pose instead.
 //   BENCH_TERRAIN_LAYER_SHARE, BENCH_TERRAIN_LEAK_RATIO: ElevationMapParams overrides.
 //   BENCH_TERRAIN_WORST=1: print the largest surface-cell height errors.
+//   BENCH_MAP_YAML: map profile keys over demo.yaml (e.g. "icp: {minimizer: gicp}").
+//   BENCH_TERRAIN_BOUNDS="rmse_cm=3.2,free=85,...": check the headline figures (check_bounds
+//     below lists the keys); exit 1 when one is missed (the CI test in bench/CMakeLists.txt).
 
 #include <algorithm>
 #include <array>
@@ -31,6 +34,7 @@
 #include <map>
 #include <sstream>
 #include <tuple>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -183,8 +187,19 @@ void write_error_diagnostics(const Setup& su, const ElevationMap& map, const Ele
   write_png(std::filesystem::path(su.out) / ("errors_" + tag + ".png"), img);
 }
 
+// The headline figures of one evaluation (BENCH_TERRAIN_BOUNDS checks them).
+struct Figures {
+  double rmse_cm = 0.0;         // elevation RMSE on the surface cells
+  double free_right = 0.0;      // % of the observed true-free cells called free
+  double blocked_right = 0.0;   // % of the observed true-blocked cells called blocked
+  double blocked_free = 0.0;    // % of them called free (the dangerous error)
+  double free_blocked = 0.0;    // % of the observed true-free cells called blocked
+  double update_ms = 0.0;       // median grid update per scan
+};
+
 // Builds the grid scan by scan from the given world-frame poses and compares it with the truth.
-void evaluate(const Setup& su, const std::vector<Transform>& T_world_robot, const char* label, const std::string& tag) {
+Figures evaluate(const Setup& su, const std::vector<Transform>& T_world_robot, const char* label, const std::string& tag) {
+  Figures fig;
   ElevationMap map(su.ep);
   const Eigen::Vector3d sensor_in_robot(0.17, 0.0, 0.45);  // mount.hpp defaults: tilt axis + scanner offset
   std::vector<double> update_ms;
@@ -199,6 +214,7 @@ void evaluate(const Setup& su, const std::vector<Transform>& T_world_robot, cons
     update_ms.push_back(1e3 * (now_s() - a));
     max_pts = std::max(max_pts, world.size());
   }
+  fig.update_ms = median(update_ms);
   std::printf("\n== %s ==\ngrid update per scan: median %.1f ms, max %.1f ms (scans of up to %zu points)\n", label,
               median(update_ms), *std::max_element(update_ms.begin(), update_ms.end()), max_pts);
   const ElevationGrid est = map.grid(su.x0, su.y0, su.nx, su.ny);
@@ -241,6 +257,7 @@ void evaluate(const Setup& su, const std::vector<Transform>& T_world_robot, cons
                   est.height[k], est.min[k], est.max[k], est.count[k], est.levels[k], su.truth.height[k]);
     }
   }
+  fig.rmse_cm = 100.0 * std::sqrt(se_surf / std::max<std::size_t>(n_surf, 1));
   std::printf("elevation RMSE: %.4f m on %zu surface cells (true top below 1 m, not next to a > 5 cm discontinuity), "
               "median |e| %.4f m; %.4f m on all %zu such cells; %.4f m on all %zu cells known in both (wall tops too)\n",
               std::sqrt(se_surf / std::max<std::size_t>(n_surf, 1)), n_surf, median(abs_err),
@@ -281,6 +298,10 @@ void evaluate(const Setup& su, const std::vector<Transform>& T_world_robot, cons
       std::printf(" (%.1f, %.1f): %d", 0.5 * top[q].second.first, 0.5 * top[q].second.second, top[q].first);
     std::printf("\n");
   }
+  fig.free_right = share(1, 1);
+  fig.blocked_right = share(3, 3);
+  fig.blocked_free = share(3, 1);
+  fig.free_blocked = share(1, 3);
   std::printf("of the cells the map observed (known there):\n");
   std::printf("  free    cells right: %.2f %% (target >= 95 %%); observed %.1f %% of the true free cells\n", share(1, 1), coverage(1));
   std::printf("  risky   cells right: %.2f %%; observed %.1f %%\n", share(2, 2), coverage(2));
@@ -319,11 +340,46 @@ void evaluate(const Setup& su, const std::vector<Transform>& T_world_robot, cons
               ms[1][1] + ms[1][2] + ms[1][3], ms[3][1] + ms[3][2] + ms[3][3]);
   std::printf("  free right %.2f %%, blocked right %.2f %%, blocked called free %zu (%.2f %%), free called blocked %zu "
               "(%.2f %%)\n", share_s(1, 1), share_s(3, 3), ms[3][1], share_s(3, 1), ms[1][3], share_s(1, 3));
+  return fig;
+}
+
+// BENCH_TERRAIN_BOUNDS="rmse_cm=3.2,free=84,blocked=93.5,blocked_free=2,free_blocked=3.5,true_rmse_cm=2.2,update_ms=50":
+// each given figure checked (a minimum for free / blocked, a maximum for the others; true_* on the
+// true-pose run, the rest on the metascan poses). Returns the number of bounds missed (0: all held).
+int check_bounds(const char* spec, const Figures& ms, const Figures& tp) {
+  int missed = 0;
+  std::string text(spec);
+  std::size_t at = 0;
+  while (at < text.size()) {
+    const std::size_t end = std::min(text.find(',', at), text.size());
+    const std::string item = text.substr(at, end - at);
+    at = end + 1;
+    const std::size_t eq = item.find('=');
+    if (eq == std::string::npos) throw std::invalid_argument("BENCH_TERRAIN_BOUNDS: '" + item + "' is not KEY=VALUE");
+    const std::string key = item.substr(0, eq);
+    const double bound = rescuemap::bench::parse_number<double>(item.substr(eq + 1).c_str(), "BENCH_TERRAIN_BOUNDS", -1e9, 1e9);
+    const bool on_true = key.rfind("true_", 0) == 0;
+    const Figures& f = on_true ? tp : ms;
+    const std::string k = on_true ? key.substr(5) : key;
+    double v = 0.0;
+    bool is_min = false;
+    if (k == "rmse_cm") v = f.rmse_cm;
+    else if (k == "free") { v = f.free_right; is_min = true; }
+    else if (k == "blocked") { v = f.blocked_right; is_min = true; }
+    else if (k == "blocked_free") v = f.blocked_free;
+    else if (k == "free_blocked") v = f.free_blocked;
+    else if (k == "update_ms") v = f.update_ms;
+    else throw std::invalid_argument("BENCH_TERRAIN_BOUNDS: unknown key '" + key + "'");
+    const bool ok = is_min ? v >= bound : v <= bound;
+    std::printf("bound %-18s %s %8.3f: %8.3f %s\n", key.c_str(), is_min ? ">=" : "<=", bound, v, ok ? "ok" : "MISSED");
+    if (!ok) ++missed;
+  }
+  return missed;
 }
 
 }  // namespace
 
-int main(int argc, char** argv) {
+int run(int argc, char** argv) {
   using rescuemap::bench::positional;
   const int seed = positional(argc, argv, 1, "seed", 1, 0, 1000000);
   const std::string out = argc > 2 ? argv[2] : "";
@@ -428,8 +484,10 @@ int main(int argc, char** argv) {
   std::printf("grid %d x %d cells of %.2f m from (%.3f, %.3f)\n", su.nx, su.ny, c, su.x0, su.y0);
   if (!out.empty()) fs::create_directories(out);
 
-  evaluate(su, mapped, "metascan poses (its registration errors in play)", "metascan");
-  evaluate(su, truth_poses, "true poses (the terrain code alone)", "true");
+  const Figures f_map = evaluate(su, mapped, "metascan poses (its registration errors in play)", "metascan");
+  const Figures f_true = evaluate(su, truth_poses, "true poses (the terrain code alone)", "true");
+  const char* bounds = std::getenv("BENCH_TERRAIN_BOUNDS");
+  const int missed = bounds != nullptr ? check_bounds(bounds, f_map, f_true) : 0;
 
   if (!out.empty() && !reuse) {
     // The run as a dump with world-frame poses, for `rescuemap terrain`.
@@ -461,5 +519,8 @@ int main(int argc, char** argv) {
     write_cloud(fs::path(out) / "truth.ply", surface);
     std::printf("\nwrote %s/dump and %s/dump_truth\n", out.c_str(), out.c_str());
   }
-  return 0;
+  if (missed > 0) std::fprintf(stderr, "bench_terrain: %d bound(s) of BENCH_TERRAIN_BOUNDS missed\n", missed);
+  return missed > 0 ? 1 : 0;
 }
+
+int main(int argc, char** argv) { return rescuemap::bench::guarded_main(argc, argv, run); }
