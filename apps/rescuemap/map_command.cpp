@@ -325,6 +325,7 @@ int run_map(const MapCli& cli) {
                     {"converged", rs.converged}, {"initial_error", rs.initial_error},
                     {"final_error", rs.final_error}, {"time_ms", rs.time_ms}};
     rep["relax"]["rounds"] = rs.rounds;
+    rep["relax"]["outlier_bound_m"] = rs.outlier_bound_m;
     if (rs.ran && !cli.quiet)
       std::printf("relaxation: %d rounds, %d links of %d candidates, %d outlier edges, error %.4g -> %.4g in %d "
                   "iterations, %.0f ms\n",

@@ -182,7 +182,7 @@ struct Mapper::Impl {
     rp.edge_scale = edge_scale;
     RelaxResult r = relax_pose_graph(graph, rp);
     const double initial = r.initial_error;
-    const double outlier_m = params.relax.outlier_m > 0.0 ? params.relax.outlier_m : 2.0 * final_distance(icp_run);
+    const double outlier_m = relax_outlier_bound(params.relax, icp_run);
     for (int round = 0; round < 3; ++round) {
       int dropped = 0;
       for (std::size_t k = 0; k < graph.num_edges(); ++k) {
@@ -586,6 +586,7 @@ struct Mapper::Impl {
                                       EdgeType::kLumLink},
                                      &relax_summary.outlier_edges);
       if (first) relax_summary.initial_error = r.initial_error;
+      relax_summary.outlier_bound_m = relax_outlier_bound(params.relax, icp_run);
       first = false;
       relax_summary.rounds = round + 1;
       relax_summary.iterations += r.iterations;

@@ -382,6 +382,8 @@ TEST(Mapper, RelaxationWithLoopClosingKeepsTheFirstScanAndImprovesTheGraph) {
   EXPECT_GE(rs.loop_candidates, 3);
   EXPECT_GE(rs.loop_edges, 3);
   EXPECT_LE(rs.final_error, rs.initial_error);
+  // relax.outlier_m 0: the outlier bound is derived, twice the final correspondence distance (2 × 5 cm).
+  EXPECT_DOUBLE_EQ(rs.outlier_bound_m, 0.1);
   EXPECT_EQ(relaxed.pose(0).matrix(), first.matrix());
   EXPECT_GT(relaxed.pose_version(), version);
   int loops = 0;
@@ -409,6 +411,20 @@ TEST(Mapper, RelaxationWithLoopClosingKeepsTheFirstScanAndImprovesTheGraph) {
   EXPECT_LT(worst_relaxed, 0.01) << "plain " << worst_plain << " relaxed " << worst_relaxed;
   EXPECT_LE(worst_relaxed, std::max(worst_plain, 0.01));
   EXPECT_GT(relaxed.map_points().size(), 1000u);  // the map was rebuilt from the relaxed poses
+}
+
+TEST(Mapper, RelaxOutlierBoundIsGivenOrTwiceTheFinalDistance) {
+  RelaxMapperParams r;
+  IcpParams icp;
+  icp.max_dist = 0.5;
+  icp.shrink = 0.9;
+  icp.min_dist = 0.03;
+  EXPECT_DOUBLE_EQ(relax_outlier_bound(r, icp), 0.06);  // shrinking: 2 × min_dist
+  icp.shrink = 1.0;
+  icp.max_dist = 0.3;
+  EXPECT_DOUBLE_EQ(relax_outlier_bound(r, icp), 0.6);  // fixed distance: 2 × max_dist
+  r.outlier_m = 0.25;
+  EXPECT_DOUBLE_EQ(relax_outlier_bound(r, icp), 0.25);  // given
 }
 
 TEST(Mapper, RelaxParametersAreRefusedWithTheirRange) {

@@ -81,6 +81,7 @@ struct RelaxSummary {
   int loop_candidates = 0;     // link registrations tried (all rounds)
   int loop_edges = 0;          // links accepted in the last round
   int outlier_edges = 0;       // registration edges switched off as contradicted by the relaxed poses
+  double outlier_bound_m = 0;  // m, the translation bound they were tested against (relax_outlier_bound)
   int iterations = 0;          // Levenberg-Marquardt iterations
   bool converged = false;
   double initial_error = 0.0;  // Σ eᵀΩe over the scan graph before

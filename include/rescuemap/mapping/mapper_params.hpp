@@ -68,6 +68,13 @@ struct RelaxMapperParams {
   void validate() const;
 };
 
+// The translation bound of the relaxation's outlier test: relax.outlier_m when set, else
+// twice the final correspondence distance of `icp` (the mapper's registrations as they
+// run, the adaptive distance included).
+inline double relax_outlier_bound(const RelaxMapperParams& relax, const IcpParams& icp) {
+  return relax.outlier_m > 0.0 ? relax.outlier_m : 2.0 * final_distance(icp);
+}
+
 struct MapperParams {
   Strategy strategy = Strategy::kMetascan;
   // The ICP layer's parameters (distance schedule: max_dist, shrink, min_dist). In the
