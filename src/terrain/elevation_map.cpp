@@ -41,13 +41,13 @@ void merge_into(SurfacePatch& a, const SurfacePatch& b) {
 // 0 keeps the extreme points alone: 10 µm).
 double edge_quantum(const ElevationMapParams& p) { return p.surface_band > 0.0 ? 0.25 * p.surface_band : 1e-5; }
 
-// The finest bin width of the patches' height histograms: a quarter of the surface
-// band, so a band-wide layer is found to a quarter of its height while the patch is
-// low (16 bins: 16 cm at 4 cm bands), coarser as it grows.
 // A surface layer holds this many times the points of the layers just above and below
 // it (HeightHistogram::densest): a floor under a face's sparse tail, a box top.
 constexpr double kPeakRatio = 2.0;
 
+// The finest bin width of the patches' height histograms: a quarter of the surface
+// band, so a band-wide layer is found to a quarter of its height while the patch is
+// low (16 bins: 16 cm at 4 cm bands), coarser as it grows.
 double histogram_base(const ElevationMapParams& p) { return p.surface_band > 0.0 ? 0.25 * p.surface_band : 0.01; }
 
 void erase_patch(ElevationCell& c, int k) {
@@ -65,13 +65,8 @@ void EdgeLayer::add(float z, double q, int sign) {
     empty = false;
   }
   const std::int64_t depth = static_cast<std::int64_t>(sign) * (static_cast<std::int64_t>(edge) - idx);
-  if (depth < 0) {  // a new extreme: the layer slides, sub-bins beyond the band drop out
-    const std::int64_t m = -depth;
-    for (int k = kSub - 1; k >= 0; --k) {
-      const bool keep = k - m >= 0;
-      count[static_cast<std::size_t>(k)] = keep ? count[static_cast<std::size_t>(k - m)] : 0u;
-      sum[static_cast<std::size_t>(k)] = keep ? sum[static_cast<std::size_t>(k - m)] : 0.0f;
-    }
+  if (depth < 0) {  // a new extreme: the layer slides to it
+    slide(-depth);
     edge = idx;
   }
   const std::int64_t k = std::max<std::int64_t>(depth, 0);
@@ -88,11 +83,7 @@ void EdgeLayer::merge(const EdgeLayer& o, int sign) {
   }
   const std::int64_t d = static_cast<std::int64_t>(sign) * (static_cast<std::int64_t>(edge) - o.edge);
   if (d < 0) {  // the other's extreme is beyond ours: slide to it
-    for (int k = kSub - 1; k >= 0; --k) {
-      const bool keep = k + d >= 0;
-      count[static_cast<std::size_t>(k)] = keep ? count[static_cast<std::size_t>(k + d)] : 0u;
-      sum[static_cast<std::size_t>(k)] = keep ? sum[static_cast<std::size_t>(k + d)] : 0.0f;
-    }
+    slide(-d);
     edge = o.edge;
   }
   const std::int64_t shift = static_cast<std::int64_t>(sign) * (static_cast<std::int64_t>(edge) - o.edge);  // >= 0
@@ -101,6 +92,14 @@ void EdgeLayer::merge(const EdgeLayer& o, int sign) {
     if (t >= kSub) break;
     count[static_cast<std::size_t>(t)] += o.count[static_cast<std::size_t>(k)];
     sum[static_cast<std::size_t>(t)] += o.sum[static_cast<std::size_t>(k)];
+  }
+}
+
+void EdgeLayer::slide(std::int64_t m) {
+  for (int k = kSub - 1; k >= 0; --k) {
+    const bool keep = k - m >= 0;
+    count[static_cast<std::size_t>(k)] = keep ? count[static_cast<std::size_t>(k - m)] : 0u;
+    sum[static_cast<std::size_t>(k)] = keep ? sum[static_cast<std::size_t>(k - m)] : 0.0f;
   }
 }
 
@@ -133,16 +132,23 @@ void HeightHistogram::regrid(std::uint8_t new_level, std::int32_t new_offset) {
   offset = new_offset;
 }
 
+void HeightHistogram::occupied(std::uint8_t at_level, std::int64_t& lo, std::int64_t& hi) const {
+  int first = 0, last = kBins - 1;
+  while (count[static_cast<std::size_t>(first)] == 0) ++first;
+  while (count[static_cast<std::size_t>(last)] == 0) --last;
+  const std::int64_t f = std::int64_t{1} << (at_level - level);
+  lo = floor_div(offset + first, f);
+  hi = floor_div(offset + last, f);
+}
+
 void HeightHistogram::add(float z, double base) {
   if (total == 0) {
     *this = HeightHistogram{};
     offset = static_cast<std::int32_t>(lattice(z, base));
   } else {
     // The occupied bins and z, on coarser lattices until they span at most kBins.
-    int first = 0, last = kBins - 1;
-    while (count[static_cast<std::size_t>(first)] == 0) ++first;
-    while (count[static_cast<std::size_t>(last)] == 0) --last;
-    std::int64_t lo = offset + first, hi = offset + last;
+    std::int64_t lo = 0, hi = 0;
+    occupied(level, lo, hi);
     std::uint8_t l = level;
     for (;;) {
       const std::int64_t zi = lattice(z, std::ldexp(base, l));
@@ -170,20 +176,12 @@ void HeightHistogram::merge(const HeightHistogram& other) {
   }
   HeightHistogram b = other;
   const std::uint8_t l0 = std::max(level, b.level);
-  auto span_at = [](const HeightHistogram& h, std::uint8_t l, std::int64_t& lo, std::int64_t& hi) {
-    int first = 0, last = kBins - 1;
-    while (h.count[static_cast<std::size_t>(first)] == 0) ++first;
-    while (h.count[static_cast<std::size_t>(last)] == 0) --last;
-    const std::int64_t f = std::int64_t{1} << (l - h.level);
-    lo = floor_div(h.offset + first, f);
-    hi = floor_div(h.offset + last, f);
-  };
   std::uint8_t l = l0;
   std::int64_t a = 0, z = 0;
   for (;; ++l) {
     std::int64_t lo1 = 0, hi1 = 0, lo2 = 0, hi2 = 0;
-    span_at(*this, l, lo1, hi1);
-    span_at(b, l, lo2, hi2);
+    occupied(l, lo1, hi1);
+    b.occupied(l, lo2, hi2);
     a = std::min(lo1, lo2);
     z = std::max(hi1, hi2);
     if (z - a < kBins || l >= 40) break;
@@ -388,11 +386,14 @@ const ElevationCell* ElevationMap::cell_at(double x, double y) const {
   return it == cells_.end() ? nullptr : &it->second;
 }
 
-std::uint32_t ElevationMap::elevated_points(std::int32_t ix, std::int32_t iy) const {
-  const auto it = cells_.find(key(ix, iy));
-  if (it == cells_.end() || it->second.used == 0) return 0;
-  const SurfacePatch& p = it->second.ground();
-  return p.count - std::min(p.count, p.base_count());
+template <typename F>
+void ElevationMap::for_each_neighbour(std::int32_t ix, std::int32_t iy, F&& f) const {
+  for (int dj = -1; dj <= 1; ++dj)
+    for (int di = -1; di <= 1; ++di) {
+      if (di == 0 && dj == 0) continue;
+      const auto it = cells_.find(key(ix + di, iy + dj));
+      if (it != cells_.end() && it->second.used > 0) f(it->second.ground());
+    }
 }
 
 double ElevationMap::surface_height(std::int32_t ix, std::int32_t iy) const {
@@ -412,18 +413,13 @@ double ElevationMap::surface_height(std::int32_t ix, std::int32_t iy) const {
   if (any.count < min_pts) {
     bool tail = false, supported = false;
     const double h = p.height(), band = params_.surface_band;
-    for (int dj = -1; dj <= 1; ++dj)
-      for (int di = -1; di <= 1; ++di) {
-        if (di == 0 && dj == 0) continue;
-        const auto it = cells_.find(key(ix + di, iy + dj));
-        if (it == cells_.end() || it->second.used == 0) continue;
-        const SurfacePatch& q = it->second.ground();
-        if (static_cast<double>(elevated_points(ix + di, iy + dj)) >= params_.leak_ratio * static_cast<double>(p.count) &&
-            static_cast<double>(p.lo) > q.base_height() + band)
-          tail = true;
-        if (q.top_count() >= min_pts && h >= q.height() - band && h <= static_cast<double>(q.hi) + band)
-          supported = true;
-      }
+    for_each_neighbour(ix, iy, [&](const SurfacePatch& q) {
+      if (static_cast<double>(q.raised_points()) >= params_.leak_ratio * static_cast<double>(p.count) &&
+          static_cast<double>(p.lo) > q.base_height() + band)
+        tail = true;
+      if (q.top_count() >= min_pts && h >= q.height() - band && h <= static_cast<double>(q.hi) + band)
+        supported = true;
+    });
     if (tail && !supported) return std::numeric_limits<double>::quiet_NaN();
   }
   // A top of fewer than min_top_points over a peak layer that holds at least that many
@@ -449,12 +445,12 @@ double ElevationMap::surface_height(std::int32_t ix, std::int32_t iy) const {
   // here the dense layer stands (the floor, or a box top against that wall). A face on
   // the edge between two cells leaves both about equal: both keep their top, as the
   // face belongs to both.
-  const std::uint32_t own = p.count - std::min(p.count, p.base_count());
-  for (int dj = -1; dj <= 1; ++dj)
-    for (int di = -1; di <= 1; ++di)
-      if ((di != 0 || dj != 0) &&
-          static_cast<double>(elevated_points(ix + di, iy + dj)) >= params_.leak_ratio * static_cast<double>(own))
-        return dense.mean;
+  const double own = p.raised_points();
+  bool leak = false;
+  for_each_neighbour(ix, iy, [&](const SurfacePatch& q) {
+    leak = leak || static_cast<double>(q.raised_points()) >= params_.leak_ratio * own;
+  });
+  if (leak) return dense.mean;
   return p.height();
 }
 

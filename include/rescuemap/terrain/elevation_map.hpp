@@ -27,6 +27,7 @@
 // face in the cell, an obstacle as high as its top (ElevationMap::surface_height).
 // Per patch: min, max, mean, count and variance of all its points.
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstddef>
@@ -97,6 +98,8 @@ struct HeightHistogram {
 
  private:
   void regrid(std::uint8_t new_level, std::int32_t new_offset);
+  // Lattice indices of the lowest and highest occupied bins at `at_level` (>= level); not empty.
+  void occupied(std::uint8_t at_level, std::int64_t& lo, std::int64_t& hi) const;
 };
 
 // The points within a band of a patch's highest point (the top layer, sign +1) or of
@@ -115,6 +118,9 @@ struct EdgeLayer {
   void merge(const EdgeLayer& other, int sign);
   std::uint32_t points() const;
   double mean() const;  // NaN when empty
+
+ private:
+  void slide(std::int64_t m);  // every sub-bin m deeper; those beyond the band drop out
 };
 
 // One vertical interval of a cell with points in it.
@@ -130,6 +136,7 @@ struct SurfacePatch {
   HeightHistogram histogram;   // of its points that may lie on a horizontal surface (steep enough beams)
   std::uint32_t top_count() const { return top.points(); }
   std::uint32_t base_count() const { return bottom.points(); }
+  std::uint32_t raised_points() const { return count - std::min(count, base_count()); }  // above the bottom layer
   double height() const { return top.empty ? hi : top.mean(); }            // the top layer's mean
   double base_height() const { return bottom.empty ? lo : bottom.mean(); }  // the bottom layer's
   double variance() const { return count > 1 ? static_cast<double>(m2) / (count - 1) : 0.0; }
@@ -198,8 +205,9 @@ class ElevationMap {
   // The height the ground patch of cell (ix, iy) stands for (the rule: file comment);
   // NaN when its points are only the tail of a neighbour's face (the cell is unknown).
   double surface_height(std::int32_t ix, std::int32_t iy) const;
-  // Points of the cell's ground patch above its bottom layer (0 for an empty cell).
-  std::uint32_t elevated_points(std::int32_t ix, std::int32_t iy) const;
+  // Calls f(ground patch) for each of the 8 neighbours of cell (ix, iy) that holds points.
+  template <typename F>
+  void for_each_neighbour(std::int32_t ix, std::int32_t iy, F&& f) const;
   ElevationMapParams params_;
   std::unordered_map<std::uint64_t, ElevationCell> cells_;
   std::int32_t ix_min_ = std::numeric_limits<std::int32_t>::max(), ix_max_ = std::numeric_limits<std::int32_t>::min();
