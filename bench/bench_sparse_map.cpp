@@ -15,6 +15,7 @@
 // that must grow. Reported per thread count: median and max wall time of the
 // runs, and the median CPU time of the calling thread (the load-independent
 // figure at 1 thread on the shared machine; at 2 threads it covers the caller only).
+// Last, the refill of a loop closure: every map point moved, into a fresh table or in place.
 
 #include <algorithm>
 #include <chrono>
@@ -24,6 +25,8 @@
 #include <random>
 #include <string>
 #include <vector>
+
+#include <Eigen/Geometry>
 
 #include "rescuemap/mapping/sparse_point_map.hpp"
 #include "rescuemap/search/incremental_index.hpp"
@@ -133,6 +136,28 @@ int main(int argc, char** argv) {
       t.push_back(now_ms() - t0);
     }
     std::printf("static kdtree rebuild + query (thesis-style) median %.1f ms\n", median(t));
+  }
+  {
+    // A loop closure moves every map point with its scan (MapStore::move_points): the
+    // same points, turned 1° and shifted 2 cm, refill the table. A fresh table grown by
+    // doubling (the way before 2026-12-22) against refilling the one the map holds.
+    const Eigen::Matrix3f R = Eigen::AngleAxisf(0.0175f, Eigen::Vector3f::UnitZ()).toRotationMatrix();
+    std::vector<Point3f> moved;
+    moved.reserve(base.size());
+    for (const Point3f& p : base.points()) moved.push_back(R * p + Point3f(0.02f, 0.0f, 0.0f));
+    std::vector<double> fresh, refill;
+    for (int r = 0; r < runs; ++r) {
+      SparsePointMap m = base;  // the copy is not timed
+      t0 = now_ms();
+      SparsePointMap f(d_min);
+      f.append_unchecked(moved);
+      fresh.push_back(now_ms() - t0);
+      t0 = now_ms();
+      m.replace_unchecked(moved);
+      refill.push_back(now_ms() - t0);
+    }
+    std::printf("move the map (%zu points): fresh table median %.1f ms, replace_unchecked median %.1f ms (%.2fx)\n",
+                moved.size(), median(fresh), median(refill), median(fresh) / median(refill));
   }
   return 0;
 }

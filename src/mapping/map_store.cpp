@@ -94,10 +94,11 @@ void MapStore::move_points(std::span<const Transform> correction_by_owner) {
     if (params_.covariances) covariances_[k] = rotate_covariance(R[o], covariances_[k]);
   }
   if (sparse_) {
-    // A fresh table over the moved points, in the same order (owners_ stays aligned:
-    // every moved point is finite, so append_unchecked keeps all of them).
-    sparse_.emplace(params_.sparse_min_dist);
-    sparse_->append_unchecked(moved);
+    // The table refilled with the moved points, in the same order and in the memory it
+    // holds (owners_ stays aligned: every moved point is finite, so all are kept). A
+    // fresh table, grown by doubling in fresh pages, took 44 ms for 271k points on
+    // hannover1 000-214, most of a closure's stall.
+    sparse_->replace_unchecked(moved);
   } else {
     dense_ = std::move(moved);
   }

@@ -1,6 +1,7 @@
 #include "rescuemap/mapping/sparse_point_map.hpp"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <cstdint>
 
@@ -295,6 +296,32 @@ void SparsePointMap::append_unchecked(std::span<const Point3f> points) {
     if (p.allFinite()) add_point(p);
   migrate(std::max({credit_, kMinMigrate, old_slots_.size() >> kMinMigrateShift}));
   credit_ = 0;
+}
+
+void SparsePointMap::replace_unchecked(std::span<const Point3f> points) {
+  require_in_range("sparse map size", static_cast<double>(points.size()), 0.0, static_cast<double>(kEmpty - 1));
+  // The table the map holds now (load below 1/2 for as many cells as it has: the
+  // moved points fill about as many; a few more than fit start a doubling, as always).
+  const std::size_t want = std::bit_ceil(std::max<std::size_t>(1024, 2 * (cells_ + 1)));
+  old_slots_.release();
+  new_filter_.release();
+  cursor_ = credit_ = cells_ = 0;
+  slots_.reset_zeroed(want);
+  filter_.reset_zeroed(want * kFilterBitsPerSlot / 64);
+  points_.clear();
+  buckets_.clear();
+  points_.reserve(points.size());
+  const std::size_t mask = slots_.size() - 1;
+  const std::size_t n = points.size();
+  // Two prefetch stages as in insert(): the slot of the point 2·kAhead on, then the
+  // newest bucket of the point kAhead on (its slot is in cache by then; a cell not
+  // seen yet has none, and its new bucket goes at the end of buckets_).
+  for (std::size_t i = 0; i < n; ++i) {
+    if (i + 2 * kAhead < n && points[i + 2 * kAhead].allFinite())
+      __builtin_prefetch(&slots_[hash_of(key_of(points[i + 2 * kAhead])) & mask]);
+    if (i + kAhead < n) prefetch_own_bucket(points[i + kAhead]);
+    if (points[i].allFinite()) add_point(points[i]);
+  }
 }
 
 SparseInsertResult SparsePointMap::insert(std::span<const Point3f> scan, int threads,

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <random>
 #include <vector>
 
@@ -214,6 +215,43 @@ TEST(SparsePointMap, AppendUncheckedGrowsAcrossDoublingsAndFindsEveryPoint) {
     ASSERT_TRUE(map.has_point_within_min_dist(pts[i] + Point3f(0.004f, -0.004f, 0.004f))) << i;
   }
   EXPECT_LE(2 * map.cell_count(), map.table_capacity() + 2);
+}
+
+TEST(SparsePointMap, ReplaceUncheckedIsClearThenAppendInTheSameMemory) {
+  // A loop closure moves every map point with its scan and refills the table in place
+  // (MapStore::move_points). The result must be the map a fresh append_unchecked gives:
+  // the same points in the same order, the same answers, and inserts after it alike;
+  // also when the moved points need more cells than the table holds (it doubles) and
+  // when some are not finite (dropped).
+  std::mt19937 rng(17);
+  const double d_min = 0.02;
+  SparsePointMap map(d_min);
+  for (int s = 0; s < 8; ++s) map.insert(random_scan(rng, 2500, 1.0f, Point3f(0.2f * s, -0.5f, 0.0f)));
+  const Eigen::Matrix3f R = Eigen::AngleAxisf(0.3f, Eigen::Vector3f(0.2f, 0.3f, 1.0f).normalized()).toRotationMatrix();
+  for (const float grow : {1.0f, 6.0f}) {
+    std::vector<Point3f> moved;
+    for (const Point3f& p : map.points()) moved.push_back(grow * (R * p) + Point3f(0.4f, -0.1f, 0.05f));
+    moved.push_back(Point3f(std::numeric_limits<float>::quiet_NaN(), 0.0f, 0.0f));
+    SparsePointMap fresh(d_min);
+    fresh.append_unchecked(moved);
+    const std::size_t capacity_before = map.table_capacity();
+    map.replace_unchecked(moved);
+    ASSERT_EQ(map.size(), moved.size() - 1) << "grow " << grow;
+    ASSERT_EQ(map.size(), fresh.size());
+    for (std::size_t i = 0; i < map.size(); ++i) ASSERT_EQ(map.points()[i], moved[i]) << i;
+    EXPECT_EQ(map.cell_count(), fresh.cell_count());
+    EXPECT_LE(2 * map.cell_count(), map.table_capacity() + 2);
+    if (grow > 1.0f) {
+      EXPECT_GT(map.table_capacity(), capacity_before);  // spread out: more cells
+    }
+    std::vector<Point3f> ref(moved.begin(), moved.end() - 1);
+    expect_queries_match(map, ref, rng, Point3f(-1.0f, -1.5f, -1.0f) * grow, 3.0f * grow, 3000);
+    const auto scan = random_scan(rng, 2000, 1.5f * grow, Point3f(-0.3f, -0.6f, -0.1f) * grow);
+    SparsePointMap fresh_copy = fresh;
+    EXPECT_EQ(map.insert(scan, 2).added, fresh_copy.insert(scan, 1).added);
+    ASSERT_EQ(map.size(), fresh_copy.size());
+    for (std::size_t i = 0; i < map.size(); ++i) ASSERT_EQ(map.points()[i], fresh_copy.points()[i]);
+  }
 }
 
 TEST(SparsePointMap, InsertIntoACopyLeavesTheOriginalAlone) {
