@@ -77,6 +77,12 @@ int run(int argc, char** argv) {
   const Transform T_robot_lidar = make_transform(Eigen::Matrix3d::Identity(), Eigen::Vector3d(0.0, 0.0, 0.6));
   const Transform delta = make_transform(rotation_from_rpy(0.0, 0.0, std::numbers::pi / 180.0), Eigen::Vector3d(0.5, 0.0, 0.0));
 
+  // BENCH_COV_K / BENCH_COV_EPS: GICP's neighbourhood and plane regularisation (CovarianceParams).
+  CovarianceParams covariance;
+  if (const char* v = std::getenv("BENCH_COV_K")) covariance.k = bench::parse_number<int>(v, "BENCH_COV_K", 3, 1000);
+  if (const char* v = std::getenv("BENCH_COV_EPS"))
+    covariance.epsilon = bench::parse_number<double>(v, "BENCH_COV_EPS", 1e-9, 1.0);
+
   const char* names[] = {"svd", "plane", "gicp", "vgicp"};
   Row rows[4];
   std::size_t points = 0, invalid = 0;
@@ -106,10 +112,7 @@ int run(int argc, char** argv) {
       p.max_dist = max_dist;
       p.max_iterations = iterations;
       p.threads = threads;
-      // BENCH_COV_K / BENCH_COV_EPS: GICP's neighbourhood and plane regularisation (CovarianceParams).
-      if (const char* v = std::getenv("BENCH_COV_K")) p.covariance.k = bench::parse_number<int>(v, "BENCH_COV_K", 3, 1000);
-      if (const char* v = std::getenv("BENCH_COV_EPS"))
-        p.covariance.epsilon = bench::parse_number<double>(v, "BENCH_COV_EPS", 1e-9, 1.0);
+      p.covariance = covariance;
       const double t0 = now_s();
       // Everything a user pays for per pair: the reduction, index, normals or covariances, ICP.
       const PointCloud a = voxel_reduce(a_raw, voxel);
