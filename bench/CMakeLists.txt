@@ -92,5 +92,5 @@ endif()
 if(RESCUEMAP_BUILD_TESTS)
   add_test(NAME BenchTerrain.ArenaSeed1WithinBounds COMMAND bench_terrain 1)
   set_tests_properties(BenchTerrain.ArenaSeed1WithinBounds PROPERTIES TIMEOUT 600 ENVIRONMENT
-    "BENCH_TERRAIN_BOUNDS=rmse_cm=3.2,free=85,blocked=94,blocked_free=2.0,free_blocked=3.5,true_rmse_cm=2.2,true_free=86,true_blocked=94,update_ms=50")
+    "BENCH_TERRAIN_BOUNDS=rmse_cm=2.2,free=85,blocked=94,blocked_free=2.0,free_blocked=3.5,true_rmse_cm=2.2,true_free=86,true_blocked=94,update_ms=50")
 endif()

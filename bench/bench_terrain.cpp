@@ -19,6 +19,8 @@
 //   BENCH_TERRAIN_ANCHOR_FIRST=1: place the map by the first stop's true pose instead.
 //   BENCH_TERRAIN_LAYER_SHARE, BENCH_TERRAIN_LEAK_RATIO: ElevationMapParams overrides.
 //   BENCH_TERRAIN_WORST=1: print the largest surface-cell height errors.
+//   BENCH_TERRAIN_ORACLE=1: per stop, the map's rotation error beside ICP against oracle
+//     targets at the true poses (registration_oracle below).
 //   BENCH_MAP_YAML: map profile keys over demo.yaml (e.g. "icp: {minimizer: gicp}").
 //   BENCH_TERRAIN_BOUNDS="rmse_cm=3.2,free=85,...": check the headline figures (check_bounds
 //     below lists the keys); exit 1 when one is missed (the CI test in bench/CMakeLists.txt).
@@ -32,6 +34,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <numbers>
 #include <sstream>
 #include <tuple>
 #include <stdexcept>
@@ -40,11 +43,15 @@
 
 #include "rescuemap/config/yaml.hpp"
 #include "rescuemap/eval/trajectory_error.hpp"
+#include "rescuemap/icp/icp.hpp"
+#include "rescuemap/icp/normals.hpp"
 #include "rescuemap/io/cloud_io.hpp"
 #include "rescuemap/io/dump.hpp"
 #include "rescuemap/io/png_image.hpp"
 #include "rescuemap/mapping/mapper.hpp"
 #include "rescuemap/mapping/mapper_schema.hpp"
+#include "rescuemap/mapping/voxel_reduce.hpp"
+#include "rescuemap/search/kdtree.hpp"
 #include "rescuemap/sim/robot_run.hpp"
 #include "rescuemap/terrain/elevation_map.hpp"
 #include "rescuemap/terrain/traversability.hpp"
@@ -377,6 +384,61 @@ int check_bounds(const char* spec, const Figures& ms, const Figures& tp) {
   return missed;
 }
 
+
+// BENCH_TERRAIN_ORACLE=1: where the map's rotation error comes from. Per stop: the map's
+// error after the fit (rotation, and tilt: the angle between the true and the mapped z
+// axes), and ICP with the mapping's settings (the reduced scan, point-to-plane normals
+// from 10 neighbours) against two oracle targets at the true poses: every other scan (what
+// the data and the minimiser allow), and the scans before it (what a sequential map could
+// give at best), started from the odometry's step after the true pose of the stop before.
+void registration_oracle(const std::vector<SimulatedStop>& stops, const std::vector<Transform>& mapped,
+                         const MapperParams& mp) {
+  const auto tilt_deg = [](const Transform& a, const Transform& b) {
+    const double c = std::clamp(a.linear().col(2).dot(b.linear().col(2)), -1.0, 1.0);
+    return std::acos(c) * 180.0 / std::numbers::pi;
+  };
+  std::vector<std::vector<Point3f>> reduced;
+  for (const SimulatedStop& s : stops) reduced.push_back(voxel_reduce(s.cloud, mp.voxel).points);
+  std::vector<double> map_rot, all_rot, prefix_rot;
+  std::printf("registration oracle (rotation / tilt error in deg, %s ICP from the true pose / odometry):\n",
+              minimizer_name(mp.icp.minimizer).c_str());
+  for (std::size_t i = 0; i < stops.size(); ++i) {
+    const Transform& T_true = stops[i].T_world_robot_true;
+    double res[2][2] = {{0, 0}, {0, 0}};
+    for (int prefix = 0; prefix < 2; ++prefix) {
+      if (prefix == 1 && i == 0) continue;
+      std::vector<Point3f> target;
+      for (std::size_t j = 0; j < stops.size(); ++j) {
+        if (j == i || (prefix == 1 && j > i)) continue;
+        const Eigen::Affine3f T = stops[j].T_world_robot_true.cast<float>();
+        for (const Point3f& p : reduced[j]) target.push_back(T * p);
+      }
+      KdTree tree;
+      tree.build(target);
+      const std::vector<Point3f> normals = estimate_normals(target, tree, NormalParams{});
+      RegistrationTarget rt;
+      rt.index = &tree;
+      rt.points = target;
+      rt.normals = normals;
+      IcpParams ip = mp.icp;
+      ip.threads = 2;
+      const Transform init =
+          prefix == 0 ? T_true
+                      : stops[i - 1].T_world_robot_true * (stops[i - 1].T_odom_robot.inverse() * stops[i].T_odom_robot);
+      const IcpResult r = icp(rt, reduced[i], init, ip);
+      res[prefix][0] = rotation_angle(T_true.inverse() * r.T_target_source) * 180.0 / std::numbers::pi;
+      res[prefix][1] = tilt_deg(T_true, r.T_target_source);
+    }
+    const double m_rot = rotation_angle(T_true.inverse() * mapped[i]) * 180.0 / std::numbers::pi;
+    map_rot.push_back(m_rot);
+    all_rot.push_back(res[0][0]);
+    if (i > 0) prefix_rot.push_back(res[1][0]);
+    std::printf("  stop %2zu: map %.2f / %.2f   vs all others %.3f / %.3f   vs the stops before %.3f / %.3f\n", i,
+                m_rot, tilt_deg(T_true, mapped[i]), res[0][0], res[0][1], res[1][0], res[1][1]);
+  }
+  std::printf("  median rotation error: map %.2f deg, against all other scans %.3f deg, against the stops before %.3f deg\n",
+              median(map_rot), median(all_rot), median(prefix_rot));
+}
 }  // namespace
 
 int run(int argc, char** argv) {
@@ -486,6 +548,12 @@ int run(int argc, char** argv) {
 
   const Figures f_map = evaluate(su, mapped, "metascan poses (its registration errors in play)", "metascan");
   const Figures f_true = evaluate(su, truth_poses, "true poses (the terrain code alone)", "true");
+  if (std::getenv("BENCH_TERRAIN_ORACLE") != nullptr) {
+    app::MapConfig oc;
+    app::load_map_profile(fs::path(RESCUEMAP_PROFILES_DIR) / "demo.yaml", oc);
+    if (const char* extra = std::getenv("BENCH_MAP_YAML")) app::apply_map_yaml_text(extra, oc, "BENCH_MAP_YAML");
+    registration_oracle(stops, mapped, oc.mapper);
+  }
   const char* bounds = std::getenv("BENCH_TERRAIN_BOUNDS");
   const int missed = bounds != nullptr ? check_bounds(bounds, f_map, f_true) : 0;
 

@@ -20,6 +20,15 @@ icp:
   # point-to-point ICP slides along. Seeds 1-5, metascan: ATE 1.3-1.7 cm and 0.21-0.28 deg
   # with it, 1.7-2.5 cm and 0.37-0.60 deg with svd (docs/simulator.md).
   minimizer: plane
+  # Huber weights with the scale estimated every iteration (1.345 x 1.4826 x median
+  # residual; docs/icp.md). A scan that sees new terrain (a corner, the ramps) has points
+  # with no partner in the map, which the unweighted least squares let tilt it: in the
+  # terrain arena (bench_terrain seeds 1-5) the metascan rotation error went from
+  # 0.70-0.80 deg to 0.26-0.80 deg and the position error from 1.9-3.0 cm to 1.1-1.8 cm;
+  # on the default arena (seeds 1-10) it is neutral: ATE 1.49 -> 1.43 cm mean (better on
+  # 5 seeds, worse on 5), rotation 0.277 -> 0.268 deg mean (better on 7; docs/simulator.md),
+  # for 13 % more mapping time.
+  kernel: huber
 
 voxel:
   size: 0.05
