@@ -27,7 +27,10 @@ icp:
   # 0.70-0.80 deg to 0.26-0.80 deg and the position error from 1.9-3.0 cm to 1.1-1.8 cm;
   # on the default arena (seeds 1-10) it is neutral: ATE 1.49 -> 1.43 cm mean (better on
   # 5 seeds, worse on 5), rotation 0.277 -> 0.268 deg mean (better on 7; docs/simulator.md),
-  # for 13 % more mapping time.
+  # for 13 % more mapping time. In the long-corridor laps (bench_sim_laps ... long) it is
+  # better with online loop closing (coarse scanner, 6 seeds: median 4.9 -> 3.3 cm), but a
+  # kernel also weighs down the few points that hold a scan along a corridor: one seed in
+  # six breaks the metascan alone (34 cm; docs/mapping.md).
   kernel: huber
 
 voxel:
