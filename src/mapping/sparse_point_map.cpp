@@ -300,6 +300,9 @@ void SparsePointMap::append_unchecked(std::span<const Point3f> points) {
 
 void SparsePointMap::replace_unchecked(std::span<const Point3f> points) {
   require_in_range("sparse map size", static_cast<double>(points.size()), 0.0, static_cast<double>(kEmpty - 1));
+  const std::span<const Point3f> own = this->points();
+  if (!points.empty() && !own.empty() && points.data() < own.data() + own.size() && own.data() < points.data() + points.size())
+    throw InvalidArgument("SparsePointMap::replace_unchecked: the new points must not be the map's own storage");
   // The table the map holds now (load below 1/2 for as many cells as it has: the
   // moved points fill about as many; a few more than fit start a doubling, as always).
   const std::size_t want = std::bit_ceil(std::max<std::size_t>(1024, 2 * (cells_ + 1)));
@@ -322,6 +325,9 @@ void SparsePointMap::replace_unchecked(std::span<const Point3f> points) {
     if (i + kAhead < n) prefetch_own_bucket(points[i + kAhead]);
     if (points[i].allFinite()) add_point(points[i]);
   }
+  // A doubling that started while filling continues here as after append_unchecked.
+  migrate(std::max({credit_, kMinMigrate, old_slots_.size() >> kMinMigrateShift}));
+  credit_ = 0;
 }
 
 SparseInsertResult SparsePointMap::insert(std::span<const Point3f> scan, int threads,

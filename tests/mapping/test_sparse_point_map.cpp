@@ -252,6 +252,9 @@ TEST(SparsePointMap, ReplaceUncheckedIsClearThenAppendInTheSameMemory) {
     ASSERT_EQ(map.size(), fresh_copy.size());
     for (std::size_t i = 0; i < map.size(); ++i) ASSERT_EQ(map.points()[i], fresh_copy.points()[i]);
   }
+  // Its own storage as the new points is refused (it is cleared before it is read).
+  EXPECT_THROW(map.replace_unchecked(map.points()), InvalidArgument);
+  EXPECT_THROW(map.replace_unchecked(map.points().subspan(3, 10)), InvalidArgument);
 }
 
 TEST(SparsePointMap, InsertIntoACopyLeavesTheOriginalAlone) {
