@@ -22,7 +22,7 @@
 //   BENCH_TERRAIN_ORACLE=1: per stop, the map's rotation error beside ICP against oracle
 //     targets at the true poses (registration_oracle below).
 //   BENCH_MAP_YAML: map profile keys over demo.yaml (e.g. "icp: {minimizer: gicp}").
-//   BENCH_TERRAIN_BOUNDS="rmse_cm=3.2,free=85,...": check the headline figures (check_bounds
+//   BENCH_TERRAIN_BOUNDS="rmse_cm=2.2,free=85,...": check the headline figures (check_bounds
 //     below lists the keys); exit 1 when one is missed (the CI test in bench/CMakeLists.txt).
 
 #include <algorithm>
@@ -384,6 +384,14 @@ int check_bounds(const char* spec, const Figures& ms, const Figures& tp) {
   return missed;
 }
 
+// The mapping's settings: profiles/demo.yaml, the file `rescuemap demo` carries compiled
+// in; BENCH_MAP_YAML: profile keys over it, e.g. "icp: {minimizer: gicp}".
+MapperParams demo_mapper_params() {
+  app::MapConfig config;
+  app::load_map_profile(std::filesystem::path(RESCUEMAP_PROFILES_DIR) / "demo.yaml", config);
+  if (const char* extra = std::getenv("BENCH_MAP_YAML")) app::apply_map_yaml_text(extra, config, "BENCH_MAP_YAML");
+  return config.mapper;
+}
 
 // BENCH_TERRAIN_ORACLE=1: where the map's rotation error comes from. Per stop: the map's
 // error after the fit (rotation, and tilt: the angle between the true and the mapped z
@@ -485,12 +493,8 @@ int run(int argc, char** argv) {
   } else {
     for (std::size_t i = 0; i < run.num_stops(); ++i) stops.push_back(run.stop(i));
     std::printf("simulated %zu stops (seed %d) in %.1f s\n", stops.size(), seed, now_s() - t0);
-    // Metascan with the demo's settings: profiles/demo.yaml, the file `rescuemap demo` carries
-    // compiled in; BENCH_MAP_YAML: profile keys over it, e.g. "icp: {minimizer: gicp}".
-    app::MapConfig config;
-    app::load_map_profile(fs::path(RESCUEMAP_PROFILES_DIR) / "demo.yaml", config);
-    if (const char* extra = std::getenv("BENCH_MAP_YAML")) app::apply_map_yaml_text(extra, config, "BENCH_MAP_YAML");
-    MapperParams mp = config.mapper;
+    // Metascan with the demo's settings (demo_mapper_params).
+    MapperParams mp = demo_mapper_params();
     mp.strategy = Strategy::kMetascan;
     mp.icp.threads = 2;
     mp.threads = 2;
@@ -548,12 +552,7 @@ int run(int argc, char** argv) {
 
   const Figures f_map = evaluate(su, mapped, "metascan poses (its registration errors in play)", "metascan");
   const Figures f_true = evaluate(su, truth_poses, "true poses (the terrain code alone)", "true");
-  if (std::getenv("BENCH_TERRAIN_ORACLE") != nullptr) {
-    app::MapConfig oc;
-    app::load_map_profile(fs::path(RESCUEMAP_PROFILES_DIR) / "demo.yaml", oc);
-    if (const char* extra = std::getenv("BENCH_MAP_YAML")) app::apply_map_yaml_text(extra, oc, "BENCH_MAP_YAML");
-    registration_oracle(stops, mapped, oc.mapper);
-  }
+  if (std::getenv("BENCH_TERRAIN_ORACLE") != nullptr) registration_oracle(stops, mapped, demo_mapper_params());
   const char* bounds = std::getenv("BENCH_TERRAIN_BOUNDS");
   const int missed = bounds != nullptr ? check_bounds(bounds, f_map, f_true) : 0;
 

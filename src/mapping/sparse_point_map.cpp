@@ -292,19 +292,29 @@ bool SparsePointMap::has_point_within_min_dist(const Point3f& p) const { return 
 void SparsePointMap::append_unchecked(std::span<const Point3f> points) {
   require_in_range("sparse map size", static_cast<double>(points_.size() + points.size()), 0.0,
                    static_cast<double>(kEmpty - 1));
-  for (const Point3f& p : points)
-    if (p.allFinite()) add_point(p);
+  points_.reserve(points_.size() + points.size());
+  // Two prefetch stages as in insert(): the slot of the point 2·kAhead on (in the table
+  // being filled; a doubling may replace it meanwhile, which only makes a prefetch miss),
+  // then the newest bucket of the point kAhead on (its slot is in cache by then; a cell
+  // not seen yet has none, and its new bucket goes at the end of buckets_).
+  const std::size_t n = points.size();
+  for (std::size_t i = 0; i < n; ++i) {
+    if (i + 2 * kAhead < n && points[i + 2 * kAhead].allFinite())
+      __builtin_prefetch(&slots_[hash_of(key_of(points[i + 2 * kAhead])) & (slots_.size() - 1)]);
+    if (i + kAhead < n) prefetch_own_bucket(points[i + kAhead]);
+    if (points[i].allFinite()) add_point(points[i]);
+  }
   migrate(std::max({credit_, kMinMigrate, old_slots_.size() >> kMinMigrateShift}));
   credit_ = 0;
 }
 
 void SparsePointMap::replace_unchecked(std::span<const Point3f> points) {
-  require_in_range("sparse map size", static_cast<double>(points.size()), 0.0, static_cast<double>(kEmpty - 1));
   const std::span<const Point3f> own = this->points();
   if (!points.empty() && !own.empty() && points.data() < own.data() + own.size() && own.data() < points.data() + points.size())
     throw InvalidArgument("SparsePointMap::replace_unchecked: the new points must not be the map's own storage");
   // The table the map holds now (load below 1/2 for as many cells as it has: the
-  // moved points fill about as many; a few more than fit start a doubling, as always).
+  // moved points fill about as many; a few more than fit start a doubling, as always),
+  // emptied in place, then filled as append_unchecked fills.
   const std::size_t want = std::bit_ceil(std::max<std::size_t>(1024, 2 * (cells_ + 1)));
   old_slots_.release();
   new_filter_.release();
@@ -313,21 +323,7 @@ void SparsePointMap::replace_unchecked(std::span<const Point3f> points) {
   filter_.reset_zeroed(want * kFilterBitsPerSlot / 64);
   points_.clear();
   buckets_.clear();
-  points_.reserve(points.size());
-  const std::size_t mask = slots_.size() - 1;
-  const std::size_t n = points.size();
-  // Two prefetch stages as in insert(): the slot of the point 2·kAhead on, then the
-  // newest bucket of the point kAhead on (its slot is in cache by then; a cell not
-  // seen yet has none, and its new bucket goes at the end of buckets_).
-  for (std::size_t i = 0; i < n; ++i) {
-    if (i + 2 * kAhead < n && points[i + 2 * kAhead].allFinite())
-      __builtin_prefetch(&slots_[hash_of(key_of(points[i + 2 * kAhead])) & mask]);
-    if (i + kAhead < n) prefetch_own_bucket(points[i + kAhead]);
-    if (points[i].allFinite()) add_point(points[i]);
-  }
-  // A doubling that started while filling continues here as after append_unchecked.
-  migrate(std::max({credit_, kMinMigrate, old_slots_.size() >> kMinMigrateShift}));
-  credit_ = 0;
+  append_unchecked(points);
 }
 
 SparseInsertResult SparsePointMap::insert(std::span<const Point3f> scan, int threads,

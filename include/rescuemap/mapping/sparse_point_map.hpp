@@ -74,14 +74,14 @@ class SparsePointMap {
   SparseInsertResult insert(std::span<const Point3f> scan, int threads = 1,
                             std::vector<std::uint32_t>* joined = nullptr);
   // Appends points without the density test (used when the map is disabled or
-  // when rebuilding from already-sparse points).
+  // when rebuilding from already-sparse points); slots and buckets prefetched ahead.
   void append_unchecked(std::span<const Point3f> points);
   // Replaces the contents with `points`, without the density test, in the memory the
   // map already holds: what a loop closure needs when every map point moves with its
   // scan (MapStore::move_points). The moved points fill about as many cells as before,
-  // so the table is sized once for them (no doubling while filling, no fresh pages),
-  // and each point's slot and bucket are prefetched ahead as insert() does. Same
-  // result as clear() then append_unchecked(points); `points` must not alias points().
+  // so the table is sized once for them (no doubling while filling, no fresh pages).
+  // Same result as clear() then append_unchecked(points); `points` must not alias
+  // points() (InvalidArgument).
   void replace_unchecked(std::span<const Point3f> points);
 
   // True if some map point lies strictly closer than min_dist to p.
