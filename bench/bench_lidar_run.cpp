@@ -9,6 +9,9 @@
 //
 //   bench_lidar_run [seeds=3] [first_seed=1] [scene=0 arena | 1 outdoor] [threads=2]
 //                   [minimizers=svd,gicp] [drop_invalid=0]
+//   BENCH_SET="key=value;key=value" sets mapper keys (`map --set`) for every row.
+//   BENCH_TRUE_ODOM=1 gives the LiDAR rows the true poses as their odometry: what is left
+//   is the registration's own bias, not its basin.
 //
 // "outdoor" is the arena's layout scaled x4 (24 x 17 m, 4 m walls; bench_lidar_registration's
 // yard) with stops every 4 m. Prints one row per seed and sensor/minimiser, then the medians.
@@ -26,6 +29,7 @@
 #include "rescuemap/core/rotation.hpp"
 #include "rescuemap/eval/trajectory_error.hpp"
 #include "rescuemap/mapping/mapper.hpp"
+#include "rescuemap/mapping/mapper_schema.hpp"
 #include "rescuemap/sim/lidar_simulator.hpp"
 #include "rescuemap/sim/robot_run.hpp"
 
@@ -82,6 +86,20 @@ RunErrors map_run(const Scans& scans, const MapperParams& mp) {
   r.iterations = bench::median(it);
   r.register_ms = bench::median(reg);
   return r;
+}
+
+// BENCH_SET's `key=value` pairs, `;`-separated, applied through the mapper's schema.
+void apply_bench_set(MapperParams& mp) {
+  const char* env = std::getenv("BENCH_SET");
+  if (env == nullptr) return;
+  std::stringstream ss(env);
+  for (std::string item; std::getline(ss, item, ';');) {
+    if (item.empty()) continue;
+    const std::size_t eq = item.find('=');
+    if (eq == std::string::npos) throw InvalidArgument("BENCH_SET: '" + item + "' is not key=value");
+    config::set_value(mapper_schema(), mp, item.substr(0, eq), item.substr(eq + 1));
+  }
+  mp.validate();
 }
 
 std::vector<std::string> split_names(const std::string& list) {
@@ -151,7 +169,7 @@ int run(int argc, char** argv) {
       odometry.inputs.push_back(ScanInput{PointCloud{}, st.T_odom_robot * T_robot_lidar, st.stamp});
       ScanInput l;
       l.cloud = simulate_lidar_turn(run.arena(), st.T_world_robot_true * T_robot_lidar, lidar, seed, i, threads);
-      l.T_odom_scan = st.T_odom_robot * T_robot_lidar;  // the sensor frame: ranges are |p|
+      l.T_odom_scan = (std::getenv("BENCH_TRUE_ODOM") ? st.T_world_robot_true : st.T_odom_robot) * T_robot_lidar;  // the sensor frame: ranges are |p|
       l.stamp = st.stamp;
       points += l.cloud.size();
       spinning.inputs.push_back(std::move(l));
@@ -162,12 +180,14 @@ int run(int argc, char** argv) {
     record(0, "odometry", seed, lidar_run_errors(odo, odometry.truth), odo.size());
     MapperParams mp;
     mp.threads = threads;
+    apply_bench_set(mp);
     record(1, "nodding, svd", seed, map_run(nodding, mp), nodding.inputs.size());
     std::size_t k = 2;
     for (const std::string& m : minimizers) {
       MapperParams lp;
       lp.threads = threads;
       lp.icp.minimizer = minimizer_from_name(m);
+      apply_bench_set(lp);
       record(k++, "lidar, " + m, seed, map_run(spinning, lp), spinning.inputs.size());
     }
     std::printf("seed %2llu  %.0f LiDAR points per turn\n", static_cast<unsigned long long>(seed),

@@ -19,7 +19,7 @@ search:                        # settings of both indexes (search_backend, metas
   checks: 64                   # flann-rand: leaves checked per query [1, 1e6]
 
 icp:                           # the ICP layer (SYSTEM.md section 4); the first stopping rule that fires ends the loop
-  minimizer: svd               # svd | ortho | quat | dualquat | plane | gicp | vgicp: closed-form step: Arun 1987, Horn 1988, Horn 1987, Walker 1991, point-to-plane, GICP, voxelised GICP (Koide 2021)
+  minimizer: gicp              # svd | ortho | quat | dualquat | plane | gicp | vgicp: closed-form step: Arun 1987, Horn 1988, Horn 1987, Walker 1991, point-to-plane, GICP, voxelised GICP (Koide 2021)
   max_dist: 0.0                # m, correspondence distance of the first iteration (thesis fMaxDist); 0 = adaptive (mapper: section adaptive) [0, 1e6]
   shrink: 1.0                  # factor on max_dist after each iteration; 1 = fixed distance (0, 1]
   min_dist: 0.0                # m, lower bound of the shrinking distance (at most max_dist; > 0 when shrink < 1) [0, 1e6]
@@ -33,7 +33,7 @@ icp:                           # the ICP layer (SYSTEM.md section 4); the first 
   vgicp_resolution: 0.0        # m, VGICP's cube edge; 0 = the median distance of the target's points to their covariance.k-th neighbour (the mapper: of the first scan) [1e-6, 1e6] or 0 = derived
   covariance:                  # GICP, VGICP: the per-point covariances of both clouds (Segal et al. 2009, eigenvalues (epsilon, 1, 1))
     k: 20                      # neighbours of each point, itself included (Open3D: 20) [3, 1000]
-    epsilon: 0.001             # eigenvalue along the normal relative to 1 in the plane (Segal et al. 2009: 1e-3) [1e-9, 1]
+    epsilon: 0.01              # eigenvalue along the normal relative to 1 in the plane (Segal et al. 2009: 1e-3) [1e-9, 1]
     max_dist: 0.0              # m, neighbours farther away are ignored; 0 = unbounded [0, 1e6]
 
 voxel:                         # reduction of every scan before matching (one point per cube)

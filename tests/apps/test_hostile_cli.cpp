@@ -234,7 +234,9 @@ TEST(HostileCli, MapKeepsGeoreferencedDoublesThroughARunOrigin) {
     write_cloud(d / "local" / name, local);
     write_cloud(d / "utm" / name, geo);
   }
-  const std::string flags = " --quiet --strategy pairwise --no-loop --max-dist 0.2 --max-iter 100";
+  // Point-to-point: it finds the motion to 2 mm on this room on either voxel grid (the run
+  // origin shifts the grid); the mapper's default GICP ended 1.9 cm off on the shifted grid.
+  const std::string flags = " --quiet --strategy pairwise --no-loop --max-dist 0.2 --max-iter 100 --minimizer svd";
   CliRun r = run_rescuemap(d, "map " + hq(d / "local") + flags + " --trajectory " + hq(d / "l.tum") + " --map " +
                                   hq(d / "l.pcd"));
   ASSERT_EQ(r.code, 0) << r.err;

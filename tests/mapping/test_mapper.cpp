@@ -494,6 +494,9 @@ Sequence drifted_circle(int n) {
 // rule would close it earlier.
 MapperParams drifted_circle_params(bool loop) {
   MapperParams p = fast_params(Strategy::kPairwise);
+  // Point-to-point: two iterations of it leave most of each step's error (GICP's Gauss-Newton
+  // steps would take nearly all of it, and the circle would not drift).
+  p.icp.minimizer = MinimizerKind::kSvd;
   p.icp.max_iterations = 2;
   p.icp.shrink = 1.0;
   p.icp.max_dist = 0.5;

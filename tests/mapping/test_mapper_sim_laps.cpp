@@ -20,10 +20,12 @@ struct LapsMapResult {
   int closures = 0;
 };
 
-// The demo's mapper settings (apps/rescuemap/demo_command.cpp), pairwise.
+// The demo's former mapper settings, pairwise, point-to-point: a chain that drifts, which
+// this test needs (with the mapper's default GICP the chain alone ends at 4.7 cm here).
 LapsMapResult map_sim_laps(const std::vector<SimulatedStop>& stops, bool loop) {
   MapperParams mp;
   mp.strategy = Strategy::kPairwise;
+  mp.icp.minimizer = MinimizerKind::kSvd;
   mp.voxel.size = 0.05;
   mp.icp.max_dist = 0.25;
   mp.icp.shrink = 0.93;

@@ -83,10 +83,18 @@ struct MapperParams {
   // At most 150 iterations (the ICP layer's 50 stop point-to-point ICP short in the
   // arena's lanes, where it slides slowly; docs/mapping.md "Adaptive defaults"): the
   // relative-MSE rule ends most registrations earlier.
+  //
+  // The minimiser is GICP (Segal et al. 2009), not the ICP layer's point-to-point: on
+  // the simulated runs point-to-point is biased by the scanners' sampling even from the
+  // true poses (spinning LiDAR in the outdoor yard: 8.4 cm ATE against GICP's 0.8 cm), and
+  // it slides along corridors; on hannover1 the two are equal (docs/mapping.md,
+  // "Adaptive defaults": the table of both, and the sparse corridor run where GICP breaks).
   IcpParams icp = [] {
     IcpParams p;
     p.max_dist = 0.0;
     p.max_iterations = 150;
+    p.minimizer = MinimizerKind::kGicp;
+    p.covariance.epsilon = 1e-2;
     return p;
   }();
   // Reduction of every scan before matching; voxel.size = 0 with adaptive.voxel (the
