@@ -181,7 +181,7 @@ int run(int argc, char** argv) {
     MapperParams mp;
     mp.threads = threads;
     apply_bench_set(mp);
-    record(1, "nodding, svd", seed, map_run(nodding, mp), nodding.inputs.size());
+    record(1, "nodding, default", seed, map_run(nodding, mp), nodding.inputs.size());
     std::size_t k = 2;
     for (const std::string& m : minimizers) {
       MapperParams lp;
