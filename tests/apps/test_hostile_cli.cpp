@@ -234,9 +234,7 @@ TEST(HostileCli, MapKeepsGeoreferencedDoublesThroughARunOrigin) {
     write_cloud(d / "local" / name, local);
     write_cloud(d / "utm" / name, geo);
   }
-  // Point-to-point: it finds the motion to 2 mm on this room on either voxel grid (the run
-  // origin shifts the grid); the mapper's default GICP ended 1.9 cm off on the shifted grid.
-  const std::string flags = " --quiet --strategy pairwise --no-loop --max-dist 0.2 --max-iter 100 --minimizer svd";
+  const std::string flags = " --quiet --strategy pairwise --no-loop --max-dist 0.2 --max-iter 100";
   CliRun r = run_rescuemap(d, "map " + hq(d / "local") + flags + " --trajectory " + hq(d / "l.tum") + " --map " +
                                   hq(d / "l.pcd"));
   ASSERT_EQ(r.code, 0) << r.err;
@@ -256,10 +254,16 @@ TEST(HostileCli, MapKeepsGeoreferencedDoublesThroughARunOrigin) {
     EXPECT_LT((g.poses[k].linear() - want.linear()).cwiseAbs().maxCoeff(), 1e-5) << k;
     EXPECT_LT((g.poses[k].translation() - want.translation()).norm(), 5e-3) << k;
   }
-  // And the georeferenced run found the motion itself, in the files' frame.
-  Transform truth = motion;
-  truth.translation() = motion.translation() - motion.linear() * utm + utm;
-  EXPECT_LT((g.poses[1].translation() - truth.translation()).norm(), 5e-3);
+  // And the georeferenced run found the motion itself: its pose in the files' frame, taken
+  // back by the offset, Tr(-U) T Tr(U), is the motion. Compared there, not in the files'
+  // frame, where the rotation's float-level error (ICP on float points ends ~1e-9 rad off
+  // in roll and pitch: GICP 2.7e-9 here) times the 5.8e6 m lever arm moves the translation
+  // by up to 16 mm; that lever cancels in the comparison with the local run above, whose
+  // rotation carries the same error.
+  Transform back = g.poses[1];
+  back.translation() = g.poses[1].translation() + g.poses[1].linear() * utm - utm;
+  EXPECT_LT((back.linear() - motion.linear()).cwiseAbs().maxCoeff(), 1e-5);
+  EXPECT_LT((back.translation() - motion.translation()).norm(), 5e-3);
   // The map in double, near the UTM coordinates, point by point the local map + offset.
   const PreciseCloud lm = read_cloud_precise(d / "l.pcd"), gm = read_cloud_precise(d / "g.pcd");
   ASSERT_EQ(gm.cloud.size(), lm.cloud.size());
