@@ -169,7 +169,8 @@ int run(int argc, char** argv) {
       odometry.inputs.push_back(ScanInput{PointCloud{}, st.T_odom_robot * T_robot_lidar, st.stamp});
       ScanInput l;
       l.cloud = simulate_lidar_turn(run.arena(), st.T_world_robot_true * T_robot_lidar, lidar, seed, i, threads);
-      l.T_odom_scan = (std::getenv("BENCH_TRUE_ODOM") ? st.T_world_robot_true : st.T_odom_robot) * T_robot_lidar;  // the sensor frame: ranges are |p|
+      // The sensor frame: ranges are |p|.
+      l.T_odom_scan = (std::getenv("BENCH_TRUE_ODOM") ? st.T_world_robot_true : st.T_odom_robot) * T_robot_lidar;
       l.stamp = st.stamp;
       points += l.cloud.size();
       spinning.inputs.push_back(std::move(l));

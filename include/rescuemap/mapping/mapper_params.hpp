@@ -87,8 +87,9 @@ struct MapperParams {
   // The minimiser is GICP (Segal et al. 2009), not the ICP layer's point-to-point: on
   // the simulated runs point-to-point is biased by the scanners' sampling even from the
   // true poses (spinning LiDAR in the outdoor yard: 8.4 cm ATE against GICP's 0.8 cm), and
-  // it slides along corridors; on hannover1 the two are equal (docs/mapping.md,
-  // "Adaptive defaults": the table of both, and the sparse corridor run where GICP breaks).
+  // it slides along corridors; on hannover1 GICP is as consistent or slightly more. The
+  // covariances' ε is 1e-2 here (the ICP layer keeps Segal's 1e-3): with 1e-3 one sparse
+  // corridor run broke (docs/mapping.md, "Adaptive defaults", has the table of both).
   IcpParams icp = [] {
     IcpParams p;
     p.max_dist = 0.0;
