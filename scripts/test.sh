@@ -35,6 +35,9 @@ asan_skip+='|MapperData\.BunnyMetascanRelaxedWithinHalfDegree'
 asan_skip+='|MapperData\.BunnyMetascanWithinSixTenthsDegreeAndTwoMillimetres'
 # Whole simulator runs mapped twice (4 min under ASan); the bag readers run under ASan in test_bag.
 asan_skip+='|BagCommand\.SpinningStyleBagMapsLikeTheFilesWithRealStamps|BagCommand\.NoddingScannerBagMapsLikeTheRawLog'
+# A simulated run written as three bags and mapped four times with the GICP defaults (286 s under ASan in
+# CI); the bag writers and readers run under ASan in test_bag and the other BagCommand tests.
+asan_skip+='|BagCommandSimulate\.SimulateWritesBagsThatMapLikeTheRawLog'
 # hannover1 000-214 mapped end to end with the default settings and loop closing (about 40 s in Release).
 asan_skip+='|EvalCommand\.Hannover214LoopsCloseOnTheRevisits'
 # hannover1 000-065 mapped twice with the adaptive defaults (79 s under ASan); its CPU-time bound is a
