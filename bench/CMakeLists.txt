@@ -14,7 +14,7 @@ foreach(src ${bench_srcs})
 endforeach()
 
 # The mapping benchmarks map with the YAML profiles the CLI uses (profiles/).
-foreach(tgt bench_map_throughput bench_map_hannover bench_sim_laps bench_terrain)
+foreach(tgt bench_map_throughput bench_map_hannover bench_sim_laps bench_terrain bench_lidar_run)
   target_link_libraries(${tgt} PRIVATE rescuemap_map_config)
   target_compile_definitions(${tgt} PRIVATE RESCUEMAP_PROFILES_DIR="${PROJECT_SOURCE_DIR}/profiles")
 endforeach()

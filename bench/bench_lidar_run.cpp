@@ -9,7 +9,8 @@
 //
 //   bench_lidar_run [seeds=3] [first_seed=1] [scene=0 arena | 1 outdoor] [threads=2]
 //                   [minimizers=svd,gicp] [drop_invalid=0]
-//   BENCH_SET="key=value;key=value" sets mapper keys (`map --set`) for every row.
+//   BENCH_MAP_YAML="{icp: {kernel: huber}}" applies map-profile keys over the defaults of every
+//   row (the same mechanism as bench_sim_laps and bench_terrain; a row's minimiser still wins).
 //   BENCH_TRUE_ODOM=1 gives the LiDAR rows the true poses as their odometry: what is left
 //   is the registration's own bias, not its basin.
 //
@@ -24,12 +25,12 @@
 #include <vector>
 
 #include "bench_args.hpp"
+#include "map_config.hpp"
 #include "sim_scenes.hpp"
 #include "bench_stats.hpp"
 #include "rescuemap/core/rotation.hpp"
 #include "rescuemap/eval/trajectory_error.hpp"
 #include "rescuemap/mapping/mapper.hpp"
-#include "rescuemap/mapping/mapper_schema.hpp"
 #include "rescuemap/sim/lidar_simulator.hpp"
 #include "rescuemap/sim/robot_run.hpp"
 
@@ -88,18 +89,13 @@ RunErrors map_run(const Scans& scans, const MapperParams& mp) {
   return r;
 }
 
-// BENCH_SET's `key=value` pairs, `;`-separated, applied through the mapper's schema.
-void apply_bench_set(MapperParams& mp) {
-  const char* env = std::getenv("BENCH_SET");
-  if (env == nullptr) return;
-  std::stringstream ss(env);
-  for (std::string item; std::getline(ss, item, ';');) {
-    if (item.empty()) continue;
-    const std::size_t eq = item.find('=');
-    if (eq == std::string::npos) throw InvalidArgument("BENCH_SET: '" + item + "' is not key=value");
-    config::set_value(mapper_schema(), mp, item.substr(0, eq), item.substr(eq + 1));
-  }
-  mp.validate();
+// The defaults with BENCH_MAP_YAML's profile keys applied through the CLI's map-profile schema.
+MapperParams bench_mapper(int threads) {
+  app::MapConfig c;
+  if (const char* extra = std::getenv("BENCH_MAP_YAML")) app::apply_map_yaml_text(extra, c, "BENCH_MAP_YAML");
+  c.mapper.threads = threads;
+  c.mapper.validate();
+  return c.mapper;
 }
 
 std::vector<std::string> split_names(const std::string& list) {
@@ -179,16 +175,12 @@ int run(int argc, char** argv) {
     std::vector<Transform> odo;
     for (const ScanInput& in : odometry.inputs) odo.push_back(in.T_odom_scan);
     record(0, "odometry", seed, lidar_run_errors(odo, odometry.truth), odo.size());
-    MapperParams mp;
-    mp.threads = threads;
-    apply_bench_set(mp);
+    const MapperParams mp = bench_mapper(threads);
     record(1, "nodding, default", seed, map_run(nodding, mp), nodding.inputs.size());
     std::size_t k = 2;
     for (const std::string& m : minimizers) {
-      MapperParams lp;
-      lp.threads = threads;
+      MapperParams lp = bench_mapper(threads);
       lp.icp.minimizer = minimizer_from_name(m);
-      apply_bench_set(lp);
       record(k++, "lidar, " + m, seed, map_run(spinning, lp), spinning.inputs.size());
     }
     std::printf("seed %2llu  %.0f LiDAR points per turn\n", static_cast<unsigned long long>(seed),
