@@ -34,6 +34,7 @@
 #include "rescuemap/io/pose_io.hpp"
 #include "rescuemap/pipeline/sources.hpp"
 #include "rescuemap/io/trajectory_io.hpp"
+#include "rescuemap/terrain/dynamic_points.hpp"
 #include "rescuemap/terrain/elevation_map.hpp"
 #include "rescuemap/terrain/occupancy_export.hpp"
 #include "rescuemap/terrain/traversability.hpp"
@@ -53,6 +54,8 @@ struct TerrainCli {
   double min_range = 0.0, max_range = 0.0;
   std::vector<double> sensor_in_scan = {0.0, 0.0, 0.0};
   int pad = 4;
+  bool remove_dynamic = false;
+  DynamicPointsParams dynamic;
 };
 
 // One scan in the map frame with its sensor origin, or the whole map (no origin).
@@ -134,6 +137,9 @@ int run_terrain(const TerrainCli& cli) {
   ep.cell_size = cli.cell;
   ep.overhang_gap = tp.robot.height;  // a surface the robot fits under is not its ground
   ep.validate();
+  require_in_range("--dynamic-min-scans", cli.dynamic.min_scans, 1, 100000);  // the flags' names in errors
+  require_in_range("--dynamic-margin", cli.dynamic.behind_margin, 0.0, 100.0);
+  cli.dynamic.validate();
   std::optional<OccupancyMap> octo;
   if (!cli.no_octomap) {
     OccupancyMapParams op;
@@ -150,8 +156,7 @@ int run_terrain(const TerrainCli& cli) {
   std::vector<double> update_ms;
   std::size_t points = 0, skipped = 0, max_points = 0;
   double octomap_ms = 0.0;
-  for (std::size_t k = 0; k < input.pieces; ++k) {
-    const Piece p = input.get(k);
+  auto insert = [&](const Piece& p) {
     const auto a = std::chrono::steady_clock::now();
     const InsertStats st = p.origin ? elevation.insert(p.points.points, *p.origin) : elevation.insert(p.points.points);
     const auto b = std::chrono::steady_clock::now();
@@ -167,6 +172,38 @@ int run_terrain(const TerrainCli& cli) {
     points += st.inserted;
     skipped += st.skipped;
     max_points = std::max(max_points, p.points.size());
+  };
+
+  DynamicPointsResult dyn;
+  double dynamic_ms = 0.0;
+  bool filter = false;
+  if (!cli.remove_dynamic) {
+    for (std::size_t k = 0; k < input.pieces; ++k) insert(input.get(k));  // streamed, one scan in memory
+  } else {
+    // The filter needs the beams of every scan: all pieces in memory first.
+    std::vector<Piece> pieces;
+    pieces.reserve(input.pieces);
+    for (std::size_t k = 0; k < input.pieces; ++k) pieces.push_back(input.get(k));
+    std::vector<ScanBeams> beams;
+    for (const Piece& p : pieces)
+      if (p.origin) beams.push_back({p.points.points, *p.origin});
+    filter = beams.size() >= 2;
+    if (filter) {
+      const auto a = std::chrono::steady_clock::now();
+      dyn = find_dynamic_points(beams, cli.dynamic);
+      dynamic_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - a).count();
+      std::size_t b = 0;
+      for (Piece& p : pieces) {
+        if (!p.origin) continue;
+        const std::vector<std::uint8_t>& drop = dyn.dynamic[b++];
+        std::vector<Point3f> kept;
+        kept.reserve(p.points.points.size());
+        for (std::size_t i = 0; i < p.points.points.size(); ++i)
+          if (!drop[i]) kept.push_back(p.points.points[i]);
+        p.points.points = std::move(kept);
+      }
+    }
+    for (const Piece& p : pieces) insert(p);
   }
   const ElevationGrid grid = elevation.grid(cli.pad);
   const auto t1 = std::chrono::steady_clock::now();
@@ -190,6 +227,14 @@ int run_terrain(const TerrainCli& cli) {
   }
   stats["input"] = {{"path", cli.input}, {"kind", input.kind}, {"scans", input.pieces}, {"points_inserted", points},
                     {"points_skipped", skipped}};
+  stats["dynamic_points"] = {{"filtered", filter},
+                             {"reason", filter ? "beams of other scans crossed them"
+                                               : (cli.remove_dynamic ? "fewer than two scans with origins" : "off (--remove-dynamic)")},
+                             {"points_tested", dyn.points}, {"points_removed", dyn.removed},
+                             {"beams_traced", dyn.beams_traced}, {"time_ms", dynamic_ms},
+                             {"min_scans", cli.dynamic.min_scans}, {"behind_margin_m", cli.dynamic.behind_margin},
+                             {"disc_radius_m", cli.dynamic.disc_radius},
+                             {"min_incidence_deg", cli.dynamic.min_incidence_deg}};
   stats["robot"] = {{"max_step_height_m", tp.robot.max_step_height}, {"max_slope_deg", tp.robot.max_slope_deg},
                     {"footprint_radius_m", tp.robot.footprint_radius},
                     {"ground_clearance_m", tp.robot.ground_clearance}, {"height_m", tp.robot.height},
@@ -205,6 +250,9 @@ int run_terrain(const TerrainCli& cli) {
     if (!f) throw IoError("cannot write " + (out / "terrain.json").string());
   }
   const ClassCounts c = count_classes(trav);
+  if (filter)
+    fmt::print("terrain: {} of {} points removed as dynamic (crossed by the beams of >= {} other scans; {:.0f} ms)\n",
+               dyn.removed, dyn.points, cli.dynamic.min_scans, dynamic_ms);
   fmt::print("terrain: {} {} ({} scans, {} points) -> {}x{} cells of {} m: {} free, {} risky, {} blocked, {} unknown\n",
              input.kind, cli.input, input.pieces, points, grid.nx, grid.ny, grid.cell_size, c.free, c.risky, c.blocked,
              c.unknown);
@@ -233,6 +281,18 @@ Action add_terrain_command(CLI::App& app) {
                  "Sensor origin in the scan frame, X Y Z in m (simulator: 0.17 0 0.45; 3DTK scans: 0 0 0)")
       ->expected(3);
   app.add_option("--pad", cli->pad, "Unknown cells around the map in the grids (default 4)");
+  app.add_flag("--remove-dynamic", cli->remove_dynamic,
+               "Drop the points that the beams of other scans pass through (people, cars: docs/terrain.md); needs "
+               "scan origins (a scan directory or a dump)");
+  app.add_option("--dynamic-min-scans", cli->dynamic.min_scans,
+                 "A point is dynamic when the beams of this many other scans cross it, [1, 100000]")
+      ->capture_default_str();
+  app.add_option("--dynamic-margin", cli->dynamic.behind_margin,
+                 "m: a beam counts only if it starts in front of and ends behind the point's surface by this "
+                 "(above range noise and registration error), [0, 100]")
+      ->capture_default_str();
+  app.add_option("--threads", cli->dynamic.threads, "Threads for the dynamic-point filter, [1, 1024]")
+      ->capture_default_str();
   return [cli] { return run_terrain(*cli); };
 }
 

@@ -156,3 +156,54 @@ TEST(TerrainCommand, BadRobotProfilesAreRefused) {
     EXPECT_EQ(r.code, 0) << p << ": " << r.err;
   }
 }
+
+TEST(TerrainCommand, RemoveDynamicDropsWhatOtherScansSawThrough) {
+  CliTempDir dir("terrain_dynamic");
+  // Three stops 0.5 m apart along y, each seeing a floor and a wall 3 m ahead (scan
+  // frame, sensor 0.4 m up); the first also sees a person-sized panel 1.5 m ahead,
+  // gone when the others look through that place at the wall.
+  const int person_points = 6 * 41;
+  {
+    DumpWriter w(dir / "run");
+    for (int s = 0; s < 3; ++s) {
+      DumpScan scan;
+      scan.index = s;
+      const double y0 = 0.5 * (s - 1);
+      for (int i = 0; i < 120; ++i)
+        for (int k = 0; k < 60; ++k)
+          scan.cloud.points.emplace_back(static_cast<float>(0.3 + 0.045 * k), static_cast<float>(-1.5 + 0.025 * i - y0),
+                                         0.0f);
+      for (int j = 0; j < 100; ++j)
+        for (int k = 0; k < 40; ++k)
+          scan.cloud.points.emplace_back(3.0f, static_cast<float>(-1.2 + 0.025 * j - y0), static_cast<float>(0.02 * k));
+      if (s == 0)
+        for (int j = 0; j < 6; ++j)
+          for (int k = 0; k < 41; ++k)
+            scan.cloud.points.emplace_back(1.5f, static_cast<float>(-0.0625 + 0.025 * j - y0),
+                                           static_cast<float>(0.04 * k));
+      scan.T_odom_scan = Transform::Identity();
+      scan.T_odom_scan.translation() = Eigen::Vector3d(0.0, y0, 0.0);
+      w.write_scan(scan);
+    }
+    w.close();
+  }
+  const std::string base = "terrain '" + (dir / "run").string() + "' --sensor-in-scan 0 0 0.4 --no-octomap --out '";
+  const CliRun kept = run_rescuemap(dir, base + (dir / "kept").string() + "'");
+  ASSERT_EQ(kept.code, 0) << kept.err;
+  EXPECT_EQ(terrain_json(dir / "kept" / "terrain.json")["dynamic_points"]["filtered"], false);
+
+  const CliRun r = run_rescuemap(dir, base + (dir / "out").string() + "' --remove-dynamic --threads 2");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const nlohmann::json d = terrain_json(dir / "out" / "terrain.json")["dynamic_points"];
+  EXPECT_EQ(d["filtered"], true);
+  // The panel's points below the beams' reach (z < 0.78 m: the beams to the wall top)
+  // go; the floor and the wall stay.
+  const int removed = d["points_removed"].get<int>();
+  EXPECT_GE(removed, person_points / 4);
+  EXPECT_LE(removed, person_points);
+  EXPECT_NE(r.out.find("removed as dynamic"), std::string::npos) << r.out;
+
+  const CliRun bad = run_rescuemap(dir, base + (dir / "bad").string() + "' --remove-dynamic --dynamic-margin -1");
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_NE(bad.err.find("--dynamic-margin"), std::string::npos) << bad.err;
+}
