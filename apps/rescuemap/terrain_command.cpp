@@ -123,6 +123,11 @@ Input open_terrain_input(const TerrainCli& cli) {
   return input;
 }
 
+// Below this share of returns from above, the sensor origin is taken to be wrong (warned).
+// The simulated arena reads 46 %, 3dtk_dat 37 %, hannover1 61 % with the scanner 1.1 m up and
+// 4.7 % with the origin of its scan frame, which lies on the ground.
+constexpr double kMinFromAboveShare = 0.15;
+
 double median(std::vector<double> v) {
   if (v.empty()) return 0.0;
   std::sort(v.begin(), v.end());
@@ -154,7 +159,7 @@ int run_terrain(const TerrainCli& cli) {
   ElevationMap elevation(ep);
   std::vector<Eigen::Vector3d> origins;
   std::vector<double> update_ms;
-  std::size_t points = 0, skipped = 0, max_points = 0;
+  std::size_t points = 0, skipped = 0, max_points = 0, with_origin = 0, came_down = 0;
   double octomap_ms = 0.0;
   auto insert = [&](const Piece& p) {
     const auto a = std::chrono::steady_clock::now();
@@ -171,6 +176,10 @@ int run_terrain(const TerrainCli& cli) {
     if (p.origin) origins.push_back(*p.origin);
     points += st.inserted;
     skipped += st.skipped;
+    if (p.origin) {
+      with_origin += st.inserted;
+      came_down += st.came_down;
+    }
     max_points = std::max(max_points, p.points.size());
   };
 
@@ -225,8 +234,18 @@ int run_terrain(const TerrainCli& cli) {
                         {"free_space_by_ray_casting", s.scans > 0}, {"volume_occupied_m3", s.volume_occupied_m3},
                         {"volume_free_m3", s.volume_free_m3}, {"time_ms", octomap_ms}};
   }
-  stats["input"] = {{"path", cli.input}, {"kind", input.kind}, {"scans", input.pieces}, {"points_inserted", points},
-                    {"points_skipped", skipped}};
+  // The share of returns that came down onto a surface from the sensor origin. A scanner
+  // above the ground sees most ground returns come down by degrees; near none do when the
+  // scan frame's origin lies on the ground (3DTK's hannover1: the scanner is 1.1 m above
+  // it), and then the height histogram has nothing to count (docs/terrain.md).
+  const double down_share = with_origin > 0 ? static_cast<double>(came_down) / static_cast<double>(with_origin) : 0.0;
+  stats["input"] = {{"path", cli.input},
+                    {"kind", input.kind},
+                    {"scans", input.pieces},
+                    {"points_inserted", points},
+                    {"points_skipped", skipped},
+                    {"sensor_in_scan_m", cli.sensor_in_scan},
+                    {"returns_from_above_share", with_origin > 0 ? json(down_share) : json(nullptr)}};
   stats["dynamic_points"] = {{"filtered", filter},
                              {"reason", filter ? "beams of other scans crossed them"
                                                : (cli.remove_dynamic ? "fewer than two scans with origins" : "off (--remove-dynamic)")},
@@ -250,6 +269,12 @@ int run_terrain(const TerrainCli& cli) {
     if (!f) throw IoError("cannot write " + (out / "terrain.json").string());
   }
   const ClassCounts c = count_classes(trav);
+  if (with_origin > 0 && down_share < kMinFromAboveShare)
+    fmt::print(stderr,
+               "terrain: warning: only {:.1f} % of the returns came down onto a surface from the sensor origin "
+               "(--sensor-in-scan {} {} {}): is the sensor there? A scan frame on the ground needs the scanner's "
+               "height, e.g. --sensor-in-scan 0 0 1.1 for 3DTK's hannover1 (docs/terrain.md)\n",
+               100.0 * down_share, cli.sensor_in_scan[0], cli.sensor_in_scan[1], cli.sensor_in_scan[2]);
   if (filter)
     fmt::print("terrain: {} of {} points removed as dynamic (crossed by the beams of >= {} other scans; {:.0f} ms)\n",
                dyn.removed, dyn.points, cli.dynamic.min_scans, dynamic_ms);
@@ -278,7 +303,8 @@ Action add_terrain_command(CLI::App& app) {
   app.add_option("--min-range", cli->min_range, "Scan points nearer the scanner are ignored (m, default 0)");
   app.add_option("--max-range", cli->max_range, "Scan points farther from the scanner are ignored (m, 0 = no limit)");
   app.add_option("--sensor-in-scan", cli->sensor_in_scan,
-                 "Sensor origin in the scan frame, X Y Z in m (simulator: 0.17 0 0.45; 3DTK scans: 0 0 0)")
+                 "Sensor origin in the scan frame, X Y Z in m (simulator: 0.17 0 0.45; 3dtk_dat: 0 0 0; hannover1, whose scan "
+                 "frame lies on the ground: 0 0 1.1)")
       ->expected(3);
   app.add_option("--pad", cli->pad, "Unknown cells around the map in the grids (default 4)");
   app.add_flag("--remove-dynamic", cli->remove_dynamic,

@@ -360,6 +360,7 @@ InsertStats ElevationMap::insert(std::span<const Point3f> points, const Eigen::V
         continue;
       }
       surface_return = origin.z() - p.z() >= sin_incidence * std::sqrt(r2);
+      st.came_down += surface_return;
     }
     const auto ix = static_cast<std::int32_t>(std::floor(p.x() * inv));
     const auto iy = static_cast<std::int32_t>(std::floor(p.y() * inv));

@@ -98,6 +98,36 @@ TEST(TerrainCommand, DumpScansRayCastFreeSpace) {
   EXPECT_GT(j["classes"]["free"]["cells"].get<int>(), 0);     // the floor
 }
 
+TEST(TerrainCommand, WarnsWhenNoReturnComesDownFromTheSensorOrigin) {
+  // The same floor seen from an origin at floor level (a scan frame on the ground,
+  // as 3DTK's hannover1): no return comes down onto a surface, the command warns and
+  // names the flag; from 0.4 m up it does not.
+  CliTempDir dir("terrain_origin");
+  {
+    DumpWriter w(dir / "run");
+    DumpScan scan;
+    scan.index = 0;
+    for (int i = 0; i < 360; ++i)
+      for (int k = 0; k < 30; ++k) {
+        const double a = 2.0 * M_PI * i / 360.0, r = 0.3 + 0.04 * k;
+        scan.cloud.points.emplace_back(static_cast<float>(r * std::cos(a)), static_cast<float>(r * std::sin(a)), 0.0f);
+      }
+    scan.T_odom_scan = Transform::Identity();
+    w.write_scan(scan);
+    w.close();
+  }
+  const std::string base = "terrain '" + (dir / "run").string() + "' --no-octomap ";
+  const CliRun ground = run_rescuemap(dir, base + "--sensor-in-scan 0 0 0 --out '" + (dir / "a").string() + "'");
+  ASSERT_EQ(ground.code, 0) << ground.err;
+  EXPECT_NE(ground.err.find("warning: only 0.0 % of the returns came down"), std::string::npos) << ground.err;
+  EXPECT_NE(ground.err.find("--sensor-in-scan"), std::string::npos) << ground.err;
+  EXPECT_DOUBLE_EQ(terrain_json(dir / "a" / "terrain.json")["input"]["returns_from_above_share"].get<double>(), 0.0);
+  const CliRun up = run_rescuemap(dir, base + "--sensor-in-scan 0 0 0.4 --out '" + (dir / "b").string() + "'");
+  ASSERT_EQ(up.code, 0) << up.err;
+  EXPECT_EQ(up.err.find("warning"), std::string::npos) << up.err;
+  EXPECT_DOUBLE_EQ(terrain_json(dir / "b" / "terrain.json")["input"]["returns_from_above_share"].get<double>(), 1.0);
+}
+
 TEST(TerrainCommand, EmptyAndOneScanRunsAreAllUnknownNotACrash) {
   CliTempDir dir("terrain_empty");
   {

@@ -175,6 +175,11 @@ struct ElevationGrid {
 struct InsertStats {
   std::size_t inserted = 0;  // points that went into a cell
   std::size_t skipped = 0;   // out of range, above the sensor limit, or not finite
+  // Inserted with a sensor origin and came down onto their cell at least
+  // surface_min_incidence_deg: the returns the height histogram counts. Near none of a
+  // scan's returns doing so means the origin is not where the sensor was (a frame on
+  // the ground, as in 3DTK's hannover1 scans): the terrain command warns.
+  std::size_t came_down = 0;
 };
 
 class ElevationMap {
