@@ -22,6 +22,7 @@ void DynamicPointsParams::validate() const {
   require_in_range("dynamic.behind_margin", behind_margin, 0.0, 100.0);
   require_in_range("dynamic.min_incidence_deg", min_incidence_deg, 1.0, 90.0);
   require_in_range("dynamic.min_scans", min_scans, 1, 100000);
+  require_in_range("dynamic.max_beam_length", max_beam_length, 0.1, 10000.0);
   require_in_range("dynamic.normal_k", normal_k, 3, 1000);
   require_in_range("dynamic.normal_max_dist", normal_max_dist, 1e-3, 100.0);
   require_in_range("dynamic.min_planarity", min_planarity, 0.0, 1.0);
@@ -246,7 +247,8 @@ DynamicPointsResult find_dynamic_points(std::span<const ScanBeams> scans, const 
       if (!(len > 0.0)) continue;
       const Eigen::Vector3d u = d / len;
       ++beams[b];
-      walk_voxels(o, p, grid.inv, [&](std::int64_t x, std::int64_t y, std::int64_t z) {
+      const Eigen::Vector3d walk_end = len > params.max_beam_length ? o + params.max_beam_length * u : p;
+      walk_voxels(o, walk_end, grid.inv, [&](std::int64_t x, std::int64_t y, std::int64_t z) {
         if (!voxel_packable(x, y, z) || !grid.may_hold(x, y, z)) return;
         const auto it = grid.runs.find(pack_voxel(x, y, z));
         if (it == grid.runs.end()) return;

@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <limits>
 #include <optional>
@@ -186,6 +187,30 @@ TEST(DynamicPoints, FewerThanTwoScansAndNonFinitePointsAreNeverDynamic) {
   const std::vector<ScanBeams> two{{bad, Eigen::Vector3d::Zero()}, {one.points, one.origin}};
   const DynamicPointsResult q = find_dynamic_points(two, {});
   EXPECT_EQ(q.dynamic[0], (std::vector<std::uint8_t>{0, 0}));
+}
+
+TEST(DynamicPoints, FarReturnsCostNoMoreThanTheBeamLimit) {
+  // Returns 1e5 m away (a hostile or broken scan): each beam is walked 40 m only, so
+  // this takes as long as near ones; a person in front of them is still crossed.
+  std::vector<Scan> scans;
+  const std::vector<Eigen::Vector3d> o = stops();
+  for (std::size_t k = 0; k < o.size(); ++k) {
+    scans.push_back(scan_scene(o[k], k == 0 ? std::vector<Box>{kPerson} : std::vector<Box>{}, 80 + k));
+    if (k > 0)
+      for (Point3f& p : scans.back().points)
+        if (p.z() > 0.3f) p = (o[k] + 1e5 * (p.cast<double>() - o[k]).normalized()).cast<float>();
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  const DynamicPointsResult r = find_dynamic_points(beams_of(scans), {});
+  const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  EXPECT_LT(s, 20.0);  // walked to 1e5 m at 0.1 m voxels it would be hours
+  std::size_t person = 0, removed = 0;
+  for (std::size_t i = 0; i < scans[0].points.size(); ++i)
+    if (scans[0].from_box[i] == 1) {
+      ++person;
+      removed += r.dynamic[0][i];
+    }
+  EXPECT_GT(static_cast<double>(removed), 0.5 * static_cast<double>(person));
 }
 
 TEST(DynamicPoints, ParamsOutOfRangeAreRefusedByName) {

@@ -44,6 +44,9 @@ struct DynamicPointsParams {
   double behind_margin = 0.2;      // m, the beam must start in front of and end behind the plane by this, [0, 100]
   double min_incidence_deg = 20.0; // deg, flatter crossings do not count, [1, 90]
   int min_scans = 2;               // other scans whose beams must cross a point, [1, 100000]
+  // m: a beam is walked this far from its origin (its end still decides what is behind a
+  // plane), so that a return kilometres away costs no more than one at this range, [0.1, 10000]
+  double max_beam_length = 40.0;
   int normal_k = 20;               // neighbours for a point's normal (its own scan), [3, 1000]
   double normal_max_dist = 0.5;    // m, neighbours farther away are ignored for the normal, [0.001, 100]
   // A neighbourhood is a plane when its middle principal variance is at least
