@@ -64,6 +64,10 @@ struct ServeOptions {
   std::string robot;          // robot profile of the terrain layer (profiles/robot-*.yaml); empty = the defaults
   bool no_terrain = false;
   double terrain_cell = LiveTerrainParams{}.elevation.cell_size;
+  // The scanner in the scan frame for the terrain layer (its height histogram counts the
+  // returns that come down onto a surface); empty = the simulated robot's mount for the
+  // simulated sources, (0, 0, 0) for recordings.
+  std::vector<double> terrain_sensor_in_scan;
 };
 
 // Runs `prog url` detached; true if it could be started and did not fail at once.
@@ -263,6 +267,14 @@ int run_serve(const ServeOptions& o, const BagCli& bag_cli) {
   if (p.publish && !o.no_terrain) {
     LiveTerrainParams tp;
     tp.elevation.cell_size = o.terrain_cell;
+    if (!o.terrain_sensor_in_scan.empty()) {
+      tp.sensor_in_scan = Eigen::Vector3d(o.terrain_sensor_in_scan[0], o.terrain_sensor_in_scan[1],
+                                          o.terrain_sensor_in_scan[2]);
+    } else if (!bag_input && (p.source == SourceKind::kSimulation || p.source == SourceKind::kSimulationRaw)) {
+      // The simulated scans are in the robot frame (origin on the ground): the scanner sits
+      // at the mount's offset, 0.45 m up (docs/terrain.md, "Live").
+      tp.sensor_in_scan = SimulationParams{}.sensor.mount.T_robot_scanner(0.0).translation();
+    }
     if (!o.robot.empty()) tp.traversability.robot = load_robot_profile(o.robot);
     terrain = std::make_unique<LiveTerrain>(live, tp);
   }
@@ -360,6 +372,10 @@ Action add_serve_command(CLI::App& app) {
                  fmt::format("Cell size of the live terrain layer, m, [0.005, 10] (default {})",
                              LiveTerrainParams{}.elevation.cell_size));
   app.add_flag("--no-terrain", o->no_terrain, "No terrain layer (GET /api/terrain answers 404)");
+  app.add_option("--terrain-sensor-in-scan", o->terrain_sensor_in_scan,
+                 "The scanner's origin in the scan frame for the terrain layer, X Y Z in m (default: the simulated "
+                 "robot's mount, 0.17 0 0.45, for the simulated sources; 0 0 0 for recordings; hannover1: 0 0 1.1)")
+      ->expected(3);
   app.add_option("--http-nice", o->http_nice,
                  fmt::format("Niceness added to the HTTP threads, [0, 19]: the mapper keeps the CPU when clients "
                              "keep the server busy (default {})", HttpServerParams{}.io_nice))

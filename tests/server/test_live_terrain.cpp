@@ -34,6 +34,28 @@ char class_at(const nlohmann::json& t, double x, double y) {
                                             static_cast<std::size_t>(i));
 }
 
+TEST(LiveTerrain, ScansAreInsertedFromTheScannerOriginInTheScanFrame) {
+  // The range limit is measured from sensor_in_scan (moved with the scan's pose): from
+  // 0.45 m above the scan origin the floor is within 5 m, from 50 m away none of it is.
+  auto free_cells = [](const Eigen::Vector3d& sensor) {
+    LiveMap map;
+    LiveTerrainParams p;
+    p.elevation.cell_size = 0.1;
+    p.elevation.max_range = 5.0;
+    p.traversability.robot.footprint_radius = 0.15;
+    p.sensor_in_scan = sensor;
+    LiveTerrain terrain(map, p);
+    PublishedScan r0;
+    r0.index = 0;
+    Transform T = Transform::Identity();
+    T.translation() = Eigen::Vector3d(10.0, 0.0, 0.0);
+    map.add_scan(r0, floor_and_wall(), T);
+    return nlohmann::json::parse(terrain.json())["counts"]["free"].get<std::size_t>();
+  };
+  EXPECT_GT(free_cells({0.17, 0.0, 0.45}), 100u);
+  EXPECT_EQ(free_cells({50.0, 0.0, 0.45}), 0u);
+}
+
 TEST(LiveTerrain, ClassesFollowTheScansAndTheirPoses) {
   LiveMap map;
   LiveTerrainParams p;
