@@ -19,6 +19,8 @@
 //   BENCH_TERRAIN_ANCHOR_FIRST=1: place the map by the first stop's true pose instead.
 //   BENCH_TERRAIN_LAYER_SHARE, BENCH_TERRAIN_LEAK_RATIO: ElevationMapParams overrides.
 //   BENCH_TERRAIN_WORST=1: print the largest surface-cell height errors.
+//   BENCH_TERRAIN_STAND=R: fill the unseen ground within R m of each stop on the robot's
+//   base plane (fill_stand_footprints, `terrain --stand-radius`).
 //   BENCH_TERRAIN_ORACLE=1: per stop, the map's rotation error beside ICP against oracle
 //     targets at the true poses (registration_oracle below).
 //   BENCH_MAP_YAML: map profile keys over demo.yaml (e.g. "icp: {minimizer: gicp}").
@@ -54,6 +56,7 @@
 #include "rescuemap/search/kdtree.hpp"
 #include "rescuemap/sim/robot_run.hpp"
 #include "rescuemap/terrain/elevation_map.hpp"
+#include "rescuemap/terrain/stand_footprint.hpp"
 #include "rescuemap/terrain/traversability.hpp"
 #include "bench_args.hpp"
 #include "map_config.hpp"
@@ -220,6 +223,13 @@ Figures evaluate(const Setup& su, const std::vector<Transform>& T_world_robot, c
     map.insert(world.points, T * sensor_in_robot);
     update_ms.push_back(1e3 * (now_s() - a));
     max_pts = std::max(max_pts, world.size());
+  }
+  // BENCH_TERRAIN_STAND=R: the ground under the robot at each stop (radius R) where no scan saw it.
+  if (const char* env = std::getenv("BENCH_TERRAIN_STAND")) {
+    std::vector<Transform> bases;
+    for (std::size_t i = 0; i < su.stops->size(); ++i)
+      bases.push_back(Eigen::Translation3d(su.shift, su.shift, 0.0) * T_world_robot[i]);
+    std::printf("stand footprints: %zu cells filled\n", fill_stand_footprints(map, bases, std::atof(env)));
   }
   fig.update_ms = median(update_ms);
   std::printf("\n== %s ==\ngrid update per scan: median %.1f ms, max %.1f ms (scans of up to %zu points)\n", label,

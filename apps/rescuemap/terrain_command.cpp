@@ -37,6 +37,7 @@
 #include "rescuemap/terrain/dynamic_points.hpp"
 #include "rescuemap/terrain/elevation_map.hpp"
 #include "rescuemap/terrain/occupancy_export.hpp"
+#include "rescuemap/terrain/stand_footprint.hpp"
 #include "rescuemap/terrain/traversability.hpp"
 
 namespace rescuemap::app {
@@ -55,6 +56,7 @@ struct TerrainCli {
   std::vector<double> sensor_in_scan = {0.0, 0.0, 0.0};
   int pad = 4;
   bool remove_dynamic = false;
+  double stand_radius = 0.0;
   DynamicPointsParams dynamic;
 };
 
@@ -62,6 +64,7 @@ struct TerrainCli {
 struct Piece {
   PointCloud points;  // map frame
   std::optional<Eigen::Vector3d> origin;
+  std::optional<Transform> T_map_scan;  // the scan's pose (scans and dumps)
 };
 
 struct Input {
@@ -86,7 +89,7 @@ Input open_terrain_input(const TerrainCli& cli) {
       const DumpScan& s = dump->scans[k];
       auto it = poses->find(s.index);
       const Transform T = it != poses->end() ? it->second : s.T_odom_scan;
-      return Piece{transformed(s.cloud, T), T * sensor};
+      return Piece{transformed(s.cloud, T), T * sensor, T};
     };
     return input;
   }
@@ -108,7 +111,7 @@ Input open_terrain_input(const TerrainCli& cli) {
       std::optional<pipeline::SourceScan> s = source->next();
       if (!s) throw InvalidArgument("terrain: the scan source ended early");
       const Transform T = s->input.T_odom_scan;
-      return Piece{transformed(s->input.cloud, T), T * sensor};
+      return Piece{transformed(s->input.cloud, T), T * sensor, T};
     };
     return input;
   }
@@ -118,7 +121,7 @@ Input open_terrain_input(const TerrainCli& cli) {
   input.get = [in](std::size_t) {
     ReadOptions map_ro;
     map_ro.drop_non_finite = true;
-    return Piece{read_cloud(in, map_ro), std::nullopt};
+    return Piece{read_cloud(in, map_ro), std::nullopt, std::nullopt};
   };
   return input;
 }
@@ -144,6 +147,7 @@ int run_terrain(const TerrainCli& cli) {
   ep.validate();
   require_in_range("--dynamic-min-scans", cli.dynamic.min_scans, 1, 100000);  // the flags' names in errors
   require_in_range("--dynamic-margin", cli.dynamic.behind_margin, 0.0, 100.0);
+  require_in_range("--stand-radius", cli.stand_radius, 0.0, 10.0);
   cli.dynamic.validate();
   std::optional<OccupancyMap> octo;
   if (!cli.no_octomap) {
@@ -158,6 +162,7 @@ int run_terrain(const TerrainCli& cli) {
   const auto t0 = std::chrono::steady_clock::now();
   ElevationMap elevation(ep);
   std::vector<Eigen::Vector3d> origins;
+  std::vector<Transform> stands;  // T_map_scan of every scan: the robot's base there (--stand-radius)
   std::vector<double> update_ms;
   std::size_t points = 0, skipped = 0, max_points = 0, with_origin = 0, came_down = 0;
   double octomap_ms = 0.0;
@@ -174,6 +179,7 @@ int run_terrain(const TerrainCli& cli) {
       octomap_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - b).count();
     }
     if (p.origin) origins.push_back(*p.origin);
+    if (p.T_map_scan) stands.push_back(*p.T_map_scan);
     points += st.inserted;
     skipped += st.skipped;
     if (p.origin) {
@@ -214,6 +220,7 @@ int run_terrain(const TerrainCli& cli) {
     }
     for (const Piece& p : pieces) insert(p);
   }
+  const std::size_t stand_cells = fill_stand_footprints(elevation, stands, cli.stand_radius);
   const ElevationGrid grid = elevation.grid(cli.pad);
   const auto t1 = std::chrono::steady_clock::now();
   const TraversabilityGrid trav = compute_traversability(grid, tp);
@@ -246,6 +253,7 @@ int run_terrain(const TerrainCli& cli) {
                     {"points_skipped", skipped},
                     {"sensor_in_scan_m", cli.sensor_in_scan},
                     {"returns_from_above_share", with_origin > 0 ? json(down_share) : json(nullptr)}};
+  stats["stand_footprints"] = {{"radius_m", cli.stand_radius}, {"stops", stands.size()}, {"cells_filled", stand_cells}};
   stats["dynamic_points"] = {{"filtered", filter},
                              {"reason", filter ? "beams of other scans crossed them"
                                                : (cli.remove_dynamic ? "fewer than two scans with origins" : "off (--remove-dynamic)")},
@@ -316,6 +324,11 @@ Action add_terrain_command(CLI::App& app) {
   app.add_option("--dynamic-margin", cli->dynamic.behind_margin,
                  "m: a beam counts only if it starts in front of and ends behind the point's surface by this "
                  "(above range noise and registration error), [0, 100]")
+      ->capture_default_str();
+  app.add_option("--stand-radius", cli->stand_radius,
+                 "m: the ground within this of each scan's origin, where no scan saw it, is filled on the scan "
+                 "frame's x-y plane (the robot stood there; for scan frames on the ground under the robot: the "
+                 "simulator's, hannover1's), [0, 10]; 0 = off")
       ->capture_default_str();
   app.add_option("--threads", cli->dynamic.threads, "Threads for the dynamic-point filter, [1, 1024]")
       ->capture_default_str();

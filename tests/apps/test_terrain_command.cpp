@@ -237,3 +237,34 @@ TEST(TerrainCommand, RemoveDynamicDropsWhatOtherScansSawThrough) {
   EXPECT_EQ(bad.code, 2);
   EXPECT_NE(bad.err.find("--dynamic-margin"), std::string::npos) << bad.err;
 }
+
+TEST(TerrainCommand, StandRadiusFillsTheGroundUnderEachStop) {
+  // A floor ring from 0.3 m around the scanner: the ground under the robot unseen.
+  CliTempDir dir("terrain_stand");
+  {
+    DumpWriter w(dir / "run");
+    DumpScan scan;
+    scan.index = 0;
+    for (int i = 0; i < 360; ++i)
+      for (int k = 0; k < 30; ++k) {
+        const double a = 2.0 * M_PI * i / 360.0, r = 0.3 + 0.04 * k;
+        scan.cloud.points.emplace_back(static_cast<float>(r * std::cos(a)), static_cast<float>(r * std::sin(a)), 0.0f);
+      }
+    scan.T_odom_scan = Transform::Identity();
+    w.write_scan(scan);
+    w.close();
+  }
+  const std::string base = "terrain '" + (dir / "run").string() + "' --no-octomap --sensor-in-scan 0 0 0.4 ";
+  const CliRun off = run_rescuemap(dir, base + "--out '" + (dir / "off").string() + "'");
+  ASSERT_EQ(off.code, 0) << off.err;
+  const nlohmann::json a = terrain_json(dir / "off" / "terrain.json");
+  EXPECT_EQ(a["stand_footprints"]["cells_filled"], 0);
+  const CliRun on = run_rescuemap(dir, base + "--stand-radius 0.25 --out '" + (dir / "on").string() + "'");
+  ASSERT_EQ(on.code, 0) << on.err;
+  const nlohmann::json b = terrain_json(dir / "on" / "terrain.json");
+  EXPECT_GT(b["stand_footprints"]["cells_filled"].get<int>(), 50);  // π · 0.25² / 0.05² = 79 cells, less the seen ones
+  EXPECT_GT(b["classes"]["free"]["cells"].get<int>(), a["classes"]["free"]["cells"].get<int>());
+  const CliRun bad = run_rescuemap(dir, base + "--stand-radius -1 --out '" + (dir / "bad").string() + "'");
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_NE(bad.err.find("--stand-radius"), std::string::npos) << bad.err;
+}

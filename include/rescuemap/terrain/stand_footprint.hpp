@@ -1,0 +1,28 @@
+#pragma once
+// The ground a robot stood on. A scanner on a robot never sees the ground under the
+// robot and little of it around: a nodding scanner 0.45 m up whose lowest beam points
+// 20° down meets the floor 1.2 m away, so with stops 1 m apart the cells around every
+// stop stay unknown, and each footprint that reaches them is judged only partly known
+// (risky). But the robot stood there: its tracks or wheels were on the ground, in the
+// plane of its base. Elevation mappers put that knowledge in (the robot-centric
+// elevation map of Fankhauser et al., RA-L 2018, is anchored at the robot's footprint;
+// elevation_mapping_cupy sets the cells under the robot to its base height); here the
+// cells within `radius` of the base that no scan saw get points on the base plane,
+// tilted with the robot's roll and pitch, so a stop on a ramp fills a ramp.
+
+#include <cstddef>
+#include <span>
+
+#include "rescuemap/core/transform.hpp"
+#include "rescuemap/terrain/elevation_map.hpp"
+
+namespace rescuemap {
+
+// Fills the cells of `map` within `radius` (m, in the base plane) of each T_map_base
+// (the robot's base frame: origin on the ground under the robot, z up) that hold no
+// points yet, with four points per cell on the base plane. Cells that a scan saw are
+// never changed. Call it after the scans are inserted. Returns the cells filled.
+// radius in [0, 10] m (0: nothing); throws InvalidArgument otherwise.
+std::size_t fill_stand_footprints(ElevationMap& map, std::span<const Transform> T_map_base, double radius);
+
+}  // namespace rescuemap
