@@ -57,6 +57,7 @@ struct TerrainCli {
   int pad = 4;
   bool remove_dynamic = false;
   double stand_radius = 0.0;
+  double free_known_fraction = TraversabilityParams{}.free_known_fraction;
   DynamicPointsParams dynamic;
 };
 
@@ -140,6 +141,8 @@ double median(std::vector<double> v) {
 int run_terrain(const TerrainCli& cli) {
   TraversabilityParams tp;
   if (!cli.robot.empty()) tp.robot = load_robot_profile(cli.robot);
+  require_in_range("--free-known-fraction", cli.free_known_fraction, 0.05, 1.0);
+  tp.free_known_fraction = cli.free_known_fraction;
   tp.validate();
   ElevationMapParams ep;
   ep.cell_size = cli.cell;
@@ -265,7 +268,8 @@ int run_terrain(const TerrainCli& cli) {
   stats["robot"] = {{"max_step_height_m", tp.robot.max_step_height}, {"max_slope_deg", tp.robot.max_slope_deg},
                     {"footprint_radius_m", tp.robot.footprint_radius},
                     {"ground_clearance_m", tp.robot.ground_clearance}, {"height_m", tp.robot.height},
-                    {"roughness_limit_m", tp.effective_roughness_limit()}};
+                    {"roughness_limit_m", tp.effective_roughness_limit()},
+                    {"free_known_fraction", tp.free_known_fraction}};
   stats["timing"] = {{"update_ms_median", median(update_ms)},
                      {"update_ms_max", update_ms.empty() ? 0.0 : *std::max_element(update_ms.begin(), update_ms.end())},
                      {"largest_scan_points", max_points},
@@ -329,6 +333,10 @@ Action add_terrain_command(CLI::App& app) {
                  "m: the ground within this of each scan's origin, where no scan saw it, is filled on the scan "
                  "frame's x-y plane (the robot stood there; for scan frames on the ground under the robot: the "
                  "simulator's, hannover1's), [0, 10]; 0 = off")
+      ->capture_default_str();
+  app.add_option("--free-known-fraction", cli->free_known_fraction,
+                 "A free cell whose robot footprint is known on less than this share is risky (unknown ground "
+                 "beside known ground may be an occluded drop), [0.05, 1]; 0.75 with --stand-radius: docs/terrain.md")
       ->capture_default_str();
   app.add_option("--threads", cli->dynamic.threads, "Threads for the dynamic-point filter, [1, 1024]")
       ->capture_default_str();

@@ -267,4 +267,10 @@ TEST(TerrainCommand, StandRadiusFillsTheGroundUnderEachStop) {
   const CliRun bad = run_rescuemap(dir, base + "--stand-radius -1 --out '" + (dir / "bad").string() + "'");
   EXPECT_EQ(bad.code, 2);
   EXPECT_NE(bad.err.find("--stand-radius"), std::string::npos) << bad.err;
+  const CliRun frac = run_rescuemap(dir, base + "--free-known-fraction 0.75 --out '" + (dir / "frac").string() + "'");
+  ASSERT_EQ(frac.code, 0) << frac.err;
+  EXPECT_DOUBLE_EQ(terrain_json(dir / "frac" / "terrain.json")["robot"]["free_known_fraction"].get<double>(), 0.75);
+  const CliRun bad_frac = run_rescuemap(dir, base + "--free-known-fraction 0 --out '" + (dir / "bad2").string() + "'");
+  EXPECT_EQ(bad_frac.code, 2);
+  EXPECT_NE(bad_frac.err.find("--free-known-fraction"), std::string::npos) << bad_frac.err;
 }
