@@ -77,7 +77,8 @@ int run(int argc, char** argv) {
   const Transform T_robot_lidar = make_transform(Eigen::Matrix3d::Identity(), Eigen::Vector3d(0.0, 0.0, 0.6));
   const Transform delta = make_transform(rotation_from_rpy(0.0, 0.0, std::numbers::pi / 180.0), Eigen::Vector3d(0.5, 0.0, 0.0));
 
-  // BENCH_COV_K / BENCH_COV_EPS: GICP's neighbourhood and plane regularisation (CovarianceParams).
+  // BENCH_COV_K / BENCH_COV_EPS: GICP's neighbourhood and plane regularisation (CovarianceParams);
+  // BENCH_KERNEL=huber|geman-mcclure: every minimiser with that kernel (scale from the data).
   CovarianceParams covariance;
   if (const char* v = std::getenv("BENCH_COV_K")) covariance.k = bench::parse_number<int>(v, "BENCH_COV_K", 3, 1000);
   if (const char* v = std::getenv("BENCH_COV_EPS"))
@@ -113,6 +114,8 @@ int run(int argc, char** argv) {
       p.max_iterations = iterations;
       p.threads = threads;
       p.covariance = covariance;
+      // BENCH_KERNEL: a robust kernel with its scale estimated per iteration (docs/icp.md).
+      if (const char* k = std::getenv("BENCH_KERNEL")) p.kernel = robust_kernel_from_name(k);
       const double t0 = now_s();
       // Everything a user pays for per pair: the reduction, index, normals or covariances, ICP.
       const PointCloud a = voxel_reduce(a_raw, voxel);
