@@ -57,8 +57,6 @@ struct PointGrid {
   }
 };
 
-bool finite(const Point3f& p) { return std::isfinite(p.x()) && std::isfinite(p.y()) && std::isfinite(p.z()); }
-
 // Per scan: each point's surface normal (zero: none) and the radius of its disc.
 struct Surfaces {
   std::vector<Point3f> normals;
@@ -80,7 +78,7 @@ PointGrid build_grid(std::span<const ScanBeams> scans, const std::vector<Surface
   for (std::size_t s = 0; s < scans.size(); ++s)
     for (std::size_t i = 0; i < scans[s].points.size(); ++i) {
       const Point3f& p = scans[s].points[i];
-      if (!finite(p) || surf[s].normals[i].isZero()) continue;  // no plane: nothing a beam can cross
+      if (!p.allFinite() || surf[s].normals[i].isZero()) continue;  // no plane: nothing a beam can cross
       const std::int64_t c[3] = {voxel_coord(p.x(), g.inv), voxel_coord(p.y(), g.inv), voxel_coord(p.z(), g.inv)};
       if (!voxel_packable(c[0], c[1], c[2])) continue;
       for (int a = 0; a < 3; ++a) {
@@ -163,7 +161,7 @@ void walk_voxels(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double inv,
 
 // The normal of each point's surface, facing the sensor, from the principal axes of
 // its k nearest neighbours in its own scan (Hoppe et al. 1992); zero where the
-// neighbourhood is no plane: fewer than 3 neighbours, a line (a nodding scanner's
+// neighbourhood is no plane: fewer than 5 neighbours, a line (a nodding scanner's
 // single scan line: its "normal" would be any direction across the line) or a
 // blob (vegetation, the normal ill-defined). Such points are never marked.
 // The disc's radius is the distance to the 4th-nearest other point, the scan's
@@ -178,7 +176,7 @@ Surfaces surface_normals(const ScanBeams& scan, const DynamicPointsParams& param
   std::vector<Point3f> pts;
   std::vector<std::size_t> where;
   for (std::size_t i = 0; i < scan.points.size(); ++i)
-    if (finite(scan.points[i])) {
+    if (scan.points[i].allFinite()) {
       pts.push_back(scan.points[i]);
       where.push_back(i);
     }
@@ -238,9 +236,10 @@ DynamicPointsResult find_dynamic_points(std::span<const ScanBeams> scans, const 
   std::vector<std::size_t> beams(scans.size(), 0), hits(scans.size(), 0);
   for_each_block(params.threads, scans.size(), [&](std::size_t b) {
     const Eigen::Vector3d o = scans[b].origin;
+    if (!o.allFinite()) return;  // no origin, no beams (its points are still tested against the others')
     std::vector<std::uint32_t>& out = crossed[b];
     for (const Point3f& pf : scans[b].points) {
-      if (!finite(pf)) continue;
+      if (!pf.allFinite()) continue;
       const Eigen::Vector3d p = pf.cast<double>();
       const Eigen::Vector3d d = p - o;
       const double len = d.norm();

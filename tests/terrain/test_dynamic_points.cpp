@@ -187,6 +187,14 @@ TEST(DynamicPoints, FewerThanTwoScansAndNonFinitePointsAreNeverDynamic) {
   const std::vector<ScanBeams> two{{bad, Eigen::Vector3d::Zero()}, {one.points, one.origin}};
   const DynamicPointsResult q = find_dynamic_points(two, {});
   EXPECT_EQ(q.dynamic[0], (std::vector<std::uint8_t>{0, 0}));
+
+  // A scan with a non-finite origin casts no beam: the person it would see through stays.
+  const Scan later = scan_scene({0.0, 1.0, 0.5}, {}, 2);
+  const std::vector<ScanBeams> nan_origin{{one.points, one.origin},
+                                          {later.points, Eigen::Vector3d(std::nan(""), 0.0, 0.5)}};
+  const DynamicPointsResult n = find_dynamic_points(nan_origin, {});
+  EXPECT_EQ(n.removed, 0u);
+  EXPECT_EQ(n.beams_traced, one.points.size());
 }
 
 TEST(DynamicPoints, FarReturnsCostNoMoreThanTheBeamLimit) {

@@ -73,7 +73,7 @@ struct DynamicPointsResult {
 
 // Marks the dynamic points of `scans` (each against the beams of all others).
 // Fewer than two scans: nothing is dynamic. Non-finite points are never marked and
-// cast no beam.
+// cast no beam; a scan with a non-finite origin casts none either.
 DynamicPointsResult find_dynamic_points(std::span<const ScanBeams> scans, const DynamicPointsParams& params);
 
 }  // namespace rescuemap
