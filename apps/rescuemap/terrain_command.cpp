@@ -151,6 +151,7 @@ int run_terrain(const TerrainCli& cli) {
   require_in_range("--dynamic-min-scans", cli.dynamic.min_scans, 1, 100000);  // the flags' names in errors
   require_in_range("--dynamic-margin", cli.dynamic.behind_margin, 0.0, 100.0);
   require_in_range("--stand-radius", cli.stand_radius, 0.0, 10.0);
+  require_in_range("--threads", cli.dynamic.threads, 1, 1024);
   cli.dynamic.validate();
   std::optional<OccupancyMap> octo;
   if (!cli.no_octomap) {
