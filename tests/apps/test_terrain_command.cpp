@@ -29,6 +29,26 @@ std::string floor_and_box_xyz() {
   return s;
 }
 
+// A floor ring from 0.3 to 1.46 m around a scanner at the scan origin (the ground under
+// and near it unseen), in the scan frame, one scan at the identity pose.
+void add_floor_ring(PointCloud& cloud) {
+  for (int i = 0; i < 360; ++i)
+    for (int k = 0; k < 30; ++k) {
+      const double a = 2.0 * M_PI * i / 360.0, r = 0.3 + 0.04 * k;
+      cloud.points.emplace_back(static_cast<float>(r * std::cos(a)), static_cast<float>(r * std::sin(a)), 0.0f);
+    }
+}
+
+void write_floor_ring_dump(const std::filesystem::path& path) {
+  DumpWriter w(path);
+  DumpScan scan;
+  scan.index = 0;
+  add_floor_ring(scan.cloud);
+  scan.T_odom_scan = Transform::Identity();
+  w.write_scan(scan);
+  w.close();
+}
+
 nlohmann::json terrain_json(const std::filesystem::path& p) { return nlohmann::json::parse(rescuemap::testing::slurp(p)); }
 
 }  // namespace
@@ -72,11 +92,7 @@ TEST(TerrainCommand, DumpScansRayCastFreeSpace) {
       DumpScan scan;
       scan.index = s;
       // A floor ring around the scanner and a wall 1.5 m ahead, in the scan frame (sensor 0.4 m up).
-      for (int i = 0; i < 360; ++i)
-        for (int k = 0; k < 30; ++k) {
-          const double a = 2.0 * M_PI * i / 360.0, r = 0.3 + 0.04 * k;
-          scan.cloud.points.emplace_back(static_cast<float>(r * std::cos(a)), static_cast<float>(r * std::sin(a)), 0.0f);
-        }
+      add_floor_ring(scan.cloud);
       for (int j = 0; j < 40; ++j)
         for (int k = 0; k < 20; ++k)
           scan.cloud.points.emplace_back(1.5f, -0.8f + 0.04f * j, 0.04f * k);
@@ -103,19 +119,7 @@ TEST(TerrainCommand, WarnsWhenNoReturnComesDownFromTheSensorOrigin) {
   // as 3DTK's hannover1): no return comes down onto a surface, the command warns and
   // names the flag; from 0.4 m up it does not.
   CliTempDir dir("terrain_origin");
-  {
-    DumpWriter w(dir / "run");
-    DumpScan scan;
-    scan.index = 0;
-    for (int i = 0; i < 360; ++i)
-      for (int k = 0; k < 30; ++k) {
-        const double a = 2.0 * M_PI * i / 360.0, r = 0.3 + 0.04 * k;
-        scan.cloud.points.emplace_back(static_cast<float>(r * std::cos(a)), static_cast<float>(r * std::sin(a)), 0.0f);
-      }
-    scan.T_odom_scan = Transform::Identity();
-    w.write_scan(scan);
-    w.close();
-  }
+  write_floor_ring_dump(dir / "run");
   const std::string base = "terrain '" + (dir / "run").string() + "' --no-octomap ";
   const CliRun ground = run_rescuemap(dir, base + "--sensor-in-scan 0 0 0 --out '" + (dir / "a").string() + "'");
   ASSERT_EQ(ground.code, 0) << ground.err;
@@ -241,19 +245,7 @@ TEST(TerrainCommand, RemoveDynamicDropsWhatOtherScansSawThrough) {
 TEST(TerrainCommand, StandRadiusFillsTheGroundUnderEachStop) {
   // A floor ring from 0.3 m around the scanner: the ground under the robot unseen.
   CliTempDir dir("terrain_stand");
-  {
-    DumpWriter w(dir / "run");
-    DumpScan scan;
-    scan.index = 0;
-    for (int i = 0; i < 360; ++i)
-      for (int k = 0; k < 30; ++k) {
-        const double a = 2.0 * M_PI * i / 360.0, r = 0.3 + 0.04 * k;
-        scan.cloud.points.emplace_back(static_cast<float>(r * std::cos(a)), static_cast<float>(r * std::sin(a)), 0.0f);
-      }
-    scan.T_odom_scan = Transform::Identity();
-    w.write_scan(scan);
-    w.close();
-  }
+  write_floor_ring_dump(dir / "run");
   const std::string base = "terrain '" + (dir / "run").string() + "' --no-octomap --sensor-in-scan 0 0 0.4 ";
   const CliRun off = run_rescuemap(dir, base + "--out '" + (dir / "off").string() + "'");
   ASSERT_EQ(off.code, 0) << off.err;
