@@ -4,11 +4,12 @@
 // 20° down meets the floor 1.2 m away, so with stops 1 m apart the cells around every
 // stop stay unknown, and each footprint that reaches them is judged only partly known
 // (risky). But the robot stood there: its tracks or wheels were on the ground, in the
-// plane of its base. Elevation mappers put that knowledge in (the robot-centric
-// elevation map of Fankhauser et al., RA-L 2018, is anchored at the robot's footprint;
-// elevation_mapping_cupy sets the cells under the robot to its base height); here the
-// cells within `radius` of the base that no scan saw get points on the base plane,
-// tilted with the robot's roll and pitch, so a stop on a ramp fills a ramp.
+// plane of its base. Elevation mappers use that knowledge: elevation_mapping_cupy (Miki
+// et al., "Elevation Mapping for Locomotion and Navigation using GPU", IROS 2022)
+// initialises the map around the robot from the height of its base or footprint frame
+// (`initialize_frame_id`). Here the cells within `radius` of the base that no scan saw
+// get points on the base plane, tilted with the robot's roll and pitch, so a stop on a
+// ramp fills a ramp.
 
 #include <cstddef>
 #include <span>
