@@ -8,7 +8,7 @@
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
-#include "neighbourhood.hpp"
+#include "rescuemap/search/detail/neighbourhood.hpp"
 #include "rescuemap/core/error.hpp"
 #include "rescuemap/search/kdtree.hpp"
 

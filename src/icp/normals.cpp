@@ -6,7 +6,7 @@
 
 #include <Eigen/Eigenvalues>
 
-#include "neighbourhood.hpp"
+#include "rescuemap/search/detail/neighbourhood.hpp"
 #include "rescuemap/core/error.hpp"
 #include "rescuemap/core/parallel.hpp"
 

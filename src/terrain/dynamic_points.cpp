@@ -12,6 +12,7 @@
 #include "rescuemap/core/parallel.hpp"
 #include "rescuemap/core/units.hpp"
 #include "rescuemap/core/voxel_key.hpp"
+#include "rescuemap/search/detail/neighbourhood.hpp"
 #include "rescuemap/search/factory.hpp"
 
 namespace rescuemap {
@@ -92,6 +93,7 @@ PointGrid build_grid(std::span<const ScanBeams> scans, const std::vector<Surface
   });
   g.points.reserve(entries.size());
   g.normals.reserve(entries.size());
+  g.radius.reserve(entries.size());
   g.scan.reserve(entries.size());
   g.original.reserve(entries.size());
   for (std::size_t k = 0; k < entries.size();) {
@@ -190,14 +192,7 @@ Surfaces surface_normals(const ScanBeams& scan, const DynamicPointsParams& param
     for (std::size_t i = begin; i < end; ++i) {
       index->knn(pts[i], k, max_dist, nb);
       if (nb.size() < 5) continue;
-      Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-      for (const Neighbor& n : nb) mean += pts[n.index].cast<double>();
-      mean /= static_cast<double>(nb.size());
-      Eigen::Matrix3d C = Eigen::Matrix3d::Zero();
-      for (const Neighbor& n : nb) {
-        const Eigen::Vector3d d = pts[n.index].cast<double>() - mean;
-        C += d * d.transpose();
-      }
+      const Eigen::Matrix3d C = detail::neighbourhood_covariance(pts, nb, pts[i].cast<double>());
       const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(C);
       const Eigen::Vector3d l = es.eigenvalues();  // ascending
       if (!(l(2) > 0.0) || l(1) < params.min_planarity * l(2) || l(0) > params.max_flatness * l(1)) continue;

@@ -1,6 +1,7 @@
 #pragma once
-// Covariance of a point's neighbourhood, shared by the normal (Hoppe et al.
-// 1992) and the GICP covariance (Segal et al. 2009) estimators.
+// Covariance of a point's neighbourhood (its k nearest neighbours from the search
+// layer), shared by the normal (Hoppe et al. 1992) and GICP covariance (Segal et al.
+// 2009) estimators and the terrain's dynamic-point surfaces.
 
 #include <span>
 #include <vector>
