@@ -40,9 +40,9 @@ rescuemap_layer(sensor   DEPS rescuemap::core rescuemap::config)
 rescuemap_layer(sim      DEPS rescuemap::sensor rescuemap::config TBB::tbb)
 rescuemap_layer(eval     DEPS rescuemap::search PRIVATE_DEPS nanoflann::nanoflann)
 # terrain: elevation and traversability grids, OctoMap export (Debian liboctomap-dev);
-# the dynamic-point filter estimates normals with the icp layer (privately).
+# the dynamic-point filter finds neighbourhoods with the search layer (privately).
 find_package(octomap REQUIRED)
-rescuemap_layer(terrain  DEPS rescuemap::core PRIVATE_DEPS rescuemap::icp octomap octomath)
+rescuemap_layer(terrain  DEPS rescuemap::core PRIVATE_DEPS rescuemap::search octomap octomath)
 
 add_library(rescuemap_all_core_layers INTERFACE)
 add_library(rescuemap::rescuemap ALIAS rescuemap_all_core_layers)
