@@ -85,12 +85,12 @@ endif()
 
 # The terrain benchmark on the simulated arena (issue 17) in CI: seed 1 mapped by metascan,
 # its grid against the mesh's truth, with bounds a little below today's figures (docs/terrain.md:
-# surface RMSE 2.6 cm, free right 87.0 %, blocked right 94.8 %, blocked called free 1.5 %, free
-# called blocked 2.0 %; true poses 1.6 cm, 87.8 %, 94.9 %; 3 ms per scan), so a change that loses
+# surface RMSE 1.8 cm, free right 87.3 %, blocked right 95.2 %, blocked called free 1.3 %, free
+# called blocked 2.1 %; true poses 1.6 cm, 87.8 %, 95.2 %; 12 ms per scan), so a change that loses
 # accuracy fails here, not only in the documented table. Bounds, not the targets (95 / 98 % and
 # 2 cm are missed: docs/terrain.md).
 if(RESCUEMAP_BUILD_TESTS)
   add_test(NAME BenchTerrain.ArenaSeed1WithinBounds COMMAND bench_terrain 1)
   set_tests_properties(BenchTerrain.ArenaSeed1WithinBounds PROPERTIES TIMEOUT 600 ENVIRONMENT
-    "BENCH_TERRAIN_BOUNDS=rmse_cm=2.2,free=85,blocked=94,blocked_free=2.0,free_blocked=3.5,true_rmse_cm=2.2,true_free=86,true_blocked=94,update_ms=50")
+    "BENCH_TERRAIN_BOUNDS=rmse_cm=2.2,free=85,blocked=94.7,blocked_free=1.7,free_blocked=3.5,true_rmse_cm=2.2,true_free=86,true_blocked=94.7,update_ms=50")
 endif()

@@ -17,7 +17,8 @@
 //   BENCH_TERRAIN_REUSE=1: the scans and poses from OUT/dump and OUT/dump_truth of an
 //     earlier call (same seed) instead of simulating and mapping again.
 //   BENCH_TERRAIN_ANCHOR_FIRST=1: place the map by the first stop's true pose instead.
-//   BENCH_TERRAIN_LAYER_SHARE, BENCH_TERRAIN_LEAK_RATIO: ElevationMapParams overrides.
+//   BENCH_TERRAIN_LAYER_SHARE, BENCH_TERRAIN_LEAK_RATIO, BENCH_TERRAIN_CEILING_WALK (0: no
+//   free-space ceilings, so no unseen drops): ElevationMapParams overrides.
 //   BENCH_TERRAIN_WORST=1: print the largest surface-cell height errors.
 //   BENCH_TERRAIN_STAND=R: fill the unseen ground within R m of each stop on the robot's
 //   base plane (fill_stand_footprints, `terrain --stand-radius`).
@@ -151,7 +152,7 @@ void write_error_diagnostics(const Setup& su, const ElevationMap& map, const Ele
   std::FILE* csv = std::fopen((std::filesystem::path(su.out) / ("cells_" + tag + ".csv")).c_str(), "w");
   if (csv != nullptr)
     std::fprintf(csv, "i,j,x,y,truth_cls,map_cls,truth_h,map_h,count,min,max,mean,levels,slope,step,rough,t_slope,t_step,t_rough,"
-                      "top_n,base_n,base_h\n");
+                      "top_n,base_n,base_h,ceiling\n");
   for (int j = 0; j < su.ny; ++j)
     for (int i = 0; i < su.nx; ++i) {
       const std::size_t k = su.truth.index(i, j);
@@ -186,11 +187,11 @@ void write_error_diagnostics(const Setup& su, const ElevationMap& map, const Ele
         const Eigen::Vector2d ctr = est.center(i, j);
         const ElevationCell* cell = map.cell_at(ctr.x(), ctr.y());
         const SurfacePatch* g = cell != nullptr && cell->used > 0 ? &cell->ground() : nullptr;
-        std::fprintf(csv, "%d,%d,%.3f,%.3f,%d,%d,%.4f,%.4f,%u,%.4f,%.4f,%.4f,%u,%.2f,%.4f,%.4f,%.2f,%.4f,%.4f,%u,%u,%.4f\n",
+        std::fprintf(csv, "%d,%d,%.3f,%.3f,%d,%d,%.4f,%.4f,%u,%.4f,%.4f,%.4f,%u,%.2f,%.4f,%.4f,%.2f,%.4f,%.4f,%u,%u,%.4f,%.4f\n",
                      i, j, ctr.x(), ctr.y(), tc, mc, su.truth.height[k], est.height[k], est.count[k], est.min[k],
                      est.max[k], est.mean[k], est.levels[k], t_est.slope_deg[k], t_est.step[k], t_est.roughness[k],
                      su.t_true.slope_deg[k], su.t_true.step[k], su.t_true.roughness[k], g ? g->top_count() : 0u,
-                     g ? g->base_count() : 0u, g ? g->base_height() : 0.0);
+                     g ? g->base_count() : 0u, g ? g->base_height() : 0.0, est.ceiling.empty() ? NAN : est.ceiling[k]);
       }
     }
   if (csv != nullptr) std::fclose(csv);
@@ -547,6 +548,8 @@ int run(int argc, char** argv) {
     su.ep.min_layer_share = rescuemap::bench::parse_number<double>(v, "BENCH_TERRAIN_LAYER_SHARE", 0.0, 1.0);
   if (const char* v = std::getenv("BENCH_TERRAIN_LEAK_RATIO"))
     su.ep.leak_ratio = rescuemap::bench::parse_number<double>(v, "BENCH_TERRAIN_LEAK_RATIO", 1.0, 1000.0);
+  if (const char* v = std::getenv("BENCH_TERRAIN_CEILING_WALK"))
+    su.ep.ceiling_walk = rescuemap::bench::parse_number<double>(v, "BENCH_TERRAIN_CEILING_WALK", 0.0, 100.0);
   const ArenaParams& ap = sim.arena;
   const double c = su.ep.cell_size;
   su.x0 = -ap.path_width - ap.wall_thickness;

@@ -58,6 +58,7 @@ struct TerrainCli {
   bool remove_dynamic = false;
   double stand_radius = 0.0;
   double free_known_fraction = TraversabilityParams{}.free_known_fraction;
+  double ceiling_walk = ElevationMapParams{}.ceiling_walk;
   DynamicPointsParams dynamic;
 };
 
@@ -147,6 +148,9 @@ int run_terrain(const TerrainCli& cli) {
   ElevationMapParams ep;
   ep.cell_size = cli.cell;
   ep.overhang_gap = tp.robot.height;  // a surface the robot fits under is not its ground
+  require_in_range("--ceiling-walk", cli.ceiling_walk, 0.0, 100.0);
+  ep.ceiling_walk = cli.ceiling_walk;
+  tp.unseen_drops = cli.ceiling_walk > 0.0;
   ep.validate();
   require_in_range("--dynamic-min-scans", cli.dynamic.min_scans, 1, 100000);  // the flags' names in errors
   require_in_range("--dynamic-margin", cli.dynamic.behind_margin, 0.0, 100.0);
@@ -257,6 +261,7 @@ int run_terrain(const TerrainCli& cli) {
                     {"points_skipped", skipped},
                     {"sensor_in_scan_m", cli.sensor_in_scan},
                     {"returns_from_above_share", with_origin > 0 ? json(down_share) : json(nullptr)}};
+  stats["unseen_drops"] = {{"ceiling_walk_m", cli.ceiling_walk}, {"cells", trav.unseen_drop_cells}};
   stats["stand_footprints"] = {{"radius_m", cli.stand_radius}, {"stops", stands.size()}, {"cells_filled", stand_cells}};
   stats["dynamic_points"] = {{"filtered", filter},
                              {"reason", filter ? "beams of other scans crossed them"
@@ -338,6 +343,11 @@ Action add_terrain_command(CLI::App& app) {
   app.add_option("--free-known-fraction", cli->free_known_fraction,
                  "A free cell whose robot footprint is known on less than this share is risky (unknown ground "
                  "beside known ground may be an occluded drop), [0.05, 1]; 0.75 with --stand-radius: docs/terrain.md")
+      ->capture_default_str();
+  app.add_option("--ceiling-walk", cli->ceiling_walk,
+                 "m: the last this much (horizontally) of every downward beam bounds the height of the cells it "
+                 "passes over; an unseen cell far below standable ground beside it is a drop (a pit, a ramp's "
+                 "side: docs/terrain.md), [0, 100]; 0 = off")
       ->capture_default_str();
   app.add_option("--threads", cli->dynamic.threads, "Threads for the dynamic-point filter, [1, 1024]")
       ->capture_default_str();

@@ -1,6 +1,7 @@
 #include "rescuemap/terrain/dynamic_points.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <memory>
@@ -9,6 +10,7 @@
 #include <Eigen/Eigenvalues>
 
 #include "rescuemap/core/error.hpp"
+#include "rescuemap/core/grid_walk.hpp"
 #include "rescuemap/core/parallel.hpp"
 #include "rescuemap/core/units.hpp"
 #include "rescuemap/core/voxel_key.hpp"
@@ -130,37 +132,6 @@ PointGrid build_grid(std::span<const ScanBeams> scans, const std::vector<Surface
   return g;
 }
 
-// Calls visit(x, y, z) for the voxels the segment a -> b passes, in order from a's
-// voxel to b's (Amanatides & Woo's 3D DDA).
-template <typename Visit>
-void walk_voxels(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double inv, const Visit& visit) {
-  std::int64_t c[3], end[3], step[3];
-  double t_max[3], t_delta[3];
-  const Eigen::Vector3d d = b - a;
-  for (int k = 0; k < 3; ++k) {
-    c[k] = voxel_coord(a[k], inv);
-    end[k] = voxel_coord(b[k], inv);
-    step[k] = d[k] > 0 ? 1 : (d[k] < 0 ? -1 : 0);
-    if (step[k] == 0) {
-      t_max[k] = t_delta[k] = std::numeric_limits<double>::infinity();
-    } else {
-      const double boundary = (static_cast<double>(c[k]) + (step[k] > 0 ? 1.0 : 0.0)) / inv;
-      t_max[k] = (boundary - a[k]) / d[k];
-      t_delta[k] = 1.0 / (inv * std::abs(d[k]));
-    }
-  }
-  // A segment crosses at most |Δx| + |Δy| + |Δz| voxel faces; the bound also stops
-  // the walk where rounding would step past b's voxel.
-  std::int64_t left = std::abs(end[0] - c[0]) + std::abs(end[1] - c[1]) + std::abs(end[2] - c[2]);
-  visit(c[0], c[1], c[2]);
-  while (left-- > 0) {
-    const int k = t_max[0] < t_max[1] ? (t_max[0] < t_max[2] ? 0 : 2) : (t_max[1] < t_max[2] ? 1 : 2);
-    c[k] += step[k];
-    t_max[k] += t_delta[k];
-    visit(c[0], c[1], c[2]);
-  }
-}
-
 // The normal of each point's surface, facing the sensor, from the principal axes of
 // its k nearest neighbours in its own scan (Hoppe et al. 1992); zero where the
 // neighbourhood is no plane: fewer than 5 neighbours, a line (a nodding scanner's
@@ -242,7 +213,8 @@ DynamicPointsResult find_dynamic_points(std::span<const ScanBeams> scans, const 
       const Eigen::Vector3d u = d / len;
       ++beams[b];
       const Eigen::Vector3d walk_end = len > params.max_beam_length ? o + params.max_beam_length * u : p;
-      walk_voxels(o, walk_end, grid.inv, [&](std::int64_t x, std::int64_t y, std::int64_t z) {
+      walk_grid<3>(o, walk_end, grid.inv, [&](const std::array<std::int64_t, 3>& v, double, double) {
+        const std::int64_t x = v[0], y = v[1], z = v[2];
         if (!voxel_packable(x, y, z) || !grid.may_hold(x, y, z)) return;
         const auto it = grid.runs.find(pack_voxel(x, y, z));
         if (it == grid.runs.end()) return;

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "rescuemap/core/error.hpp"
+#include "rescuemap/core/grid_walk.hpp"
 
 namespace rescuemap {
 
@@ -226,6 +227,8 @@ void ElevationMapParams::validate() const {
   require_in_range("elevation.min_range", min_range, 0.0, 1000.0);
   require_in_range("elevation.max_range", max_range, 0.0, 1e5);
   require_in_range("elevation.max_above_sensor", max_above_sensor, 0.0, 1000.0);
+  require_in_range("elevation.ceiling_walk", ceiling_walk, 0.0, 100.0);
+  require_in_range("elevation.ceiling_margin", ceiling_margin, 0.0, 10.0);
   require_in_range("elevation.max_patches", max_patches, 1, 4);
   require_in_range("elevation.min_top_points", min_top_points, 1, 1000);
   require_in_range("elevation.min_layer_share", min_layer_share, 0.0, 1.0);
@@ -257,6 +260,7 @@ ElevationGrid ElevationGrid::unknown(double cell_size, double x0, double y0, int
   g.variance.assign(g.size(), nan);
   g.count.assign(g.size(), 0);
   g.levels.assign(g.size(), 0);
+  g.ceiling.assign(g.size(), nan);
   return g;
 }
 
@@ -346,6 +350,8 @@ InsertStats ElevationMap::insert(std::span<const Point3f> points, const Eigen::V
   const double z_max = params_.max_above_sensor > 0.0 ? origin.z() + params_.max_above_sensor : std::numeric_limits<double>::infinity();
   const bool origin_ok = origin.allFinite();
   const double sin_incidence = std::sin(params_.surface_min_incidence_deg * M_PI / 180.0);
+  const bool carve = origin_ok && params_.ceiling_walk > 0.0;
+  CeilingCursor cursor;
   for (const Point3f& pf : points) {
     const Eigen::Vector3d p = pf.cast<double>();
     if (!p.allFinite() || std::abs(p.x()) > params_.max_extent || std::abs(p.y()) > params_.max_extent) {
@@ -365,6 +371,7 @@ InsertStats ElevationMap::insert(std::span<const Point3f> points, const Eigen::V
     const auto ix = static_cast<std::int32_t>(std::floor(p.x() * inv));
     const auto iy = static_cast<std::int32_t>(std::floor(p.y() * inv));
     add_point(cells_[key(ix, iy)], pf.z(), surface_return);
+    if (carve && p.z() < origin.z()) carve_ceiling(origin, p, cursor);
     ix_min_ = std::min(ix_min_, ix);
     ix_max_ = std::max(ix_max_, ix);
     iy_min_ = std::min(iy_min_, iy);
@@ -377,6 +384,49 @@ InsertStats ElevationMap::insert(std::span<const Point3f> points, const Eigen::V
 InsertStats ElevationMap::insert(std::span<const Point3f> points) {
   const double nan = std::numeric_limits<double>::quiet_NaN();
   return insert(points, Eigen::Vector3d(nan, nan, nan));
+}
+
+void ElevationMap::carve_ceiling(const Eigen::Vector3d& o, const Eigen::Vector3d& p, CeilingCursor& cur) {
+  const Eigen::Vector3d d = p - o;
+  const double len = d.norm(), horizontal = d.head<2>().norm();
+  // A vertical beam passes over its own cell only, where its return is.
+  if (!(len > params_.ceiling_margin) || !(horizontal > 0.0)) return;
+  const double t1 = 1.0 - params_.ceiling_margin / len;
+  const double t0 = std::max(0.0, 1.0 - params_.ceiling_walk / horizontal);
+  if (!(t0 < t1)) return;
+  const Eigen::Vector2d a = (o + t0 * d).head<2>(), b = (o + t1 * d).head<2>();
+  const double inv = 1.0 / params_.cell_size;
+  walk_grid<2>(a, b, inv, [&](const std::array<std::int64_t, 2>& c, double s_in, double s_out) {
+    // The beam's height where it crosses the middle of its track over the cell: on a
+    // 5 cm cell of a 25° slope the surface varies by 1 cm along it, far below a step.
+    const double t = t0 + (t1 - t0) * 0.5 * (s_in + s_out);
+    const auto z = static_cast<float>(o.z() + t * d.z());
+    const std::int64_t tx = floor_div(c[0], kCeilingTile), ty = floor_div(c[1], kCeilingTile);
+    const std::uint64_t k = key(static_cast<std::int32_t>(tx), static_cast<std::int32_t>(ty));
+    if (cur.tile == nullptr || k != cur.key) {
+      auto [it, fresh] = ceilings_.try_emplace(k);
+      if (fresh) it->second.z.fill(std::numeric_limits<float>::infinity());
+      cur.key = k;
+      cur.tile = &it->second;  // node-based map: stable across rehashes
+    }
+    float& slot = cur.tile->z[static_cast<std::size_t>((c[1] - ty * kCeilingTile) * kCeilingTile + (c[0] - tx * kCeilingTile))];
+    slot = std::min(slot, z);
+  });
+}
+
+float ElevationMap::ceiling_cell(std::int64_t ix, std::int64_t iy) const {
+  const std::int64_t tx = floor_div(ix, kCeilingTile), ty = floor_div(iy, kCeilingTile);
+  const auto it = ceilings_.find(key(static_cast<std::int32_t>(tx), static_cast<std::int32_t>(ty)));
+  if (it == ceilings_.end()) return std::numeric_limits<float>::quiet_NaN();
+  const float z = it->second.z[static_cast<std::size_t>((iy - ty * kCeilingTile) * kCeilingTile + (ix - tx * kCeilingTile))];
+  return std::isfinite(z) ? z : std::numeric_limits<float>::quiet_NaN();
+}
+
+double ElevationMap::ceiling_at(double x, double y) const {
+  const double inv = 1.0 / params_.cell_size;
+  if (!std::isfinite(x) || !std::isfinite(y) || std::abs(x) > params_.max_extent || std::abs(y) > params_.max_extent)
+    return std::numeric_limits<double>::quiet_NaN();
+  return ceiling_cell(static_cast<std::int64_t>(std::floor(x * inv)), static_cast<std::int64_t>(std::floor(y * inv)));
 }
 
 const ElevationCell* ElevationMap::cell_at(double x, double y) const {
@@ -472,6 +522,7 @@ ElevationGrid ElevationMap::grid(double x0, double y0, int nx, int ny) const {
   for (int j = 0; j < ny; ++j)
     for (int i = 0; i < nx; ++i) {
       const Eigen::Vector2d ctr = g.center(i, j);
+      if (!ceilings_.empty()) g.ceiling[g.index(i, j)] = static_cast<float>(ceiling_at(ctr.x(), ctr.y()));
       const ElevationCell* cell = cell_at(ctr.x(), ctr.y());
       if (cell == nullptr || cell->used == 0) continue;
       // The cell's index exactly as cell_at() computed it (x · (1/c), not x / c: they

@@ -87,12 +87,44 @@ TraversabilityGrid compute_traversability(const ElevationGrid& e, const Traversa
   const double r = params.robot.footprint_radius;
   const int R = static_cast<int>(std::floor(r / c + 1e-9));
   std::vector<std::pair<int, int>> disc;
+  auto in_disc = [&](int di, int dj) { return (di * di + dj * dj) * c * c <= r * r + 1e-12; };
   for (int dj = -R; dj <= R; ++dj)
     for (int di = -R; di <= R; ++di)
-      if ((di * di + dj * dj) * c * c <= r * r + 1e-12) disc.emplace_back(di, dj);
+      if (in_disc(di, dj)) disc.emplace_back(di, dj);
 
   const double max_slope = params.robot.max_slope_deg;
   const double max_step = params.robot.max_step_height;
+
+  // 3. Unseen drops (file comment). The drop of unknown cell u below the standable
+  // known cell at offset (di, dj) from it, or NaN.
+  const bool drops = params.unseen_drops && e.ceiling.size() == e.size();
+  const double tan_slope = std::tan(max_slope * M_PI / 180.0);
+  auto drop_to = [&](int ui, int uj, int di, int dj) -> double {
+    const double z = h(ui + di, uj + dj);
+    if (std::isnan(z)) return z;
+    // A wall's top is no place the robot stands: its own step is beyond the limit.
+    if (static_cast<double>(local_step[e.index(ui + di, uj + dj)]) > max_step) return std::numeric_limits<double>::quiet_NaN();
+    const double run = std::max(0.0, c * std::sqrt(static_cast<double>(di * di + dj * dj)) - c);
+    return z - static_cast<double>(e.ceiling[e.index(ui, uj)]) - run * tan_slope;
+  };
+  // Per unknown cell under a ceiling, the largest drop to any standable cell within the
+  // footprint radius: an upper bound of what a footprint holding it can see, to skip
+  // the exact pairs (below) where it is no larger than the step found already.
+  std::vector<float> drop_bound(e.size(), nan);
+  if (drops)
+    for (int j = 0; j < ny; ++j)
+      for (int i = 0; i < nx; ++i) {
+        const std::size_t u = e.index(i, j);
+        if (e.count[u] > 0 || !std::isfinite(e.ceiling[u])) continue;
+        double best = 0.0;
+        for (const auto& [di, dj] : disc) {
+          const double d = drop_to(i, j, di, dj);
+          if (d > best) best = d;
+        }
+        if (best > 0.0) drop_bound[u] = static_cast<float>(best);
+      }
+  std::vector<std::pair<int, int>> drop_cells;  // offsets from the centre of the footprint's candidates
+
   const double max_rough = params.effective_roughness_limit();
   const double f = params.risky_fraction;
   const double wsum = params.weight_slope + params.weight_step + params.weight_roughness;
@@ -110,7 +142,12 @@ TraversabilityGrid compute_traversability(const ElevationGrid& e, const Traversa
       std::size_t known = 0;
       for (const auto& [di, dj] : disc) {
         const double z = h(i + di, j + dj);
-        if (std::isnan(z)) continue;
+        if (std::isnan(z)) {
+          if (drops && i + di >= 0 && j + dj >= 0 && i + di < nx && j + dj < ny &&
+              std::isfinite(drop_bound[e.index(i + di, j + dj)]))
+            drop_cells.emplace_back(di, dj);
+          continue;
+        }
         ++known;
         const double x = di * c, y = dj * c, dz = z - z0;
         sx += x;
@@ -124,7 +161,26 @@ TraversabilityGrid compute_traversability(const ElevationGrid& e, const Traversa
         szz += dz * dz;
         step = std::max(step, static_cast<double>(local_step[e.index(i + di, j + dj)]));
       }
-      if (static_cast<double>(known) < params.min_known_fraction * static_cast<double>(disc.size())) continue;
+      if (static_cast<double>(known) < params.min_known_fraction * static_cast<double>(disc.size())) {
+        drop_cells.clear();
+        continue;
+      }
+      // Unseen drops between an unknown cell and a standable cell both in this footprint
+      // and within a footprint radius of each other.
+      bool unseen_drop = false;
+      for (const auto& [ui, uj] : drop_cells) {
+        if (static_cast<double>(drop_bound[e.index(i + ui, j + uj)]) <= step) continue;
+        for (const auto& [di, dj] : disc) {
+          if (!in_disc(di - ui, dj - uj)) continue;  // the pair within a footprint radius, as drop_bound's
+          const double d = drop_to(i + ui, j + uj, di - ui, dj - uj);
+          if (d > step) {
+            step = d;
+            unseen_drop = true;
+          }
+        }
+      }
+      drop_cells.clear();
+      t.unseen_drop_cells += unseen_drop && step > f * max_step;
       double slope_deg = 0.0, rough = 0.0;
       if (known >= 3) {
         Eigen::Matrix3d A;

@@ -251,6 +251,12 @@ TEST(TerrainCommand, StandRadiusFillsTheGroundUnderEachStop) {
   ASSERT_EQ(off.code, 0) << off.err;
   const nlohmann::json a = terrain_json(dir / "off" / "terrain.json");
   EXPECT_EQ(a["stand_footprints"]["cells_filled"], 0);
+  // The free-space ceilings are on by default; no beam passes low over the unseen disc.
+  EXPECT_DOUBLE_EQ(a["unseen_drops"]["ceiling_walk_m"].get<double>(), 1.0);
+  EXPECT_EQ(a["unseen_drops"]["cells"], 0);
+  const CliRun bad_walk = run_rescuemap(dir, base + "--ceiling-walk -1 --out '" + (dir / "bad3").string() + "'");
+  EXPECT_EQ(bad_walk.code, 2);
+  EXPECT_NE(bad_walk.err.find("--ceiling-walk"), std::string::npos) << bad_walk.err;
   const CliRun on = run_rescuemap(dir, base + "--stand-radius 0.25 --out '" + (dir / "on").string() + "'");
   ASSERT_EQ(on.code, 0) << on.err;
   const nlohmann::json b = terrain_json(dir / "on" / "terrain.json");

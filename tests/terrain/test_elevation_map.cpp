@@ -441,3 +441,52 @@ TEST(ElevationMap, NearHorizontalBeamsAreNoSurface) {
   bad.surface_min_incidence_deg = 91.0;
   EXPECT_THROW(ElevationMap{bad}, InvalidArgument);
 }
+
+// One beam from (0, y, 1) down to (2, y, 0) along a row of cell centres: its last
+// ceiling_walk metres (horizontal) up to ceiling_margin before the return bound the
+// cells under it by the beam's height in the middle of its track over each.
+TEST(ElevationMap, ABeamSetsTheCeilingOfTheCellsItPassesOver) {
+  ElevationMapParams p;
+  p.ceiling_walk = 1.0;
+  p.ceiling_margin = 0.1;
+  ElevationMap map(p);
+  const double y = 0.025;
+  const std::vector<Point3f> ret = {Point3f(2.0f, static_cast<float>(y), 0.0f)};
+  map.insert(ret, Eigen::Vector3d(0.0, y, 1.0));
+  auto beam_z = [](double x) { return 1.0 - x / 2.0; };
+  EXPECT_TRUE(std::isnan(map.ceiling_at(0.975, y)));  // before the walk (2 − 1 m)
+  EXPECT_NEAR(map.ceiling_at(1.025, y), beam_z(1.025), 1e-6);
+  EXPECT_NEAR(map.ceiling_at(1.525, y), beam_z(1.525), 1e-6);
+  const double x_end = 2.0 * (1.0 - 0.1 / std::sqrt(5.0));  // the margin before the return
+  EXPECT_NEAR(map.ceiling_at(1.91, y), beam_z(0.5 * (1.9 + x_end)), 1e-6);
+  EXPECT_TRUE(std::isnan(map.ceiling_at(1.975, y)));  // the return's own cell: within the margin
+  EXPECT_TRUE(std::isnan(map.ceiling_at(1.525, y + 0.05)));  // beside the beam
+  // A second, lower beam over the same cells lowers them; a higher one does not raise them.
+  map.insert(std::vector<Point3f>{Point3f(2.0f, static_cast<float>(y), -0.5f)}, Eigen::Vector3d(0.0, y, 1.0));
+  EXPECT_NEAR(map.ceiling_at(1.525, y), 1.0 - 1.5 * 1.525 / 2.0, 1e-6);
+  map.insert(std::vector<Point3f>{Point3f(2.0f, static_cast<float>(y), 0.5f)}, Eigen::Vector3d(0.0, y, 1.0));
+  EXPECT_NEAR(map.ceiling_at(1.525, y), 1.0 - 1.5 * 1.525 / 2.0, 1e-6);
+  // In the grid, for the unknown cells under the beam too.
+  const ElevationGrid g = map.grid(0.0, 0.0, 50, 1);
+  EXPECT_NEAR(g.ceiling[g.index(30, 0)], 1.0 - 1.5 * 1.525 / 2.0, 1e-6);
+  EXPECT_EQ(g.count[g.index(30, 0)], 0u);
+  EXPECT_TRUE(std::isnan(g.ceiling[g.index(10, 0)]));
+}
+
+TEST(ElevationMap, NoCeilingsWithoutAnOriginOrWhenOff) {
+  const std::vector<Point3f> ret = {Point3f(2.0f, 0.025f, 0.0f)};
+  ElevationMap no_origin;
+  no_origin.insert(ret);
+  EXPECT_TRUE(std::isnan(no_origin.ceiling_at(1.5, 0.025)));
+  ElevationMapParams p;
+  p.ceiling_walk = 0.0;
+  ElevationMap off(p);
+  off.insert(ret, Eigen::Vector3d(0.0, 0.025, 1.0));
+  EXPECT_TRUE(std::isnan(off.ceiling_at(1.5, 0.025)));
+  // Upward beams (a ceiling return) bound nothing: the ground lies below them anyway.
+  ElevationMap up;
+  up.insert(std::vector<Point3f>{Point3f(2.0f, 0.025f, 2.0f)}, Eigen::Vector3d(0.0, 0.025, 1.0));
+  EXPECT_TRUE(std::isnan(up.ceiling_at(1.5, 0.025)));
+  p.ceiling_walk = -1.0;
+  EXPECT_THROW(p.validate(), InvalidArgument);
+}

@@ -1,6 +1,11 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <functional>
+#include <vector>
+
+#include <Eigen/Core>
 
 #include "rescuemap/core/error.hpp"
 #include "rescuemap/terrain/elevation_map.hpp"
@@ -173,4 +178,92 @@ TEST(Traversability, BadRobotProfilesAreRefusedWithTheAllowedRange) {
   TraversabilityParams tp;
   tp.weight_slope = tp.weight_step = tp.weight_roughness = 0.0;
   EXPECT_THROW(tp.validate(), InvalidArgument);
+}
+
+namespace {
+
+// A scan of a height field z = f(x, y) from `origin` by ray marching (5 mm steps, up
+// to 6 m): azimuths ±40° about +x every 0.5°, elevations −3° … −70° every 0.25°; a beam
+// returns where it first meets the surface (on a face it runs into, at the face's x).
+std::vector<Point3f> scan_height_field(const Eigen::Vector3d& origin, const std::function<double(double, double)>& f) {
+  std::vector<Point3f> pts;
+  for (double az = -40.0; az <= 40.0 + 1e-9; az += 0.5)
+    for (double el = -3.0; el >= -70.0 - 1e-9; el -= 0.25) {
+      const double a = az * kPi / 180.0, e = el * kPi / 180.0;
+      const Eigen::Vector3d d(std::cos(e) * std::cos(a), std::cos(e) * std::sin(a), std::sin(e));
+      for (double s = 0.0; s < 6.0; s += 0.005) {
+        const Eigen::Vector3d p = origin + s * d;
+        if (p.z() <= f(p.x(), p.y())) {
+          pts.push_back(p.cast<float>());
+          break;
+        }
+      }
+    }
+  return pts;
+}
+
+struct Scanned {
+  ElevationGrid grid;
+  TraversabilityGrid with, without;
+};
+
+Scanned scan_and_assess(const std::function<double(double, double)>& f, const std::vector<Eigen::Vector3d>& origins) {
+  ElevationMap map;
+  for (const Eigen::Vector3d& o : origins) map.insert(scan_height_field(o, f), o);
+  Scanned s;
+  s.grid = map.grid(0.0, -1.0, 80, 40);  // x 0 … 4 m, y −1 … 1 m
+  TraversabilityParams tp;
+  s.with = compute_traversability(s.grid, tp);
+  tp.unseen_drops = false;
+  s.without = compute_traversability(s.grid, tp);
+  return s;
+}
+
+}  // namespace
+
+// A hole 0.3 m wide and 1 m deep across the floor at x = 2.0 … 2.3, scanned from 1 m
+// up at x = 0.5 and x = 1.5: no beam reaches its floor or near wall, but the beams to
+// its far wall pass through it below the floor (0.5 m past the edge, 1 m lower).
+// Its cells are unknown. The floor 0.175 m before it is risky without their
+// ceilings (its footprint is only 85 % known) and blocked with them: its footprint
+// holds the edge and hole cells bounded 0.25 m below it, 0.1 m further on, more than
+// the 0.12 m step and a 25° slope over 0.1 m allow. The floor 0.3 m before the hole,
+// whose footprint ends at the edge, stays free.
+TEST(Traversability, AnUnseenHoleIsADropFromTheBeamsThatPassedThroughIt) {
+  auto hole = [](double x, double) { return x >= 2.0 && x < 2.3 ? -1.0 : 0.0; };
+  const Scanned s = scan_and_assess(hole, {Eigen::Vector3d(0.5, 0.0, 1.0), Eigen::Vector3d(1.5, 0.0, 1.0)});
+  const std::size_t inside = s.grid.index(42, 20), before = s.grid.index(36, 20), away = s.grid.index(33, 20);
+  ASSERT_EQ(s.grid.count[inside], 0u) << "the hole's inside is unseen";
+  ASSERT_LT(s.grid.ceiling[inside], -0.2f) << "beams passed through it below the floor";
+  ASSERT_GT(s.grid.count[before], 0u);
+  ASSERT_GT(s.grid.count[away], 0u);
+  EXPECT_EQ(s.without.cls[before], TerrainClass::kRisky);
+  EXPECT_EQ(s.with.cls[before], TerrainClass::kBlocked);
+  EXPECT_GT(s.with.step[before], 0.12f);
+  EXPECT_EQ(s.with.cls[away], TerrainClass::kFree);
+  EXPECT_EQ(s.without.cls[away], TerrainClass::kFree);
+  EXPECT_GT(s.with.unseen_drop_cells, 0u);
+  EXPECT_EQ(s.without.unseen_drop_cells, 0u);
+}
+
+// Flat floor, and a crest with a 15° downslope (0.1 m down, then flat) that a scanner
+// 0.3 m up and 2 m before it only grazes: its beams over the crest (8.5°) pass above
+// the hidden slope and the floor below it and bound those unseen cells, but a slope
+// within the robot's 25° explains what they leave open, so nothing is a drop and every
+// class is the same with and without the ceilings.
+TEST(Traversability, HiddenGroundThatASlopeCanExplainIsNoDrop) {
+  const double t15 = std::tan(15.0 * kPi / 180.0);
+  for (const auto& f : std::vector<std::function<double(double, double)>>{
+           [](double, double) { return 0.0; },
+           [t15](double x, double) { return x < 2.0 ? 0.0 : -std::min(0.1, (x - 2.0) * t15); }}) {
+    const Scanned s = scan_and_assess(f, {Eigen::Vector3d(0.0, 0.0, 0.3)});
+    EXPECT_EQ(s.with.unseen_drop_cells, 0u);
+    EXPECT_EQ(s.with.cls, s.without.cls);
+  }
+  const Scanned crest = scan_and_assess([t15](double x, double) { return x < 2.0 ? 0.0 : -std::min(0.1, (x - 2.0) * t15); },
+                                        {Eigen::Vector3d(0.0, 0.0, 0.3)});
+  std::size_t bounded_unseen = 0;
+  for (std::size_t k = 0; k < crest.grid.size(); ++k)
+    bounded_unseen += crest.grid.count[k] == 0 && std::isfinite(crest.grid.ceiling[k]);
+  EXPECT_GT(bounded_unseen, 10u) << "the test needs unseen cells under ceilings";
 }

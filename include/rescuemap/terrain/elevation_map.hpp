@@ -58,6 +58,15 @@ struct ElevationMapParams {
   // steeply: a horizontal surface is seen from above, and a wall's dense band at the sensor's height (its
   // near-horizontal beams) is no surface, [0, 90]; scans inserted without a sensor origin count every point
   double surface_min_incidence_deg = 2.0;
+  // m, free-space ceilings for unseen drops: the last ceiling_walk metres (horizontally) of every
+  // downward beam, up to ceiling_margin before its return, passed through empty space, so the surface
+  // of each cell under them lies below the beam; a cell keeps the lowest such height (ElevationGrid::
+  // ceiling). Where no return came from a cell (a pit's inside, the floor beside a ramp's top) that is
+  // the only bound on its height there is, and the traversability turns it into a drop (the occlusion
+  // reasoning of Heckman, Lalonde, Vandapel & Hebert, "Potential negative obstacle detection by
+  // occlusion labeling", IROS 2007). 0 = off, [0, 100]
+  double ceiling_walk = 1.0;
+  double ceiling_margin = 0.1;    // m along the beam before its return, not carved (range noise), [0, 10]
   int max_patches = 4;            // patches kept per cell (the two nearest merge beyond), [1, 4]
   double max_extent = 1e4;        // m, |x|, |y| beyond this are refused (a grid index must fit), [1, 1e6]
 
@@ -162,6 +171,9 @@ struct ElevationGrid {
   std::vector<float> min, max, mean, variance;  // m, m², of the ground patch
   std::vector<std::uint32_t> count;             // points in the ground patch
   std::vector<std::uint8_t> levels;             // patches in the cell (overhangs above the ground: levels − 1)
+  // m, the lowest height a beam passed over the cell at (ElevationMapParams::ceiling_walk): its surface
+  // lies below; NaN where none did. Known or not: for unknown cells it is the only bound on the height.
+  std::vector<float> ceiling;
 
   std::size_t size() const { return static_cast<std::size_t>(nx) * static_cast<std::size_t>(ny); }
   std::size_t index(int i, int j) const { return static_cast<std::size_t>(j) * static_cast<std::size_t>(nx) + static_cast<std::size_t>(i); }
@@ -187,16 +199,19 @@ class ElevationMap {
   explicit ElevationMap(ElevationMapParams params = {});  // validates
 
   // Inserts a scan's points, given in the map frame, measured from sensor_origin
-  // (map frame; the range and above-sensor limits use it). Incremental: cost is
-  // linear in the points, independent of the map's size. Non-finite points are skipped.
+  // (map frame; the range and above-sensor limits and the ceilings' beams use it).
+  // Incremental: cost is linear in the points, independent of the map's size.
+  // Non-finite points are skipped.
   InsertStats insert(std::span<const Point3f> points_map, const Eigen::Vector3d& sensor_origin);
-  // A whole map without sensor origins (no range or above-sensor limits).
+  // A whole map without sensor origins (no range or above-sensor limits, no ceilings).
   InsertStats insert(std::span<const Point3f> points_map);
 
   std::size_t cells() const { return cells_.size(); }
   const ElevationMapParams& params() const { return params_; }
   // The cell holding (x, y), or nullptr when nothing fell there.
   const ElevationCell* cell_at(double x, double y) const;
+  // m, the free-space ceiling over the cell holding (x, y) (ElevationGrid::ceiling); NaN when no beam passed.
+  double ceiling_at(double x, double y) const;
 
   // Dense snapshot over the bounding cells of everything inserted, plus `pad`
   // unknown cells around it. An empty map gives a 1 × 1 unknown grid at the origin.
@@ -213,8 +228,22 @@ class ElevationMap {
   // Calls f(ground patch) for each of the 8 neighbours of cell (ix, iy) that holds points.
   template <typename F>
   void for_each_neighbour(std::int32_t ix, std::int32_t iy, F&& f) const;
+  // Ceilings live in tiles of kCeilingTile² cells: a beam walks through neighbouring cells, and
+  // one hash lookup per tile instead of per cell keeps the walk a few ns per cell.
+  static constexpr int kCeilingTile = 16;
+  struct CeilingTile {
+    std::array<float, kCeilingTile * kCeilingTile> z;
+  };
+  struct CeilingCursor {  // the tile the walk is in
+    std::uint64_t key = 0;
+    CeilingTile* tile = nullptr;  // none yet
+  };
+  // Lowers the ceilings under the tail of the beam origin -> p (ElevationMapParams::ceiling_walk).
+  void carve_ceiling(const Eigen::Vector3d& origin, const Eigen::Vector3d& p, CeilingCursor& cursor);
+  float ceiling_cell(std::int64_t ix, std::int64_t iy) const;  // NaN when none
   ElevationMapParams params_;
   std::unordered_map<std::uint64_t, ElevationCell> cells_;
+  std::unordered_map<std::uint64_t, CeilingTile> ceilings_;
   std::int32_t ix_min_ = std::numeric_limits<std::int32_t>::max(), ix_max_ = std::numeric_limits<std::int32_t>::min();
   std::int32_t iy_min_ = std::numeric_limits<std::int32_t>::max(), iy_max_ = std::numeric_limits<std::int32_t>::min();
 };

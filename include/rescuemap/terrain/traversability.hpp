@@ -14,6 +14,13 @@
 // risky_fraction of it risky, else free. Cells that are unknown, or whose
 // footprint has less than min_known_fraction of its cells known, are unknown;
 // free cells with less than free_known_fraction known are risky (occluded drops).
+// Unseen drops: an unknown cell u under a free-space ceiling (ElevationGrid::
+// ceiling, the lowest beam that passed over it) lies at least h_k − ceiling(u)
+// below a known cell k the robot could stand on (its own 8-neighbour step within
+// the limit); over their distance L a slope within the limit explains at most
+// (L − c)·tan(max_slope) of that, so the rest is a step no scan saw: a cell whose
+// footprint holds both u and k (L within the footprint radius) takes it as its step (a pit's inside, the floor
+// beside a ramp's top; after Heckman et al. 2007's occlusion labelling).
 // The planner cost (Wermelinger eq. 1, as a cost instead of a traversability)
 // is w_slope·slope/max_slope + w_step·step/max_step + w_rough·roughness/limit,
 // clamped to [0, 1]; blocked cells cost 1, unknown cells NaN.
@@ -38,6 +45,7 @@ struct TraversabilityParams {
   // unknown cells beside known ground are often occluded drops (a ramp's end,
   // a pit's far edge) that no step can be measured at, [0.05, 1]
   double free_known_fraction = 0.9;
+  bool unseen_drops = true;          // steps into unknown cells from their ceilings (file comment)
   double roughness_limit = 0.0;      // m, RMS residual that blocks (0 = half the robot's ground clearance), [0, 2]
   double weight_slope = 0.4;         // cost weights, each [0, 1], sum > 0
   double weight_step = 0.4;
@@ -56,9 +64,12 @@ struct TraversabilityGrid {
   int nx = 0, ny = 0;
   std::vector<TerrainClass> cls;
   std::vector<float> slope_deg;   // degrees
-  std::vector<float> step;        // m
+  std::vector<float> step;        // m (an unseen drop included: TraversabilityParams::unseen_drops)
   std::vector<float> roughness;   // m
   std::vector<float> cost;        // [0, 1], NaN unknown
+  // Known cells made risky or blocked by an unseen drop (their step, above risky_fraction of
+  // the limit, is one: TraversabilityParams::unseen_drops).
+  std::size_t unseen_drop_cells = 0;
 
   std::size_t size() const { return cls.size(); }
   std::size_t index(int i, int j) const { return static_cast<std::size_t>(j) * static_cast<std::size_t>(nx) + static_cast<std::size_t>(i); }
