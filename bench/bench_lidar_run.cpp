@@ -13,11 +13,17 @@
 //   row (the same mechanism as bench_sim_laps and bench_terrain; a row's minimiser still wins).
 //   BENCH_TRUE_ODOM=1 gives the LiDAR rows the true poses as their odometry: what is left
 //   is the registration's own bias, not its basin.
+//   BENCH_LIDAR_SCANS=1 lists every scan's registration and its final error against the truth
+//   (both relative to the first scan; tilt: the angle between the true and the estimated z),
+//   and the odometry's error per step with the true tilt of the stop.
 //
 // "outdoor" is the arena's layout scaled x4 (24 x 17 m, 4 m walls; bench_lidar_registration's
-// yard) with stops every 4 m. Prints one row per seed and sensor/minimiser, then the medians.
+// yard) with stops every 4 m. The robot keeps its size there, so a stop with a wheel on a
+// stepfield block stands steeply tilted (stop 2 of seeds 1-3: 52°; docs/mapping.md). Prints one row per seed and sensor/minimiser, then the medians.
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdlib>
 #include <cstdio>
 #include <sstream>
@@ -73,14 +79,22 @@ RunErrors map_run(const Scans& scans, const MapperParams& mp) {
   std::vector<double> red, it, reg, md;
   for (const ScanReport& rep : mapper.reports()) {
     r.rejected += rep.accepted ? 0 : 1;
+    // The scan's final pose against the truth, both relative to the first scan: position
+    // and rotation error, and the tilt (the angle between the true and the estimated z).
+    const auto i = static_cast<std::size_t>(rep.index);
+    const Transform E = (scans.truth[0].inverse() * scans.truth[i]).inverse() * (est[0].inverse() * est[i]);
+    const double err_cm = 100.0 * E.translation().norm();
+    const double err_deg = Eigen::AngleAxisd(E.rotation()).angle() * 180.0 / M_PI;
+    const double tilt_deg = std::acos(std::clamp(E.rotation()(2, 2), -1.0, 1.0)) * 180.0 / M_PI;
     red.push_back(static_cast<double>(rep.reduced_points));
     it.push_back(rep.iterations);
     reg.push_back(rep.register_ms);
     if (rep.index > 0) md.push_back(rep.max_dist);
     if (std::getenv("BENCH_LIDAR_SCANS"))
-      std::printf("  scan %2d %s iter %3d inliers %.2f rmse %.3f max_dist %.2f voxel %.3f %s %s\n", rep.index,
-                  rep.accepted ? "ok " : "REJ", rep.iterations, rep.inlier_ratio, rep.rmse, rep.max_dist,
-                  rep.voxel_size, rep.start.c_str(), rep.reason.c_str());
+      std::printf("  scan %2d %s iter %3d inliers %.2f rmse %.3f max_dist %.2f voxel %.3f err %6.1f cm %5.2f deg "
+                  "(tilt %5.2f) %s %s\n", rep.index, rep.accepted ? "ok " : "REJ", rep.iterations, rep.inlier_ratio,
+                  rep.rmse, rep.max_dist, rep.voxel_size, err_cm, err_deg, tilt_deg, rep.start.c_str(),
+                  rep.reason.c_str());
   }
   r.max_dist = md.empty() ? 0.0 : bench::median(md);
   r.reduced = bench::median(red);
@@ -175,6 +189,14 @@ int run(int argc, char** argv) {
     std::vector<Transform> odo;
     for (const ScanInput& in : odometry.inputs) odo.push_back(in.T_odom_scan);
     record(0, "odometry", seed, lidar_run_errors(odo, odometry.truth), odo.size());
+    if (std::getenv("BENCH_LIDAR_SCANS"))  // the odometry's error per step: what each registration starts from
+      for (std::size_t i = 1; i < odo.size(); ++i) {
+        const Transform E = (odometry.truth[i - 1].inverse() * odometry.truth[i]).inverse() * (odo[i - 1].inverse() * odo[i]);
+        std::printf("  step %2zu odometry error %5.1f cm %5.2f deg (tilt %5.2f); true tilt %5.2f deg\n", i,
+                    100.0 * E.translation().norm(), Eigen::AngleAxisd(E.rotation()).angle() * 180.0 / M_PI,
+                    std::acos(std::clamp(E.rotation()(2, 2), -1.0, 1.0)) * 180.0 / M_PI,
+                    std::acos(std::clamp(odometry.truth[i].rotation()(2, 2), -1.0, 1.0)) * 180.0 / M_PI);
+      }
     const MapperParams mp = bench_mapper(threads);
     record(1, "nodding, default", seed, map_run(nodding, mp), nodding.inputs.size());
     std::size_t k = 2;
