@@ -229,8 +229,10 @@ class ElevationMap {
   template <typename F>
   void for_each_neighbour(std::int32_t ix, std::int32_t iy, F&& f) const;
   // Ceilings live in tiles of kCeilingTile² cells: a beam walks through neighbouring cells, and
-  // one hash lookup per tile instead of per cell keeps the walk a few ns per cell.
-  static constexpr int kCeilingTile = 16;
+  // one hash lookup per tile instead of per cell keeps the walk a few ns per cell. Small tiles
+  // (256 bytes) bound the memory a scattered cloud costs: a 1 m tail touches 2-4 of them, about
+  // what its point's own cell costs.
+  static constexpr int kCeilingTile = 8;
   struct CeilingTile {
     std::array<float, kCeilingTile * kCeilingTile> z;
   };
