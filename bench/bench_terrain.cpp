@@ -543,7 +543,7 @@ int run(int argc, char** argv) {
   su.stops = &stops;
   su.out = out;
   su.tp.free_known_fraction = free_known;
-  su.ep.overhang_gap = su.tp.robot.height;  // the default robot = profiles/robot-kurt3d.yaml
+  su.ep = elevation_params_for(su.tp.robot);  // the default robot = profiles/robot-kurt3d.yaml
   if (const char* v = std::getenv("BENCH_TERRAIN_LAYER_SHARE"))
     su.ep.min_layer_share = rescuemap::bench::parse_number<double>(v, "BENCH_TERRAIN_LAYER_SHARE", 0.0, 1.0);
   if (const char* v = std::getenv("BENCH_TERRAIN_LEAK_RATIO"))

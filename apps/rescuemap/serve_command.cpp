@@ -276,6 +276,7 @@ int run_serve(const ServeOptions& o, const BagCli& bag_cli) {
       tp.sensor_in_scan = SimulationParams{}.sensor.mount.T_robot_scanner(0.0).translation();
     }
     if (!o.robot.empty()) tp.traversability.robot = load_robot_profile(o.robot);
+    tp.elevation = elevation_params_for(tp.traversability.robot, tp.elevation);  // as the terrain command
     terrain = std::make_unique<LiveTerrain>(live, tp);
   }
   std::unique_ptr<HttpServer> http;

@@ -145,9 +145,8 @@ int run_terrain(const TerrainCli& cli) {
   require_in_range("--free-known-fraction", cli.free_known_fraction, 0.05, 1.0);
   tp.free_known_fraction = cli.free_known_fraction;
   tp.validate();
-  ElevationMapParams ep;
+  ElevationMapParams ep = elevation_params_for(tp.robot);
   ep.cell_size = cli.cell;
-  ep.overhang_gap = tp.robot.height;  // a surface the robot fits under is not its ground
   require_in_range("--ceiling-walk", cli.ceiling_walk, 0.0, 100.0);
   ep.ceiling_walk = cli.ceiling_walk;
   tp.unseen_drops = cli.ceiling_walk > 0.0;

@@ -32,6 +32,11 @@ void TraversabilityParams::validate() const {
     throw InvalidArgument("traversability: the cost weights must not all be 0");
 }
 
+ElevationMapParams elevation_params_for(const RobotProfile& robot, ElevationMapParams base) {
+  base.overhang_gap = robot.height;
+  return base;
+}
+
 ClassCounts count_classes(const TraversabilityGrid& g) {
   ClassCounts n;
   for (TerrainClass c : g.cls) {

@@ -267,3 +267,29 @@ TEST(Traversability, HiddenGroundThatASlopeCanExplainIsNoDrop) {
     bounded_unseen += crest.grid.count[k] == 0 && std::isfinite(crest.grid.ceiling[k]);
   EXPECT_GT(bounded_unseen, 10u) << "the test needs unseen cells under ceilings";
 }
+
+// The terrain command and serve's live layer build their grids with the robot's height as
+// the overhang gap: a table top 0.6 m over the floor is an overhang the 0.5 m robot
+// passes under (the floor stays the ground) and the ground itself for a 0.7 m robot.
+TEST(Traversability, TheElevationGridOfARobotSeparatesOverhangsAtItsHeight) {
+  ElevationMapParams base;
+  base.cell_size = 0.1;
+  RobotProfile small, tall;
+  tall.height = 0.7;
+  const ElevationMapParams ps = elevation_params_for(small, base), pt = elevation_params_for(tall, base);
+  EXPECT_DOUBLE_EQ(ps.overhang_gap, 0.5);
+  EXPECT_DOUBLE_EQ(pt.overhang_gap, 0.7);
+  EXPECT_DOUBLE_EQ(pt.cell_size, 0.1);  // the rest is the base's
+  std::vector<Point3f> column;
+  for (int k = 0; k < 5; ++k) {
+    column.emplace_back(0.05f, 0.05f, 0.0f);  // floor
+    column.emplace_back(0.05f, 0.05f, 0.6f);  // table top
+  }
+  ElevationMap under(ps), blocked(pt);
+  under.insert(column);
+  blocked.insert(column);
+  EXPECT_NEAR(under.grid().height[0], 0.0, 1e-6);
+  EXPECT_EQ(under.grid().levels[0], 2);
+  EXPECT_NEAR(blocked.grid().height[0], 0.6, 1e-6);
+  EXPECT_EQ(blocked.grid().levels[0], 1);
+}

@@ -84,4 +84,9 @@ ClassCounts count_classes(const TraversabilityGrid& grid);
 // Throws InvalidArgument for invalid params or an inconsistent grid.
 TraversabilityGrid compute_traversability(const ElevationGrid& grid, const TraversabilityParams& params);
 
+// The elevation grid's settings for a robot: `base` with the overhang gap set to the
+// robot's height, since a surface the robot fits under is not its ground (the
+// terrain command and serve's live layer both build their grid with it).
+ElevationMapParams elevation_params_for(const RobotProfile& robot, ElevationMapParams base = {});
+
 }  // namespace rescuemap

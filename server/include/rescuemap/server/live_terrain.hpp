@@ -5,7 +5,7 @@
 //
 // Computed on demand on the HTTP thread that asks, never on the mapper's: while
 // the poses stay (no loop closure since), only the scans that arrived since the
-// last request are inserted (the grid update costs 4-10 ms per 120k-point scan);
+// last request are inserted (the grid update costs 12-20 ms per 120k-point scan);
 // a pose correction rebuilds the elevation map from every accepted scan at its
 // new pose. One answer is cached per map state (event seq), so many viewers cost
 // one computation.
