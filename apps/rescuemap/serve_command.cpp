@@ -68,6 +68,7 @@ struct ServeOptions {
   // returns that come down onto a surface); empty = the simulated robot's mount for the
   // simulated sources, (0, 0, 0) for recordings.
   std::vector<double> terrain_sensor_in_scan;
+  double terrain_stand_radius = LiveTerrainParams{}.stand_radius;
 };
 
 // Runs `prog url` detached; true if it could be started and did not fail at once.
@@ -275,6 +276,8 @@ int run_serve(const ServeOptions& o, const BagCli& bag_cli) {
       // at the mount's offset, 0.45 m up (docs/terrain.md, "Live").
       tp.sensor_in_scan = SimulationParams{}.sensor.mount.T_robot_scanner(0.0).translation();
     }
+    require_in_range("--terrain-stand-radius", o.terrain_stand_radius, 0.0, 10.0);
+    tp.stand_radius = o.terrain_stand_radius;
     if (!o.robot.empty()) tp.traversability.robot = load_robot_profile(o.robot);
     tp.elevation = elevation_params_for(tp.traversability.robot, tp.elevation);  // as the terrain command
     terrain = std::make_unique<LiveTerrain>(live, tp);
@@ -377,6 +380,11 @@ Action add_serve_command(CLI::App& app) {
                  "The scanner's origin in the scan frame for the terrain layer, X Y Z in m (default: the simulated "
                  "robot's mount, 0.17 0 0.45, for the simulated sources; 0 0 0 for recordings; hannover1: 0 0 1.1)")
       ->expected(3);
+  app.add_option("--terrain-stand-radius", o->terrain_stand_radius,
+                 "m: the terrain layer fills the unseen ground within this of each scan's origin on the scan "
+                 "frame's x-y plane (as `terrain --stand-radius`; for scan frames on the ground under the robot: "
+                 "the simulator's, hannover1's), [0, 10]; 0 = off")
+      ->capture_default_str();
   app.add_option("--http-nice", o->http_nice,
                  fmt::format("Niceness added to the HTTP threads, [0, 19]: the mapper keeps the CPU when clients "
                              "keep the server busy (default {})", HttpServerParams{}.io_nice))

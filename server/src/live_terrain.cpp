@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "rescuemap/core/error.hpp"
+#include "rescuemap/terrain/stand_footprint.hpp"
 
 namespace rescuemap::server {
 
@@ -13,6 +14,7 @@ void LiveTerrainParams::validate() const {
   elevation.validate();
   traversability.validate();
   if (!sensor_in_scan.allFinite()) throw InvalidArgument("terrain: sensor_in_scan must be finite");
+  require_in_range("terrain.stand_radius", stand_radius, 0.0, 10.0);
 }
 
 LiveTerrain::LiveTerrain(const LiveMap& map, LiveTerrainParams params) : map_(map), params_(std::move(params)) {
@@ -27,6 +29,7 @@ std::string LiveTerrain::json() {
   if (!elevation_ || snap.pose_version != pose_version_ || snap.scans.size() < inserted_) {
     elevation_.emplace(params_.elevation);
     inserted_ = 0;
+    stands_.clear();
     pose_version_ = snap.pose_version;
   }
   std::vector<Point3f> pts;
@@ -38,8 +41,11 @@ std::string LiveTerrain::json() {
     const Eigen::Isometry3f T = s.pose.cast<float>();
     for (Point3f& p : pts) p = T * p;
     elevation_->insert(pts, s.pose * params_.sensor_in_scan);
+    stands_.push_back(s.pose);
   }
   inserted_ = snap.scans.size();
+  // After the scans so far; a later scan replaces what it sees of the fill (insert_fill).
+  fill_stand_footprints(*elevation_, stands_, params_.stand_radius);
   const ElevationGrid grid = elevation_->grid();
   const TraversabilityGrid trav = compute_traversability(grid, params_.traversability);
   // One character per cell, row by row from (x0, y0): '0' unknown, '1' free, '2' risky,

@@ -370,7 +370,9 @@ InsertStats ElevationMap::insert(std::span<const Point3f> points, const Eigen::V
     }
     const auto ix = static_cast<std::int32_t>(std::floor(p.x() * inv));
     const auto iy = static_cast<std::int32_t>(std::floor(p.y() * inv));
-    add_point(cells_[key(ix, iy)], pf.z(), surface_return);
+    ElevationCell& cell = cells_[key(ix, iy)];
+    if (cell.filled) cell = ElevationCell{};  // measured ground replaces inferred ground
+    add_point(cell, pf.z(), surface_return);
     if (carve && p.z() < origin.z()) carve_ceiling(origin, p, cursor);
     ix_min_ = std::min(ix_min_, ix);
     ix_max_ = std::max(ix_max_, ix);
@@ -427,6 +429,33 @@ double ElevationMap::ceiling_at(double x, double y) const {
   if (!std::isfinite(x) || !std::isfinite(y) || std::abs(x) > params_.max_extent || std::abs(y) > params_.max_extent)
     return std::numeric_limits<double>::quiet_NaN();
   return ceiling_cell(static_cast<std::int64_t>(std::floor(x * inv)), static_cast<std::int64_t>(std::floor(y * inv)));
+}
+
+InsertStats ElevationMap::insert_fill(std::span<const Point3f> points) {
+  InsertStats st;
+  const double inv = 1.0 / params_.cell_size;
+  for (const Point3f& pf : points) {
+    const Eigen::Vector3d p = pf.cast<double>();
+    if (!p.allFinite() || std::abs(p.x()) > params_.max_extent || std::abs(p.y()) > params_.max_extent) {
+      ++st.skipped;
+      continue;
+    }
+    const auto ix = static_cast<std::int32_t>(std::floor(p.x() * inv));
+    const auto iy = static_cast<std::int32_t>(std::floor(p.y() * inv));
+    auto [it, fresh] = cells_.try_emplace(key(ix, iy));
+    if (!fresh && !it->second.filled) {  // a scan saw it
+      ++st.skipped;
+      continue;
+    }
+    it->second.filled = true;
+    add_point(it->second, pf.z(), true);
+    ix_min_ = std::min(ix_min_, ix);
+    ix_max_ = std::max(ix_max_, ix);
+    iy_min_ = std::min(iy_min_, iy);
+    iy_max_ = std::max(iy_max_, iy);
+    ++st.inserted;
+  }
+  return st;
 }
 
 const ElevationCell* ElevationMap::cell_at(double x, double y) const {

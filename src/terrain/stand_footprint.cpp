@@ -27,12 +27,12 @@ std::size_t fill_stand_footprints(ElevationMap& map, std::span<const Transform> 
         const double x = i * step, y = j * step;
         if (x * x + y * y > radius * radius) continue;
         const Eigen::Vector3d p = T * Eigen::Vector3d(x, y, 0.0);
-        if (map.cell_at(p.x(), p.y()) != nullptr) continue;  // seen by a scan (or filled by an earlier stop)
+        if (map.cell_at(p.x(), p.y()) != nullptr) continue;  // seen by a scan, or filled by an earlier call
         fill.push_back(p.cast<float>());
         filled.insert(pack_voxel(voxel_coord(p.x(), inv), voxel_coord(p.y(), inv), 0));
       }
   }
-  map.insert(fill);
+  map.insert_fill(fill);
   return filled.size();
 }
 

@@ -2,10 +2,12 @@
 // their current poses, grown scan by scan, rebuilt when a loop closure moves the scans.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <string>
 
 #include <nlohmann/json.hpp>
 
+#include "rescuemap/core/error.hpp"
 #include "rescuemap/server/live_map.hpp"
 #include "rescuemap/server/live_terrain.hpp"
 
@@ -107,6 +109,34 @@ TEST(LiveTerrain, ClassesFollowTheScansAndTheirPoses) {
   map.add_scan(r2, floor_and_wall(), T2);
   t = nlohmann::json::parse(terrain.json());
   EXPECT_EQ(class_at(t, -9.25, 1.0), '0');
+}
+
+// With stand_radius the unseen ground around each scan's origin (a hole in the floor
+// under the robot, as a scanner leaves it) is filled on the scan frame's plane: free.
+TEST(LiveTerrain, StandRadiusFillsTheGroundUnderEachScan) {
+  auto classes = [](double radius) {
+    LiveMap map;
+    LiveTerrainParams p;
+    p.elevation.cell_size = 0.1;
+    p.traversability.robot.footprint_radius = 0.15;
+    p.stand_radius = radius;
+    LiveTerrain terrain(map, p);
+    PointCloud floor;
+    for (const Point3f& q : floor_and_wall().points)
+      if (q.z() > 0.0f || std::hypot(q.x() - 1.0f, q.y() - 1.0f) > 0.35f) floor.points.push_back(q);
+    PublishedScan r0;
+    r0.index = 0;
+    Transform T = Transform::Identity();
+    T.translation() = Eigen::Vector3d(1.0, 1.0, 0.0);  // the scan frame's origin over the hole
+    for (Point3f& q : floor.points) q -= Point3f(1.0f, 1.0f, 0.0f);  // the scan in its own frame
+    map.add_scan(r0, floor, T);
+    return nlohmann::json::parse(terrain.json());
+  };
+  EXPECT_EQ(class_at(classes(0.0), 1.05, 1.05), '0');  // under the robot: unseen
+  EXPECT_EQ(class_at(classes(0.3), 1.05, 1.05), '1');  // filled on the base plane: free floor
+  LiveTerrainParams bad;
+  bad.stand_radius = -1.0;
+  EXPECT_THROW(bad.validate(), InvalidArgument);
 }
 
 }  // namespace live_terrain_test

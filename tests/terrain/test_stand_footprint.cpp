@@ -76,3 +76,30 @@ TEST(StandFootprint, ZeroRadiusDoesNothingAndBadRadiiAreRefused) {
   EXPECT_THROW(fill_stand_footprints(map, stand, 11.0), InvalidArgument);
   EXPECT_THROW(fill_stand_footprints(map, stand, std::nan("")), InvalidArgument);
 }
+
+// Filled between scans (serve's live layer) or after them (the command): a scan that sees a
+// filled cell later replaces the fill there, so both end with the same map.
+TEST(StandFootprint, AScanInsertedAfterTheFillReplacesItWhereItSees) {
+  const std::vector<Transform> stand{Transform::Identity()};
+  // The second scan sees a box top 0.1 m high at (0.1, 0), inside the stop's disc.
+  std::vector<Point3f> box;
+  for (int k = 0; k < 6; ++k) box.emplace_back(0.11f + 0.005f * k, 0.01f, 0.1f);
+  ElevationMap live(params()), batch(params());
+  live.insert(floor_with_hole(0.6));
+  fill_stand_footprints(live, stand, 0.3);
+  EXPECT_NEAR(height_at(live, 0.125, 0.025), 0.0, 1e-6);  // filled on the base plane
+  live.insert(box);
+  batch.insert(floor_with_hole(0.6));
+  batch.insert(box);
+  fill_stand_footprints(batch, stand, 0.3);
+  EXPECT_NEAR(height_at(live, 0.125, 0.025), 0.1, 1e-3);  // the scan's box, not the fill under it
+  const ElevationGrid a = live.grid(), b = batch.grid();
+  ASSERT_EQ(a.size(), b.size());
+  for (std::size_t k = 0; k < a.size(); ++k) {
+    ASSERT_EQ(a.count[k], b.count[k]) << k;
+    if (a.known(k)) {
+      ASSERT_EQ(a.height[k], b.height[k]) << k;
+    }
+  }
+  EXPECT_EQ(fill_stand_footprints(live, stand, 0.3), 0u);  // called again: nothing new
+}

@@ -156,6 +156,9 @@ struct ElevationCell {
   // a patch is 256 bytes (its histogram and layers) and most cells hold one.
   std::vector<SurfacePatch> patches;
   std::uint8_t used = 0;
+  // Holds fill points only (ElevationMap::insert_fill: the ground a robot stood on, which no
+  // scan saw): the first point a scan puts here replaces them.
+  bool filled = false;
   const SurfacePatch& ground() const { return patches[0]; }
 };
 
@@ -205,6 +208,11 @@ class ElevationMap {
   InsertStats insert(std::span<const Point3f> points_map, const Eigen::Vector3d& sensor_origin);
   // A whole map without sensor origins (no range or above-sensor limits, no ceilings).
   InsertStats insert(std::span<const Point3f> points_map);
+  // Points inferred, not measured (fill_stand_footprints): each goes into a cell that holds no
+  // scan's point, and the cell is marked filled; points for cells a scan saw are skipped.
+  // A scan's point inserted later replaces a filled cell's points, so a map filled between
+  // scans (serve's live layer) ends as one filled after all of them (the terrain command).
+  InsertStats insert_fill(std::span<const Point3f> points_map);
 
   std::size_t cells() const { return cells_.size(); }
   const ElevationMapParams& params() const { return params_; }

@@ -21,8 +21,12 @@ namespace rescuemap {
 
 // Fills the cells of `map` within `radius` (m, in the base plane) of each T_map_base
 // (the robot's base frame: origin on the ground under the robot, z up) that hold no
-// points yet, with four points per cell on the base plane. Cells that a scan saw are
-// never changed. Call it after the scans are inserted. Returns the cells filled.
+// points yet, with four points per cell on the base plane (ElevationMap::insert_fill). Cells
+// that a scan saw are never changed, and a scan inserted later replaces a filled cell, so it
+// may be called after the scans (the terrain command) or between them with every stop so far
+// (serve's live layer): the same map at the end, except where the discs of two stops overlap
+// and the later stop came after a call (there the cell keeps the earlier stop's plane alone).
+// Returns the cells newly filled.
 // radius in [0, 10] m (0: nothing); throws InvalidArgument otherwise.
 std::size_t fill_stand_footprints(ElevationMap& map, std::span<const Transform> T_map_base, double radius);
 

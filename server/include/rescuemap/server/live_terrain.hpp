@@ -15,6 +15,7 @@
 #include <mutex>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include <Eigen/Core>
 
@@ -28,6 +29,9 @@ struct LiveTerrainParams {
   ElevationMapParams elevation;          // cell size, overhang gap, ranges (terrain/elevation_map.hpp)
   TraversabilityParams traversability;   // the robot and the class rules (terrain/traversability.hpp)
   Eigen::Vector3d sensor_in_scan = Eigen::Vector3d::Zero();  // m, the scanner's origin in the scan frame
+  // m, the unseen ground within this of each accepted scan's origin is filled on the scan frame's
+  // x-y plane (terrain/stand_footprint.hpp; for scan frames on the ground under the robot), [0, 10]; 0 = off
+  double stand_radius = 0.0;
   void validate() const;
 };
 
@@ -44,6 +48,7 @@ class LiveTerrain {
   std::optional<ElevationMap> elevation_;
   std::uint64_t pose_version_ = 0;
   std::size_t inserted_ = 0;  // scans of the snapshot (by arrival) already in elevation_
+  std::vector<Transform> stands_;  // T_map_scan of the accepted scans in elevation_ (stand_radius)
   std::uint64_t cached_seq_ = 0;
   std::string cached_;
 };
