@@ -354,7 +354,7 @@ InsertStats ElevationMap::insert(std::span<const Point3f> points, const Eigen::V
   CeilingCursor cursor;
   for (const Point3f& pf : points) {
     const Eigen::Vector3d p = pf.cast<double>();
-    if (!p.allFinite() || std::abs(p.x()) > params_.max_extent || std::abs(p.y()) > params_.max_extent) {
+    if (!within_extent(p)) {
       ++st.skipped;
       continue;
     }
@@ -374,10 +374,7 @@ InsertStats ElevationMap::insert(std::span<const Point3f> points, const Eigen::V
     if (cell.filled) cell = ElevationCell{};  // measured ground replaces inferred ground
     add_point(cell, pf.z(), surface_return);
     if (carve && p.z() < origin.z()) carve_ceiling(origin, p, cursor);
-    ix_min_ = std::min(ix_min_, ix);
-    ix_max_ = std::max(ix_max_, ix);
-    iy_min_ = std::min(iy_min_, iy);
-    iy_max_ = std::max(iy_max_, iy);
+    grow_bounds(ix, iy);
     ++st.inserted;
   }
   return st;
@@ -386,6 +383,17 @@ InsertStats ElevationMap::insert(std::span<const Point3f> points, const Eigen::V
 InsertStats ElevationMap::insert(std::span<const Point3f> points) {
   const double nan = std::numeric_limits<double>::quiet_NaN();
   return insert(points, Eigen::Vector3d(nan, nan, nan));
+}
+
+bool ElevationMap::within_extent(const Eigen::Vector3d& p) const {
+  return p.allFinite() && std::abs(p.x()) <= params_.max_extent && std::abs(p.y()) <= params_.max_extent;
+}
+
+void ElevationMap::grow_bounds(std::int32_t ix, std::int32_t iy) {
+  ix_min_ = std::min(ix_min_, ix);
+  ix_max_ = std::max(ix_max_, ix);
+  iy_min_ = std::min(iy_min_, iy);
+  iy_max_ = std::max(iy_max_, iy);
 }
 
 void ElevationMap::carve_ceiling(const Eigen::Vector3d& o, const Eigen::Vector3d& p, CeilingCursor& cur) {
@@ -436,7 +444,7 @@ InsertStats ElevationMap::insert_fill(std::span<const Point3f> points) {
   const double inv = 1.0 / params_.cell_size;
   for (const Point3f& pf : points) {
     const Eigen::Vector3d p = pf.cast<double>();
-    if (!p.allFinite() || std::abs(p.x()) > params_.max_extent || std::abs(p.y()) > params_.max_extent) {
+    if (!within_extent(p)) {
       ++st.skipped;
       continue;
     }
@@ -449,10 +457,7 @@ InsertStats ElevationMap::insert_fill(std::span<const Point3f> points) {
     }
     it->second.filled = true;
     add_point(it->second, pf.z(), true);
-    ix_min_ = std::min(ix_min_, ix);
-    ix_max_ = std::max(ix_max_, ix);
-    iy_min_ = std::min(iy_min_, iy);
-    iy_max_ = std::max(iy_max_, iy);
+    grow_bounds(ix, iy);
     ++st.inserted;
   }
   return st;

@@ -228,6 +228,8 @@ class ElevationMap {
   ElevationGrid grid(double x0, double y0, int nx, int ny) const;
 
  private:
+  bool within_extent(const Eigen::Vector3d& p) const;  // finite, |x|, |y| within max_extent
+  void grow_bounds(std::int32_t ix, std::int32_t iy);   // the bounding cells of everything inserted
   // surface_return: the point may lie on a horizontal surface (ElevationMapParams::surface_min_incidence_deg).
   void add_point(ElevationCell& cell, float z, bool surface_return);
   // The height the ground patch of cell (ix, iy) stands for (the rule: file comment);
