@@ -66,6 +66,18 @@ struct Scans {
   std::vector<Transform> truth;  // T_world_scan
 };
 
+// The error of the estimated motion est_a -> est_b against the true ref_a -> ref_b: position
+// (cm), rotation (degrees) and tilt (degrees between the true and the estimated z axis).
+struct MotionError {
+  double cm = 0.0, deg = 0.0, tilt_deg = 0.0;
+};
+double tilt_deg(const Eigen::Matrix3d& R) { return std::acos(std::clamp(R(2, 2), -1.0, 1.0)) * 180.0 / M_PI; }
+MotionError motion_error(const Transform& ref_a, const Transform& ref_b, const Transform& est_a, const Transform& est_b) {
+  const Transform E = (ref_a.inverse() * ref_b).inverse() * (est_a.inverse() * est_b);
+  return {100.0 * E.translation().norm(), Eigen::AngleAxisd(E.rotation()).angle() * 180.0 / M_PI,
+          tilt_deg(E.rotation())};
+}
+
 RunErrors map_run(const Scans& scans, const MapperParams& mp) {
   const auto t0 = std::chrono::steady_clock::now();
   Mapper mapper(mp);
@@ -79,13 +91,9 @@ RunErrors map_run(const Scans& scans, const MapperParams& mp) {
   std::vector<double> red, it, reg, md;
   for (const ScanReport& rep : mapper.reports()) {
     r.rejected += rep.accepted ? 0 : 1;
-    // The scan's final pose against the truth, both relative to the first scan: position
-    // and rotation error, and the tilt (the angle between the true and the estimated z).
+    // The scan's final pose against the truth, both relative to the first scan.
     const auto i = static_cast<std::size_t>(rep.index);
-    const Transform E = (scans.truth[0].inverse() * scans.truth[i]).inverse() * (est[0].inverse() * est[i]);
-    const double err_cm = 100.0 * E.translation().norm();
-    const double err_deg = Eigen::AngleAxisd(E.rotation()).angle() * 180.0 / M_PI;
-    const double tilt_deg = std::acos(std::clamp(E.rotation()(2, 2), -1.0, 1.0)) * 180.0 / M_PI;
+    const MotionError e = motion_error(scans.truth[0], scans.truth[i], est[0], est[i]);
     red.push_back(static_cast<double>(rep.reduced_points));
     it.push_back(rep.iterations);
     reg.push_back(rep.register_ms);
@@ -93,7 +101,7 @@ RunErrors map_run(const Scans& scans, const MapperParams& mp) {
     if (std::getenv("BENCH_LIDAR_SCANS"))
       std::printf("  scan %2d %s iter %3d inliers %.2f rmse %.3f max_dist %.2f voxel %.3f err %6.1f cm %5.2f deg "
                   "(tilt %5.2f) %s %s\n", rep.index, rep.accepted ? "ok " : "REJ", rep.iterations, rep.inlier_ratio,
-                  rep.rmse, rep.max_dist, rep.voxel_size, err_cm, err_deg, tilt_deg, rep.start.c_str(),
+                  rep.rmse, rep.max_dist, rep.voxel_size, e.cm, e.deg, e.tilt_deg, rep.start.c_str(),
                   rep.reason.c_str());
   }
   r.max_dist = md.empty() ? 0.0 : bench::median(md);
@@ -191,11 +199,9 @@ int run(int argc, char** argv) {
     record(0, "odometry", seed, lidar_run_errors(odo, odometry.truth), odo.size());
     if (std::getenv("BENCH_LIDAR_SCANS"))  // the odometry's error per step: what each registration starts from
       for (std::size_t i = 1; i < odo.size(); ++i) {
-        const Transform E = (odometry.truth[i - 1].inverse() * odometry.truth[i]).inverse() * (odo[i - 1].inverse() * odo[i]);
-        std::printf("  step %2zu odometry error %5.1f cm %5.2f deg (tilt %5.2f); true tilt %5.2f deg\n", i,
-                    100.0 * E.translation().norm(), Eigen::AngleAxisd(E.rotation()).angle() * 180.0 / M_PI,
-                    std::acos(std::clamp(E.rotation()(2, 2), -1.0, 1.0)) * 180.0 / M_PI,
-                    std::acos(std::clamp(odometry.truth[i].rotation()(2, 2), -1.0, 1.0)) * 180.0 / M_PI);
+        const MotionError e = motion_error(odometry.truth[i - 1], odometry.truth[i], odo[i - 1], odo[i]);
+        std::printf("  step %2zu odometry error %5.1f cm %5.2f deg (tilt %5.2f); true tilt %5.2f deg\n", i, e.cm,
+                    e.deg, e.tilt_deg, tilt_deg(odometry.truth[i].rotation()));
       }
     const MapperParams mp = bench_mapper(threads);
     record(1, "nodding, default", seed, map_run(nodding, mp), nodding.inputs.size());

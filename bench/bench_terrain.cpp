@@ -191,7 +191,7 @@ void write_error_diagnostics(const Setup& su, const ElevationMap& map, const Ele
                      i, j, ctr.x(), ctr.y(), tc, mc, su.truth.height[k], est.height[k], est.count[k], est.min[k],
                      est.max[k], est.mean[k], est.levels[k], t_est.slope_deg[k], t_est.step[k], t_est.roughness[k],
                      su.t_true.slope_deg[k], su.t_true.step[k], su.t_true.roughness[k], g ? g->top_count() : 0u,
-                     g ? g->base_count() : 0u, g ? g->base_height() : 0.0, est.ceiling.empty() ? NAN : est.ceiling[k]);
+                     g ? g->base_count() : 0u, g ? g->base_height() : 0.0, static_cast<double>(est.ceiling[k]));
       }
     }
   if (csv != nullptr) std::fclose(csv);

@@ -148,8 +148,7 @@ int run_terrain(const TerrainCli& cli) {
   ElevationMapParams ep = elevation_params_for(tp.robot);
   ep.cell_size = cli.cell;
   require_in_range("--ceiling-walk", cli.ceiling_walk, 0.0, 100.0);
-  ep.ceiling_walk = cli.ceiling_walk;
-  tp.unseen_drops = cli.ceiling_walk > 0.0;
+  ep.ceiling_walk = cli.ceiling_walk;  // 0: no ceilings, so no unseen drops
   ep.validate();
   require_in_range("--dynamic-min-scans", cli.dynamic.min_scans, 1, 100000);  // the flags' names in errors
   require_in_range("--dynamic-margin", cli.dynamic.behind_margin, 0.0, 100.0);

@@ -29,10 +29,10 @@ std::string LiveTerrain::json() {
   if (!elevation_ || snap.pose_version != pose_version_ || snap.scans.size() < inserted_) {
     elevation_.emplace(params_.elevation);
     inserted_ = 0;
-    stands_.clear();
     pose_version_ = snap.pose_version;
   }
   std::vector<Point3f> pts;
+  std::vector<Transform> stands;  // T_map_scan of the scans inserted now (stand_radius)
   for (std::size_t k = inserted_; k < snap.scans.size(); ++k) {
     const MapSnapshot::Scan& s = snap.scans[k];
     if (!s.accepted || !s.xyz || s.count == 0) continue;
@@ -41,11 +41,12 @@ std::string LiveTerrain::json() {
     const Eigen::Isometry3f T = s.pose.cast<float>();
     for (Point3f& p : pts) p = T * p;
     elevation_->insert(pts, s.pose * params_.sensor_in_scan);
-    stands_.push_back(s.pose);
+    stands.push_back(s.pose);
   }
   inserted_ = snap.scans.size();
-  // After the scans so far; a later scan replaces what it sees of the fill (insert_fill).
-  fill_stand_footprints(*elevation_, stands_, params_.stand_radius);
+  // After the scans so far; a later scan replaces what it sees of the fill (insert_fill). The
+  // earlier stops' discs are filled or seen already: only the new stops can add cells.
+  fill_stand_footprints(*elevation_, stands, params_.stand_radius);
   const ElevationGrid grid = elevation_->grid();
   const TraversabilityGrid trav = compute_traversability(grid, params_.traversability);
   // One character per cell, row by row from (x0, y0): '0' unknown, '1' free, '2' risky,

@@ -433,10 +433,16 @@ float ElevationMap::ceiling_cell(std::int64_t ix, std::int64_t iy) const {
 }
 
 double ElevationMap::ceiling_at(double x, double y) const {
-  const double inv = 1.0 / params_.cell_size;
+  const std::optional<std::array<std::int32_t, 2>> c = cell_index(x, y);
+  return c ? ceiling_cell((*c)[0], (*c)[1]) : std::numeric_limits<double>::quiet_NaN();
+}
+
+std::optional<std::array<std::int32_t, 2>> ElevationMap::cell_index(double x, double y) const {
   if (!std::isfinite(x) || !std::isfinite(y) || std::abs(x) > params_.max_extent || std::abs(y) > params_.max_extent)
-    return std::numeric_limits<double>::quiet_NaN();
-  return ceiling_cell(static_cast<std::int64_t>(std::floor(x * inv)), static_cast<std::int64_t>(std::floor(y * inv)));
+    return std::nullopt;
+  const double inv = 1.0 / params_.cell_size;
+  return std::array<std::int32_t, 2>{static_cast<std::int32_t>(std::floor(x * inv)),
+                                     static_cast<std::int32_t>(std::floor(y * inv))};
 }
 
 InsertStats ElevationMap::insert_fill(std::span<const Point3f> points) {
@@ -464,10 +470,9 @@ InsertStats ElevationMap::insert_fill(std::span<const Point3f> points) {
 }
 
 const ElevationCell* ElevationMap::cell_at(double x, double y) const {
-  const double inv = 1.0 / params_.cell_size;
-  if (!std::isfinite(x) || !std::isfinite(y) || std::abs(x) > params_.max_extent || std::abs(y) > params_.max_extent)
-    return nullptr;
-  auto it = cells_.find(key(static_cast<std::int32_t>(std::floor(x * inv)), static_cast<std::int32_t>(std::floor(y * inv))));
+  const std::optional<std::array<std::int32_t, 2>> c = cell_index(x, y);
+  if (!c) return nullptr;
+  auto it = cells_.find(key((*c)[0], (*c)[1]));
   return it == cells_.end() ? nullptr : &it->second;
 }
 
@@ -556,16 +561,17 @@ ElevationGrid ElevationMap::grid(double x0, double y0, int nx, int ny) const {
   for (int j = 0; j < ny; ++j)
     for (int i = 0; i < nx; ++i) {
       const Eigen::Vector2d ctr = g.center(i, j);
-      if (!ceilings_.empty()) g.ceiling[g.index(i, j)] = static_cast<float>(ceiling_at(ctr.x(), ctr.y()));
-      const ElevationCell* cell = cell_at(ctr.x(), ctr.y());
-      if (cell == nullptr || cell->used == 0) continue;
-      // The cell's index exactly as cell_at() computed it (x · (1/c), not x / c: they
-      // can round apart on a cell edge).
-      const double inv = 1.0 / c;
-      const auto ix = static_cast<std::int32_t>(std::floor(ctr.x() * inv));
-      const auto iy = static_cast<std::int32_t>(std::floor(ctr.y() * inv));
-      const SurfacePatch& p = cell->ground();
+      // One index for the cell, its ceiling and its surface rule (x · (1/c), not x / c:
+      // they can round apart on a cell edge).
+      const std::optional<std::array<std::int32_t, 2>> idx = cell_index(ctr.x(), ctr.y());
+      if (!idx) continue;
+      const auto [ix, iy] = *idx;
       const std::size_t k = g.index(i, j);
+      if (!ceilings_.empty()) g.ceiling[k] = ceiling_cell(ix, iy);
+      const auto it = cells_.find(key(ix, iy));
+      if (it == cells_.end() || it->second.used == 0) continue;
+      const ElevationCell* cell = &it->second;
+      const SurfacePatch& p = cell->ground();
       const double h = surface_height(ix, iy);
       if (!std::isfinite(h)) continue;  // only a neighbour's face tail fell here: unknown
       g.height[k] = static_cast<float>(h);

@@ -229,6 +229,8 @@ class ElevationMap {
 
  private:
   bool within_extent(const Eigen::Vector3d& p) const;  // finite, |x|, |y| within max_extent
+  // The cell holding (x, y), nullopt when (x, y) is not finite or beyond max_extent.
+  std::optional<std::array<std::int32_t, 2>> cell_index(double x, double y) const;
   void grow_bounds(std::int32_t ix, std::int32_t iy);   // the bounding cells of everything inserted
   // surface_return: the point may lie on a horizontal surface (ElevationMapParams::surface_min_incidence_deg).
   void add_point(ElevationCell& cell, float z, bool surface_return);

@@ -15,7 +15,6 @@
 #include <mutex>
 #include <optional>
 #include <string>
-#include <vector>
 
 #include <Eigen/Core>
 
@@ -48,7 +47,6 @@ class LiveTerrain {
   std::optional<ElevationMap> elevation_;
   std::uint64_t pose_version_ = 0;
   std::size_t inserted_ = 0;  // scans of the snapshot (by arrival) already in elevation_
-  std::vector<Transform> stands_;  // T_map_scan of the accepted scans in elevation_ (stand_radius)
   std::uint64_t cached_seq_ = 0;
   std::string cached_;
 };
