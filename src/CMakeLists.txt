@@ -42,7 +42,7 @@ rescuemap_layer(eval     DEPS rescuemap::search PRIVATE_DEPS nanoflann::nanoflan
 # terrain: elevation and traversability grids, OctoMap export (Debian liboctomap-dev);
 # the dynamic-point filter finds neighbourhoods with the search layer (privately).
 find_package(octomap REQUIRED)
-rescuemap_layer(terrain  DEPS rescuemap::core PRIVATE_DEPS rescuemap::search octomap octomath)
+rescuemap_layer(terrain  DEPS rescuemap::core rescuemap::config PRIVATE_DEPS rescuemap::search octomap octomath)
 
 add_library(rescuemap_all_core_layers INTERFACE)
 add_library(rescuemap::rescuemap ALIAS rescuemap_all_core_layers)

@@ -118,7 +118,7 @@ class ConfigFlags {
       throw InvalidArgument(flag + ": " + config::value_error(key, e));
     }
     if (f.range && f.number && !f.range->contains(f.number(&obj)))
-      throw InvalidArgument(key + " = " + value + " is out of range " + f.range->text() +
+      throw InvalidArgument(flag + ": " + key + " = " + value + " is out of range " + f.range->text() +
                             (f.unit.empty() ? "" : " (" + f.unit + ")"));
   }
 

@@ -7,6 +7,7 @@
 #include "rescuemap/io/input_file.hpp"
 #include "rescuemap/mapping/mapper_schema.hpp"
 #include "rescuemap/sim/simulation_schema.hpp"
+#include "rescuemap/terrain/terrain_schema.hpp"
 
 namespace rescuemap::app {
 
@@ -107,7 +108,7 @@ std::string config_docs_markdown() {
       "help, file-to-struct scale). Everything that spells a parameter is derived from it: reading a\n"
       "profile (unknown keys, wrong types and out-of-range values are refused naming the file, the\n"
       "line and the allowed range), writing one (`--print-config`, the config record of a dump),\n"
-      "the range checks, the command-line flags of `map`, `demo`, `serve` and `simulate` (their help\n"
+      "the range checks, the command-line flags of `map`, `demo`, `serve`, `simulate` and `terrain` (their help\n"
       "shows unit, range and the default from the struct) and this table. The structs' `validate()`\n"
       "check the ranges through the schema (`config::check`); only cross-field rules (`icp.min_dist <=\n"
       "icp.max_dist`, `loop.max_radius >= loop.min_radius`, ...) are written out there.\n"
@@ -133,6 +134,14 @@ std::string config_docs_markdown() {
       "\n## Simulator profile (`rescuemap simulate --profile`, `rescuemap demo --profile`)\n\n"
       "profiles/sim-default.yaml is `rescuemap simulate --print-profile` for the defaults.\n\n";
   md += config::markdown_table(simulation_schema(), SimulationParams{});
+  md +=
+      "\n## Terrain (`rescuemap terrain`; a robot profile is its `robot:` section)\n\n"
+      "`rescuemap terrain`: defaults < `--robot FILE` (profiles/robot-*.yaml: the `robot.` keys, under `robot:`\n"
+      "or at the top level) < flags (`--cell`, `--stand-radius`, ...) < `--set KEY=VALUE` for any key below.\n"
+      "Two surfaces in a cell are separated by `robot.height` (`elevation_params_for`), so the elevation\n"
+      "grid's `overhang_gap` is no key here. Serve's live terrain layer takes `--robot` and its\n"
+      "`--terrain-*` flags (docs/server.md).\n\n";
+  md += config::markdown_table(terrain_schema(), TerrainParams{});
   return md;
 }
 

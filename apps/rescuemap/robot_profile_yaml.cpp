@@ -6,7 +6,9 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include "rescuemap/config/yaml.hpp"
 #include "rescuemap/core/error.hpp"
+#include "rescuemap/terrain/terrain_schema.hpp"
 
 namespace rescuemap::app {
 
@@ -35,27 +37,11 @@ RobotProfile parse_robot_profile(const std::string& text, const std::string& nam
     node = root["robot"];
     if (!node.IsMap()) fail(name, node.Mark(), "'robot' must be a mapping of keys to values");
   }
-  const std::pair<const char*, double*> fields[] = {{"max_step_height", &r.max_step_height},
-                                                    {"max_slope_deg", &r.max_slope_deg},
-                                                    {"footprint_radius", &r.footprint_radius},
-                                                    {"ground_clearance", &r.ground_clearance},
-                                                    {"height", &r.height}};
-  for (const auto& kv : node) {
-    const std::string key = kv.first.as<std::string>();
-    double* target = nullptr;
-    for (const auto& [k, p] : fields)
-      if (key == k) target = p;
-    if (target == nullptr)
-      fail(name, kv.first.Mark(), "unknown key '" + key +
-                                      "' (allowed: max_step_height, max_slope_deg, footprint_radius, "
-                                      "ground_clearance, height)");
-    if (!kv.second.IsScalar()) fail(name, kv.second.Mark(), "'" + key + "' needs a single number");
-    try {
-      *target = kv.second.as<double>();
-    } catch (const YAML::BadConversion&) {
-      fail(name, kv.second.Mark(), "'" + key + "' must be a number, not '" + kv.second.Scalar() + "'");
-    }
-  }
+  // The keys, their types and ranges are the schema's (terrain_schema.hpp): unknown keys are
+  // refused with the known ones, values out of range with the range, each at its line.
+  config::ReadOptions opt;
+  opt.display_prefix = "robot.";
+  config::read_yaml(robot_profile_schema(), node, r, name, opt);
   try {
     r.validate();
   } catch (const InvalidArgument& e) {

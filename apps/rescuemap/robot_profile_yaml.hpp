@@ -1,9 +1,10 @@
 #pragma once
-// Robot profiles for `rescuemap terrain --robot` (profiles/robot-*.yaml): the
-// RobotProfile fields as keys, at the top level or under `robot:`. Every key
-// is optional (defaults live in the struct); unknown keys and malformed values
-// are ParseErrors naming the file and line; out-of-range values are
-// InvalidArguments naming the field and its allowed range.
+// Robot profiles for `rescuemap terrain --robot` and `serve --robot`
+// (profiles/robot-*.yaml): the keys of robot_profile_schema() (terrain_schema.hpp),
+// at the top level or under `robot:`. Every key is optional (defaults live in the
+// struct); unknown keys, malformed and out-of-range values are ParseErrors naming
+// the file, the line and the allowed range; a clearance not below the height is an
+// InvalidArgument naming the file.
 
 #include <filesystem>
 #include <string>

@@ -58,17 +58,15 @@ struct ServeOptions {
   ConfigFlags<ServeProfile> profile_flags{serve_profile_schema(), ServeProfile{}};
   CLI::Option* pace_flag = nullptr;  // a bag replays at its own clock only when --pace is given
   bool print_profile = false, profile_docs = false;
-  // Not profile settings: the HTTP server's resources and the terrain layer.
+  // Not profile settings: the HTTP server's resources, the robot profile file (its keys land
+  // in the profile's terrain.robot.*) and the terrain layer's scanner origin.
   std::string token, web_root;
   int http_threads = 2, max_connections = 1024, http_nice = HttpServerParams{}.io_nice;
-  std::string robot;          // robot profile of the terrain layer (profiles/robot-*.yaml); empty = the defaults
-  bool no_terrain = false;
-  double terrain_cell = LiveTerrainParams{}.elevation.cell_size;
+  std::string robot;          // robot profile of the terrain layer (profiles/robot-*.yaml); empty = the profile's
   // The scanner in the scan frame for the terrain layer (its height histogram counts the
   // returns that come down onto a surface); empty = the simulated robot's mount for the
   // simulated sources, (0, 0, 0) for recordings.
   std::vector<double> terrain_sensor_in_scan;
-  double terrain_stand_radius = LiveTerrainParams{}.stand_radius;
 };
 
 // Runs `prog url` detached; true if it could be started and did not fail at once.
@@ -201,7 +199,9 @@ int run_serve(const ServeOptions& o, const BagCli& bag_cli) {
   const fs::path profile_file = find_profile(o.profile);
   ServeProfile p = load_profile(profile_file);
   for (const std::string& w : p.warnings) fmt::print(stderr, "warning: {}\n", w);
-  o.profile_flags.apply(p);  // flags and --set over the profile
+  // The robot profile over the profile's terrain.robot.*, the flags and --set over both.
+  if (!o.robot.empty()) p.terrain.traversability.robot = load_robot_profile(o.robot);
+  o.profile_flags.apply(p);
   // Only --pace on the command line paces a bag (see below), not a profile's.
   const std::string cli_pace = o.pace_flag->count() > 0 ? p.pace : std::string();
   const bool bag_input = !p.input.empty() && is_bag_path(p.input);  // a ROS bag (its profile's source kind does not apply)
@@ -265,9 +265,8 @@ int run_serve(const ServeOptions& o, const BagCli& bag_cli) {
 
   // The traversability layer (GET /api/terrain): computed when asked, from the live map.
   std::unique_ptr<LiveTerrain> terrain;
-  if (p.publish && !o.no_terrain) {
-    LiveTerrainParams tp;
-    tp.elevation.cell_size = o.terrain_cell;
+  if (p.publish && p.terrain_layer) {
+    LiveTerrainParams tp = p.terrain;
     if (!o.terrain_sensor_in_scan.empty()) {
       tp.sensor_in_scan = Eigen::Vector3d(o.terrain_sensor_in_scan[0], o.terrain_sensor_in_scan[1],
                                           o.terrain_sensor_in_scan[2]);
@@ -276,10 +275,6 @@ int run_serve(const ServeOptions& o, const BagCli& bag_cli) {
       // at the mount's offset, 0.45 m up (docs/terrain.md, "Live").
       tp.sensor_in_scan = SimulationParams{}.sensor.mount.T_robot_scanner(0.0).translation();
     }
-    require_in_range("--terrain-stand-radius", o.terrain_stand_radius, 0.0, 10.0);
-    tp.stand_radius = o.terrain_stand_radius;
-    if (!o.robot.empty()) tp.traversability.robot = load_robot_profile(o.robot);
-    tp.elevation = elevation_params_for(tp.traversability.robot, tp.elevation);  // as the terrain command
     terrain = std::make_unique<LiveTerrain>(live, tp);
   }
   std::unique_ptr<HttpServer> http;
@@ -369,22 +364,17 @@ Action add_serve_command(CLI::App& app) {
   f.option(app, "--strategy", {"mapper.strategy"});
   f.option(app, "--threads", {"mapper.threads"});
   app.add_option("--robot", o->robot,
-                 "Robot profile (profiles/robot-*.yaml) the live terrain layer judges traversability for; default "
-                 "the RobotProfile defaults (docs/terrain.md)")
+                 "Robot profile (profiles/robot-*.yaml) the live terrain layer judges traversability for: its keys "
+                 "replace the serve profile's terrain.robot.*, and the flags and --set come after it (default: the "
+                 "profile's, the RobotProfile defaults; docs/terrain.md)")
       ->check(CLI::ExistingFile);
-  app.add_option("--terrain-cell", o->terrain_cell,
-                 fmt::format("Cell size of the live terrain layer, m, [0.005, 10] (default {})",
-                             LiveTerrainParams{}.elevation.cell_size));
-  app.add_flag("--no-terrain", o->no_terrain, "No terrain layer (GET /api/terrain answers 404)");
+  f.option(app, "--terrain-cell", {"terrain.elevation.cell_size"});
+  f.flag(app, "!--no-terrain", "terrain.enabled", "No terrain layer (GET /api/terrain answers 404; terrain.enabled)");
   app.add_option("--terrain-sensor-in-scan", o->terrain_sensor_in_scan,
                  "The scanner's origin in the scan frame for the terrain layer, X Y Z in m (default: the simulated "
                  "robot's mount, 0.17 0 0.45, for the simulated sources; 0 0 0 for recordings; hannover1: 0 0 1.1)")
       ->expected(3);
-  app.add_option("--terrain-stand-radius", o->terrain_stand_radius,
-                 "m: the terrain layer fills the unseen ground within this of each scan's origin on the scan "
-                 "frame's x-y plane (as `terrain --stand-radius`; for scan frames on the ground under the robot: "
-                 "the simulator's, hannover1's), [0, 10]; 0 = off")
-      ->capture_default_str();
+  f.option(app, "--terrain-stand-radius", {"terrain.stand.radius"});
   app.add_option("--http-nice", o->http_nice,
                  fmt::format("Niceness added to the HTTP threads, [0, 19]: the mapper keeps the CPU when clients "
                              "keep the server busy (default {})", HttpServerParams{}.io_nice))

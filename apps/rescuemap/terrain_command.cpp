@@ -24,6 +24,7 @@
 #include <nlohmann/json.hpp>
 
 #include "command.hpp"
+#include "config_flags.hpp"
 #include "robot_profile_yaml.hpp"
 #include "terrain_outputs.hpp"
 #include "rescuemap/core/error.hpp"
@@ -38,6 +39,7 @@
 #include "rescuemap/terrain/elevation_map.hpp"
 #include "rescuemap/terrain/occupancy_export.hpp"
 #include "rescuemap/terrain/stand_footprint.hpp"
+#include "rescuemap/terrain/terrain_schema.hpp"
 #include "rescuemap/terrain/traversability.hpp"
 
 namespace rescuemap::app {
@@ -47,19 +49,13 @@ namespace terrain_cli {  // named, not anonymous: the CLI is a unity build
 namespace fs = std::filesystem;
 using json = nlohmann::json;
 
+// The files and the scans' loading; everything else is a TerrainParams key
+// (terrain_schema.hpp), bound to its flag through the schema.
 struct TerrainCli {
   std::string input, robot, out, poses;
-  double cell = 0.05;
-  double octomap_resolution = 0.05;
-  bool no_octomap = false;
   double min_range = 0.0, max_range = 0.0;
   std::vector<double> sensor_in_scan = {0.0, 0.0, 0.0};
-  int pad = 4;
-  bool remove_dynamic = false;
-  double stand_radius = 0.0;
-  double free_known_fraction = TraversabilityParams{}.free_known_fraction;
-  double ceiling_walk = ElevationMapParams{}.ceiling_walk;
-  DynamicPointsParams dynamic;
+  ConfigFlags<TerrainParams> flags{terrain_schema(), TerrainParams{}};
 };
 
 // One scan in the map frame with its sensor origin, or the whole map (no origin).
@@ -140,25 +136,18 @@ double median(std::vector<double> v) {
 }
 
 int run_terrain(const TerrainCli& cli) {
-  TraversabilityParams tp;
-  if (!cli.robot.empty()) tp.robot = load_robot_profile(cli.robot);
-  require_in_range("--free-known-fraction", cli.free_known_fraction, 0.05, 1.0);
-  tp.free_known_fraction = cli.free_known_fraction;
-  tp.validate();
-  ElevationMapParams ep = elevation_params_for(tp.robot);
-  ep.cell_size = cli.cell;
-  require_in_range("--ceiling-walk", cli.ceiling_walk, 0.0, 100.0);
-  ep.ceiling_walk = cli.ceiling_walk;  // 0: no ceilings, so no unseen drops
-  ep.validate();
-  require_in_range("--dynamic-min-scans", cli.dynamic.min_scans, 1, 100000);  // the flags' names in errors
-  require_in_range("--dynamic-margin", cli.dynamic.behind_margin, 0.0, 100.0);
-  require_in_range("--stand-radius", cli.stand_radius, 0.0, 10.0);
-  require_in_range("--threads", cli.dynamic.threads, 1, 1024);
-  cli.dynamic.validate();
+  // Precedence: the defaults < --robot FILE (robot.*) < the flags < --set KEY=VALUE.
+  TerrainParams params;
+  if (!cli.robot.empty()) params.traversability.robot = load_robot_profile(cli.robot);
+  cli.flags.apply(params);
+  params.validate();
+  const TraversabilityParams& tp = params.traversability;
+  const ElevationMapParams ep = params.elevation_for_robot();
+  const DynamicPointsParams& dynamic = params.dynamic;
   std::optional<OccupancyMap> octo;
-  if (!cli.no_octomap) {
+  if (params.octomap) {
     OccupancyMapParams op;
-    op.resolution = cli.octomap_resolution;
+    op.resolution = params.octomap_resolution;
     op.max_range = cli.max_range;
     octo.emplace(op);
   }
@@ -198,7 +187,7 @@ int run_terrain(const TerrainCli& cli) {
   DynamicPointsResult dyn;
   double dynamic_ms = 0.0;
   bool filter = false;
-  if (!cli.remove_dynamic) {
+  if (!params.remove_dynamic) {
     for (std::size_t k = 0; k < input.pieces; ++k) insert(input.get(k));  // streamed, one scan in memory
   } else {
     // The filter needs the beams of every scan: all pieces in memory first.
@@ -211,7 +200,7 @@ int run_terrain(const TerrainCli& cli) {
     filter = beams.size() >= 2;
     if (filter) {
       const auto a = std::chrono::steady_clock::now();
-      dyn = find_dynamic_points(beams, cli.dynamic);
+      dyn = find_dynamic_points(beams, dynamic);
       dynamic_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - a).count();
       std::size_t b = 0;
       for (Piece& p : pieces) {
@@ -226,8 +215,8 @@ int run_terrain(const TerrainCli& cli) {
     }
     for (const Piece& p : pieces) insert(p);
   }
-  const std::size_t stand_cells = fill_stand_footprints(elevation, stands, cli.stand_radius);
-  const ElevationGrid grid = elevation.grid(cli.pad);
+  const std::size_t stand_cells = fill_stand_footprints(elevation, stands, params.stand_radius);
+  const ElevationGrid grid = elevation.grid(params.pad);
   const auto t1 = std::chrono::steady_clock::now();
   const TraversabilityGrid trav = compute_traversability(grid, tp);
   const double trav_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t1).count();
@@ -242,7 +231,7 @@ int run_terrain(const TerrainCli& cli) {
     octo->write_binary(out / "occupancy.bt");
     octo->write_full(out / "occupancy.ot");
     const OccupancySummary s = octo->summary();
-    stats["octomap"] = {{"resolution_m", cli.octomap_resolution}, {"leaves", s.leaves},
+    stats["octomap"] = {{"resolution_m", params.octomap_resolution}, {"leaves", s.leaves},
                         {"occupied_leaves", s.occupied_leaves}, {"free_leaves", s.free_leaves},
                         {"free_space_by_ray_casting", s.scans > 0}, {"volume_occupied_m3", s.volume_occupied_m3},
                         {"volume_free_m3", s.volume_free_m3}, {"time_ms", octomap_ms}};
@@ -259,21 +248,29 @@ int run_terrain(const TerrainCli& cli) {
                     {"points_skipped", skipped},
                     {"sensor_in_scan_m", cli.sensor_in_scan},
                     {"returns_from_above_share", with_origin > 0 ? json(down_share) : json(nullptr)}};
-  stats["unseen_drops"] = {{"ceiling_walk_m", cli.ceiling_walk}, {"cells", trav.unseen_drop_cells}};
-  stats["stand_footprints"] = {{"radius_m", cli.stand_radius}, {"stops", stands.size()}, {"cells_filled", stand_cells}};
+  stats["unseen_drops"] = {{"ceiling_walk_m", ep.ceiling_walk}, {"cells", trav.unseen_drop_cells}};
+  stats["stand_footprints"] = {{"radius_m", params.stand_radius}, {"stops", stands.size()}, {"cells_filled", stand_cells}};
   stats["dynamic_points"] = {{"filtered", filter},
                              {"reason", filter ? "beams of other scans crossed them"
-                                               : (cli.remove_dynamic ? "fewer than two scans with origins" : "off (--remove-dynamic)")},
+                                               : (params.remove_dynamic ? "fewer than two scans with origins" : "off (--remove-dynamic)")},
                              {"points_tested", dyn.points}, {"points_removed", dyn.removed},
                              {"beams_traced", dyn.beams_traced}, {"time_ms", dynamic_ms},
-                             {"min_scans", cli.dynamic.min_scans}, {"behind_margin_m", cli.dynamic.behind_margin},
-                             {"disc_radius_m", cli.dynamic.disc_radius},
-                             {"min_incidence_deg", cli.dynamic.min_incidence_deg}};
+                             {"min_scans", dynamic.min_scans}, {"behind_margin_m", dynamic.behind_margin},
+                             {"disc_radius_m", dynamic.disc_radius},
+                             {"min_incidence_deg", dynamic.min_incidence_deg}};
   stats["robot"] = {{"max_step_height_m", tp.robot.max_step_height}, {"max_slope_deg", tp.robot.max_slope_deg},
                     {"footprint_radius_m", tp.robot.footprint_radius},
                     {"ground_clearance_m", tp.robot.ground_clearance}, {"height_m", tp.robot.height},
                     {"roughness_limit_m", tp.effective_roughness_limit()},
                     {"free_known_fraction", tp.free_known_fraction}};
+  // Every key's effective value (file units, as docs/config.md's table): the run can be
+  // repeated with --set from this alone.
+  json& settings = stats["settings"];
+  for (const config::Field& f : terrain_schema().fields()) {
+    if (f.number) settings[f.key] = f.number(&params);
+    else if (f.type == config::Type::kBool) settings[f.key] = f.get(&params) == "true";
+    else settings[f.key] = f.get(&params);
+  }
   stats["timing"] = {{"update_ms_median", median(update_ms)},
                      {"update_ms_max", update_ms.empty() ? 0.0 : *std::max_element(update_ms.begin(), update_ms.end())},
                      {"largest_scan_points", max_points},
@@ -293,7 +290,7 @@ int run_terrain(const TerrainCli& cli) {
                100.0 * down_share, cli.sensor_in_scan[0], cli.sensor_in_scan[1], cli.sensor_in_scan[2]);
   if (filter)
     fmt::print("terrain: {} of {} points removed as dynamic (crossed by the beams of >= {} other scans; {:.0f} ms)\n",
-               dyn.removed, dyn.points, cli.dynamic.min_scans, dynamic_ms);
+               dyn.removed, dyn.points, dynamic.min_scans, dynamic_ms);
   fmt::print("terrain: {} {} ({} scans, {} points) -> {}x{} cells of {} m: {} free, {} risky, {} blocked, {} unknown\n",
              input.kind, cli.input, input.pieces, points, grid.nx, grid.ny, grid.cell_size, c.free, c.risky, c.blocked,
              c.unknown);
@@ -313,42 +310,33 @@ Action add_terrain_command(CLI::App& app) {
   app.add_option("--robot", cli->robot, "Robot profile (profiles/robot-*.yaml); default: the built-in profile");
   app.add_option("--out", cli->out, "Output directory (created if missing)")->required();
   app.add_option("--poses", cli->poses, "Trajectory of a scan directory (TUM or KITTI; T_map_scan per scan)");
-  app.add_option("--cell", cli->cell, "Elevation grid cell size in m (default 0.05)");
-  app.add_option("--octomap-resolution", cli->octomap_resolution, "OctoMap leaf size in m (default 0.05)");
-  app.add_flag("--no-octomap", cli->no_octomap, "Do not write the OctoMap (it takes most of the time on large runs)");
+  // The rest is bound to the TerrainParams keys: each flag's help shows the key, unit, range
+  // and default from the schema, and a refused value names the flag and the key.
+  ConfigFlags<TerrainParams>& f = cli->flags;
+  f.option(app, "--cell", {"elevation.cell_size"});
+  f.option(app, "--octomap-resolution", {"octomap.resolution"});
+  f.flag(app, "!--no-octomap", "octomap.enabled",
+         "Do not write the OctoMap (it takes most of the time on large runs; octomap.enabled = false)");
   app.add_option("--min-range", cli->min_range, "Scan points nearer the scanner are ignored (m, default 0)");
   app.add_option("--max-range", cli->max_range, "Scan points farther from the scanner are ignored (m, 0 = no limit)");
   app.add_option("--sensor-in-scan", cli->sensor_in_scan,
                  "Sensor origin in the scan frame, X Y Z in m (simulator: 0.17 0 0.45; 3dtk_dat: 0 0 0; hannover1, whose scan "
                  "frame lies on the ground: 0 0 1.1)")
       ->expected(3);
-  app.add_option("--pad", cli->pad, "Unknown cells around the map in the grids (default 4)");
-  app.add_flag("--remove-dynamic", cli->remove_dynamic,
-               "Drop the points that the beams of other scans pass through (people, cars: docs/terrain.md); needs "
-               "scan origins (a scan directory or a dump)");
-  app.add_option("--dynamic-min-scans", cli->dynamic.min_scans,
-                 "A point is dynamic when the beams of this many other scans cross it, [1, 100000]")
-      ->capture_default_str();
-  app.add_option("--dynamic-margin", cli->dynamic.behind_margin,
-                 "m: a beam counts only if it starts in front of and ends behind the point's surface by this "
-                 "(above range noise and registration error), [0, 100]")
-      ->capture_default_str();
-  app.add_option("--stand-radius", cli->stand_radius,
-                 "m: the ground within this of each scan's origin, where no scan saw it, is filled on the scan "
-                 "frame's x-y plane (the robot stood there; for scan frames on the ground under the robot: the "
-                 "simulator's, hannover1's), [0, 10]; 0 = off")
-      ->capture_default_str();
-  app.add_option("--free-known-fraction", cli->free_known_fraction,
-                 "A free cell whose robot footprint is known on less than this share is risky (unknown ground "
-                 "beside known ground may be an occluded drop), [0.05, 1]; 0.75 with --stand-radius: docs/terrain.md")
-      ->capture_default_str();
-  app.add_option("--ceiling-walk", cli->ceiling_walk,
-                 "m: the last this much (horizontally) of every downward beam bounds the height of the cells it "
-                 "passes over; an unseen cell far below standable ground beside it is a drop (a pit, a ramp's "
-                 "side: docs/terrain.md), [0, 100]; 0 = off")
-      ->capture_default_str();
-  app.add_option("--threads", cli->dynamic.threads, "Threads for the dynamic-point filter, [1, 1024]")
-      ->capture_default_str();
+  f.option(app, "--pad", {"grid.pad"});
+  f.flag(app, "--remove-dynamic", "dynamic.enabled",
+         "Drop the points that the beams of other scans pass through (people, cars: docs/terrain.md); needs scan "
+         "origins (a scan directory or a dump; dynamic.enabled)");
+  f.option(app, "--dynamic-min-scans", {"dynamic.min_scans"});
+  f.option(app, "--dynamic-margin", {"dynamic.behind_margin"});
+  f.option(app, "--stand-radius", {"stand.radius"});
+  f.option(app, "--free-known-fraction", {"traversability.free_known_fraction"},
+           f.describe("traversability.free_known_fraction") + "; 0.75 with --stand-radius: docs/terrain.md");
+  f.option(app, "--ceiling-walk", {"elevation.ceiling_walk"});
+  f.option(app, "--threads", {"dynamic.threads"});
+  f.set_option(app)->description(
+      "KEY=VALUE: set any terrain key (docs/config.md, \"Terrain\"; robot.* over --robot), e.g. --set "
+      "traversability.risky_fraction=0.6; after the other flags");
   return [cli] { return run_terrain(*cli); };
 }
 

@@ -7,18 +7,36 @@
 
 #include "rescuemap/core/error.hpp"
 #include "rescuemap/terrain/stand_footprint.hpp"
+#include "rescuemap/terrain/terrain_schema.hpp"
 
 namespace rescuemap::server {
 
+const config::Schema<LiveTerrainParams>& live_terrain_schema() {
+  using P = LiveTerrainParams;
+  static const config::Schema<LiveTerrainParams> s = [] {
+    config::Schema<LiveTerrainParams> x;
+    x.nest("", &P::traversability, traversability_schema());
+    x.nest("elevation.", &P::elevation, detail::build_elevation_map_schema(false),
+           "the 2.5D elevation grid; two surfaces in a cell are separated by robot.height");
+    x.section("stand", "the ground under each stop, where no scan saw it")
+        .num("stand.radius", &P::stand_radius, "m", config::Range::closed(0, 10).or_special(0, "off"),
+             "the unseen ground within this of each accepted scan's origin is filled on the scan frame's x-y "
+             "plane (for scan frames on the ground under the robot: the simulator's, hannover1's)");
+    return x;
+  }();
+  return s;
+}
+
 void LiveTerrainParams::validate() const {
-  elevation.validate();
-  traversability.validate();
+  config::check(live_terrain_schema(), *this, "terrain.");
+  traversability.validate();                                             // the robot's belly under its top, weights
+  elevation_params_for(traversability.robot, elevation).validate();      // the grid's size in cells
   if (!sensor_in_scan.allFinite()) throw InvalidArgument("terrain: sensor_in_scan must be finite");
-  require_in_range("terrain.stand_radius", stand_radius, 0.0, 10.0);
 }
 
 LiveTerrain::LiveTerrain(const LiveMap& map, LiveTerrainParams params) : map_(map), params_(std::move(params)) {
   params_.validate();
+  params_.elevation = elevation_params_for(params_.traversability.robot, params_.elevation);
 }
 
 std::string LiveTerrain::json() {

@@ -88,6 +88,10 @@ void add_sinks_and_server(config::Schema<ServeProfile>& x) {
       .boolean("server.open_viewer", &P::open_viewer, "open the viewer in a local browser (xdg-open, chromium)")
       .boolean("server.exit_when_done", &P::exit_when_done,
                "stop serving when mapping is done (false: serve the finished map until Ctrl-C)");
+  x.nest("terrain.", &P::terrain, live_terrain_schema(),
+         "the live traversability layer (GET /api/terrain, docs/terrain.md): the terrain command's keys "
+         "(docs/config.md, \"Terrain\") that a live layer uses");
+  x.boolean("terrain.enabled", &P::terrain_layer, "compute the layer when asked (with sinks.publish)");
 }
 
 // The old flat mapper keys, spelled from the profile's root.
@@ -133,12 +137,13 @@ std::string serve_profile_yaml(const ServeProfile& p) {
 std::string serve_profile_table() { return config::markdown_table(serve_settings_schema(), ServeProfile{}); }
 
 void ServeProfile::validate() const {
-  config::check(serve_profile_schema(), *this);  // port, max_scans and the mapper's ranges
+  config::check(serve_profile_schema(), *this);  // port, max_scans, the mapper's and the terrain layer's ranges
   (void)pace_period_s(pace);
   if ((source == SourceKind::kRawLog || source == SourceKind::kDump || source == SourceKind::kDirectory) &&
       input.empty())
     throw InvalidArgument(fmt::format("source = {} needs an input path (--input)", source_kind_name(source)));
-  mapper.validate();  // the mapper's cross-field rules
+  mapper.validate();   // the mapper's cross-field rules
+  terrain.validate();  // the robot's belly under its top, the cost weights
 }
 
 ServeProfile parse_profile(const std::string& yaml, const std::string& file) {

@@ -16,21 +16,12 @@
 #include "rescuemap/core/voxel_key.hpp"
 #include "rescuemap/search/detail/neighbourhood.hpp"
 #include "rescuemap/search/factory.hpp"
+#include "rescuemap/terrain/terrain_schema.hpp"
 
 namespace rescuemap {
 
 void DynamicPointsParams::validate() const {
-  require_in_range("dynamic.voxel_size", voxel_size, 0.01, 10.0);
-  require_in_range("dynamic.disc_radius", disc_radius, 0.005, 10.0);
-  require_in_range("dynamic.behind_margin", behind_margin, 0.0, 100.0);
-  require_in_range("dynamic.min_incidence_deg", min_incidence_deg, 1.0, 90.0);
-  require_in_range("dynamic.min_scans", min_scans, 1, 100000);
-  require_in_range("dynamic.max_beam_length", max_beam_length, 0.1, 10000.0);
-  require_in_range("dynamic.normal_k", normal_k, 3, 1000);
-  require_in_range("dynamic.normal_max_dist", normal_max_dist, 1e-3, 100.0);
-  require_in_range("dynamic.min_planarity", min_planarity, 0.0, 1.0);
-  require_in_range("dynamic.max_flatness", max_flatness, 0.0, 1.0);
-  detail::check_thread_count(threads);
+  config::check(dynamic_points_schema(), *this, "dynamic.");  // every range, threads included (terrain_schema.hpp)
 }
 
 namespace {

@@ -5,6 +5,7 @@
 
 #include "rescuemap/core/error.hpp"
 #include "rescuemap/core/grid_walk.hpp"
+#include "rescuemap/terrain/terrain_schema.hpp"
 
 namespace rescuemap {
 
@@ -221,20 +222,7 @@ HeightHistogram::Layer HeightHistogram::densest(double band, double base, double
 }
 
 void ElevationMapParams::validate() const {
-  require_in_range("elevation.cell_size", cell_size, 0.005, 10.0);
-  require_in_range("elevation.overhang_gap", overhang_gap, 0.02, 20.0);
-  require_in_range("elevation.surface_band", surface_band, 0.0, 5.0);
-  require_in_range("elevation.min_range", min_range, 0.0, 1000.0);
-  require_in_range("elevation.max_range", max_range, 0.0, 1e5);
-  require_in_range("elevation.max_above_sensor", max_above_sensor, 0.0, 1000.0);
-  require_in_range("elevation.ceiling_walk", ceiling_walk, 0.0, 100.0);
-  require_in_range("elevation.ceiling_margin", ceiling_margin, 0.0, 10.0);
-  require_in_range("elevation.max_patches", max_patches, 1, 4);
-  require_in_range("elevation.min_top_points", min_top_points, 1, 1000);
-  require_in_range("elevation.min_layer_share", min_layer_share, 0.0, 1.0);
-  require_in_range("elevation.leak_ratio", leak_ratio, 1.0, 1000.0);
-  require_in_range("elevation.surface_min_incidence_deg", surface_min_incidence_deg, 0.0, 90.0);
-  require_in_range("elevation.max_extent", max_extent, 1.0, 1e6);
+  config::check(elevation_map_schema(), *this, "elevation.");  // every range (terrain_schema.hpp)
   if (max_extent / cell_size > 1e9)
     throw InvalidArgument("elevation.max_extent / elevation.cell_size must stay below 1e9 cells");
 }

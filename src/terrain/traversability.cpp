@@ -7,6 +7,7 @@
 #include <Eigen/Dense>
 
 #include "rescuemap/core/error.hpp"
+#include "rescuemap/terrain/terrain_schema.hpp"
 
 namespace rescuemap {
 
@@ -21,13 +22,7 @@ const char* terrain_class_name(TerrainClass c) {
 
 void TraversabilityParams::validate() const {
   robot.validate();
-  require_in_range("traversability.risky_fraction", risky_fraction, 0.05, 1.0);
-  require_in_range("traversability.min_known_fraction", min_known_fraction, 0.05, 1.0);
-  require_in_range("traversability.free_known_fraction", free_known_fraction, 0.05, 1.0);
-  require_in_range("traversability.roughness_limit", roughness_limit, 0.0, 2.0);
-  require_in_range("traversability.weight_slope", weight_slope, 0.0, 1.0);
-  require_in_range("traversability.weight_step", weight_step, 0.0, 1.0);
-  require_in_range("traversability.weight_roughness", weight_roughness, 0.0, 1.0);
+  config::check(traversability_schema(), *this);  // robot.* and traversability.* (terrain_schema.hpp)
   if (weight_slope + weight_step + weight_roughness <= 0.0)
     throw InvalidArgument("traversability: the cost weights must not all be 0");
 }

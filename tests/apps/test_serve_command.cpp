@@ -49,6 +49,39 @@ TEST(ServeCommand, FlagsAreTheProfilesKeys) {
   EXPECT_NE(help.out.find("mapper.threads: worker threads"), std::string::npos) << help.out;
 }
 
+// The terrain layer's settings are the profile's terrain: keys: --robot FILE replaces
+// terrain.robot.*, the flags and --set come after it; refusals name the flag and the key.
+TEST(ServeCommand, TerrainFlagsAreTheProfilesTerrainKeys) {
+  const CliTempDir d("serveterrain");
+  const std::string robot = std::string(RESCUEMAP_SOURCE_DIR) + "/profiles/robot-tracked-large.yaml";
+  const CliRun r = run_rescuemap(d, "serve --print-profile --robot '" + robot + "' --terrain-cell 0.1 "
+                                    "--terrain-stand-radius 0.25 --set terrain.robot.height=0.9 --no-terrain");
+  ASSERT_EQ(r.code, 0) << r.err;
+  for (const char* want : {"\nterrain: ", "    max_step_height: 0.2 ", "    height: 0.9 ", "    cell_size: 0.1 ",
+                           "    radius: 0.25 ", "  enabled: false "})
+    EXPECT_NE(r.out.find(want), std::string::npos) << want << "\n" << r.out;
+  testing::write_text(d / "printed.yaml", r.out);
+  const CliRun again = run_rescuemap(d, "serve --print-profile --profile '" + (d / "printed.yaml").string() + "'");
+  ASSERT_EQ(again.code, 0) << again.err;
+  EXPECT_EQ(again.out, r.out);
+
+  const CliRun stand = run_rescuemap(d, "serve --print-profile --terrain-stand-radius -1");
+  EXPECT_EQ(stand.code, 2);
+  EXPECT_NE(stand.err.find("--terrain-stand-radius: terrain.stand.radius = -1 is out of range [0, 10]"),
+            std::string::npos)
+      << stand.err;
+  const CliRun cell = run_rescuemap(d, "serve --print-profile --terrain-cell 0");
+  EXPECT_EQ(cell.code, 2);
+  EXPECT_NE(cell.err.find("--terrain-cell: terrain.elevation.cell_size = 0 is out of range"), std::string::npos)
+      << cell.err;
+  const CliRun belly = run_rescuemap(d, "serve --print-profile --set terrain.robot.ground_clearance=0.6");
+  EXPECT_EQ(belly.code, 2);
+  EXPECT_NE(belly.err.find("robot.ground_clearance must be below robot.height"), std::string::npos) << belly.err;
+  const CliRun gap = run_rescuemap(d, "serve --print-profile --set terrain.elevation.overhang_gap=0.3");
+  EXPECT_EQ(gap.code, 2);
+  EXPECT_NE(gap.err.find("unknown key 'terrain.elevation.overhang_gap'"), std::string::npos) << gap.err;
+}
+
 TEST(ServeCommand, ShortRunAtMaxPaceMapsAndExits) {
   const CliTempDir d("serverun");
   const CliRun r = run_rescuemap(d, "serve --pace max --max-scans 2 --exit-when-done --port 0 --no-terrain "

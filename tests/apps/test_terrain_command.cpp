@@ -11,6 +11,7 @@
 #include "apps/cli_test_util.hpp"
 #include "rescuemap/core/transform.hpp"
 #include "rescuemap/io/dump.hpp"
+#include "rescuemap/terrain/terrain_schema.hpp"
 
 using namespace rescuemap;
 using namespace rescuemap::testing;
@@ -175,7 +176,7 @@ TEST(TerrainCommand, BadRobotProfilesAreRefused) {
   r = run_rescuemap(dir, "terrain --robot '" + (dir / "typo.yaml").string() + "'" + args);
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.err.find("typo.yaml:3"), std::string::npos) << r.err;
-  EXPECT_NE(r.err.find("unknown key 'wheel_size'"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("unknown key 'robot.wheel_size'"), std::string::npos) << r.err;
   write_text(dir / "word.yaml", "max_step_height: high\n");
   r = run_rescuemap(dir, "terrain --robot '" + (dir / "word.yaml").string() + "'" + args);
   EXPECT_EQ(r.code, 2);
@@ -271,4 +272,41 @@ TEST(TerrainCommand, StandRadiusFillsTheGroundUnderEachStop) {
   const CliRun bad_frac = run_rescuemap(dir, base + "--free-known-fraction 0 --out '" + (dir / "bad2").string() + "'");
   EXPECT_EQ(bad_frac.code, 2);
   EXPECT_NE(bad_frac.err.find("--free-known-fraction"), std::string::npos) << bad_frac.err;
+}
+
+// The flags and --set are the TerrainParams keys (terrain_schema.hpp): --set reaches
+// every key, over --robot and over the flags; terrain.json records every effective
+// value; refusals name the flag and the key; a key the run would ignore does not exist.
+TEST(TerrainCommand, SetReachesEveryKeyOverTheRobotProfileAndTheFlags) {
+  CliTempDir dir("terrain_set");
+  write_text(dir / "map.xyz", floor_and_box_xyz());
+  const std::string base = "terrain --no-octomap '" + (dir / "map.xyz").string() + "' --robot '" +
+                           RESCUEMAP_SOURCE_DIR + "/profiles/robot-kurt3d.yaml' ";
+  const CliRun r = run_rescuemap(dir, base + "--cell 0.1 --set robot.max_step_height=0.2 --set elevation.cell_size=0.04 "
+                                             "--set traversability.risky_fraction=0.6 --out '" + (dir / "a").string() + "'");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const nlohmann::json j = terrain_json(dir / "a" / "terrain.json");
+  EXPECT_DOUBLE_EQ(j["robot"]["max_step_height_m"].get<double>(), 0.2);          // over the profile's 0.12
+  EXPECT_DOUBLE_EQ(j["settings"]["robot.max_slope_deg"].get<double>(), 25.0);    // the profile's
+  EXPECT_DOUBLE_EQ(j["settings"]["elevation.cell_size"].get<double>(), 0.04);    // --set after --cell
+  EXPECT_DOUBLE_EQ(j["settings"]["traversability.risky_fraction"].get<double>(), 0.6);
+  EXPECT_EQ(j["settings"]["octomap.enabled"].get<bool>(), false);                // --no-octomap
+  ASSERT_EQ(j["settings"].size(), terrain_schema().fields().size());             // every key of docs/config.md's table
+  for (const config::Field& f : terrain_schema().fields()) EXPECT_TRUE(j["settings"].contains(f.key)) << f.key;
+  EXPECT_NEAR(j["grid"]["cell_size_m"].get<double>(), 0.04, 1e-12);
+
+  const CliRun range = run_rescuemap(dir, base + "--set traversability.risky_fraction=2 --out '" + (dir / "b").string() + "'");
+  EXPECT_EQ(range.code, 2);
+  EXPECT_NE(range.err.find("--set: traversability.risky_fraction = 2 is out of range [0.05, 1]"), std::string::npos)
+      << range.err;
+  const CliRun flag = run_rescuemap(dir, base + "--ceiling-walk -1 --out '" + (dir / "c").string() + "'");
+  EXPECT_EQ(flag.code, 2);
+  EXPECT_NE(flag.err.find("--ceiling-walk: elevation.ceiling_walk = -1 is out of range"), std::string::npos) << flag.err;
+  const CliRun gap = run_rescuemap(dir, base + "--set elevation.overhang_gap=0.3 --out '" + (dir / "d").string() + "'");
+  EXPECT_EQ(gap.code, 2);
+  EXPECT_NE(gap.err.find("unknown key 'elevation.overhang_gap'"), std::string::npos) << gap.err;
+  const CliRun word = run_rescuemap(dir, base + "--set dynamic.enabled=maybe --out '" + (dir / "e").string() + "'");
+  EXPECT_EQ(word.code, 2);
+  EXPECT_NE(word.err.find("'dynamic.enabled' needs true or false"), std::string::npos) << word.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "b" / "terrain.json"));  // refused before anything is written
 }

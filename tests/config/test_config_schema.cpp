@@ -19,6 +19,7 @@
 #include "rescuemap/core/error.hpp"
 #include "rescuemap/mapping/mapper_schema.hpp"
 #include "rescuemap/sim/simulation_schema.hpp"
+#include "rescuemap/terrain/terrain_schema.hpp"
 #include "sim_profile.hpp"
 
 namespace rescuemap {
@@ -117,6 +118,54 @@ TEST(ConfigSchema, EveryMapKeyIsItsOwnAndRoundTrips) {
 
 TEST(ConfigSchema, EverySimulatorKeyIsItsOwnAndRoundTrips) {
   every_field_is_its_own(simulation_schema(), SimulationParams{});
+}
+
+TEST(ConfigSchema, EveryTerrainKeyIsItsOwnAndRoundTrips) {
+  every_field_is_its_own(terrain_schema(), TerrainParams{});
+}
+
+// The terrain structs check their ranges through the schema: the defaults pass, a
+// value out of range is refused with its key as a profile spells it, and the
+// cross-field rules stay (the robot's belly under its top).
+TEST(ConfigSchema, TerrainStructsCheckTheirRangesThroughTheSchema) {
+  EXPECT_NO_THROW(TerrainParams{}.validate());
+  auto refusal = [](auto&& mutate) {
+    TerrainParams p;
+    mutate(p);
+    try {
+      p.validate();
+    } catch (const InvalidArgument& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  EXPECT_EQ(refusal([](TerrainParams& p) { p.elevation.cell_size = 0.0; }),
+            "elevation.cell_size = 0 is out of range [0.005, 10] (m)");
+  EXPECT_EQ(refusal([](TerrainParams& p) { p.traversability.robot.max_slope_deg = 95.0; }),
+            "robot.max_slope_deg = 95 is out of range [1, 80] (deg)");
+  EXPECT_EQ(refusal([](TerrainParams& p) { p.traversability.risky_fraction = 0.0; }),
+            "traversability.risky_fraction = 0 is out of range [0.05, 1]");
+  EXPECT_EQ(refusal([](TerrainParams& p) { p.dynamic.threads = 0; }), "dynamic.threads = 0 is out of range [1, 1024]");
+  EXPECT_EQ(refusal([](TerrainParams& p) { p.stand_radius = 11.0; }),
+            "stand.radius = 11 is out of range [0, 10] or 0 = off (m)");
+  EXPECT_EQ(refusal([](TerrainParams& p) { p.octomap_resolution = 0.0; }),
+            "octomap.resolution = 0 is out of range [0.005, 10] (m)");
+  EXPECT_NE(refusal([](TerrainParams& p) { p.traversability.robot.ground_clearance = 0.6; }).find("below robot.height"),
+            std::string::npos);
+  // Each member struct alone, as a library user calls it, says the same.
+  ElevationMapParams e;
+  e.overhang_gap = 0.0;
+  EXPECT_THROW(e.validate(), InvalidArgument);
+  DynamicPointsParams d;
+  d.min_scans = 0;
+  EXPECT_THROW(d.validate(), InvalidArgument);
+  // The terrain root has no overhang_gap: there it is robot.height, so a key that is
+  // set but never used cannot exist.
+  EXPECT_NE(elevation_map_schema().find("overhang_gap"), nullptr);
+  EXPECT_EQ(terrain_schema().find("elevation.overhang_gap"), nullptr);
+  TerrainParams t;
+  t.traversability.robot.height = 0.8;
+  EXPECT_DOUBLE_EQ(t.elevation_for_robot().overhang_gap, 0.8);
 }
 
 TEST(ConfigSchema, DoublesRoundTripExactly) {

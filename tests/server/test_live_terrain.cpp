@@ -58,6 +58,30 @@ TEST(LiveTerrain, ScansAreInsertedFromTheScannerOriginInTheScanFrame) {
   EXPECT_EQ(free_cells({50.0, 0.0, 0.45}), 0u);
 }
 
+// The layer separates surfaces by the robot's height, as the terrain command (the
+// serve profile has no overhang_gap key): a board 0.6 m over the floor is an overhang a
+// 0.5 m robot drives under, and an obstacle for a 0.7 m one.
+TEST(LiveTerrain, OverhangsAreJudgedByTheRobotsHeight) {
+  auto class_under_board = [](double robot_height) {
+    LiveMap map;
+    LiveTerrainParams p;
+    p.elevation.cell_size = 0.1;
+    p.traversability.robot.footprint_radius = 0.15;
+    p.traversability.robot.height = robot_height;
+    p.sensor_in_scan = Eigen::Vector3d(1.0, 1.0, 3.0);  // above it all: every beam comes down
+    LiveTerrain terrain(map, p);
+    PointCloud c = floor_and_wall();
+    for (int i = 0; i <= 20; ++i)
+      for (int j = 0; j <= 20; ++j) c.points.emplace_back(0.8f + 0.02f * i, 0.8f + 0.02f * j, 0.6f);
+    PublishedScan r0;
+    r0.index = 0;
+    map.add_scan(r0, c, Transform::Identity());
+    return class_at(nlohmann::json::parse(terrain.json()), 1.0, 1.0);
+  };
+  EXPECT_EQ(class_under_board(0.5), '1');
+  EXPECT_EQ(class_under_board(0.7), '3');
+}
+
 TEST(LiveTerrain, ClassesFollowTheScansAndTheirPoses) {
   LiveMap map;
   LiveTerrainParams p;

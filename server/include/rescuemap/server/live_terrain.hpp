@@ -18,21 +18,30 @@
 
 #include <Eigen/Core>
 
+#include "rescuemap/config/schema.hpp"
 #include "rescuemap/server/live_map.hpp"
 #include "rescuemap/terrain/elevation_map.hpp"
 #include "rescuemap/terrain/traversability.hpp"
 
 namespace rescuemap::server {
 
+// The keys of a serve profile's terrain: section (live_terrain_schema(), docs/server.md) but
+// the scanner's origin, which the serve command derives from the source (a flag).
 struct LiveTerrainParams {
-  ElevationMapParams elevation;          // cell size, overhang gap, ranges (terrain/elevation_map.hpp)
+  // Cell size, ranges (terrain/elevation_map.hpp); its overhang_gap is replaced by the
+  // robot's height (elevation_params_for), as the terrain command does.
+  ElevationMapParams elevation;
   TraversabilityParams traversability;   // the robot and the class rules (terrain/traversability.hpp)
   Eigen::Vector3d sensor_in_scan = Eigen::Vector3d::Zero();  // m, the scanner's origin in the scan frame
   // m, the unseen ground within this of each accepted scan's origin is filled on the scan frame's
   // x-y plane (terrain/stand_footprint.hpp; for scan frames on the ground under the robot), [0, 10]; 0 = off
   double stand_radius = 0.0;
-  void validate() const;
+  void validate() const;  // the ranges through live_terrain_schema() ("terrain." keys), the cross-field rules
 };
+
+// robot.*, traversability.*, elevation.* (no overhang_gap: the robot's height) and
+// stand.radius: the terrain command's keys (terrain/terrain_schema.hpp) that a live layer uses.
+const config::Schema<LiveTerrainParams>& live_terrain_schema();
 
 class LiveTerrain {
  public:

@@ -14,6 +14,7 @@
 
 #include "rescuemap/config/schema.hpp"
 #include "rescuemap/mapping/mapper_params.hpp"
+#include "rescuemap/server/live_terrain.hpp"
 
 namespace rescuemap::server {
 
@@ -48,6 +49,11 @@ struct ServeProfile {
   int port = 8080;
   bool open_viewer = false;    // open the viewer in a local browser (xdg-open / chromium)
   bool exit_when_done = false; // stop serving when mapping is done (default: serve until Ctrl-C)
+  // terrain: the live traversability layer (GET /api/terrain): on with the publisher; the
+  // robot and the grid as the terrain command's keys (live_terrain.hpp); its scanner origin
+  // is no key (serve derives it from the source, or --terrain-sensor-in-scan).
+  bool terrain_layer = true;
+  LiveTerrainParams terrain;
   // Not a setting: deprecation warnings of the parse ("file:line: 'mapper.voxel' is deprecated, ...").
   std::vector<std::string> warnings;
 
@@ -55,7 +61,7 @@ struct ServeProfile {
 };
 
 // The schema of a serve profile: profile, source:, mapper: (the keys of a map
-// profile, mapper_schema.hpp, docs/config.md), sinks:, server:.
+// profile, mapper_schema.hpp, docs/config.md), sinks:, server:, terrain:.
 const config::Schema<ServeProfile>& serve_profile_schema();
 // The same without mapper: (the table of docs/server.md; docs/config.md has the mapper's keys).
 const config::Schema<ServeProfile>& serve_settings_schema();
