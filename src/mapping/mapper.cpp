@@ -384,6 +384,37 @@ struct Mapper::Impl {
               if (jump) rep.start = "yaw " + std::to_string(static_cast<int>(kYaw[h])) + " deg after an odometry jump";
             }
           }
+          // The chain as a second start. At the pose where the scan fits its predecessor, its
+          // share against the map is at least the pair's (the map holds that scan; the crop is
+          // exact), so a metascan result below the bound where the pair passes it is a local
+          // minimum of the larger target, not a scan without overlap: a long step into new
+          // ground, where most of the scan lies beyond the map and the map's older parts pull.
+          // Rejecting it would stop the map from growing where the robot goes, and every later
+          // scan would fail the same way (hannover1 with every third scan: 47 of 72 lost). So
+          // the scan is registered against the last accepted scan (from the odometry guess and
+          // from the best result), and the map registration starts again from there.
+          if (strategy->needs_map_index() && icp_partner >= 0 && res &&
+              check_inlier_ratio(res->inlier_ratio, params.rejection)) {
+            const Transform T_map_j = graph.node(icp_partner).T_map_scan;
+            const Transform starts[] = {guess, res->T_target_source};
+            for (const Transform& start : starts) {
+              if (!start.matrix().allFinite()) continue;
+              const IcpResult pair = register_pair(i, icp_partner, T_map_j.inverse() * start, icp_run);
+              if (!pair.failure.empty() || !pair.T_target_source.matrix().allFinite() ||
+                  check_inlier_ratio(pair.inlier_ratio, params.rejection))
+                continue;
+              const std::size_t fallbacks = strategy->crop_fallbacks();
+              IcpResult r = register_scan(i, icp_partner, T_map_j * pair.T_target_source);
+              rep.crop_fallbacks += static_cast<int>(strategy->crop_fallbacks() - fallbacks);
+              const bool usable = r.failure.empty() && r.T_target_source.matrix().allFinite();
+              if (usable && r.inlier_ratio > best_share) {
+                rep.target_points = strategy->last_target_points();
+                best_share = r.inlier_ratio;
+                res = std::move(r);
+                rep.start = "the chain: registered against scan " + std::to_string(icp_partner) + ", then the map";
+              }
+            }
+          }
         }
         if (res) {
           rep.iterations = res->iterations;

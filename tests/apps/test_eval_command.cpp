@@ -2,6 +2,7 @@
 
 #include <sys/wait.h>
 
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -265,6 +266,50 @@ TEST(EvalCommand, Hannover214LoopsCloseOnTheRevisits) {
   // Target 0.105 m; the defaults measure 0.1047-0.1051 m (docs/mapping.md), so the assertion leaves 1 mm.
   EXPECT_LE(ev["consecutive_mean_median_m"].get<double>(), 0.106);
   EXPECT_EQ(ev["consecutive_broken"].get<int>(), 0);
+}
+
+
+// A robot that scans a third as often: hannover1's every third scan of 000-105 (steps
+// of about 7 m, most of each scan beyond the map). At scan 25 (original 075) the metascan
+// registration from the odometry ends in a local minimum below the 30 % share while the
+// scan fits its predecessor; before the chain start (Mapper: the last accepted scan as a
+// second start) it was rejected, the map stopped growing and 11 of 36 scans were lost
+// (consecutive 0.29 m, 12 broken pairs). Release pass only (left out under the sanitizers).
+TEST(EvalCommand, HannoverEveryThirdScanKeepsTheMapGrowingAfterALongStep) {
+  REQUIRE_DATA("hannover1_scans066-214/scan105.asc");
+  TempDir dir;
+  const fs::path scans = dir.path() / "every3";
+  fs::create_directories(scans);
+  for (int k = 0; k <= 35; ++k) {
+    const int o = 3 * k;
+    const fs::path sub = testing::data_dir() / (o <= 65 ? "hannover1_scans000-065" : "hannover1_scans066-214");
+    char from[16], to[16];
+    std::snprintf(from, sizeof from, "scan%03d", o);
+    std::snprintf(to, sizeof to, "scan%03d", k);
+    for (const char* ext : {".asc", ".pose"})
+      fs::create_symlink(sub / (std::string(from) + ext), scans / (std::string(to) + ext));
+  }
+  const CliRun m = testing::run_rescuemap(dir, "map " + scans.string() + " --threads 2 --trajectory " +
+                                                   (dir.path() / "t.tum").string() + " --report " +
+                                                   (dir.path() / "r.json").string() + " --quiet");
+  ASSERT_EQ(m.code, 0) << m.out;
+  const json rep = read_json(dir.path() / "r.json");
+  EXPECT_EQ(rep["rejected"].get<int>(), 0);
+  int chained = 0;
+  for (const json& s : rep["scans"])
+    if (s["start"].get<std::string>().rfind("the chain", 0) == 0) ++chained;
+  EXPECT_GE(chained, 1);  // the long step was taken from the chain
+  // Consecutive consistency as pairwise registration's on the same scans (0.209 m, 2 broken).
+  testing::write_text(dir.path() / "one.txt", "0 1 0\n");
+  const CliRun e = run_eval(dir, "--revisits " + (dir.path() / "one.txt").string() + " --scans " + scans.string() +
+                                     " --trajectory " + (dir.path() / "t.tum").string() + " --report " +
+                                     (dir.path() / "e.json").string());
+  ASSERT_EQ(e.code, 0) << e.out;
+  const json ev = read_json(dir.path() / "e.json");
+  std::printf("  hannover1 every third scan of 000-105: consecutive %.4f m (%d broken), %d scans from the chain\n",
+              ev["consecutive_mean_median_m"].get<double>(), ev["consecutive_broken"].get<int>(), chained);
+  EXPECT_LE(ev["consecutive_mean_median_m"].get<double>(), 0.23);
+  EXPECT_LE(ev["consecutive_broken"].get<int>(), 3);
 }
 
 }  // namespace
