@@ -10,11 +10,17 @@
 namespace rescuemap {
 
 namespace {
+// Four digits, more where the value would read as the bound ("0.3 < 0.3" for 0.29998).
 std::string describe(const char* what, double value, const char* op, double bound, const char* unit) {
-  std::ostringstream s;
-  s.precision(4);
-  s << what << value << op << bound << unit;
-  return s.str();
+  auto text = [](double v, int digits) {
+    std::ostringstream s;
+    s.precision(digits);
+    s << v;
+    return s.str();
+  };
+  int digits = 4;
+  while (digits < 17 && value != bound && text(value, digits) == text(bound, digits)) ++digits;
+  return std::string(what) + text(value, digits) + op + text(bound, 4) + unit;
 }
 }  // namespace
 

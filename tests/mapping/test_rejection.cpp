@@ -33,6 +33,9 @@ TEST(Rejection, InlierRatio) {
   EXPECT_DOUBLE_EQ(p.min_inlier_ratio, 0.30);
   EXPECT_TRUE(check_inlier_ratio(0.29, p).has_value());
   EXPECT_FALSE(check_inlier_ratio(0.30, p).has_value());
+  EXPECT_EQ(*check_inlier_ratio(0.25, p), "correspondence share 0.25 < 0.3");
+  // A share just under the bound says so, not "0.3 < 0.3".
+  EXPECT_EQ(*check_inlier_ratio(0.2999834, p), "correspondence share 0.29998 < 0.3");
   p.min_inlier_ratio = 1.5;
   EXPECT_THROW(p.validate(), InvalidArgument);
   p.min_inlier_ratio = 0.3;
