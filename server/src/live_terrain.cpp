@@ -15,13 +15,7 @@ const config::Schema<LiveTerrainParams>& live_terrain_schema() {
   using P = LiveTerrainParams;
   static const config::Schema<LiveTerrainParams> s = [] {
     config::Schema<LiveTerrainParams> x;
-    x.nest("", &P::traversability, traversability_schema());
-    x.nest("elevation.", &P::elevation, detail::build_elevation_map_schema(false),
-           "the 2.5D elevation grid; two surfaces in a cell are separated by robot.height");
-    x.section("stand", "the ground under each stop, where no scan saw it")
-        .num("stand.radius", &P::stand_radius, "m", config::Range::closed(0, 10).or_special(0, "off"),
-             "the unseen ground within this of each accepted scan's origin is filled on the scan frame's x-y "
-             "plane (for scan frames on the ground under the robot: the simulator's, hannover1's)");
+    add_grid_keys(x, &P::traversability, &P::elevation, &P::stand_radius);  // the terrain command's keys
     return x;
   }();
   return s;

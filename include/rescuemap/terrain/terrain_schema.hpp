@@ -132,19 +132,27 @@ inline const config::Schema<DynamicPointsParams>& dynamic_points_schema() {
   return s;
 }
 
+// The keys every terrain root shares (the command's TerrainParams, serve's live layer):
+// robot.*, traversability.*, elevation.* (no overhang_gap: robot.height) and stand.radius.
+template <class T>
+void add_grid_keys(config::Schema<T>& x, TraversabilityParams T::*traversability, ElevationMapParams T::*elevation,
+                   double T::*stand_radius) {
+  x.nest("", traversability, traversability_schema());
+  x.nest("elevation.", elevation, detail::build_elevation_map_schema(false),
+         "the 2.5D elevation grid (Fankhauser et al. 2014; Triebel et al. 2006); two surfaces in a cell are "
+         "separated by robot.height");
+  x.section("stand", "the ground under each stop, where no scan saw it")
+      .num("stand.radius", stand_radius, "m", config::Range::closed(0, 10).or_special(0, "off"),
+           "the unseen ground within this of each scan's origin is filled on the scan frame's x-y plane (the "
+           "robot stood there; for scan frames on the ground under the robot: the simulator's, hannover1's)");
+}
+
 inline const config::Schema<TerrainParams>& terrain_schema() {
   using config::Range;
   using P = TerrainParams;
   static const config::Schema<TerrainParams> s = [] {
     config::Schema<TerrainParams> x;
-    x.nest("", &P::traversability, traversability_schema());
-    x.nest("elevation.", &P::elevation, detail::build_elevation_map_schema(false),
-           "the 2.5D elevation grid (Fankhauser et al. 2014; Triebel et al. 2006); two surfaces in a cell are "
-           "separated by robot.height");
-    x.section("stand", "the ground under each stop, where no scan saw it")
-        .num("stand.radius", &P::stand_radius, "m", Range::closed(0, 10).or_special(0, "off"),
-             "the unseen ground within this of each scan's origin is filled on the scan frame's x-y plane (the "
-             "robot stood there; for scan frames on the ground under the robot)");
+    add_grid_keys(x, &P::traversability, &P::elevation, &P::stand_radius);
     x.nest("dynamic.", &P::dynamic, dynamic_points_schema(),
            "the dynamic-point filter (points that the beams of other scans pass through: people, cars)");
     x.boolean("dynamic.enabled", &P::remove_dynamic,
