@@ -136,8 +136,9 @@ std::string config_docs_markdown() {
   md += config::markdown_table(simulation_schema(), SimulationParams{});
   md +=
       "\n## Terrain (`rescuemap terrain`; a robot profile is its `robot:` section)\n\n"
-      "`rescuemap terrain`: defaults < `--robot FILE` (profiles/robot-*.yaml: the `robot.` keys, under `robot:`\n"
-      "or at the top level) < flags (`--cell`, `--stand-radius`, ...) < `--set KEY=VALUE` for any key below.\n"
+      "`rescuemap terrain`: defaults < `--profile FILE` (these keys; `--print-config` writes the effective ones)\n"
+      "< `--robot FILE` (profiles/robot-*.yaml: the `robot.` keys, under `robot:` or at the top level) < flags\n"
+      "(`--cell`, `--stand-radius`, ...) < `--set KEY=VALUE` for any key below.\n"
       "Two surfaces in a cell are separated by `robot.height` (`elevation_params_for`), so the elevation\n"
       "grid's `overhang_gap` is no key here. Serve's live terrain layer takes `--robot` and its\n"
       "`--terrain-*` flags (docs/server.md).\n\n";

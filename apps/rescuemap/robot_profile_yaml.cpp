@@ -1,13 +1,12 @@
 #include "robot_profile_yaml.hpp"
 
-#include <fstream>
-#include <sstream>
 #include <utility>
 
 #include <yaml-cpp/yaml.h>
 
 #include "rescuemap/config/yaml.hpp"
 #include "rescuemap/core/error.hpp"
+#include "rescuemap/io/input_file.hpp"
 #include "rescuemap/terrain/terrain_schema.hpp"
 
 namespace rescuemap::app {
@@ -51,11 +50,8 @@ RobotProfile parse_robot_profile(const std::string& text, const std::string& nam
 }
 
 RobotProfile load_robot_profile(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw ParseError(path.string(), ParseError::Where::kNone, 0, "cannot open the robot profile");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return parse_robot_profile(ss.str(), path.string());
+  // read_input_file: a clear error for a missing file, a directory or a FIFO (never a hang).
+  return parse_robot_profile(read_input_file(path), path.string());
 }
 
 }  // namespace rescuemap::app

@@ -27,10 +27,12 @@
 #include "config_flags.hpp"
 #include "robot_profile_yaml.hpp"
 #include "terrain_outputs.hpp"
+#include "rescuemap/config/yaml.hpp"
 #include "rescuemap/core/error.hpp"
 #include "rescuemap/core/transform.hpp"
 #include "rescuemap/io/cloud_io.hpp"
 #include "rescuemap/io/dump.hpp"
+#include "rescuemap/io/input_file.hpp"
 #include "rescuemap/io/io_error.hpp"
 #include "rescuemap/io/pose_io.hpp"
 #include "rescuemap/pipeline/sources.hpp"
@@ -52,7 +54,8 @@ using json = nlohmann::json;
 // The files and the scans' loading; everything else is a TerrainParams key
 // (terrain_schema.hpp), bound to its flag through the schema.
 struct TerrainCli {
-  std::string input, robot, out, poses;
+  std::string input, profile, robot, out, poses;
+  bool print_config = false;
   double min_range = 0.0, max_range = 0.0;
   std::vector<double> sensor_in_scan = {0.0, 0.0, 0.0};
   ConfigFlags<TerrainParams> flags{terrain_schema(), TerrainParams{}};
@@ -136,11 +139,23 @@ double median(std::vector<double> v) {
 }
 
 int run_terrain(const TerrainCli& cli) {
-  // Precedence: the defaults < --robot FILE (robot.*) < the flags < --set KEY=VALUE.
+  // Precedence: the defaults < --profile FILE < --robot FILE (robot.*) < the flags < --set KEY=VALUE.
   TerrainParams params;
+  if (!cli.profile.empty()) config::read_yaml(terrain_schema(), config::parse_yaml_text(read_input_file(cli.profile), cli.profile),
+                                              params, cli.profile);
   if (!cli.robot.empty()) params.traversability.robot = load_robot_profile(cli.robot);
   cli.flags.apply(params);
   params.validate();
+  if (cli.print_config) {
+    std::fputs(config::to_yaml(terrain_schema(), params,
+                               "# rescuemap terrain profile (rescuemap terrain --profile FILE): the effective settings.\n"
+                               "# Every key is optional; docs/config.md (\"Terrain\") is the table.\n\n")
+                   .c_str(),
+               stdout);
+    return kExitOk;
+  }
+  if (cli.input.empty()) throw InvalidArgument("terrain: MAP_OR_RUN is required (a map cloud, a scan directory or a dump)");
+  if (cli.out.empty()) throw InvalidArgument("terrain: --out DIR is required");
   const TraversabilityParams& tp = params.traversability;
   const ElevationMapParams ep = params.elevation_for_robot();
   const DynamicPointsParams& dynamic = params.dynamic;
@@ -305,10 +320,14 @@ Action add_terrain_command(CLI::App& app) {
   using namespace terrain_cli;
   auto cli = std::make_shared<TerrainCli>();
   app.add_option("MAP_OR_RUN", cli->input,
-                 "A map cloud file, a scan directory (with .pose/.frames or --poses), or a dump (rescuemap map --dump)")
-      ->required();
+                 "A map cloud file, a scan directory (with .pose/.frames or --poses), or a dump (rescuemap map --dump)");
+  app.add_option("--profile", cli->profile,
+                 "Terrain profile (a YAML of the keys of docs/config.md, \"Terrain\", e.g. what --print-config "
+                 "writes; a robot profile is one too)");
+  app.add_flag("--print-config", cli->print_config,
+               "Print the effective settings (--profile, --robot, the flags, --set) as a terrain profile and exit");
   app.add_option("--robot", cli->robot, "Robot profile (profiles/robot-*.yaml); default: the built-in profile");
-  app.add_option("--out", cli->out, "Output directory (created if missing)")->required();
+  app.add_option("--out", cli->out, "Output directory (created if missing; required unless --print-config)");
   app.add_option("--poses", cli->poses, "Trajectory of a scan directory (TUM or KITTI; T_map_scan per scan)");
   // The rest is bound to the TerrainParams keys: each flag's help shows the key, unit, range
   // and default from the schema, and a refused value names the flag and the key.

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <sys/stat.h>
+
 #include <cmath>
 #include <filesystem>
 #include <string>
@@ -309,4 +311,44 @@ TEST(TerrainCommand, SetReachesEveryKeyOverTheRobotProfileAndTheFlags) {
   EXPECT_EQ(word.code, 2);
   EXPECT_NE(word.err.find("'dynamic.enabled' needs true or false"), std::string::npos) << word.err;
   EXPECT_FALSE(std::filesystem::exists(dir / "b" / "terrain.json"));  // refused before anything is written
+}
+
+// --print-config writes the effective settings as a terrain profile that --profile reads
+// back to itself; a robot profile is a terrain profile too; FIFOs are refused, not read
+// (no hang); MAP_OR_RUN and --out are required unless --print-config.
+TEST(TerrainCommand, PrintConfigIsAProfileThatReadsBack) {
+  CliTempDir dir("terrain_profile");
+  const std::string robot = std::string(RESCUEMAP_SOURCE_DIR) + "/profiles/robot-tracked-large.yaml";
+  const CliRun p = run_rescuemap(dir, "terrain --print-config --robot '" + robot + "' --cell 0.1 --set grid.pad=7");
+  ASSERT_EQ(p.code, 0) << p.err;
+  for (const char* want : {"\nrobot: ", "  max_step_height: 0.2 ", "\nelevation: ", "  cell_size: 0.1 ", "  pad: 7 "})
+    EXPECT_NE(p.out.find(want), std::string::npos) << want << "\n" << p.out;
+  write_text(dir / "t.yaml", p.out);
+  const CliRun again = run_rescuemap(dir, "terrain --print-config --profile '" + (dir / "t.yaml").string() + "'");
+  ASSERT_EQ(again.code, 0) << again.err;
+  EXPECT_EQ(again.out, p.out);
+  // A robot profile read as a terrain profile: its robot, the rest the defaults.
+  const CliRun r = run_rescuemap(dir, "terrain --print-config --profile '" + robot + "'");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("  height: 0.7 "), std::string::npos) << r.out;
+  write_text(dir / "bad.yaml", "elevation:\n  cell_size: 50\n");
+  const CliRun bad = run_rescuemap(dir, "terrain --print-config --profile '" + (dir / "bad.yaml").string() + "'");
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_NE(bad.err.find("bad.yaml:2"), std::string::npos) << bad.err;
+  EXPECT_NE(bad.err.find("elevation.cell_size = 50 is out of range [0.005, 10]"), std::string::npos) << bad.err;
+
+  const std::filesystem::path fifo = dir / "fifo";
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  for (const char* flag : {"--robot", "--profile"}) {
+    const CliRun f = run_rescuemap(dir, std::string("terrain --print-config ") + flag + " '" + fifo.string() + "'");
+    EXPECT_EQ(f.code, 2) << flag;
+    EXPECT_NE(f.err.find("FIFO"), std::string::npos) << flag << ": " << f.err;
+  }
+  const CliRun no_in = run_rescuemap(dir, "terrain --out '" + (dir / "o").string() + "'");
+  EXPECT_EQ(no_in.code, 2);
+  EXPECT_NE(no_in.err.find("MAP_OR_RUN is required"), std::string::npos) << no_in.err;
+  write_text(dir / "map.xyz", floor_and_box_xyz());
+  const CliRun no_out = run_rescuemap(dir, "terrain '" + (dir / "map.xyz").string() + "'");
+  EXPECT_EQ(no_out.code, 2);
+  EXPECT_NE(no_out.err.find("--out DIR is required"), std::string::npos) << no_out.err;
 }
