@@ -3,6 +3,8 @@
 // profile; --print-profile writes the effective profile, which reads back to itself;
 // refusals name the key and range (exit 2); a short paced-at-max run maps and exits.
 
+#include <sys/stat.h>
+
 #include <filesystem>
 #include <string>
 
@@ -77,6 +79,11 @@ TEST(ServeCommand, TerrainFlagsAreTheProfilesTerrainKeys) {
   const CliRun belly = run_rescuemap(d, "serve --print-profile --set terrain.robot.ground_clearance=0.6");
   EXPECT_EQ(belly.code, 2);
   EXPECT_NE(belly.err.find("robot.ground_clearance must be below robot.height"), std::string::npos) << belly.err;
+  // A FIFO as the robot profile is refused, not read (reading it would block).
+  ASSERT_EQ(::mkfifo((d / "robot.fifo").c_str(), 0600), 0);
+  const CliRun fifo = run_rescuemap(d, "serve --print-profile --robot '" + (d / "robot.fifo").string() + "'");
+  EXPECT_EQ(fifo.code, 2);
+  EXPECT_NE(fifo.err.find("FIFO"), std::string::npos) << fifo.err;
   const CliRun gap = run_rescuemap(d, "serve --print-profile --set terrain.elevation.overhang_gap=0.3");
   EXPECT_EQ(gap.code, 2);
   EXPECT_NE(gap.err.find("unknown key 'terrain.elevation.overhang_gap'"), std::string::npos) << gap.err;
