@@ -16,6 +16,13 @@ DATA is ../shared/data, OUT a new directory. Variants (OUT/NAME/ and OUT/NAME.re
                             degrees more about the vertical axis (dead reckoning
                             integrates it: after 214 steps 428-2140 degrees)
    scale13                  wheel slip: every odometry step's translation x 1.3
+   back                     a run twice as long: 000 -> 214, then back 213 -> 000
+                            with the return's scans resampled (70 % of the points,
+                            +-1 cm uniform jitter, seeded) so that no return scan
+                            equals its outbound one, and a gyro bias of 2 degrees
+                            a step over the whole run; its revisit pairs are the
+                            shared ones in either half plus every outbound scan
+                            with its own return (k, 428 - k) at least 30 apart
 A variant without a revisit pair (every4 has none) gets the pair "0 1", so that
 `rescuemap eval --revisits` still reports the consecutive figures.
 
@@ -24,6 +31,7 @@ A variant without a revisit pair (every4 has none) gets the pair "0 1", so that
 """
 import math
 import os
+import random
 import sys
 
 
@@ -110,13 +118,44 @@ def main(data, out):
                 f.write(f"{i} {j}\n")
         print(f"{name}: {len(order)} scans, {len(mine)} revisit pairs")
 
-    def drifted(yaw_deg=0.0, scale=1.0):
+    def drifted(yaw_deg=0.0, scale=1.0, order=range(215)):
         bias = (rot_y(math.radians(yaw_deg)), [0.0, 0.0, 0.0])
-        q = [odom[0]]
-        for k in range(1, 215):
-            r, t = compose(inverse(odom[k - 1]), odom[k])
+        q = [odom[order[0]]]
+        for a, b in zip(order, order[1:]):
+            r, t = compose(inverse(odom[a]), odom[b])
             q.append(compose(compose(q[-1], bias), (r, [scale * x for x in t])))
         return q
+
+    def there_and_back(name, yaw_deg):
+        order = list(range(215)) + list(range(213, -1, -1))
+        n = len(order)
+        q = drifted(yaw_deg=yaw_deg, order=order)
+        d = os.path.join(out, name)
+        os.makedirs(d)
+        rng = random.Random(12)
+        for k, o in enumerate(order):
+            asc = os.path.join(d, f"scan{k:03d}.asc")
+            if k < 215:
+                os.symlink(os.path.abspath(src[o] + ".asc"), asc)
+            else:  # 3DTK .asc: x y z in cm per line
+                with open(src[o] + ".asc") as f, open(asc, "w") as g:
+                    for line in f:
+                        v = line.split()
+                        if len(v) < 3 or rng.random() >= 0.7:
+                            continue
+                        g.write(" ".join(f"{float(x) + rng.uniform(-1.0, 1.0):.2f}" for x in v[:3]) + "\n")
+            write_pose(os.path.join(d, f"scan{k:03d}.pose"), q[k])
+        mine = set()
+        for i, j in pairs:  # the shared pairs in the outbound half and in the return
+            mine.add((i, j))
+            mine.add((n - 1 - j, n - 1 - i))
+        for k in range(214):
+            if n - 1 - k - k >= 30:
+                mine.add((k, n - 1 - k))
+        with open(d + ".rev", "w") as f:
+            for i, j in sorted(mine):
+                f.write(f"{i} {j}\n")
+        print(f"{name}: {n} scans, {len(mine)} revisit pairs")
 
     for n in (2, 3, 4):
         variant(f"every{n}", list(range(0, 215, n)))
@@ -125,6 +164,7 @@ def main(data, out):
     for deg in (2, 5, 10):
         variant(f"yaw{deg}", list(range(215)), drifted(yaw_deg=deg))
     variant("scale13", list(range(215)), drifted(scale=1.3))
+    there_and_back("back", 2.0)
 
 
 if __name__ == "__main__":
