@@ -61,6 +61,8 @@ rejection:                     # a rejected scan keeps its odometry pose and is 
   max_jump_translation: 5.0    # m, largest plausible odometry step between consecutive scans [0.001, 1e6]
   max_jump_rotation_deg: 60.0  # deg, largest plausible odometry rotation between consecutive scans [0.001, 180]
   min_inlier_ratio: 0.3        # correspondence share (ICP inliers / scan points) below which a scan is rejected [0, 1]
+  bridge: true                 # a scan that fails the share test right after one rejected for its share alone is registered against that one and placed by the pair when it passes (pairwise-iterated: not used)
+  bridge_min_inlier_ratio: 0.15 # the share the rejected scan must have reached for the bridge [0, 1]
 
 iterate:                       # pairwise-iterated ("Paarweise Registrierung II"): passes over the chain at the end
   max_passes: 10               # passes over the chain at most [1, 1000]

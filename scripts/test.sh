@@ -39,7 +39,7 @@ asan_skip+='|BagCommand\.SpinningStyleBagMapsLikeTheFilesWithRealStamps|BagComma
 # CI); the bag writers and readers run under ASan in test_bag and the other BagCommand tests.
 asan_skip+='|BagCommandSimulate\.SimulateWritesBagsThatMapLikeTheRawLog'
 # hannover1 000-214 mapped end to end with the default settings and loop closing (about 40 s in Release).
-asan_skip+='|EvalCommand\.Hannover214LoopsCloseOnTheRevisits|EvalCommand\.HannoverEveryThirdScanKeepsTheMapGrowingAfterALongStep'
+asan_skip+='|EvalCommand\.Hannover214LoopsCloseOnTheRevisits|EvalCommand\.HannoverEveryThirdScanKeepsTheMapGrowingAfterALongStep|EvalCommand\.HannoverEveryFourthScanCrossesAShortfallByTheBridge'
 # hannover1 000-065 mapped twice with the adaptive defaults (79 s under ASan); its CPU-time bound is a
 # Release figure. The mapper code it runs is in the synthetic mapper tests under the sanitizers too.
 asan_skip+='|AdaptiveData\.HannoverPrefixWithDefaultsIsAsConsistentAsPairwiseAndTheProfile'

@@ -60,6 +60,14 @@ struct Mapper::Impl {
   bool finished = false;
   int passes = 0;
   int last_accepted = -1;
+  // The last scan, when it was rejected for its correspondence share alone (its
+  // registration ran to a finite pose): the bridge's anchor (RejectionParams::bridge).
+  struct Shortfall {
+    int index = -1;
+    Transform T_map_scan;  // its best registration result
+    double share = 0.0;
+  };
+  std::optional<Shortfall> shortfall;
   RelaxSummary relax_summary;
   std::vector<char> accepted;        // per scan: merged into the map
   std::optional<LoopCloser> loop;    // online loop closing (metascan, pairwise)
@@ -281,6 +289,7 @@ struct Mapper::Impl {
     map->merge(moved, i, turned);
   }
 
+  static bool usable(const IcpResult& r) { return r.failure.empty() && r.T_target_source.matrix().allFinite(); }
   IcpResult register_scan(int i, int partner, const Transform& guess) {
     return strategy->register_scan(context(), i, partner, guess, icp_run);
   }
@@ -334,6 +343,8 @@ struct Mapper::Impl {
     std::optional<std::string> reject;
     std::optional<IcpResult> res;
     int icp_partner = -1;
+    int bridged_from = -1;     // the rejected scan the bridge placed this one from
+    double bridge_tried = -1;  // the best share of the bridge's pair registrations (-1: not tried)
     if (i > 0) {
       // The odometry step is checked from the previous scan. When that scan was
       // itself rejected (an odometry glitch), a plausible step from the last
@@ -376,10 +387,9 @@ struct Mapper::Impl {
             const std::size_t fallbacks = strategy->crop_fallbacks();
             IcpResult r = register_scan(i, icp_partner, g);
             rep.crop_fallbacks += static_cast<int>(strategy->crop_fallbacks() - fallbacks);
-            const bool usable = r.failure.empty() && r.T_target_source.matrix().allFinite();
-            if (!res || (usable && r.inlier_ratio > best_share)) {
+            if (!res || (usable(r) && r.inlier_ratio > best_share)) {
               rep.target_points = strategy->last_target_points();
-              best_share = usable ? r.inlier_ratio : -1.0;
+              best_share = usable(r) ? r.inlier_ratio : -1.0;
               res = std::move(r);
               if (jump) rep.start = "yaw " + std::to_string(static_cast<int>(kYaw[h])) + " deg after an odometry jump";
             }
@@ -394,24 +404,71 @@ struct Mapper::Impl {
           // the scan is registered against the last accepted scan (from the odometry guess and
           // from the best result), and the map registration starts again from there.
           if (strategy->needs_map_index() && icp_partner >= 0 && res &&
-              check_inlier_ratio(res->inlier_ratio, params.rejection)) {
+              !passes_inlier_ratio(res->inlier_ratio, params.rejection)) {
             const Transform T_map_j = graph.node(icp_partner).T_map_scan;
             const Transform starts[] = {guess, res->T_target_source};
             for (const Transform& start : starts) {
               if (!start.matrix().allFinite()) continue;
               const IcpResult pair = register_pair(i, icp_partner, T_map_j.inverse() * start, icp_run);
-              if (!pair.failure.empty() || !pair.T_target_source.matrix().allFinite() ||
-                  check_inlier_ratio(pair.inlier_ratio, params.rejection))
-                continue;
+              if (!usable(pair) || !passes_inlier_ratio(pair.inlier_ratio, params.rejection)) continue;
               const std::size_t fallbacks = strategy->crop_fallbacks();
               IcpResult r = register_scan(i, icp_partner, T_map_j * pair.T_target_source);
               rep.crop_fallbacks += static_cast<int>(strategy->crop_fallbacks() - fallbacks);
-              const bool usable = r.failure.empty() && r.T_target_source.matrix().allFinite();
-              if (usable && r.inlier_ratio > best_share) {
+              if (usable(r) && r.inlier_ratio > best_share) {
                 rep.target_points = strategy->last_target_points();
                 best_share = r.inlier_ratio;
                 res = std::move(r);
                 rep.start = "the chain: registered against scan " + std::to_string(icp_partner) + ", then the map";
+              }
+            }
+          }
+          // The bridge over a shortfall (RejectionParams::bridge): the scan before this one
+          // was rejected just short of the bound on a long step into new ground, so the map
+          // ends behind the robot and this scan lies mostly beyond it. It is registered
+          // against that scan, placed at its best registered pose: when the two agree, this
+          // scan is placed by the pair and the map grows again. Pairwise-iterated re-registers
+          // every scan against its accepted predecessor, which the bridge skips, so not there.
+          if (params.rejection.bridge && !strategy->iterates_chain() && shortfall && shortfall->index == i - 1 &&
+              shortfall->share >= params.rejection.bridge_min_inlier_ratio && res &&
+              !passes_inlier_ratio(res->inlier_ratio, params.rejection)) {
+            const int p = shortfall->index;
+            const Transform T_map_p = shortfall->T_map_scan;
+            // Two starts, as the chain's: the odometry step from p, and the best result so far.
+            const Transform starts[] = {odom[static_cast<std::size_t>(p)].inverse() * scan.T_odom_scan,
+                                        T_map_p.inverse() * res->T_target_source};
+            std::optional<IcpResult> pair;
+            for (const Transform& start : starts) {
+              if (!start.matrix().allFinite()) continue;
+              IcpResult r = register_pair(i, p, start, icp_run);
+              if (!usable(r)) continue;
+              bridge_tried = std::max(bridge_tried, r.inlier_ratio);
+              if (passes_inlier_ratio(r.inlier_ratio, params.rejection) && (!pair || r.inlier_ratio > pair->inlier_ratio))
+                pair = std::move(r);
+            }
+            if (pair) {
+              const Transform T_map_i = T_map_p * pair->T_target_source;
+              std::string via = "the bridge: registered against scan " + std::to_string(p) +
+                                " (rejected at a share of " + std::to_string(shortfall->share) +
+                                ", placed at its best registration)";
+              bool through_map = false;
+              if (strategy->needs_map_index()) {
+                // The map again from there: a scan that now passes against the map is placed by it.
+                const std::size_t fallbacks = strategy->crop_fallbacks();
+                IcpResult r = register_scan(i, icp_partner, T_map_i);
+                rep.crop_fallbacks += static_cast<int>(strategy->crop_fallbacks() - fallbacks);
+                if (usable(r) && passes_inlier_ratio(r.inlier_ratio, params.rejection)) {
+                  rep.target_points = strategy->last_target_points();
+                  res = std::move(r);
+                  rep.start = via + ", then the map";
+                  through_map = true;
+                }
+              }
+              if (!through_map) {
+                pair->T_target_source = T_map_i;
+                res = std::move(*pair);
+                rep.target_points = reduced[static_cast<std::size_t>(p)].size();
+                rep.start = via;
+                bridged_from = p;
               }
             }
           }
@@ -427,10 +484,13 @@ struct Mapper::Impl {
           else if (!res->failure.empty()) reject = "registration failed: " + res->failure;
           else if (!res->T_target_source.matrix().allFinite()) reject = std::string("registration gave a non-finite pose");
           if (reject && jump) reject = *jump + ", and no registration passed (" + *reject + ")";
+          if (reject && bridge_tried >= 0)
+            *reject += "; the bridge against scan " + std::to_string(i - 1) + " reached a share of " +
+                       std::to_string(bridge_tried);
           if (!reject) T = res->T_target_source;
           // The model deviation of a registration that started from the odometry feeds the
           // adaptive distance (KISS-ICP eq. 5-7); after a jump the odometry was known wrong.
-          if (!reject && !jump) threshold.add(guess.inverse() * T, ranges.back());
+          if (!reject && !jump && bridged_from < 0) threshold.add(guess.inverse() * T, ranges.back());
         }
       }
       if (jump && !strategy->registers()) reject = jump;
@@ -440,7 +500,14 @@ struct Mapper::Impl {
     if (i > 0)
       graph.add_edge(i - 1, i, EdgeType::kOdometry, odom[static_cast<std::size_t>(i - 1)].inverse() * odom.back(),
                      kOdometryEdgeCost, odometry_information());
-    if (res && !reject && icp_partner >= 0) {
+    if (res && !reject && bridged_from >= 0) {
+      // The bridge's pair is the edge, from p at the pose it was placed by (its own map
+      // registration, which fell short of the bound; p stays out of the map).
+      graph.set_pose(bridged_from, shortfall->T_map_scan);
+      icp_partner = bridged_from;
+      graph.add_edge(icp_partner, i, EdgeType::kPairwiseIcp, graph.node(icp_partner).T_map_scan.inverse() * T,
+                     kIcpEdgeCost, icp_information(reduced.back(), res->rmse, res->inlier_ratio));
+    } else if (res && !reject && icp_partner >= 0) {
       const EdgeType type = strategy->edge_type();
       graph.add_edge(icp_partner, i, type, graph.node(icp_partner).T_map_scan.inverse() * T, kIcpEdgeCost,
                      icp_information(reduced.back(), res->rmse, res->inlier_ratio));
@@ -454,6 +521,11 @@ struct Mapper::Impl {
       rep.merge_ms = ms_since(t_merge);
       last_accepted = i;
     }
+    // The bridge's anchor for the next scan: this one, when its share alone rejected it.
+    if (!rep.accepted && res && usable(*res) && !passes_inlier_ratio(res->inlier_ratio, params.rejection))
+      shortfall = Shortfall{i, res->T_target_source, res->inlier_ratio};
+    else
+      shortfall.reset();
     accepted.push_back(rep.accepted ? 1 : 0);
     reports.push_back(std::move(rep));
     ScanReport& out = reports.back();

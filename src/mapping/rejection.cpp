@@ -40,7 +40,7 @@ std::optional<std::string> check_odometry_jump(const Transform& T_odom_prev, con
 }
 
 std::optional<std::string> check_inlier_ratio(double inlier_ratio, const RejectionParams& params) {
-  if (inlier_ratio < params.min_inlier_ratio)
+  if (!passes_inlier_ratio(inlier_ratio, params))
     return describe("correspondence share ", inlier_ratio, " < ", params.min_inlier_ratio, "");
   return std::nullopt;
 }

@@ -312,5 +312,60 @@ TEST(EvalCommand, HannoverEveryThirdScanKeepsTheMapGrowingAfterALongStep) {
   EXPECT_LE(ev["consecutive_broken"].get<int>(), 3);
 }
 
+// A robot that scans a quarter as often: hannover1's every fourth scan of 000-120 (steps of
+// about 10 m), with the share bound lowered to 0.2 (at the default 0.3 these scans overlap
+// too little: docs/mapping.md "The bridge"). Scans 19 and 24 (original 076 and 096) fall
+// short of the bound on a long step into new ground; before the bridge the map then ended
+// behind the robot and 12 of 31 scans were lost (consecutive 0.369 m, 18 broken). With the
+// bridge the next scan is placed by the rejected one: 2 lost, consecutive 0.280 m, 9 broken.
+// Release pass only (left out under the sanitizers).
+TEST(EvalCommand, HannoverEveryFourthScanCrossesAShortfallByTheBridge) {
+  REQUIRE_DATA("hannover1_scans066-214/scan120.asc");
+  TempDir dir;
+  const fs::path scans = dir.path() / "every4";
+  fs::create_directories(scans);
+  for (int k = 0; k <= 30; ++k) {
+    const int o = 4 * k;
+    const fs::path sub = testing::data_dir() / (o <= 65 ? "hannover1_scans000-065" : "hannover1_scans066-214");
+    char from[16], to[16];
+    std::snprintf(from, sizeof from, "scan%03d", o);
+    std::snprintf(to, sizeof to, "scan%03d", k);
+    for (const char* ext : {".asc", ".pose"})
+      fs::create_symlink(sub / (std::string(from) + ext), scans / (std::string(to) + ext));
+  }
+  testing::write_text(dir.path() / "one.txt", "0 1 0\n");
+  struct Run {
+    int rejected = 0, bridged = 0;
+    double consecutive = 0.0;
+  };
+  auto run = [&](const std::string& bridge) {
+    const std::string tag = "b" + bridge;
+    const CliRun m = testing::run_rescuemap(
+        dir, "map " + scans.string() + " --threads 2 --set rejection.min_inlier_ratio=0.2 --set rejection.bridge=" +
+                 bridge + " --trajectory " + (dir.path() / (tag + ".tum")).string() + " --report " +
+                 (dir.path() / (tag + ".json")).string() + " --quiet");
+    EXPECT_EQ(m.code, 0) << m.out;
+    const json rep = read_json(dir.path() / (tag + ".json"));
+    Run r;
+    r.rejected = rep["rejected"].get<int>();
+    for (const json& s : rep["scans"])
+      if (s["start"].get<std::string>().rfind("the bridge", 0) == 0) ++r.bridged;
+    const CliRun e = run_eval(dir, "--revisits " + (dir.path() / "one.txt").string() + " --scans " + scans.string() +
+                                       " --trajectory " + (dir.path() / (tag + ".tum")).string() + " --report " +
+                                       (dir.path() / (tag + "e.json")).string());
+    EXPECT_EQ(e.code, 0) << e.out;
+    r.consecutive = read_json(dir.path() / (tag + "e.json"))["consecutive_mean_median_m"].get<double>();
+    std::printf("  hannover1 every fourth scan of 000-120, bridge %s: %d rejected, %d bridged, consecutive %.4f m\n",
+                bridge.c_str(), r.rejected, r.bridged, r.consecutive);
+    return r;
+  };
+  const Run with = run("true"), without = run("false");
+  EXPECT_GE(with.bridged, 1);
+  EXPECT_LE(with.rejected, 3);
+  EXPECT_EQ(without.bridged, 0);
+  EXPECT_GE(without.rejected, 8);  // the run is lost after the first shortfall
+  EXPECT_LT(with.consecutive, without.consecutive - 0.04);
+}
+
 }  // namespace
 }  // namespace rescuemap

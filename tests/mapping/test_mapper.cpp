@@ -1,6 +1,7 @@
 // The mapper on a synthetic scene with known poses (oracle), its rejection
 // rules, determinism, the scan graph it builds, and pairwise-iterated.
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <random>
@@ -263,6 +264,99 @@ TEST(Mapper, LowCorrespondenceShareIsRejected) {
   for (auto& s : seq.scans) m2.add_scan(s);
   EXPECT_TRUE(m2.reports()[2].accepted || m2.reports()[2].reason.find("registration failed") != std::string::npos)
       << m2.reports()[2].reason;
+}
+
+// The bridge over a shortfall (RejectionParams::bridge). Scans 3 and 4 also see a corner
+// (a floor and two walls) far outside the room, which no earlier scan saw: scan 3 mostly
+// the corner, so its share against the map ends between the bridge's floor and the bound
+// (rejected, at its right pose), scan 4 more so, below the bridge's floor. Scan 4 fits
+// scan 3, the corner included: with the bridge it is placed by that pair, on the truth,
+// and the map holds the corner; without it, scan 4 is lost as well.
+TEST(Mapper, TheBridgePlacesAScanAfterAShortfallByItsPredecessor) {
+  Sequence seq = make_sequence(6, 15);
+  // The corner on a 10 cm grid (world frame), 5 mm noise, in a seeded random order.
+  std::vector<Point3f> corner;
+  for (int a = 0; a < 150; ++a)
+    for (int b = 0; b < 150; ++b) corner.emplace_back(0.1f * a, 20.0f + 0.1f * b, 0.0f);
+  for (int a = 0; a < 150; ++a)
+    for (int b = 1; b < 30; ++b) {
+      corner.emplace_back(0.1f * a, 35.0f, 0.1f * b);
+      corner.emplace_back(0.0f, 20.0f + 0.1f * a, 0.1f * b);
+    }
+  std::mt19937 rng(7);
+  std::shuffle(corner.begin(), corner.end(), rng);
+  std::normal_distribution<float> noise(0.0f, 0.005f);
+  MapperParams p = fast_params(Strategy::kMetascan);
+  // Scans 3 and 4 keep every 10th room point; how many reduced points that leaves sets
+  // how much of the corner each gets (its share against the map: room / (room + corner)).
+  for (int k : {3, 4}) {
+    auto& pts = seq.scans[static_cast<std::size_t>(k)].cloud.points;
+    std::vector<Point3f> kept;
+    for (std::size_t q = 0; q < pts.size(); q += 10) kept.push_back(pts[q]);
+    pts = std::move(kept);
+  }
+  std::size_t room[2];
+  {
+    Mapper m(p);
+    for (int k = 0; k < 5; ++k) m.add_scan(seq.scans[static_cast<std::size_t>(k)]);
+    room[0] = m.reports()[3].reduced_points;
+    room[1] = m.reports()[4].reduced_points;
+  }
+  const double share[2] = {0.22, 0.10};  // 0.15 (bridge floor) < scan 3 < 0.3 (bound); scan 4 below both
+  for (int k : {3, 4}) {
+    const std::size_t want =
+        std::min(corner.size(), static_cast<std::size_t>(static_cast<double>(room[k - 3]) * (1.0 / share[k - 3] - 1.0)));
+    const Transform inv = seq.truth[static_cast<std::size_t>(k)].inverse();
+    for (std::size_t q = 0; q < want; ++q)
+      seq.scans[static_cast<std::size_t>(k)].cloud.points.push_back(
+          (inv * corner[q].cast<double>()).cast<float>() + Point3f(noise(rng), noise(rng), noise(rng)));
+  }
+  auto run = [&](bool bridge) {
+    MapperParams q = p;
+    q.rejection.bridge = bridge;
+    auto m = std::make_unique<Mapper>(q);
+    for (auto& s : seq.scans) m->add_scan(s);
+    return m;
+  };
+  const auto with = run(true), without = run(false);
+  // The setting: scan 3 falls short of the bound but not of the bridge's floor, scan 4 of both.
+  for (const Mapper* m : {with.get(), without.get()}) {
+    const ScanReport& r3 = m->reports()[3];
+    EXPECT_FALSE(r3.accepted);
+    EXPECT_GT(r3.inlier_ratio, p.rejection.bridge_min_inlier_ratio);
+    EXPECT_LT(r3.inlier_ratio, p.rejection.min_inlier_ratio);
+    EXPECT_TRUE(m->reports()[5].accepted) << m->reports()[5].reason;
+  }
+  const ScanReport& lost = without->reports()[4];
+  EXPECT_FALSE(lost.accepted);
+  EXPECT_LT(lost.inlier_ratio, p.rejection.bridge_min_inlier_ratio);
+  const ScanReport& r4 = with->reports()[4];
+  std::printf("  shares: scan 3 %.3f, scan 4 %.3f against the map, %.3f against scan 3 (%s)\n",
+              with->reports()[3].inlier_ratio, lost.inlier_ratio, r4.inlier_ratio, r4.start.c_str());
+  ASSERT_TRUE(r4.accepted) << r4.reason;
+  EXPECT_EQ(r4.start.rfind("the bridge: registered against scan 3", 0), 0u) << r4.start;
+  EXPECT_GE(r4.inlier_ratio, p.rejection.min_inlier_ratio);  // the pair's share
+  double t, r;
+  pose_error(with->pose(4), seq.truth[4], t, r);
+  EXPECT_LT(t, 0.02);
+  EXPECT_LT(r, 0.3);
+  // Scan 3's node sits at its best registration now (the pair's edge starts there), on the truth too.
+  pose_error(with->pose(3), seq.truth[3], t, r);
+  EXPECT_LT(t, 0.02);
+  // The map holds the corner (scan 4's points), the one without the bridge does not.
+  auto corner_points = [](const Mapper& m) {
+    int n = 0;
+    for (const Point3f& q : m.map_points()) n += q.y() > 19.0f;
+    return n;
+  };
+  EXPECT_GT(corner_points(*with), 1000);
+  EXPECT_EQ(corner_points(*without), 0);
+  // A floor above scan 3's share: no bridge, scan 4 is lost.
+  MapperParams high = p;
+  high.rejection.bridge_min_inlier_ratio = 0.28;
+  Mapper m3(high);
+  for (auto& s : seq.scans) m3.add_scan(s);
+  EXPECT_FALSE(m3.reports()[4].accepted);
 }
 
 TEST(Mapper, PosesAreBitIdenticalAcrossRunsAndThreadCounts) {

@@ -80,7 +80,12 @@ inline const config::Schema<RejectionParams>& rejection_schema() {
         .num("max_jump_rotation_deg", &P::max_jump_rotation_deg, "deg", config::Range::closed(0.001, 180),
              "largest plausible odometry rotation between consecutive scans")
         .num("min_inlier_ratio", &P::min_inlier_ratio, "", config::Range::closed(0, 1),
-             "correspondence share (ICP inliers / scan points) below which a scan is rejected");
+             "correspondence share (ICP inliers / scan points) below which a scan is rejected")
+        .boolean("bridge", &P::bridge,
+                 "a scan that fails the share test right after one rejected for its share alone is registered "
+                 "against that one and placed by the pair when it passes (pairwise-iterated: not used)")
+        .num("bridge_min_inlier_ratio", &P::bridge_min_inlier_ratio, "", config::Range::closed(0, 1),
+             "the share the rejected scan must have reached for the bridge");
     return x;
   }();
   return s;
