@@ -504,6 +504,7 @@ struct Mapper::Impl {
       // The bridge's pair is the edge, from p at the pose it was placed by (its own map
       // registration, which fell short of the bound; p stays out of the map).
       graph.set_pose(bridged_from, shortfall->T_map_scan);
+      ++pose_version;  // an earlier scan's pose changed (the viewer and the dump follow)
       icp_partner = bridged_from;
       graph.add_edge(icp_partner, i, EdgeType::kPairwiseIcp, graph.node(icp_partner).T_map_scan.inverse() * T,
                      kIcpEdgeCost, icp_information(reduced.back(), res->rmse, res->inlier_ratio));

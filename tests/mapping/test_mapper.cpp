@@ -340,9 +340,11 @@ TEST(Mapper, TheBridgePlacesAScanAfterAShortfallByItsPredecessor) {
   pose_error(with->pose(4), seq.truth[4], t, r);
   EXPECT_LT(t, 0.02);
   EXPECT_LT(r, 0.3);
-  // Scan 3's node sits at its best registration now (the pair's edge starts there), on the truth too.
+  // Scan 3's node sits at its best registration now (the pair's edge starts there), on the truth too,
+  // and the pose version says an earlier pose moved.
   pose_error(with->pose(3), seq.truth[3], t, r);
   EXPECT_LT(t, 0.02);
+  EXPECT_GT(with->pose_version(), without->pose_version());
   // The map holds the corner (scan 4's points), the one without the bridge does not.
   auto corner_points = [](const Mapper& m) {
     int n = 0;
