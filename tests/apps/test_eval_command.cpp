@@ -269,6 +269,22 @@ TEST(EvalCommand, Hannover214LoopsCloseOnTheRevisits) {
 }
 
 
+// hannover1's every n-th scan of 000..last (the two shared folders joined), renumbered 0, 1, ...
+// as symbolic links in a new directory `scans`: the run of a robot that stops n times less often.
+fs::path link_every_nth_scan(const fs::path& scans, int n, int last) {
+  fs::create_directories(scans);
+  for (int k = 0; n * k <= last; ++k) {
+    const int o = n * k;
+    const fs::path sub = testing::data_dir() / (o <= 65 ? "hannover1_scans000-065" : "hannover1_scans066-214");
+    char from[16], to[16];
+    std::snprintf(from, sizeof from, "scan%03d", o);
+    std::snprintf(to, sizeof to, "scan%03d", k);
+    for (const char* ext : {".asc", ".pose"})
+      fs::create_symlink(sub / (std::string(from) + ext), scans / (std::string(to) + ext));
+  }
+  return scans;
+}
+
 // A robot that scans a third as often: hannover1's every third scan of 000-105 (steps
 // of about 7 m, most of each scan beyond the map). At scan 25 (original 075) the metascan
 // registration from the odometry ends in a local minimum below the 30 % share while the
@@ -278,17 +294,7 @@ TEST(EvalCommand, Hannover214LoopsCloseOnTheRevisits) {
 TEST(EvalCommand, HannoverEveryThirdScanKeepsTheMapGrowingAfterALongStep) {
   REQUIRE_DATA("hannover1_scans066-214/scan105.asc");
   TempDir dir;
-  const fs::path scans = dir.path() / "every3";
-  fs::create_directories(scans);
-  for (int k = 0; k <= 35; ++k) {
-    const int o = 3 * k;
-    const fs::path sub = testing::data_dir() / (o <= 65 ? "hannover1_scans000-065" : "hannover1_scans066-214");
-    char from[16], to[16];
-    std::snprintf(from, sizeof from, "scan%03d", o);
-    std::snprintf(to, sizeof to, "scan%03d", k);
-    for (const char* ext : {".asc", ".pose"})
-      fs::create_symlink(sub / (std::string(from) + ext), scans / (std::string(to) + ext));
-  }
+  const fs::path scans = link_every_nth_scan(dir.path() / "every3", 3, 105);
   const CliRun m = testing::run_rescuemap(dir, "map " + scans.string() + " --threads 2 --trajectory " +
                                                    (dir.path() / "t.tum").string() + " --report " +
                                                    (dir.path() / "r.json").string() + " --quiet");
@@ -322,17 +328,7 @@ TEST(EvalCommand, HannoverEveryThirdScanKeepsTheMapGrowingAfterALongStep) {
 TEST(EvalCommand, HannoverEveryFourthScanCrossesAShortfallByTheBridge) {
   REQUIRE_DATA("hannover1_scans066-214/scan120.asc");
   TempDir dir;
-  const fs::path scans = dir.path() / "every4";
-  fs::create_directories(scans);
-  for (int k = 0; k <= 30; ++k) {
-    const int o = 4 * k;
-    const fs::path sub = testing::data_dir() / (o <= 65 ? "hannover1_scans000-065" : "hannover1_scans066-214");
-    char from[16], to[16];
-    std::snprintf(from, sizeof from, "scan%03d", o);
-    std::snprintf(to, sizeof to, "scan%03d", k);
-    for (const char* ext : {".asc", ".pose"})
-      fs::create_symlink(sub / (std::string(from) + ext), scans / (std::string(to) + ext));
-  }
+  const fs::path scans = link_every_nth_scan(dir.path() / "every4", 4, 120);
   testing::write_text(dir.path() / "one.txt", "0 1 0\n");
   struct Run {
     int rejected = 0, bridged = 0;
