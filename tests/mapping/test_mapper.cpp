@@ -14,6 +14,7 @@
 #include "rescuemap/core/error.hpp"
 #include "rescuemap/core/rotation.hpp"
 #include "rescuemap/mapping/mapper.hpp"
+#include "rescuemap/mapping/voxel_reduce.hpp"
 
 namespace rescuemap {
 namespace {
@@ -295,13 +296,8 @@ TEST(Mapper, TheBridgePlacesAScanAfterAShortfallByItsPredecessor) {
     for (std::size_t q = 0; q < pts.size(); q += 10) kept.push_back(pts[q]);
     pts = std::move(kept);
   }
-  std::size_t room[2];
-  {
-    Mapper m(p);
-    for (int k = 0; k < 5; ++k) m.add_scan(seq.scans[static_cast<std::size_t>(k)]);
-    room[0] = m.reports()[3].reduced_points;
-    room[1] = m.reports()[4].reduced_points;
-  }
+  const std::size_t room[2] = {voxel_reduce(seq.scans[3].cloud, p.voxel).size(),
+                               voxel_reduce(seq.scans[4].cloud, p.voxel).size()};
   const double share[2] = {0.22, 0.10};  // 0.15 (bridge floor) < scan 3 < 0.3 (bound); scan 4 below both
   for (int k : {3, 4}) {
     const std::size_t want =
@@ -357,7 +353,7 @@ TEST(Mapper, TheBridgePlacesAScanAfterAShortfallByItsPredecessor) {
   MapperParams high = p;
   high.rejection.bridge_min_inlier_ratio = 0.28;
   Mapper m3(high);
-  for (auto& s : seq.scans) m3.add_scan(s);
+  for (int k = 0; k < 5; ++k) m3.add_scan(seq.scans[static_cast<std::size_t>(k)]);
   EXPECT_FALSE(m3.reports()[4].accepted);
 }
 
