@@ -38,7 +38,11 @@ std::vector<Covariance3f> estimate_covariances(std::span<const Point3f> points, 
       index.knn(points[i], k, max_dist, nb);
       if (nb.size() < 3) continue;
       const Eigen::Matrix3d cov = detail::neighbourhood_covariance(points, nb, points[i].cast<double>());
-      const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);  // ascending eigenvalues
+      // The closed-form 3x3 solver (ascending eigenvalues): only the smallest eigenvector,
+      // the normal, matters below, and it is exact enough for a plane patch; the iterative
+      // QR solver cost about 5 % of a GICP call that estimates both clouds' covariances.
+      Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig;
+      eig.computeDirect(cov);
       // All neighbours coincident (e.g. invalid returns stacked at one spot):
       // no surface to model, keep the isotropic identity.
       if (!(eig.eigenvalues()(2) > 0.0)) continue;
@@ -64,7 +68,14 @@ std::vector<Covariance3f> estimate_covariances(std::span<const Point3f> points, 
 std::vector<Covariance3f> estimate_covariances(std::span<const Point3f> points, const CovarianceParams& params) {
   params.validate();
   if (points.empty()) return {};
-  KdTree tree;
+  // A tree of its own for the k-NN, with 16-point leaves: the search layer's 64 are tuned
+  // for 1-NN, where a leaf's vector scan beats descending further; a k = 20 ball crosses
+  // several leaves, and smaller ones scan fewer points outside it. On the simulated 32-ring
+  // LiDAR pairs GICP's call with its covariances estimated (both clouds) ran ~19 % faster
+  // (docs/benchmarks.md, "GICP against Open3D"); the neighbours are the same (exact k-NN).
+  KdTreeParams kp;
+  kp.leaf_size = 16;
+  KdTree tree(kp);
   tree.build(points);
   return estimate_covariances(points, tree, params);
 }
