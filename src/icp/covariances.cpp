@@ -68,14 +68,9 @@ std::vector<Covariance3f> estimate_covariances(std::span<const Point3f> points, 
 std::vector<Covariance3f> estimate_covariances(std::span<const Point3f> points, const CovarianceParams& params) {
   params.validate();
   if (points.empty()) return {};
-  // A tree of its own for the k-NN, with 16-point leaves: the search layer's 64 are tuned
-  // for 1-NN, where a leaf's vector scan beats descending further; a k = 20 ball crosses
-  // several leaves, and smaller ones scan fewer points outside it. On the simulated 32-ring
-  // LiDAR pairs GICP's call with its covariances estimated (both clouds) ran ~19 % faster
-  // (docs/benchmarks.md, "GICP against Open3D"); the neighbours are the same (exact k-NN).
-  KdTreeParams kp;
-  kp.leaf_size = 16;
-  KdTree tree(kp);
+  // A tree of its own, tuned for the k-NN (knn_tree_params); the neighbours are the same
+  // as any exact index's.
+  KdTree tree(knn_tree_params());
   tree.build(points);
   return estimate_covariances(points, tree, params);
 }

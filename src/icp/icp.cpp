@@ -111,7 +111,7 @@ IcpResult icp(const RegistrationTarget& target, std::span<const Point3f> source,
   if (gicp && target_covs.empty()) {
     CovarianceParams cp = params.covariance;
     cp.threads = params.threads;
-    // On a tree of their own (16-point leaves, estimate_covariances): the target's index is
+    // On a tree of their own (knn_tree_params, estimate_covariances): the target's index is
     // tuned for the loop's 1-NN; the extra build costs less than its k-NN saves.
     own_target_covs = estimate_covariances(target.points, cp);
     target_covs = own_target_covs;

@@ -1,18 +1,21 @@
 #include "rescuemap/icp/target_features.hpp"
 
+#include "rescuemap/search/kdtree.hpp"
+
 namespace rescuemap {
 
-TargetFeatures target_features(std::span<const Point3f> points, const NearestNeighborIndex& index,
-                               const IcpParams& params) {
+TargetFeatures target_features(std::span<const Point3f> points, const IcpParams& params) {
   TargetFeatures f;
   if (params.minimizer == MinimizerKind::kPointToPlane) {
     NormalParams np;
     np.threads = params.threads;
-    f.normals = estimate_normals(points, index, np);
+    KdTree tree(knn_tree_params());
+    tree.build(points);
+    f.normals = estimate_normals(points, tree, np);
   } else if (uses_covariances(params.minimizer)) {
     CovarianceParams cp = params.covariance;
     cp.threads = params.threads;
-    f.covariances = estimate_covariances(points, index, cp);
+    f.covariances = estimate_covariances(points, cp);
   }
   return f;
 }

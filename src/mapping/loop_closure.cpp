@@ -166,7 +166,7 @@ std::optional<LoopEdge> LoopCloser::verify(int i, int j, const LoopContext& ctx,
       q.min_dist = fine;
       q.shrink = std::pow(fine / params_.verify_min_dist, 1.0 / 10.0);  // at the final distance after 10 iterations
       q.max_iterations = std::max(params_.verify_iterations, 20);
-      const TargetFeatures features = target_features(tgt.points, *tree, q);
+      const TargetFeatures features = target_features(tgt.points, q);
       features.attach(tgt);
       const std::span<const Point3f> all = ctx.reduced[static_cast<std::size_t>(j)];
       const IcpResult f = icp(tgt, all, r.T_target_source, q);

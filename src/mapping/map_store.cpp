@@ -189,7 +189,7 @@ void MapStore::attach_features(RegistrationTarget& t, std::span<const Covariance
     t.covariances = kept;
     return;
   }
-  features_ = target_features(t.points, *t.index, icp);  // normals / covariances, or nothing
+  features_ = target_features(t.points, icp);  // normals / covariances, or nothing
   features_.attach(t);
 }
 
@@ -203,7 +203,7 @@ const RegistrationTarget& ScanTargetCache::target(int scan, std::span<const Poin
   }
   const bool given = uses_covariances(icp.minimizer) && covariances.size() == points.size() && !points.empty();
   if (!given && (!have_features_ || minimizer_ != icp.minimizer)) {
-    features_ = target_features(points, *index_, icp);
+    features_ = target_features(points, icp);
     minimizer_ = icp.minimizer;
     have_features_ = true;
   }

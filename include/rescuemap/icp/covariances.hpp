@@ -42,8 +42,7 @@ struct CovarianceParams {
 std::vector<Covariance3f> estimate_covariances(std::span<const Point3f> points, const NearestNeighborIndex& index,
                                                const CovarianceParams& params);
 
-// Same for a cloud without an index: builds a kd-tree with 16-point leaves for the
-// k-NN (the search trees' 64 suit 1-NN; 16 here measured ~19 % faster for GICP's call).
+// Same for a cloud without an index: builds a kd-tree tuned for the k-NN (knn_tree_params).
 std::vector<Covariance3f> estimate_covariances(std::span<const Point3f> points, const CovarianceParams& params);
 
 }  // namespace rescuemap

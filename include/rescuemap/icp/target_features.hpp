@@ -13,7 +13,6 @@
 #include "rescuemap/icp/icp.hpp"
 #include "rescuemap/icp/icp_params.hpp"
 #include "rescuemap/icp/normals.hpp"
-#include "rescuemap/search/nn_index.hpp"
 
 namespace rescuemap {
 
@@ -27,10 +26,11 @@ struct TargetFeatures {
   }
 };
 
-// `index` must be built over `points`. Normals use NormalParams' defaults
-// (their sign does not matter to the point-to-plane residual); covariances
-// params.covariance; both on params.threads.
-TargetFeatures target_features(std::span<const Point3f> points, const NearestNeighborIndex& index,
-                               const IcpParams& params);
+// Normals use NormalParams' defaults (their sign does not matter to the
+// point-to-plane residual); covariances params.covariance; both on
+// params.threads, from a kd-tree of their own tuned for the k-NN
+// (knn_tree_params: the target's search index is tuned for the ICP's 1-NN, and
+// the extra build costs less than the k-NN saves).
+TargetFeatures target_features(std::span<const Point3f> points, const IcpParams& params);
 
 }  // namespace rescuemap

@@ -55,6 +55,17 @@ struct KdTreeParams {
   void validate() const;
 };
 
+// The tree for k-NN neighbourhoods (normals, covariances; k = 10-20): a k-NN ball crosses
+// several leaves, and 16-point leaves scan fewer points outside it than the 1-NN default of
+// 64. With it GICP with per-call covariances ran 12-15 % faster on the simulated LiDAR pairs
+// and the demo's point-to-plane mapping (target normals per registration) ~4 % faster
+// (docs/benchmarks.md, "GICP and point-to-point against Open3D").
+inline KdTreeParams knn_tree_params() {
+  KdTreeParams p;
+  p.leaf_size = 16;
+  return p;
+}
+
 class KdTree final : public NearestNeighborIndex {
  public:
   static constexpr std::uint32_t kChunk = 16;  // leaf slots per vector chunk (16 floats: one AVX-512 / two AVX2 registers)
