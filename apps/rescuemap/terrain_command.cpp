@@ -141,8 +141,7 @@ double median(std::vector<double> v) {
 int run_terrain(const TerrainCli& cli) {
   // Precedence: the defaults < --profile FILE < --robot FILE (robot.*) < the flags < --set KEY=VALUE.
   TerrainParams params;
-  if (!cli.profile.empty()) config::read_yaml(terrain_schema(), config::parse_yaml_text(read_input_file(cli.profile), cli.profile),
-                                              params, cli.profile);
+  if (!cli.profile.empty()) config::read_yaml_text(terrain_schema(), read_input_file(cli.profile), params, cli.profile);
   if (!cli.robot.empty()) params.traversability.robot = load_robot_profile(cli.robot);
   cli.flags.apply(params);
   params.validate();

@@ -293,6 +293,13 @@ struct Mapper::Impl {
   IcpResult register_scan(int i, int partner, const Transform& guess) {
     return strategy->register_scan(context(), i, partner, guess, icp_run);
   }
+  // The same, counting the metascan crop's fallbacks (whole-map registrations) into rep.
+  IcpResult register_scan(int i, int partner, const Transform& guess, ScanReport& rep) {
+    const std::size_t fallbacks = strategy->crop_fallbacks();
+    IcpResult r = register_scan(i, partner, guess);
+    rep.crop_fallbacks += static_cast<int>(strategy->crop_fallbacks() - fallbacks);
+    return r;
+  }
   IcpResult register_pair(int i, int j, const Transform& T_j_i_guess, const IcpParams& icp) {
     return strategy->register_pair(context(), i, j, T_j_i_guess, icp);
   }
@@ -384,9 +391,7 @@ struct Mapper::Impl {
             const Transform g =
                 guess * make_transform(rotation_from_rotation_vector(Eigen::Vector3d(0, 0, kYaw[h] * kDeg)),
                                        Eigen::Vector3d::Zero());
-            const std::size_t fallbacks = strategy->crop_fallbacks();
-            IcpResult r = register_scan(i, icp_partner, g);
-            rep.crop_fallbacks += static_cast<int>(strategy->crop_fallbacks() - fallbacks);
+            IcpResult r = register_scan(i, icp_partner, g, rep);
             if (!res || (usable(r) && r.inlier_ratio > best_share)) {
               rep.target_points = strategy->last_target_points();
               best_share = usable(r) ? r.inlier_ratio : -1.0;
@@ -411,9 +416,7 @@ struct Mapper::Impl {
               if (!start.matrix().allFinite()) continue;
               const IcpResult pair = register_pair(i, icp_partner, T_map_j.inverse() * start, icp_run);
               if (!usable(pair) || !passes_inlier_ratio(pair.inlier_ratio, params.rejection)) continue;
-              const std::size_t fallbacks = strategy->crop_fallbacks();
-              IcpResult r = register_scan(i, icp_partner, T_map_j * pair.T_target_source);
-              rep.crop_fallbacks += static_cast<int>(strategy->crop_fallbacks() - fallbacks);
+              IcpResult r = register_scan(i, icp_partner, T_map_j * pair.T_target_source, rep);
               if (usable(r) && r.inlier_ratio > best_share) {
                 rep.target_points = strategy->last_target_points();
                 best_share = r.inlier_ratio;
@@ -453,9 +456,7 @@ struct Mapper::Impl {
               bool through_map = false;
               if (strategy->needs_map_index()) {
                 // The map again from there: a scan that now passes against the map is placed by it.
-                const std::size_t fallbacks = strategy->crop_fallbacks();
-                IcpResult r = register_scan(i, icp_partner, T_map_i);
-                rep.crop_fallbacks += static_cast<int>(strategy->crop_fallbacks() - fallbacks);
+                IcpResult r = register_scan(i, icp_partner, T_map_i, rep);
                 if (usable(r) && passes_inlier_ratio(r.inlier_ratio, params.rejection)) {
                   rep.target_points = strategy->last_target_points();
                   res = std::move(r);
