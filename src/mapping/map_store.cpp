@@ -22,7 +22,24 @@ MapStore::MapStore(MapStore&&) noexcept = default;
 MapStore& MapStore::operator=(MapStore&&) noexcept = default;
 MapStore::~MapStore() = default;
 
+void MapStore::settle() {
+  if (!refill_.valid()) return;
+  // The moved copy goes, and an index or target built over it is stale.
+  moved_.reset();
+  rebuilt_stale_ = true;
+  ++version_;
+  try {
+    sparse_.emplace(refill_.get());
+  } catch (...) {
+    // The refill (out of memory) took the sparse map with it: an empty store, not one
+    // whose owners no longer match its points.
+    clear();
+    throw;
+  }
+}
+
 void MapStore::clear() {
+  settle();
   dense_.clear();
   owners_.clear();
   covariances_.clear();
@@ -49,6 +66,7 @@ std::span<const Point3f> MapStore::merge(std::span<const Point3f> points_map, in
   if (params_.covariances && covariances_map.size() != points_map.size())
     throw InvalidArgument("MapStore::merge: " + std::to_string(covariances_map.size()) + " covariances for " +
                           std::to_string(points_map.size()) + " points");
+  settle();
   std::span<const Point3f> added;
   if (sparse_) {
     const SparseInsertResult r =
@@ -75,6 +93,7 @@ std::span<const Point3f> MapStore::merge(std::span<const Point3f> points_map, in
 }
 
 void MapStore::move_points(std::span<const Transform> correction_by_owner) {
+  settle();
   std::vector<Eigen::Matrix3f> R(correction_by_owner.size());
   std::vector<Eigen::Vector3f> t(correction_by_owner.size());
   for (std::size_t k = 0; k < correction_by_owner.size(); ++k) {
@@ -97,8 +116,17 @@ void MapStore::move_points(std::span<const Transform> correction_by_owner) {
     // The table refilled with the moved points, in the same order and in the memory it
     // holds (owners_ stays aligned: every moved point is finite, so all are kept). A
     // fresh table, grown by doubling in fresh pages, took 44 ms for 271k points on
-    // hannover1 000-214, most of a closure's stall.
-    sparse_->replace_unchecked(moved);
+    // hannover1 000-214, most of a closure's stall. The refill runs beside the caller
+    // (the mapper's next registration reads the moved copy meanwhile).
+    // The task owns the map meanwhile and shares the copy (so a store moved or destroyed
+    // meanwhile frees nothing it reads; the future's destructor waits, std::async).
+    auto copy = std::make_shared<const std::vector<Point3f>>(std::move(moved));
+    moved_ = copy;
+    refill_ = std::async(std::launch::async, [map = std::move(*sparse_), copy]() mutable {
+      map.replace_unchecked(*copy);
+      return std::move(map);
+    });
+    sparse_.reset();
   } else {
     dense_ = std::move(moved);
   }
@@ -115,6 +143,7 @@ void MapStore::move_points(std::span<const Transform> correction_by_owner) {
 }
 
 std::span<const Point3f> MapStore::points() const {
+  if (refill_.valid()) return *moved_;
   if (sparse_) return sparse_->points();
   return dense_;
 }

@@ -62,6 +62,56 @@ Vector6d edge_residual(const ScanEdge& edge, const Transform& T_map_from, const 
   return e;
 }
 
+namespace {
+// Central differences of the exact residual: the fallback near a half turn, where
+// Log_SO3 and its Jacobian are singular.
+void numeric_jacobians(const ScanEdge& edge, const Transform& Ti, const Transform& Tj, Matrix6d& Ji, Matrix6d& Jj) {
+  constexpr double kStep = 1e-6;
+  for (int c = 0; c < 6; ++c) {
+    Vector6d d = Vector6d::Zero();
+    d[c] = kStep;
+    Ji.col(c) =
+        (edge_residual(edge, perturbed(Ti, d), Tj) - edge_residual(edge, perturbed(Ti, -d), Tj)) / (2.0 * kStep);
+    Jj.col(c) =
+        (edge_residual(edge, Ti, perturbed(Tj, d)) - edge_residual(edge, Ti, perturbed(Tj, -d))) / (2.0 * kStep);
+  }
+}
+}  // namespace
+
+void edge_jacobians(const ScanEdge& edge, const Transform& T_map_from, const Transform& T_map_to,
+                    Eigen::Matrix<double, 6, 6>& J_from, Eigen::Matrix<double, 6, 6>& J_to) {
+  // With A = Z⁻¹ (rotation R_A), E = A · T_from⁻¹ · T_to, φ = Log(R_E), d = R_from⁻¹ (t_to − t_from):
+  //   to:   R_E Exp(ω)                       ⇒ ∂φ/∂ω = J_r⁻¹(φ);  ∂t_E/∂v = R_E
+  //   from: R_A Exp(−ω) R_from⁻¹ R_to = R_E Exp(−R_Eᵀ R_A ω)  ⇒ ∂φ/∂ω = −J_r⁻¹(φ) R_Eᵀ R_A
+  //         R_A Exp(−ω)(d − v)               ⇒ ∂t_E/∂ω = R_A [d]×;  ∂t_E/∂v = −R_A
+  // with the right Jacobian's inverse of SO(3) (Barfoot, "State Estimation for Robotics",
+  // eq. 7.77a): J_r⁻¹(φ) = I + ½[φ]× + (1/θ² − (1 + cos θ)/(2θ sin θ)) [φ]×².
+  // It replaces 24 residual evaluations per edge (central differences), most of a
+  // closure's optimisation time on a few hundred scans.
+  const Transform E = edge.T_to_from * T_map_from.inverse() * T_map_to;
+  const Eigen::Vector3d phi = rotation_vector_from_rotation(E.linear());
+  const double theta = phi.norm();
+  if (theta > 3.0) {  // within 0.14 rad of a half turn
+    numeric_jacobians(edge, T_map_from, T_map_to, J_from, J_to);
+    return;
+  }
+  const Eigen::Matrix3d P = skew(phi);
+  // The coefficient's series below 1e-4 rad: 1/12 + θ²/720.
+  const double c = theta < 1e-4 ? 1.0 / 12.0 + theta * theta / 720.0
+                                : 1.0 / (theta * theta) - (1.0 + std::cos(theta)) / (2.0 * theta * std::sin(theta));
+  const Eigen::Matrix3d Jr_inv = Eigen::Matrix3d::Identity() + 0.5 * P + c * P * P;
+  const Eigen::Matrix3d RA = edge.T_to_from.linear();
+  const Eigen::Matrix3d RE = E.linear();
+  const Eigen::Vector3d d = T_map_from.linear().transpose() * (T_map_to.translation() - T_map_from.translation());
+  J_to.setZero();
+  J_to.topLeftCorner<3, 3>() = Jr_inv;
+  J_to.bottomRightCorner<3, 3>() = RE;
+  J_from.setZero();
+  J_from.topLeftCorner<3, 3>() = -Jr_inv * RE.transpose() * RA;
+  J_from.bottomLeftCorner<3, 3>() = RA * skew(d);
+  J_from.bottomRightCorner<3, 3>() = -RA;
+}
+
 double pose_graph_error(const ScanGraph& graph, std::span<const Transform> poses, std::span<const double> edge_scale) {
   if (poses.size() != graph.num_nodes())
     throw InvalidArgument("pose_graph_error: " + std::to_string(poses.size()) + " poses for " +
@@ -93,8 +143,7 @@ Matrix6d icp_information(std::span<const Point3f> points, double rmse, double sc
     sp += p;
     n += 1.0;
   }
-  Eigen::Matrix3d cross;  // Σ[p]×
-  cross << 0, -sp.z(), sp.y(), sp.z(), 0, -sp.x(), -sp.y(), sp.x(), 0;
+  const Eigen::Matrix3d cross = skew(sp);  // Σ[p]×
   Matrix6d H;
   H.topLeftCorner<3, 3>() = sxx;
   // J = [−[p]×, I] ⇒ JᵀJ = [[[p]×ᵀ[p]×, −[p]×ᵀ], [−[p]×, I]]; −[p]×ᵀ = [p]×, so the blocks are
@@ -141,7 +190,6 @@ RelaxResult relax_pose_graph(const ScanGraph& graph, const RelaxParams& params) 
   std::vector<Transform>& poses = result.poses;
   double error = result.initial_error;
   double lambda = 1e-6;  // LM damping, relative to the diagonal
-  constexpr double kStep = 1e-6;
   Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver;
   bool pattern_done = false;
   for (int it = 0; it < params.max_iterations; ++it) {
@@ -158,15 +206,8 @@ RelaxResult relax_pose_graph(const ScanGraph& graph, const RelaxParams& params) 
       const Transform& Ti = poses[static_cast<std::size_t>(edge.from)];
       const Transform& Tj = poses[static_cast<std::size_t>(edge.to)];
       const Vector6d e = edge_residual(edge, Ti, Tj);
-      Matrix6d Ji, Jj;  // ∂e/∂δ_from, ∂e/∂δ_to, central differences of the exact residual
-      for (int c = 0; c < 6; ++c) {
-        Vector6d d = Vector6d::Zero();
-        d[c] = kStep;
-        Ji.col(c) = (edge_residual(edge, perturbed(Ti, d), Tj) - edge_residual(edge, perturbed(Ti, -d), Tj)) /
-                    (2.0 * kStep);
-        Jj.col(c) = (edge_residual(edge, Ti, perturbed(Tj, d)) - edge_residual(edge, Ti, perturbed(Tj, -d))) /
-                    (2.0 * kStep);
-      }
+      Matrix6d Ji, Jj;  // ∂e/∂δ_from, ∂e/∂δ_to
+      edge_jacobians(edge, Ti, Tj, Ji, Jj);
       const Matrix6d W = (scale.empty() ? 1.0 : scale[k]) * edge.information_matrix;
       auto add_block = [&](int r, int c, const Matrix6d& B) {
         for (int a = 0; a < 6; ++a)

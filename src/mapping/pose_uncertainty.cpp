@@ -3,18 +3,11 @@
 #include <cmath>
 
 #include "rescuemap/core/error.hpp"
+#include "rescuemap/core/rotation.hpp"
 #include "rescuemap/core/units.hpp"
 #include "rescuemap/mapping/mapper_schema.hpp"
 
 namespace rescuemap {
-
-namespace {
-Eigen::Matrix3d skew(const Eigen::Vector3d& v) {
-  Eigen::Matrix3d S;
-  S << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
-  return S;
-}
-}  // namespace
 
 void DriftModel::validate() const { config::check(drift_schema(), *this, "loop."); }
 

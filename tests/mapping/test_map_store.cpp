@@ -94,6 +94,72 @@ TEST_P(MapStoreMove, PointsFollowTheirScansCorrection) {
 
 INSTANTIATE_TEST_SUITE_P(SparseAndDense, MapStoreMove, ::testing::Bool());
 
+// The sparse map's table is refilled beside the caller after move_points: whatever the
+// store is asked meanwhile (points, a target, a merge, a second move, being moved or
+// destroyed) must see the moved points, and nothing may read the copy the refill used
+// once it is gone (ASan: an index built over it, then a merge that adds nothing).
+TEST(MapStore, TheBackgroundRefillAfterAMoveIsInvisibleToEveryCaller) {
+  std::mt19937 rng(5);
+  MapStoreParams mp;
+  mp.sparse = true;
+  mp.sparse_min_dist = 0.05;
+  mp.backend = "kdtree";
+  auto filled = [&] {
+    MapStore store(mp);
+    for (int k = 0; k < 3; ++k)
+      store.merge(moved_by(make_transform(Eigen::Matrix3d::Identity(), Eigen::Vector3d(1.0 * k, 0, 0)),
+                           store_test_scan(rng, 20000)),
+                  k);
+    return store;
+  };
+  const std::vector<Transform> shift(3, make_transform(rotation_from_rpy(0, 0, 0.05), Eigen::Vector3d(0.3, -0.2, 0.1)));
+  auto expect_moved = [&](const MapStore& store, const std::vector<Point3f>& before, int times) {
+    ASSERT_EQ(store.points().size(), before.size());
+    for (std::size_t i = 0; i < before.size(); i += 101) {
+      Eigen::Vector3d p = before[i].cast<double>();
+      for (int t = 0; t < times; ++t) p = shift[0] * p;
+      EXPECT_LT((store.points()[i].cast<double>() - p).norm(), 1e-5) << "point " << i;
+    }
+  };
+  IcpParams icp;
+  {  // a target over the copy, then a merge that adds nothing: the next target is rebuilt
+    MapStore store = filled();
+    const std::vector<Point3f> before(store.points().begin(), store.points().end());
+    store.move_points(shift);
+    expect_moved(store, before, 1);
+    const std::size_t n = store.target(icp).points.size();
+    EXPECT_EQ(n, before.size());
+    const std::vector<Point3f> again(store.points().begin(), store.points().begin() + 50);
+    EXPECT_TRUE(store.merge(again, 7).empty());  // on top of the moved points: nothing joins
+    const RegistrationTarget& t = store.target(icp);
+    ASSERT_EQ(t.points.size(), before.size());
+    for (std::size_t i = 0; i < before.size(); i += 211) {
+      const Neighbor nb = t.index->nearest(store.points()[i], 1.0f);
+      ASSERT_TRUE(nb.found());
+      EXPECT_LT(nb.sq_dist, 1e-12f);
+    }
+  }
+  {  // two moves in a row, the store moved while the second refill runs
+    MapStore store = filled();
+    const std::vector<Point3f> before(store.points().begin(), store.points().end());
+    store.move_points(shift);
+    store.move_points(shift);
+    MapStore moved = std::move(store);
+    expect_moved(moved, before, 2);
+    // The density test runs against the twice-moved points.
+    EXPECT_TRUE(moved.merge(std::vector<Point3f>(moved.points().begin(), moved.points().begin() + 50), 8).empty());
+    expect_moved(moved, before, 2);
+  }
+  {  // cleared, and destroyed, while a refill runs
+    MapStore store = filled();
+    store.move_points(shift);
+    store.clear();
+    EXPECT_TRUE(store.points().empty());
+    EXPECT_EQ(store.merge(store_test_scan(rng, 100), 0).size(), 100u);
+    store.move_points(std::vector<Transform>(1, Transform::Identity()));
+  }
+}
+
 // The cropped target (MetascanStrategy's crop) holds exactly the map points in the
 // ball, answers every query that lies at least max_dist inside the ball with the same
 // point as the whole map, is reused for a ball inside it and rebuilt after a merge.

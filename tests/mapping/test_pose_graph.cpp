@@ -43,6 +43,48 @@ double max_pose_error_deg(const std::vector<Transform>& a, const std::vector<Tra
   return m;
 }
 
+// The analytic Jacobians of the residual against central differences of the exact
+// residual, for consistent edges (the optimum), edges a few degrees off, and residual
+// rotations up to 2.9 rad (where the series and the half-turn fallback hand over).
+TEST(PoseGraph, AnalyticEdgeJacobiansMatchCentralDifferences) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  const double kStep = 1e-6;
+  int checked = 0;
+  for (double residual_rad : {0.0, 1e-6, 0.05, 0.5, 1.5, 2.9}) {
+    for (int trial = 0; trial < 20; ++trial) {
+      const Transform Ti = make_transform(rotation_from_rotation_vector(Eigen::Vector3d(u(rng), u(rng), u(rng)) * 2.0),
+                                          Eigen::Vector3d(u(rng), u(rng), u(rng)) * 20.0);
+      const Transform Tj = make_transform(rotation_from_rotation_vector(Eigen::Vector3d(u(rng), u(rng), u(rng)) * 2.0),
+                                          Eigen::Vector3d(u(rng), u(rng), u(rng)) * 20.0);
+      const Eigen::Vector3d axis = Eigen::Vector3d(u(rng), u(rng), u(rng)).normalized();
+      ScanEdge e;
+      // Z = T_i⁻¹ T_j · (a residual of the given angle and up to 0.3 m).
+      e.T_from_to = Ti.inverse() * Tj *
+                    make_transform(rotation_from_rotation_vector(axis * residual_rad),
+                                   Eigen::Vector3d(u(rng), u(rng), u(rng)) * 0.3 * (residual_rad > 0.0 ? 1.0 : 0.0));
+      e.T_to_from = e.T_from_to.inverse();
+      Matrix6d Ji, Jj;
+      edge_jacobians(e, Ti, Tj, Ji, Jj);
+      Matrix6d Ni, Nj;
+      auto perturb = [](const Transform& T, const Eigen::Matrix<double, 6, 1>& d) {
+        return make_transform(T.linear() * rotation_from_rotation_vector(d.head<3>()), T.translation() + T.linear() * d.tail<3>());
+      };
+      for (int c = 0; c < 6; ++c) {
+        Eigen::Matrix<double, 6, 1> d = Eigen::Matrix<double, 6, 1>::Zero();
+        d[c] = kStep;
+        Ni.col(c) = (edge_residual(e, perturb(Ti, d), Tj) - edge_residual(e, perturb(Ti, -d), Tj)) / (2 * kStep);
+        Nj.col(c) = (edge_residual(e, Ti, perturb(Tj, d)) - edge_residual(e, Ti, perturb(Tj, -d))) / (2 * kStep);
+      }
+      // The lever arm (up to ~35 m) scales the translation rows' rounding error.
+      EXPECT_LT((Ji - Ni).cwiseAbs().maxCoeff(), 2e-6) << "residual " << residual_rad << " rad, trial " << trial;
+      EXPECT_LT((Jj - Nj).cwiseAbs().maxCoeff(), 2e-6) << "residual " << residual_rad << " rad, trial " << trial;
+      ++checked;
+    }
+  }
+  EXPECT_EQ(checked, 120);
+}
+
 TEST(PoseGraph, ExactEdgesFromNoisyStartConvergeToTheTruth) {
   const std::vector<Transform> truth = loop_truth(12);
   std::mt19937 rng(5);

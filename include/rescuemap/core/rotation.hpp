@@ -24,4 +24,7 @@ Eigen::Matrix3d rotation_from_quaternion(const Eigen::Quaterniond& q);
 Eigen::Vector3d rotation_vector_from_rotation(const Eigen::Matrix3d& R);
 Eigen::Matrix3d rotation_from_rotation_vector(const Eigen::Vector3d& v);
 
+// The cross-product matrix [v]×, so that [v]× w = v × w.
+Eigen::Matrix3d skew(const Eigen::Vector3d& v);
+
 }  // namespace rescuemap

@@ -21,6 +21,7 @@
 // a merge; a crop is not needed (the cubes are far fewer than the points).
 
 #include <cstdint>
+#include <future>
 #include <memory>
 #include <optional>
 #include <span>
@@ -80,6 +81,10 @@ class MapStore {
   // correction brings two visits of a place together, both keep their points until a
   // full rebuild (the mapper's finish()); later merges are tested against all of them.
   // Kept covariances turn with their points (C ← R C Rᵀ).
+  // The sparse map's cell table is refilled with the moved points beside the caller (a
+  // thread of its own; 40-50 ms for 700k points on hannover1 000-214, the larger part of a
+  // closure's stall): points(), target() and every reader see the moved points at once
+  // (from a copy the refill reads too), and the next merge, move or clear waits for it.
   // Throws InvalidArgument when an owner has no correction or one is not finite.
   void move_points(std::span<const Transform> correction_by_owner);
   std::span<const Point3f> points() const;
@@ -110,7 +115,16 @@ class MapStore {
   // The target's features for `icp`: the kept covariances `kept` (per point of t.points)
   // for GICP with params.covariances, else estimated into features_.
   void attach_features(RegistrationTarget& t, std::span<const Covariance3f> kept, const IcpParams& icp);
+  // Waits for a running refill of the sparse map (move_points) and takes the map back;
+  // the moved copy is dropped, and what was built over it (the index) is stale. Rethrows
+  // what the refill threw, after emptying the store.
+  void settle();
   MapStoreParams params_;
+  // While refill_ runs: the moved points, which points() returns and the refill reads
+  // (shared with it); the refill owns the sparse map meanwhile (sparse_ is empty) and
+  // gives it back to settle().
+  std::shared_ptr<const std::vector<Point3f>> moved_;
+  std::future<SparsePointMap> refill_;
   std::optional<SparsePointMap> sparse_;
   std::vector<Point3f> dense_;
   std::vector<std::int32_t> owners_;  // scan index per point of points()

@@ -12,8 +12,8 @@
 //
 // and the poses minimise Σ eᵀ Ω e. Poses are perturbed on the right,
 // T ← (R·Exp(ω), t + R·v), so e ≈ e₀ + (ω, v)_to for a small update of the "to"
-// node; the Jacobians are central differences of the exact residual (a few
-// hundred edges: cost is negligible next to ICP). The normal equations are sparse
+// node; the Jacobians are analytic (edge_jacobians(), checked against central
+// differences of the exact residual in the tests). The normal equations are sparse
 // (one 6x6 block per node and per edge) and solved by Eigen's SimplicialLDLT.
 // Node `fixed` is held: it anchors the gauge, so the map frame does not drift.
 //
@@ -62,6 +62,12 @@ double pose_graph_error(const ScanGraph& graph, std::span<const Transform> poses
 // The residual e (rotation vector, translation) of one edge at the given poses.
 Eigen::Matrix<double, 6, 1> edge_residual(const ScanEdge& edge, const Transform& T_map_from,
                                           const Transform& T_map_to);
+
+// ∂e/∂δ of that residual for right perturbations δ = (ω, v) of the "from" and the "to"
+// pose (analytic; central differences within 0.14 rad of a half turn, where Log_SO3 is
+// singular).
+void edge_jacobians(const ScanEdge& edge, const Transform& T_map_from, const Transform& T_map_to,
+                    Eigen::Matrix<double, 6, 6>& J_from, Eigen::Matrix<double, 6, 6>& J_to);
 
 // Information of a point-to-point ICP result (LUM-style, see above): `points` are the
 // source scan's points in its own frame that found a partner, `rmse` the ICP RMSE
