@@ -4,11 +4,8 @@
 #include <cmath>
 #include <string>
 
-#include <tbb/blocked_range.h>
-#include <tbb/parallel_for.h>
-#include <tbb/task_arena.h>
-
 #include "rescuemap/core/error.hpp"
+#include "rescuemap/core/parallel.hpp"
 #include "detail/median.hpp"
 #include "rescuemap/search/kdtree.hpp"
 
@@ -57,42 +54,37 @@ ConsistencyResult pair_consistency(std::span<const PointCloud> clouds, std::span
                             ") is not two different scans of [0, " + std::to_string(clouds.size()) + ")");
   ConsistencyResult result;
   result.pairs.resize(pairs.size());
-  tbb::task_arena arena(params.threads);
-  arena.execute([&] {
-    // One pair per task: each builds its own tree over scan i (a few thousand to
-    // 100k points), so tasks are independent and the result is thread-count free.
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, pairs.size(), 1), [&](const auto& range) {
-      for (std::size_t k = range.begin(); k != range.end(); ++k) {
-        const auto [i, j] = pairs[k];
-        PairConsistency& pc = result.pairs[k];
-        pc.i = i;
-        pc.j = j;
-        std::vector<Point3f> target =
-            in_range(clouds[static_cast<std::size_t>(i)], params.min_range, params.max_range, 1);
-        std::vector<Point3f> query =
-            in_range(clouds[static_cast<std::size_t>(j)], params.min_range, params.max_range, params.sample_step);
-        pc.queries = query.size();
-        if (target.empty() || query.empty()) continue;
-        // Both into scan i's frame (relative pose in double): no precision lost to map coordinates.
-        const Transform T_i_j = poses[static_cast<std::size_t>(i)].inverse() * poses[static_cast<std::size_t>(j)];
-        transform_in_place(T_i_j, query);
-        KdTree tree;
-        tree.build(target);
-        std::vector<double> d;
-        d.reserve(query.size());
-        std::size_t good = 0;
-        for (const Point3f& q : query) {
-          const Neighbor n = tree.nearest(q, static_cast<float>(params.max_dist));
-          if (!n.found()) continue;
-          const double dist = std::sqrt(static_cast<double>(n.sq_dist));
-          d.push_back(dist);
-          if (dist <= params.good_dist) ++good;
-        }
-        pc.matched = d.size();
-        pc.median = detail::median_of(std::move(d));
-        pc.share = static_cast<double>(good) / static_cast<double>(pc.queries);
-      }
-    });
+  // One pair per block: each builds its own tree over scan i (a few thousand to
+  // 100k points), so blocks are independent and the result is thread-count free.
+  for_each_block(params.threads, pairs.size(), [&](std::size_t k) {
+    const auto [i, j] = pairs[k];
+    PairConsistency& pc = result.pairs[k];
+    pc.i = i;
+    pc.j = j;
+    std::vector<Point3f> target =
+        in_range(clouds[static_cast<std::size_t>(i)], params.min_range, params.max_range, 1);
+    std::vector<Point3f> query =
+        in_range(clouds[static_cast<std::size_t>(j)], params.min_range, params.max_range, params.sample_step);
+    pc.queries = query.size();
+    if (target.empty() || query.empty()) return;
+    // Both into scan i's frame (relative pose in double): no precision lost to map coordinates.
+    const Transform T_i_j = poses[static_cast<std::size_t>(i)].inverse() * poses[static_cast<std::size_t>(j)];
+    transform_in_place(T_i_j, query);
+    KdTree tree;
+    tree.build(target);
+    std::vector<double> d;
+    d.reserve(query.size());
+    std::size_t good = 0;
+    for (const Point3f& q : query) {
+      const Neighbor n = tree.nearest(q, static_cast<float>(params.max_dist));
+      if (!n.found()) continue;
+      const double dist = std::sqrt(static_cast<double>(n.sq_dist));
+      d.push_back(dist);
+      if (dist <= params.good_dist) ++good;
+    }
+    pc.matched = d.size();
+    pc.median = detail::median_of(std::move(d));
+    pc.share = static_cast<double>(good) / static_cast<double>(pc.queries);
   });
   double sum_median = 0.0, sum_share = 0.0;
   int with_median = 0;

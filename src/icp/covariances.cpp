@@ -4,12 +4,10 @@
 #include <string>
 
 #include <Eigen/Eigenvalues>
-#include <tbb/blocked_range.h>
-#include <tbb/parallel_for.h>
-#include <tbb/task_arena.h>
 
 #include "rescuemap/search/detail/neighbourhood.hpp"
 #include "rescuemap/core/error.hpp"
+#include "rescuemap/core/parallel.hpp"
 #include "rescuemap/search/kdtree.hpp"
 
 namespace rescuemap {
@@ -53,15 +51,7 @@ std::vector<Covariance3f> estimate_covariances(std::span<const Point3f> points, 
     }
   };
   constexpr std::size_t kBlock = 1024;  // each covariance depends only on its own neighbourhood
-  if (params.threads == 1) {
-    run(0, points.size());
-  } else {
-    tbb::task_arena arena(params.threads);
-    arena.execute([&] {
-      tbb::parallel_for(tbb::blocked_range<std::size_t>(0, points.size(), kBlock),
-                        [&](const tbb::blocked_range<std::size_t>& r) { run(r.begin(), r.end()); });
-    });
-  }
+  for_each_range(params.threads, points.size(), kBlock, run);
   return out;
 }
 

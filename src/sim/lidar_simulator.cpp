@@ -3,11 +3,8 @@
 #include <cmath>
 #include <vector>
 
-#include <tbb/blocked_range.h>
-#include <tbb/parallel_for.h>
-#include <tbb/task_arena.h>
-
 #include "rescuemap/core/error.hpp"
+#include "rescuemap/core/parallel.hpp"
 #include "rescuemap/sensor/rng.hpp"
 
 namespace rescuemap {
@@ -41,11 +38,8 @@ PointCloud simulate_lidar_turn(const Arena& arena, const Transform& T_world_sens
       valid[a * rings + r] = 1;
     }
   };
-  tbb::task_arena pool(threads);
-  pool.execute([&] {
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, firings, 64), [&](const tbb::blocked_range<std::size_t>& b) {
-      for (std::size_t a = b.begin(); a != b.end(); ++a) fire(a);
-    });
+  for_each_range(threads, firings, 64, [&](std::size_t begin, std::size_t end) {
+    for (std::size_t a = begin; a != end; ++a) fire(a);
   });
   PointCloud out;
   if (lidar.keep_invalid) {

@@ -2,8 +2,13 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
+#include <chrono>
+#include <mutex>
+#include <set>
 #include <stdexcept>
+#include <thread>
 #include <vector>
 
 #include "rescuemap/core/error.hpp"
@@ -32,6 +37,42 @@ TEST(ForEachBlock, ExceptionsPropagateAndThreadsAreChecked) {
                std::runtime_error);
   EXPECT_THROW(for_each_block(0, 3, [](std::size_t) {}), InvalidArgument);
   EXPECT_THROW(for_each_block(1025, 3, [](std::size_t) {}), InvalidArgument);
+}
+
+// The arenas are kept per calling thread and thread count (core/parallel.cpp): a loop
+// never runs on more threads than it asked for, however often and from however many
+// callers it runs, and nested loops still run every block.
+TEST(ForEachBlock, KeptArenasHoldTheThreadCountAcrossCallsAndCallers) {
+  auto threads_seen = [](int threads) {
+    std::mutex m;
+    std::set<std::thread::id> ids;
+    for_each_block(threads, 64, [&](std::size_t) {
+      std::this_thread::sleep_for(std::chrono::microseconds(200));  // so that idle workers would join
+      std::lock_guard<std::mutex> lock(m);
+      ids.insert(std::this_thread::get_id());
+    });
+    return ids.size();
+  };
+  for (int round = 0; round < 3; ++round)
+    for (int threads : {2, 3, 1, 2}) EXPECT_LE(threads_seen(threads), static_cast<std::size_t>(threads));
+  std::atomic<std::size_t> worst{0};
+  std::vector<std::thread> callers;
+  for (int c = 0; c < 3; ++c)
+    callers.emplace_back([&] {
+      for (int k = 0; k < 5; ++k) {
+        const std::size_t n = threads_seen(2);
+        std::size_t w = worst.load();
+        while (n > w && !worst.compare_exchange_weak(w, n)) {
+        }
+      }
+    });
+  for (auto& t : callers) t.join();
+  EXPECT_LE(worst.load(), 2U);
+  std::vector<std::atomic<int>> seen(8 * 8);
+  for_each_block(2, 8, [&](std::size_t outer) {
+    for_each_block(2, 8, [&](std::size_t inner) { seen[outer * 8 + inner].fetch_add(1); });
+  });
+  for (const auto& s : seen) EXPECT_EQ(s.load(), 1);
 }
 
 TEST(ForEachRange, CoversTheItemsInBlocks) {
