@@ -1,8 +1,9 @@
 #pragma once
 // Block-parallel loops, the one way the library runs work on several threads.
 // The thread count is always explicit (a parameter of the caller, never a
-// global default): a TBB task_arena of exactly that size runs the blocks, so a
-// library call never takes more cores than it was given, whatever else in the
+// global default): a TBB task_arena of exactly that size runs the blocks (one kept
+// per calling thread and size: making one per loop cost more than small loops do), so
+// a library call never takes more cores than it was given, whatever else in the
 // process uses TBB. Results stay identical for every thread count as long as
 // each block writes only its own outputs (the callers reduce per block and
 // combine the blocks in order).
