@@ -116,10 +116,10 @@ void MapStore::move_points(std::span<const Transform> correction_by_owner) {
     // The table refilled with the moved points, in the same order and in the memory it
     // holds (owners_ stays aligned: every moved point is finite, so all are kept). A
     // fresh table, grown by doubling in fresh pages, took 44 ms for 271k points on
-    // hannover1 000-214, most of a closure's stall. The refill runs beside the caller
-    // (the mapper's next registration reads the moved copy meanwhile).
-    // The task owns the map meanwhile and shares the copy (so a store moved or destroyed
-    // meanwhile frees nothing it reads; the future's destructor waits, std::async).
+    // hannover1 000-214, most of a closure's stall. The refill runs beside the caller (the
+    // mapper's next registration reads the moved copy meanwhile): the task owns the map
+    // until settle() and shares the copy, so a store moved or destroyed meanwhile frees
+    // nothing it reads (and the future's destructor waits for it, std::async).
     auto copy = std::make_shared<const std::vector<Point3f>>(std::move(moved));
     moved_ = copy;
     refill_ = std::async(std::launch::async, [map = std::move(*sparse_), copy]() mutable {

@@ -84,8 +84,9 @@ void edge_jacobians(const ScanEdge& edge, const Transform& T_map_from, const Tra
   //   to:   R_E Exp(ω)                       ⇒ ∂φ/∂ω = J_r⁻¹(φ);  ∂t_E/∂v = R_E
   //   from: R_A Exp(−ω) R_from⁻¹ R_to = R_E Exp(−R_Eᵀ R_A ω)  ⇒ ∂φ/∂ω = −J_r⁻¹(φ) R_Eᵀ R_A
   //         R_A Exp(−ω)(d − v)               ⇒ ∂t_E/∂ω = R_A [d]×;  ∂t_E/∂v = −R_A
-  // with the right Jacobian's inverse of SO(3) (Barfoot, "State Estimation for Robotics",
-  // eq. 7.77a): J_r⁻¹(φ) = I + ½[φ]× + (1/θ² − (1 + cos θ)/(2θ sin θ)) [φ]×².
+  // with the inverse of SO(3)'s right Jacobian (Barfoot, "State Estimation for Robotics",
+  // 2017, the SO(3) Jacobians; Solà et al. 2018, "A micro Lie theory"):
+  //   J_r⁻¹(φ) = I + ½[φ]× + (1/θ² − (1 + cos θ)/(2θ sin θ)) [φ]×².
   // It replaces 24 residual evaluations per edge (central differences), most of a
   // closure's optimisation time on a few hundred scans.
   const Transform E = edge.T_to_from * T_map_from.inverse() * T_map_to;
