@@ -78,8 +78,8 @@ void numeric_jacobians(const ScanEdge& edge, const Transform& Ti, const Transfor
 }
 }  // namespace
 
-void edge_jacobians(const ScanEdge& edge, const Transform& T_map_from, const Transform& T_map_to,
-                    Eigen::Matrix<double, 6, 6>& J_from, Eigen::Matrix<double, 6, 6>& J_to) {
+Vector6d edge_jacobians(const ScanEdge& edge, const Transform& T_map_from, const Transform& T_map_to,
+                        Eigen::Matrix<double, 6, 6>& J_from, Eigen::Matrix<double, 6, 6>& J_to) {
   // With A = Z⁻¹ (rotation R_A), E = A · T_from⁻¹ · T_to, φ = Log(R_E), d = R_from⁻¹ (t_to − t_from):
   //   to:   R_E Exp(ω)                       ⇒ ∂φ/∂ω = J_r⁻¹(φ);  ∂t_E/∂v = R_E
   //   from: R_A Exp(−ω) R_from⁻¹ R_to = R_E Exp(−R_Eᵀ R_A ω)  ⇒ ∂φ/∂ω = −J_r⁻¹(φ) R_Eᵀ R_A
@@ -91,10 +91,13 @@ void edge_jacobians(const ScanEdge& edge, const Transform& T_map_from, const Tra
   // closure's optimisation time on a few hundred scans.
   const Transform E = edge.T_to_from * T_map_from.inverse() * T_map_to;
   const Eigen::Vector3d phi = rotation_vector_from_rotation(E.linear());
+  Vector6d e;  // as edge_residual()
+  e.head<3>() = phi;
+  e.tail<3>() = E.translation();
   const double theta = phi.norm();
   if (theta > 3.0) {  // within 0.14 rad of a half turn
     numeric_jacobians(edge, T_map_from, T_map_to, J_from, J_to);
-    return;
+    return e;
   }
   const Eigen::Matrix3d P = skew(phi);
   // The coefficient's series below 1e-4 rad: 1/12 + θ²/720.
@@ -111,6 +114,7 @@ void edge_jacobians(const ScanEdge& edge, const Transform& T_map_from, const Tra
   J_from.topLeftCorner<3, 3>() = -Jr_inv * RE.transpose() * RA;
   J_from.bottomLeftCorner<3, 3>() = RA * skew(d);
   J_from.bottomRightCorner<3, 3>() = -RA;
+  return e;
 }
 
 double pose_graph_error(const ScanGraph& graph, std::span<const Transform> poses, std::span<const double> edge_scale) {
@@ -206,9 +210,8 @@ RelaxResult relax_pose_graph(const ScanGraph& graph, const RelaxParams& params) 
       if (vi < 0 && vj < 0) continue;
       const Transform& Ti = poses[static_cast<std::size_t>(edge.from)];
       const Transform& Tj = poses[static_cast<std::size_t>(edge.to)];
-      const Vector6d e = edge_residual(edge, Ti, Tj);
       Matrix6d Ji, Jj;  // ∂e/∂δ_from, ∂e/∂δ_to
-      edge_jacobians(edge, Ti, Tj, Ji, Jj);
+      const Vector6d e = edge_jacobians(edge, Ti, Tj, Ji, Jj);
       const Matrix6d W = (scale.empty() ? 1.0 : scale[k]) * edge.information_matrix;
       auto add_block = [&](int r, int c, const Matrix6d& B) {
         for (int a = 0; a < 6; ++a)

@@ -65,7 +65,7 @@ TEST(PoseGraph, AnalyticEdgeJacobiansMatchCentralDifferences) {
                                    Eigen::Vector3d(u(rng), u(rng), u(rng)) * 0.3 * (residual_rad > 0.0 ? 1.0 : 0.0));
       e.T_to_from = e.T_from_to.inverse();
       Matrix6d Ji, Jj;
-      edge_jacobians(e, Ti, Tj, Ji, Jj);
+      EXPECT_EQ(edge_jacobians(e, Ti, Tj, Ji, Jj), edge_residual(e, Ti, Tj));
       Matrix6d Ni, Nj;
       auto perturb = [](const Transform& T, const Eigen::Matrix<double, 6, 1>& d) {
         return make_transform(T.linear() * rotation_from_rotation_vector(d.head<3>()), T.translation() + T.linear() * d.tail<3>());

@@ -65,9 +65,10 @@ Eigen::Matrix<double, 6, 1> edge_residual(const ScanEdge& edge, const Transform&
 
 // ∂e/∂δ of that residual for right perturbations δ = (ω, v) of the "from" and the "to"
 // pose (analytic; central differences within 0.14 rad of a half turn, where Log_SO3 is
-// singular).
-void edge_jacobians(const ScanEdge& edge, const Transform& T_map_from, const Transform& T_map_to,
-                    Eigen::Matrix<double, 6, 6>& J_from, Eigen::Matrix<double, 6, 6>& J_to);
+// singular). Returns the residual itself, computed on the way (= edge_residual()).
+Eigen::Matrix<double, 6, 1> edge_jacobians(const ScanEdge& edge, const Transform& T_map_from,
+                                           const Transform& T_map_to, Eigen::Matrix<double, 6, 6>& J_from,
+                                           Eigen::Matrix<double, 6, 6>& J_to);
 
 // Information of a point-to-point ICP result (LUM-style, see above): `points` are the
 // source scan's points in its own frame that found a partner, `rmse` the ICP RMSE
