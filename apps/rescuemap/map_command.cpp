@@ -300,6 +300,7 @@ int run_map(const MapCli& cli) {
                             {"merge_ms", r.merge_ms},
                             {"loop_ms", r.loop_ms},
                             {"loop_correct_ms", r.loop_correct_ms},
+                            {"loop_apply_ms", r.loop_apply_ms},
                             {"loop_wait_ms", r.loop_wait_ms},
                             {"loop_edges", r.loop_edges},
                             {"loop_closed", r.loop_closed},

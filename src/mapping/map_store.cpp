@@ -5,6 +5,7 @@
 #include <utility>
 
 #include "rescuemap/core/error.hpp"
+#include "rescuemap/core/parallel.hpp"
 #include "rescuemap/search/factory.hpp"
 
 namespace rescuemap {
@@ -102,16 +103,21 @@ void MapStore::move_points(std::span<const Transform> correction_by_owner) {
     R[k] = correction_by_owner[k].linear().cast<float>();
     t[k] = correction_by_owner[k].translation().cast<float>();
   }
+  for (const int owner : owners_)  // checked before anything moves: a refused call changes nothing
+    if (static_cast<std::size_t>(owner) >= R.size())
+      throw InvalidArgument("MapStore::move_points: no correction for scan " + std::to_string(owner) + " (" +
+                            std::to_string(R.size()) + " given)");
   const std::span<const Point3f> old = points();
   std::vector<Point3f> moved(old.size());
-  for (std::size_t k = 0; k < old.size(); ++k) {
-    const auto o = static_cast<std::size_t>(owners_[k]);
-    if (o >= R.size())
-      throw InvalidArgument("MapStore::move_points: no correction for scan " + std::to_string(o) + " (" +
-                            std::to_string(R.size()) + " given)");
-    moved[k] = R[o] * old[k] + t[o];
-    if (params_.covariances) covariances_[k] = rotate_covariance(R[o], covariances_[k]);
-  }
+  // In the caller's thread (the mapper's, during a closure): parallel blocks, each
+  // writing only its own points and covariances.
+  for_each_range(params_.threads, old.size(), 1 << 15, [&](std::size_t begin, std::size_t end) {
+    for (std::size_t k = begin; k < end; ++k) {
+      const auto o = static_cast<std::size_t>(owners_[k]);
+      moved[k] = R[o] * old[k] + t[o];
+      if (params_.covariances) covariances_[k] = rotate_covariance(R[o], covariances_[k]);
+    }
+  });
   if (sparse_) {
     // The table refilled with the moved points, in the same order and in the memory it
     // holds (owners_ stays aligned: every moved point is finite, so all are kept). A

@@ -114,6 +114,13 @@ struct Mapper::Impl {
     std::vector<LoopEdge> edges;
     bool correct = false;
     double ms = 0.0;
+    // For a correction (step 5), computed beside the mapper too: the graph without the
+    // scans' points and its edges' scales at the snapshot, the detection's edges appended
+    // when they close a loop; the corrected poses of its nodes and the time it took.
+    ScanGraph graph;
+    std::vector<double> edge_scale;
+    std::vector<Transform> corrected;
+    double correct_ms = 0.0;
   };
   std::unique_ptr<Detection> detection;
 
@@ -184,17 +191,26 @@ struct Mapper::Impl {
   // already and stay.
   RelaxResult optimise(const std::vector<EdgeType>& may_switch_off, int* dropped_total) {
     edge_scale.resize(graph.num_edges(), 1.0);
+    RelaxResult r = optimise_graph(graph, edge_scale, may_switch_off, dropped_total, params, icp_run);
+    for (std::size_t i = 0; i < r.poses.size(); ++i) graph.set_pose(static_cast<int>(i), r.poses[i]);
+    return r;
+  }
+  // The same on any graph g (the mapper's, or a closure's copy) with one scale per edge
+  // (updated in place); `icp` gives the outlier bound's scale. Writes no pose back.
+  static RelaxResult optimise_graph(const ScanGraph& g, std::vector<double>& scale,
+                                    const std::vector<EdgeType>& may_switch_off, int* dropped_total,
+                                    const MapperParams& params, const IcpParams& icp) {
     RelaxParams rp;
     rp.max_iterations = params.relax.max_iterations;
     rp.fixed = 0;  // the first scan defines the map frame
-    rp.edge_scale = edge_scale;
-    RelaxResult r = relax_pose_graph(graph, rp);
+    rp.edge_scale = scale;
+    RelaxResult r = relax_pose_graph(g, rp);
     const double initial = r.initial_error;
-    const double outlier_m = relax_outlier_bound(params.relax, icp_run);
+    const double outlier_m = relax_outlier_bound(params.relax, icp);
     for (int round = 0; round < 3; ++round) {
       int dropped = 0;
-      for (std::size_t k = 0; k < graph.num_edges(); ++k) {
-        const ScanEdge& e = graph.edges()[k];
+      for (std::size_t k = 0; k < g.num_edges(); ++k) {
+        const ScanEdge& e = g.edges()[k];
         if (rp.edge_scale[k] == 0.0 ||
             std::find(may_switch_off.begin(), may_switch_off.end(), e.type) == may_switch_off.end())
           continue;
@@ -207,20 +223,27 @@ struct Mapper::Impl {
       }
       if (dropped == 0) break;
       if (dropped_total) *dropped_total += dropped;
-      r = relax_pose_graph(graph, rp);
+      r = relax_pose_graph(g, rp);
     }
     r.initial_error = initial;
-    edge_scale = rp.edge_scale;
-    for (std::size_t i = 0; i < r.poses.size(); ++i) graph.set_pose(static_cast<int>(i), r.poses[i]);
+    scale = rp.edge_scale;
     return r;
   }
 
-  // A loop closed with edge e (scan e.j, the newest, belongs at T_map_i · T_i_j): the
-  // error is distributed over the scans of the loop first (ELCH, elch.hpp), so the
-  // relaxation starts inside its basin, then the whole graph is relaxed and the map
-  // rebuilt from the corrected poses.
-  void close_loop(const LoopEdge& e) {
-    std::vector<Transform> poses = current_poses();
+  // Step 5 of a closure (docs/mapping.md), computed on a pose-only copy g of the graph
+  // that already holds the closing edges; e (scan e.j, the newest, belongs at
+  // T_map_i · T_i_j) is the newest of them. The error is distributed over the scans of the
+  // loop first (ELCH, elch.hpp), so the relaxation starts inside its basin; then the whole
+  // graph is relaxed, and loop edges the relaxed poses still contradict are switched off
+  // in `scale` (a wrong match can pass the pairwise consistency check in a symmetric
+  // place). Returns g's corrected poses. It reads nothing of the mapper's but its
+  // parameters, so it runs beside the next scan with the detection (start_detection);
+  // applying the result (apply_correction) is the mapper thread's part.
+  static std::vector<Transform> corrected_poses(ScanGraph& g, std::vector<double>& scale, const LoopEdge& e,
+                                                const MapperParams& params, const IcpParams& icp) {
+    std::vector<Transform> poses;
+    poses.reserve(g.num_nodes());
+    for (std::size_t k = 0; k < g.num_nodes(); ++k) poses.push_back(g.node(static_cast<int>(k)).T_map_scan);
     std::vector<int> seq;
     std::vector<double> weights;
     for (int k = e.i; k <= e.j; ++k) {
@@ -232,25 +255,46 @@ struct Mapper::Impl {
       }
       weights.push_back(w);
     }
-    const std::vector<Transform> before = poses;
     std::vector<int> after;
     for (int k = e.j + 1; k < static_cast<int>(poses.size()); ++k) after.push_back(k);
     distribute_loop_error(poses, seq, weights, poses[static_cast<std::size_t>(e.i)] * e.T_i_j, after);
-    for (std::size_t k = 0; k < poses.size(); ++k) graph.set_pose(static_cast<int>(k), poses[k]);
-    // Loop edges that the relaxed poses still contradict are switched off (a wrong
-    // match can pass the pairwise consistency check in a symmetric place).
-    optimise({EdgeType::kLoopClosure}, nullptr);
+    for (std::size_t k = 0; k < poses.size(); ++k) g.set_pose(static_cast<int>(k), poses[k]);
+    scale.resize(g.num_edges(), 1.0);
+    return optimise_graph(g, scale, {EdgeType::kLoopClosure}, nullptr, params, icp).poses;
+  }
+
+  // Applies a detection's correction to the run as it is now: the graph's poses, the
+  // edges' scales (`loop_edges`: where the detection's edges landed in the graph), the
+  // loop closer's state, and the map's points, each moved with the scan it came from
+  // (MapStore::move_points: O(points), instead of re-merging every scan, whose density
+  // tests were most of a closure's time on a long run; finish() rebuilds the map from
+  // scratch once at the end). A scan added after the detection's snapshot (the one
+  // registered beside it) moves with the snapshot's newest scan: it was registered
+  // against the uncorrected map around that one.
+  void apply_correction(const Detection& d, const std::vector<std::size_t>& loop_edges) {
+    const std::size_t n0 = d.poses.size();  // the snapshot's (d.graph holds the ELCH poses now)
+    const std::vector<Transform> before = current_poses();
+    std::vector<Transform> correction(before.size());
+    for (std::size_t k = 0; k < before.size(); ++k) {
+      const int node = static_cast<int>(k);
+      if (k < n0 && before[k].matrix() == d.poses[k].matrix()) {
+        graph.set_pose(node, d.corrected[k]);  // exact where the pose is the snapshot's
+      } else {
+        // Added since the snapshot, or re-placed since (a bridge): the correction of its
+        // snapshot pose (or of the snapshot's last one) applied to the pose it has now.
+        const std::size_t from = std::min(k, n0 - 1);
+        graph.set_pose(node, d.corrected[from] * d.poses[from].inverse() * before[k]);
+      }
+      correction[k] = graph.node(node).T_map_scan * before[k].inverse();
+    }
+    const std::size_t e0 = d.graph.num_edges() - d.edges.size();  // the snapshot's own edges
+    edge_scale.resize(graph.num_edges(), 1.0);
+    for (std::size_t k = 0; k < e0; ++k) edge_scale[k] = d.edge_scale[k];
+    for (std::size_t t = 0; t < loop_edges.size(); ++t) edge_scale[loop_edges[t]] = d.edge_scale[e0 + t];
     loop_edges_unrelaxed = 0;
     ++pose_version;
     ++closures;
-    loop->loop_closed(e.i, e.j);
-    // The map follows the corrected poses: each point moves with the scan it came from
-    // (MapStore::move_points), O(points), instead of re-merging every scan, whose
-    // density tests were most of a closure's time on a long run. finish() rebuilds the
-    // map from scratch once at the end.
-    std::vector<Transform> correction(before.size());
-    for (std::size_t k = 0; k < before.size(); ++k)
-      correction[k] = graph.node(static_cast<int>(k)).T_map_scan * before[k].inverse();
+    loop->loop_closed(d.edges.back().i, d.edges.back().j);
     map->move_points(correction);
     map_moved = true;
   }
@@ -746,6 +790,9 @@ struct Mapper::Impl {
     d->accepted = accepted;
     d->reduced.assign(reduced.begin(), reduced.end());  // views: the scans' buffers never move
     d->registration = icp_run;                          // the next scan changes icp_run
+    d->graph = graph.without_clouds();
+    d->edge_scale = edge_scale;
+    d->edge_scale.resize(graph.num_edges(), 1.0);
     Detection* job = d.get();
     detection = std::move(d);
     auto run = [this, job] {
@@ -753,6 +800,13 @@ struct Mapper::Impl {
       const LoopContext ctx{job->reduced, job->poses, job->accepted, &job->registration};
       job->edges = loop->detect(job->j, ctx, &job->correct);
       job->ms = ms_since(t);
+      if (!job->correct) return;
+      const auto t_correct = std::chrono::steady_clock::now();
+      for (const LoopEdge& e : job->edges)
+        job->graph.add_edge(e.i, e.j, EdgeType::kLoopClosure, e.T_i_j, kIcpEdgeCost, e.information);
+      // The newest edge (scan j's) carries the correction.
+      job->corrected = corrected_poses(job->graph, job->edge_scale, job->edges.back(), params, job->registration);
+      job->correct_ms = ms_since(t_correct);
     };
     if (params.loop.async) {
       detect_done = std::async(std::launch::async, run);
@@ -769,16 +823,17 @@ struct Mapper::Impl {
     if (detect_done.valid()) detect_done.get();  // rethrows what the detection threw
     const std::unique_ptr<Detection> d = std::move(detection);
     ScanReport& rep = reports[static_cast<std::size_t>(d->j)];
+    std::vector<std::size_t> added;
     for (const LoopEdge& e : d->edges)
-      graph.add_edge(e.i, e.j, EdgeType::kLoopClosure, e.T_i_j, kIcpEdgeCost, e.information);
+      added.push_back(graph.add_edge(e.i, e.j, EdgeType::kLoopClosure, e.T_i_j, kIcpEdgeCost, e.information));
     rep.loop_edges = static_cast<int>(d->edges.size());
     loop_edges_unrelaxed += rep.loop_edges;
     rep.loop_ms += d->ms;
     if (d->correct) {
-      // The newest edge (scan j's) carries the correction.
-      const auto t_correct = std::chrono::steady_clock::now();
-      close_loop(d->edges.back());
-      rep.loop_correct_ms = ms_since(t_correct);
+      const auto t_apply = std::chrono::steady_clock::now();
+      apply_correction(*d, added);
+      rep.loop_apply_ms = ms_since(t_apply);
+      rep.loop_correct_ms = d->correct_ms + rep.loop_apply_ms;
       rep.loop_ms += rep.loop_correct_ms;
       rep.loop_closed = true;
     }

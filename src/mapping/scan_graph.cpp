@@ -82,6 +82,20 @@ const ScanNode& ScanGraph::node(int index) const {
   return nodes_[static_cast<std::size_t>(index)];
 }
 
+ScanGraph ScanGraph::without_clouds() const {
+  ScanGraph g;
+  g.nodes_.reserve(nodes_.size());
+  for (const ScanNode& n : nodes_) {
+    ScanNode c;
+    c.index = n.index;
+    c.T_map_scan = n.T_map_scan;
+    c.edges = n.edges;
+    g.nodes_.push_back(std::move(c));
+  }
+  g.edges_ = edges_;
+  return g;
+}
+
 void ScanGraph::set_pose(int index, const Transform& T_map_scan) {
   check_node(index, "node");
   nodes_[static_cast<std::size_t>(index)].T_map_scan = T_map_scan;

@@ -701,6 +701,47 @@ TEST(Mapper, RelaxationRegistersTheLoopPairsAgainAsLinks) {
   EXPECT_LE(rs.loop_edges, loop_edges);
 }
 
+// loop.async: a closure's correction (ELCH and the graph) is computed beside the next
+// scan on a copy of the graph, and add_scan(j + 1) only applies it. Scan j + 1, registered
+// against the uncorrected map meanwhile, moves rigidly with scan j: right after the
+// closure their relative pose is exactly the one scan j + 1's registration found (its
+// edge to j), and the report splits the correction's time from the part the mapper's
+// thread spent applying it.
+TEST(Mapper, TheCorrectionRunsBesideTheNextScanWhichMovesWithItsPartner) {
+  const int n = 40;
+  Sequence seq = drifted_circle(n);
+  MapperParams p = drifted_circle_params(true);
+  p.loop.async = true;
+  Mapper m(p);
+  int checked = 0;
+  int closures = 0;
+  for (int i = 0; i < n; ++i) {
+    m.add_scan(seq.scans[static_cast<std::size_t>(i)]);
+    if (m.loop_closures() == closures) continue;
+    closures = m.loop_closures();
+    ASSERT_GE(i, 1);
+    const ScanReport& closed = m.reports()[static_cast<std::size_t>(i - 1)];
+    ASSERT_TRUE(closed.loop_closed) << "scan " << i - 1;
+    EXPECT_GT(closed.loop_apply_ms, 0.0);
+    EXPECT_GE(closed.loop_correct_ms, closed.loop_apply_ms);
+    EXPECT_GE(closed.loop_wait_ms, closed.loop_apply_ms);
+    EXPECT_GE(closed.loop_ms, closed.loop_correct_ms);
+    if (!m.reports()[static_cast<std::size_t>(i)].accepted) continue;
+    const ScanEdge* edge = nullptr;  // scan i's registration edge from scan i - 1
+    for (const ScanEdge& e : m.graph().edges())
+      if (e.from == i - 1 && e.to == i && e.type == EdgeType::kPairwiseIcp) edge = &e;
+    ASSERT_NE(edge, nullptr);
+    const Transform rel = m.pose(i - 1).inverse() * m.pose(i);
+    double dt = 0.0, dr = 0.0;
+    pose_error(rel, edge->T_from_to, dt, dr);
+    EXPECT_LT(dt, 1e-9) << "scan " << i;
+    EXPECT_LT(dr, 1e-7) << "scan " << i;
+    ++checked;
+  }
+  EXPECT_GE(closures, 1);
+  EXPECT_GE(checked, 1);
+}
+
 // A scan after an on-the-spot turn larger than the jump bound is registered from
 // the odometry guess (and yaw hypotheses) and kept, not rejected unseen.
 

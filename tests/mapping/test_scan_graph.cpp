@@ -116,5 +116,48 @@ TEST(ScanGraph, BadEdgesAreRefused) {
   EXPECT_EQ(edge_type_name(EdgeType::kLoopClosure), "loop");
 }
 
+// The copy a loop correction relaxes beside the mapper: every pose, edge and path of the
+// original, none of the points, and independent of it afterwards.
+TEST(ScanGraph, ACopyWithoutCloudsKeepsPosesEdgesAndPaths) {
+  ScanGraph g;
+  std::mt19937 rng(9);
+  std::vector<Transform> T;
+  for (int i = 0; i < 4; ++i) {
+    PointCloud c;
+    c.points.assign(static_cast<std::size_t>(100 + i), Point3f(1.0f, 2.0f, 3.0f));
+    T.push_back(random_pose(rng));
+    g.add_node(std::move(c), T.back());
+  }
+  Eigen::Matrix<double, 6, 6> info = Eigen::Matrix<double, 6, 6>::Identity();
+  info(0, 0) = 7.0;
+  g.add_edge(0, 1, EdgeType::kPairwiseIcp, T[0].inverse() * T[1], 1.0, info);
+  g.add_edge(1, 2, EdgeType::kOdometry, T[1].inverse() * T[2], 10.0);
+  g.add_edge(2, 3, EdgeType::kLoopClosure, T[2].inverse() * T[3]);
+  ScanGraph c = g.without_clouds();
+  ASSERT_EQ(c.num_nodes(), g.num_nodes());
+  ASSERT_EQ(c.num_edges(), g.num_edges());
+  for (int i = 0; i < 4; ++i) {
+    EXPECT_TRUE(c.node(i).cloud.points.empty());
+    EXPECT_EQ(g.node(i).cloud.points.size(), static_cast<std::size_t>(100 + i));
+    EXPECT_EQ(c.node(i).T_map_scan.matrix(), g.node(i).T_map_scan.matrix());
+    EXPECT_EQ(c.node(i).edges, g.node(i).edges);
+  }
+  for (std::size_t k = 0; k < g.num_edges(); ++k) {
+    EXPECT_EQ(c.edges()[k].type, g.edges()[k].type);
+    EXPECT_EQ(c.edges()[k].T_from_to.matrix(), g.edges()[k].T_from_to.matrix());
+    EXPECT_EQ(c.edges()[k].information_matrix, g.edges()[k].information_matrix);
+    EXPECT_EQ(c.edges()[k].cost, g.edges()[k].cost);
+  }
+  const auto pg = g.shortest_path(0, 3), pc = c.shortest_path(0, 3);
+  ASSERT_TRUE(pg && pc);
+  EXPECT_EQ(pg->nodes, pc->nodes);
+  EXPECT_EQ(pg->T_from_to.matrix(), pc->T_from_to.matrix());
+  // Independent: what changes in the copy stays there.
+  c.set_pose(2, Transform::Identity());
+  c.add_edge(0, 3, EdgeType::kLoopClosure, Transform::Identity());
+  EXPECT_EQ(g.node(2).T_map_scan.matrix(), T[2].matrix());
+  EXPECT_EQ(g.num_edges(), 3u);
+}
+
 }  // namespace
 }  // namespace rescuemap

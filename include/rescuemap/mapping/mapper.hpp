@@ -52,13 +52,14 @@ struct ScanReport {
   // Online loop closing for this scan (loop_closure.hpp): the search, the
   // verifications, and when a loop closed, the correction (error distribution,
   // relaxation, moving the map). With loop.async the search and verifications run
-  // beside the next scan's registration and the correction during the next add_scan,
-  // so only loop_wait_ms of them is in the next scan's time_ms (without async: all
-  // of it in this scan's). Filled in when the detection ends (the report returned by
+  // beside the next scan's registration, and so does the correction's computation (its
+  // application runs in the next add_scan), so only loop_wait_ms of them is in the next
+  // scan's time_ms (without async: all of it in this scan's). Filled in when the detection ends (the report returned by
   // add_scan has the bookkeeping part only; reports() has the whole once the next scan
   // was added or finish() ran).
   double loop_ms = 0.0;
   double loop_correct_ms = 0.0;    // of which the correction (ELCH, relaxation, moving the map), 0 without one
+  double loop_apply_ms = 0.0;      // of which in the mapper's thread (poses written back, map points moved)
   double loop_wait_ms = 0.0;       // how long the next add_scan waited for this scan's detection and applied it
   int loop_edges = 0;              // loop edges this scan added to the graph
   bool loop_closed = false;        // a correction ran after this scan (pose_version bumped)

@@ -69,6 +69,11 @@ class ScanGraph {
   const std::vector<ScanEdge>& edges() const { return edges_; }
   void set_pose(int index, const Transform& T_map_scan);
 
+  // A copy without the scans' points: the nodes keep index, pose and edge lists, the
+  // edges stay as they are. What a relaxation reads, cheap enough to take per scan
+  // (the mapper's loop correction runs on one beside the next scan, mapper.cpp).
+  ScanGraph without_clouds() const;
+
   // The edge's transform seen from `from_node` (T_from_node_other).
   static const Transform& transform_from(const ScanEdge& edge, int from_node);
 
