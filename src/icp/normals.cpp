@@ -9,6 +9,7 @@
 #include "rescuemap/search/detail/neighbourhood.hpp"
 #include "rescuemap/core/error.hpp"
 #include "rescuemap/core/parallel.hpp"
+#include "rescuemap/search/kdtree.hpp"
 
 namespace rescuemap {
 
@@ -46,6 +47,16 @@ std::vector<Point3f> estimate_normals(std::span<const Point3f> points, const Nea
   constexpr std::size_t kBlock = 1024;  // fixed blocks: each normal depends only on its own neighbourhood
   for_each_range(params.threads, points.size(), kBlock, run);
   return normals;
+}
+
+std::vector<Point3f> estimate_normals(std::span<const Point3f> points, const NormalParams& params) {
+  params.validate();
+  if (points.empty()) return {};
+  // A tree tuned for the k-NN (knn_tree_params); the neighbours are the same as any
+  // exact index's.
+  KdTree tree(knn_tree_params());
+  tree.build(points);
+  return estimate_normals(points, tree, params);
 }
 
 }  // namespace rescuemap

@@ -1,7 +1,5 @@
 #include "rescuemap/icp/target_features.hpp"
 
-#include "rescuemap/search/kdtree.hpp"
-
 namespace rescuemap {
 
 TargetFeatures target_features(std::span<const Point3f> points, const IcpParams& params) {
@@ -9,9 +7,7 @@ TargetFeatures target_features(std::span<const Point3f> points, const IcpParams&
   if (params.minimizer == MinimizerKind::kPointToPlane) {
     NormalParams np;
     np.threads = params.threads;
-    KdTree tree(knn_tree_params());
-    tree.build(points);
-    f.normals = estimate_normals(points, tree, np);
+    f.normals = estimate_normals(points, np);
   } else if (uses_covariances(params.minimizer)) {
     CovarianceParams cp = params.covariance;
     cp.threads = params.threads;

@@ -266,6 +266,9 @@ TEST(Normals, PlaneNormalsAndViewpointOrientation) {
   for (const auto& v : n) EXPECT_NEAR(v.z(), -1.0f, 1e-5f);  // facing the viewpoint at the origin
   np.threads = 1;
   EXPECT_EQ(estimate_normals(pts, *index, np), n);
+  // Over a tree of its own: the same normals (an exact index finds the same neighbours).
+  EXPECT_EQ(estimate_normals(pts, np), n);
+  EXPECT_TRUE(estimate_normals(std::vector<Point3f>{}, np).empty());
   // A line has no normal.
   std::vector<Point3f> line;
   for (int i = 0; i < 30; ++i) line.emplace_back(0.1f * i, 0.0f, 0.0f);

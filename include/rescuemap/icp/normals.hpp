@@ -28,5 +28,8 @@ struct NormalParams {
 // point-to-plane minimiser skips those. `index` must be built over `points`.
 std::vector<Point3f> estimate_normals(std::span<const Point3f> points, const NearestNeighborIndex& index,
                                       const NormalParams& params);
+// The same over a k-NN tree of its own (a target's normals when no index is at hand,
+// as estimate_covariances(points, params) for GICP).
+std::vector<Point3f> estimate_normals(std::span<const Point3f> points, const NormalParams& params);
 
 }  // namespace rescuemap
