@@ -246,10 +246,14 @@ TEST(EvalCommand, Hannover214LoopsCloseOnTheRevisits) {
   // under a second even where CI runs two tests at once.
   for (const json& s : rep["scans"]) {
     if (!s["loop_closed"].get<bool>()) continue;
-    std::printf("  closure at scan %d: %.0f ms in all, %.0f ms loop search and correction, %.0f ms correction\n",
+    std::printf("  closure at scan %d: %.0f ms in all, %.0f ms loop search and correction, %.0f ms correction, "
+                "%.1f ms of it in the mapper's thread\n",
                 s["index"].get<int>(), s["time_ms"].get<double>(), s["loop_ms"].get<double>(),
-                s["loop_correct_ms"].get<double>());
+                s["loop_correct_ms"].get<double>(), s["loop_apply_ms"].get<double>());
     EXPECT_LT(s["loop_correct_ms"].get<double>(), 700.0);
+    // ELCH and the graph ran beside the mapper: its thread only applied them.
+    EXPECT_GT(s["loop_apply_ms"].get<double>(), 0.0);
+    EXPECT_LT(s["loop_apply_ms"].get<double>(), s["loop_correct_ms"].get<double>());
   }
   const std::string pairs = (testing::data_dir() / "hannover1_3dtk_lum" / "revisits_000-214.txt").string();
   const CliRun e = run_eval(dir, "--revisits " + pairs + " --scans " + scans.string() + " --trajectory " +
