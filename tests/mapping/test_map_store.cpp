@@ -329,14 +329,27 @@ TEST(MapStore, VgicpCubesAreThoseOfTheKeptPointsAfterMergesAndMoves) {
   EXPECT_THROW(MapStore{bad}, InvalidArgument);
 }
 
+// A refused move changes nothing: every owner is checked before any point or covariance
+// moves (the move itself runs in parallel blocks).
 TEST(MapStore, MoveRefusesAMissingOrNonFiniteCorrection) {
   MapStoreParams mp;
   mp.backend = "kdtree";
+  mp.covariances = true;
   MapStore store(mp);
   std::mt19937 rng(5);
-  store.merge(store_test_scan(rng, 100), 0);
-  store.merge(store_test_scan(rng, 100), 3);
-  EXPECT_THROW(store.move_points(std::vector<Transform>(2, Transform::Identity())), InvalidArgument);
+  const std::vector<Point3f> a = store_test_scan(rng, 100), b = store_test_scan(rng, 100);
+  store.merge(a, 0, std::vector<Covariance3f>(a.size(), Covariance3f::Identity()));
+  store.merge(b, 3, std::vector<Covariance3f>(b.size(), Covariance3f::Identity() * 2.0f));
+  const std::vector<Point3f> points_before(store.points().begin(), store.points().end());
+  const std::vector<Covariance3f> cov_before(store.covariances().begin(), store.covariances().end());
+  // Scan 0's correction turns its points and covariances; scan 3 has none.
+  std::vector<Transform> short_list(2, make_transform(rotation_from_rpy(0.3, 0.2, 0.1), Eigen::Vector3d(1, 2, 3)));
+  EXPECT_THROW(store.move_points(short_list), InvalidArgument);
+  ASSERT_EQ(store.points().size(), points_before.size());
+  for (std::size_t k = 0; k < points_before.size(); ++k) {
+    EXPECT_EQ(store.points()[k], points_before[k]) << k;
+    EXPECT_EQ(store.covariances()[k], cov_before[k]) << k;
+  }
   std::vector<Transform> bad(4, Transform::Identity());
   bad[1].matrix()(0, 3) = std::nan("");
   EXPECT_THROW(store.move_points(bad), InvalidArgument);
